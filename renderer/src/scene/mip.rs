@@ -1,0 +1,2 @@
+//! (being written)
+pub fn build_mip_chain() {}

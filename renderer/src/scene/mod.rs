@@ -1,0 +1,146 @@
+//! Scene loading, apart from Vulkan so that it can be tested without a device.
+//!
+//! A [`Scene`] is what the renderer needs of a mesh file and nothing more:
+//! positions and UVs (lighting is baked into the textures), one base-colour
+//! texture per material with its sampler, and the triangles grouped by
+//! material. Node transforms are baked into the positions at load time.
+
+mod error;
+mod gltf_loader;
+mod mip;
+mod obj_loader;
+mod texture;
+
+pub use error::{SceneError, SceneErrorKind};
+pub use mip::build_mip_chain;
+pub use texture::{decode_texture, TextureLimits};
+
+use std::path::{Path, PathBuf};
+
+/// One vertex as the vertex shader reads it: position and texture coordinate.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Vertex {
+    pub pos: [f32; 3],
+    pub uv: [f32; 2],
+}
+
+/// Texture filter, as glTF and Vulkan name them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Filter {
+    Nearest,
+    Linear,
+}
+
+/// How mip levels are chosen; `None` samples level 0 only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MipmapMode {
+    None,
+    Nearest,
+    Linear,
+}
+
+/// Texture wrap mode, as glTF and Vulkan name them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Wrap {
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// A sampler as the file asks for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct SamplerDesc {
+    pub mag: Filter,
+    pub min: Filter,
+    pub mipmap: MipmapMode,
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+}
+
+impl SamplerDesc {
+    /// The stated default for OBJ files (which name no sampler) and for glTF
+    /// textures without one: linear, mipmapped, repeat.
+    pub const DEFAULT: SamplerDesc = SamplerDesc {
+        mag: Filter::Linear,
+        min: Filter::Linear,
+        mipmap: MipmapMode::Linear,
+        wrap_u: Wrap::Repeat,
+        wrap_v: Wrap::Repeat,
+    };
+}
+
+/// An RGBA8 texture in sRGB encoding with its full mip chain, built on the
+/// CPU so that every device samples the same texels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// Where it came from (file path, or `<file>#image<N>` for embedded images).
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// Level 0 first; each level is `max(1, w >> l) * max(1, h >> l) * 4` bytes.
+    pub mips: Vec<Vec<u8>>,
+}
+
+/// A material: one base-colour texture and its sampler.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Index into [`Scene::textures`].
+    pub texture: usize,
+    pub sampler: SamplerDesc,
+}
+
+/// The triangles of one material.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct DrawGroup {
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    pub vertices: Vec<Vertex>,
+    /// Triangle list; every index is `< vertices.len()`.
+    pub indices: Vec<u32>,
+}
+
+/// Axis-aligned bounds of a scene's positions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: [f32; 3],
+    pub max: [f32; 3],
+}
+
+/// A loaded mesh file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub source: PathBuf,
+    pub groups: Vec<DrawGroup>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub bounds: Aabb,
+}
+
+impl Scene {
+    /// Loads an OBJ (+MTL), glTF or GLB file, chosen by extension.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        Self::load_with(path, &TextureLimits::default())
+    }
+
+    /// As [`Scene::load`], with explicit limits on texture decoding.
+    pub fn load_with(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("obj") => obj_loader::load(path, limits),
+            Some("gltf") | Some("glb") => gltf_loader::load(path, limits),
+            _ => Err(SceneError::new(path, SceneErrorKind::UnknownFormat)),
+        }
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.groups.iter().map(|g| g.indices.len() / 3).sum()
+    }
+}

@@ -1,0 +1,4 @@
+//! (being written)
+#[derive(Default)]
+pub struct TextureLimits;
+pub fn decode_texture() {}
