@@ -1,7 +1,30 @@
 //! The headless multi-threaded Vulkan renderer of vkgate.
+//!
+//! `Renderer::new(&DeviceChoice, Validation)`, `renderer.load(&Scene)`,
+//! `renderer.render(scene, &RenderConfig) -> Frame`. Scene loading
+//! ([`scene`]) and the pure models ([`chunk`], [`traffic`], [`camera`]) need
+//! no device.
 
+pub mod camera;
+mod caps;
+pub mod chunk;
+mod context;
+mod error;
+mod gpu_scene;
+mod memory;
 pub mod pass;
+mod pipeline;
+mod record;
+mod render_pass;
+mod renderer;
 pub mod scene;
+mod target;
 pub mod traffic;
 
+pub use camera::Camera;
+pub use caps::{canonical_driver_name, DeviceInfo};
+pub use context::{DeviceChoice, Instance, Validation};
+pub use error::RenderError;
 pub use pass::PassKind;
+pub use record::ThreadSpan;
+pub use renderer::{Frame, FrameTimings, InjectedFault, RenderConfig, Renderer, SceneId};

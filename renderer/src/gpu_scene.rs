@@ -1,0 +1,367 @@
+//! A scene on the GPU: one vertex buffer, one index buffer per index width,
+//! the textures with their CPU-built mip chains, samplers and one descriptor
+//! set per material.
+
+use crate::chunk::{chunk_scene, ChunkedMesh, CHUNK_TRIANGLES};
+use crate::context::Device;
+use crate::error::{vk_err, RenderError, Result};
+use crate::memory::{range, Buffer, Image, ImageDesc};
+use crate::pipeline::Layouts;
+use crate::scene::{Aabb, Filter, MipmapMode, SamplerDesc, Scene, Wrap};
+use ash::vk;
+use std::collections::HashMap;
+
+pub(crate) struct GpuScene {
+    pub vertices: Buffer,
+    pub indices16: Buffer,
+    pub indices32: Buffer,
+    pub textures: Vec<Image>,
+    pub samplers: Vec<vk::Sampler>,
+    pub descriptor_pool: vk::DescriptorPool,
+    /// One per material, in material order.
+    pub material_sets: Vec<vk::DescriptorSet>,
+    pub mesh: ChunkedMesh,
+    pub bounds: Aabb,
+}
+
+/// What an upload needs from the renderer: a command buffer to record into
+/// and a way to submit it and wait on the timeline.
+pub(crate) trait Uploader {
+    fn device(&self) -> &Device;
+    /// Runs `record` in a one-off command buffer, submits it (signalling the
+    /// timeline) and waits for it on the host.
+    fn run_once(&mut self, record: &mut dyn FnMut(vk::CommandBuffer)) -> Result<()>;
+}
+
+impl GpuScene {
+    pub fn upload(up: &mut dyn Uploader, layouts: &Layouts, scene: &Scene) -> Result<GpuScene> {
+        let mesh = chunk_scene(scene, CHUNK_TRIANGLES);
+        if mesh.chunks.is_empty() {
+            return Err(RenderError::Input(format!(
+                "{}: no triangles to draw",
+                scene.source.display()
+            )));
+        }
+        let mut gpu = GpuScene {
+            vertices: Buffer::null(),
+            indices16: Buffer::null(),
+            indices32: Buffer::null(),
+            textures: vec![],
+            samplers: vec![],
+            descriptor_pool: vk::DescriptorPool::null(),
+            material_sets: vec![],
+            mesh,
+            bounds: scene.bounds,
+        };
+        match gpu.fill(up, layouts, scene) {
+            Ok(()) => Ok(gpu),
+            Err(e) => {
+                gpu.destroy(up.device());
+                Err(e)
+            }
+        }
+    }
+
+    fn fill(&mut self, up: &mut dyn Uploader, layouts: &Layouts, scene: &Scene) -> Result<()> {
+        let dev = up.device();
+        let usage = |u| u | vk::BufferUsageFlags::TRANSFER_DST;
+        let bytes16: &[u8] = bytes_of(&self.mesh.indices16);
+        let bytes32: &[u8] = bytes_of(&self.mesh.indices32);
+        let vertex_bytes: &[u8] = vertex_bytes(&self.mesh.vertices);
+        self.vertices = Buffer::new(
+            dev,
+            vertex_bytes.len() as u64,
+            usage(vk::BufferUsageFlags::VERTEX_BUFFER),
+            false,
+        )?;
+        self.indices16 = Buffer::new(
+            dev,
+            bytes16.len() as u64,
+            usage(vk::BufferUsageFlags::INDEX_BUFFER),
+            false,
+        )?;
+        self.indices32 = Buffer::new(
+            dev,
+            bytes32.len() as u64,
+            usage(vk::BufferUsageFlags::INDEX_BUFFER),
+            false,
+        )?;
+        let mut staging = vec![];
+        let mut copies = vec![];
+        for (data, dst) in [
+            (vertex_bytes, self.vertices.raw),
+            (bytes16, self.indices16.raw),
+            (bytes32, self.indices32.raw),
+        ] {
+            if data.is_empty() {
+                continue;
+            }
+            let buf = Buffer::with_data(dev, data, vk::BufferUsageFlags::TRANSFER_SRC)?;
+            copies.push((buf.raw, dst, data.len() as u64));
+            staging.push(buf);
+        }
+        // Textures: every mip level from the CPU-built chain.
+        let mut tex_copies = vec![];
+        for tex in &scene.textures {
+            let levels = tex.mips.len().max(1) as u32;
+            let image = Image::new(
+                dev,
+                &ImageDesc {
+                    width: tex.width,
+                    height: tex.height,
+                    format: vk::Format::R8G8B8A8_SRGB,
+                    samples: 1,
+                    mips: levels,
+                    usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                },
+            )?;
+            let all: Vec<u8> = tex.mips.concat();
+            let buf = Buffer::with_data(dev, &all, vk::BufferUsageFlags::TRANSFER_SRC)?;
+            let mut offset = 0u64;
+            let regions: Vec<vk::BufferImageCopy> = tex
+                .mips
+                .iter()
+                .enumerate()
+                .map(|(level, data)| {
+                    let region = vk::BufferImageCopy::default()
+                        .buffer_offset(offset)
+                        .image_subresource(vk::ImageSubresourceLayers {
+                            aspect_mask: vk::ImageAspectFlags::COLOR,
+                            mip_level: level as u32,
+                            base_array_layer: 0,
+                            layer_count: 1,
+                        })
+                        .image_extent(vk::Extent3D {
+                            width: (tex.width >> level).max(1),
+                            height: (tex.height >> level).max(1),
+                            depth: 1,
+                        });
+                    offset += data.len() as u64;
+                    region
+                })
+                .collect();
+            tex_copies.push((buf.raw, image.raw, levels, regions));
+            staging.push(buf);
+            self.textures.push(image);
+        }
+        let raw = dev.raw.clone();
+        let result = up.run_once(&mut |cb| {
+            // SAFETY: `cb` is recording; every handle is alive until the
+            // host wait in run_once returns.
+            unsafe {
+                for &(src, dst, size) in &copies {
+                    raw.cmd_copy_buffer(
+                        cb,
+                        src,
+                        dst,
+                        &[vk::BufferCopy {
+                            src_offset: 0,
+                            dst_offset: 0,
+                            size,
+                        }],
+                    );
+                }
+                for (src, image, levels, regions) in &tex_copies {
+                    let to_dst = image_barrier(*image, *levels)
+                        .old_layout(vk::ImageLayout::UNDEFINED)
+                        .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                        .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
+                    raw.cmd_pipeline_barrier(
+                        cb,
+                        vk::PipelineStageFlags::TOP_OF_PIPE,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[],
+                        &[to_dst],
+                    );
+                    raw.cmd_copy_buffer_to_image(
+                        cb,
+                        *src,
+                        *image,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        regions,
+                    );
+                    let to_read = image_barrier(*image, *levels)
+                        .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                        .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+                        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                        .dst_access_mask(vk::AccessFlags::SHADER_READ);
+                    raw.cmd_pipeline_barrier(
+                        cb,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::PipelineStageFlags::FRAGMENT_SHADER,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[],
+                        &[to_read],
+                    );
+                }
+                // Vertex and index data are read by later submissions.
+                let mem = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(
+                        vk::AccessFlags::VERTEX_ATTRIBUTE_READ | vk::AccessFlags::INDEX_READ,
+                    );
+                raw.cmd_pipeline_barrier(
+                    cb,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::VERTEX_INPUT,
+                    vk::DependencyFlags::empty(),
+                    &[mem],
+                    &[],
+                    &[],
+                );
+            }
+        });
+        let dev = up.device();
+        for mut buf in staging {
+            buf.destroy(dev);
+        }
+        result?;
+        self.create_materials(dev, layouts, scene)
+    }
+
+    fn create_materials(&mut self, dev: &Device, layouts: &Layouts, scene: &Scene) -> Result<()> {
+        let mut by_desc: HashMap<SamplerDesc, vk::Sampler> = HashMap::new();
+        let mut per_material = vec![];
+        for m in &scene.materials {
+            let levels = scene
+                .textures
+                .get(m.texture)
+                .map_or(1, |t| t.mips.len().max(1));
+            let sampler = match by_desc.get(&m.sampler) {
+                Some(&s) => s,
+                None => {
+                    let s = create_sampler(dev, &m.sampler, levels as f32)?;
+                    self.samplers.push(s);
+                    by_desc.insert(m.sampler, s);
+                    s
+                }
+            };
+            per_material.push(sampler);
+        }
+        let count = scene.materials.len().max(1) as u32;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: count,
+        }];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(count)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        self.descriptor_pool = unsafe { dev.raw.create_descriptor_pool(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorPool"))?;
+        if scene.materials.is_empty() {
+            return Err(RenderError::Input(format!(
+                "{}: no materials",
+                scene.source.display()
+            )));
+        }
+        let layouts_v = vec![layouts.material_set; scene.materials.len()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.descriptor_pool)
+            .set_layouts(&layouts_v);
+        // SAFETY: the pool was sized for one set per material.
+        self.material_sets = unsafe { dev.raw.allocate_descriptor_sets(&alloc) }
+            .map_err(vk_err("vkAllocateDescriptorSets"))?;
+        for (i, m) in scene.materials.iter().enumerate() {
+            let texture = self.textures.get(m.texture).ok_or_else(|| {
+                RenderError::Input(format!(
+                    "{}: material {} names a missing texture",
+                    scene.source.display(),
+                    m.name
+                ))
+            })?;
+            let image = [vk::DescriptorImageInfo {
+                sampler: per_material[i],
+                image_view: texture.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(self.material_sets[i])
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&image);
+            // SAFETY: the set is not in use yet.
+            unsafe { dev.raw.update_descriptor_sets(&[write], &[]) };
+        }
+        for c in &self.mesh.chunks {
+            if c.material >= scene.materials.len() {
+                return Err(RenderError::Input(format!(
+                    "{}: a draw group names material {} of {}",
+                    scene.source.display(),
+                    c.material,
+                    scene.materials.len()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn destroy(&mut self, dev: &Device) {
+        for b in [&mut self.vertices, &mut self.indices16, &mut self.indices32] {
+            b.destroy(dev);
+        }
+        for t in &mut self.textures {
+            t.destroy(dev);
+        }
+        // SAFETY: device idle for this scene (the renderer waits first).
+        unsafe {
+            for &s in &self.samplers {
+                dev.raw.destroy_sampler(s, None);
+            }
+            dev.raw.destroy_descriptor_pool(self.descriptor_pool, None);
+        }
+    }
+}
+
+fn image_barrier(image: vk::Image, levels: u32) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .image(image)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .subresource_range(range(vk::ImageAspectFlags::COLOR, levels))
+}
+
+/// The sampler a file asks for, mapped exactly. No anisotropy: it is
+/// optional and implementation-specific, and would make devices disagree.
+fn create_sampler(dev: &Device, d: &SamplerDesc, levels: f32) -> Result<vk::Sampler> {
+    let filter = |f| match f {
+        Filter::Nearest => vk::Filter::NEAREST,
+        Filter::Linear => vk::Filter::LINEAR,
+    };
+    let wrap = |w| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    let (mode, max_lod) = match d.mipmap {
+        // GL's non-mipmapped minification: level 0 only (maxLod 0.25 is the
+        // spec's recommended emulation; 0 selects level 0 exactly).
+        MipmapMode::None => (vk::SamplerMipmapMode::NEAREST, 0.0),
+        MipmapMode::Nearest => (vk::SamplerMipmapMode::NEAREST, levels),
+        MipmapMode::Linear => (vk::SamplerMipmapMode::LINEAR, levels),
+    };
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter(d.mag))
+        .min_filter(filter(d.min))
+        .mipmap_mode(mode)
+        .address_mode_u(wrap(d.wrap_u))
+        .address_mode_v(wrap(d.wrap_v))
+        .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .max_lod(max_lod);
+    // SAFETY: valid create info; destroyed with the scene.
+    unsafe { dev.raw.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))
+}
+
+fn bytes_of<T: Copy>(v: &[T]) -> &[u8] {
+    // SAFETY: u16/u32 slices have no padding; the byte view has the same
+    // lifetime and covers exactly the slice's memory.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
+}
+
+fn vertex_bytes(v: &[crate::scene::Vertex]) -> &[u8] {
+    // `Vertex` is repr(C) of five f32: no padding.
+    bytes_of(v)
+}

@@ -1,0 +1,315 @@
+//! Parallel recording of secondary command buffers, as in the seed: each
+//! worker thread owns its command pools (one per frame in flight, reset each
+//! frame, never freed) and records one secondary command buffer for its
+//! contiguous range of draws inside the render pass. Nothing is shared
+//! between the threads but read-only handles: no lock, no shared pool.
+
+use crate::chunk::{Chunk, IndexWidth};
+use crate::error::{vk_err, RenderError, Result};
+use crate::pipeline::MVP_BYTES;
+use ash::vk;
+use glam::Mat4;
+use serde::Serialize;
+use std::ops::Range;
+use std::time::Instant;
+
+/// Frames in flight: each worker has a pool per slot.
+pub(crate) const FRAMES_IN_FLIGHT: usize = 2;
+
+pub(crate) struct Worker {
+    pools: [vk::CommandPool; FRAMES_IN_FLIGHT],
+    buffers: [vk::CommandBuffer; FRAMES_IN_FLIGHT],
+}
+
+impl Worker {
+    pub fn new(dev: &ash::Device, family: u32) -> Result<Worker> {
+        let mut w = Worker {
+            pools: [vk::CommandPool::null(); 2],
+            buffers: [vk::CommandBuffer::null(); 2],
+        };
+        for slot in 0..FRAMES_IN_FLIGHT {
+            let info = vk::CommandPoolCreateInfo::default()
+                .queue_family_index(family)
+                .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+            // SAFETY: valid create info; destroyed in `destroy`.
+            match unsafe { dev.create_command_pool(&info, None) } {
+                Ok(p) => w.pools[slot] = p,
+                Err(e) => {
+                    w.destroy(dev);
+                    return Err(RenderError::vk("vkCreateCommandPool", e));
+                }
+            }
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(w.pools[slot])
+                .level(vk::CommandBufferLevel::SECONDARY)
+                .command_buffer_count(1);
+            // SAFETY: the pool is alive and owned by this worker.
+            match unsafe { dev.allocate_command_buffers(&alloc) } {
+                Ok(b) => w.buffers[slot] = b[0],
+                Err(e) => {
+                    w.destroy(dev);
+                    return Err(RenderError::vk("vkAllocateCommandBuffers", e));
+                }
+            }
+        }
+        Ok(w)
+    }
+
+    pub fn buffer(&self, slot: usize) -> vk::CommandBuffer {
+        self.buffers[slot]
+    }
+
+    pub fn destroy(&self, dev: &ash::Device) {
+        // SAFETY: the GPU is done with these buffers (device idle); null
+        // pools are ignored. Destroying a pool frees its buffers.
+        unsafe {
+            for &p in &self.pools {
+                dev.destroy_command_pool(p, None);
+            }
+        }
+    }
+}
+
+/// Where the secondaries render: a render-pass subpass, or dynamic rendering.
+#[derive(Clone, Copy)]
+pub(crate) enum Inheritance {
+    RenderPass {
+        pass: vk::RenderPass,
+        subpass: u32,
+        framebuffer: vk::Framebuffer,
+    },
+    Dynamic {
+        colour: vk::Format,
+        depth: vk::Format,
+        samples: u32,
+    },
+}
+
+/// Everything a worker reads while recording (handles are Copy and the
+/// device's function table is Sync).
+#[derive(Clone, Copy)]
+pub(crate) struct DrawContext<'a> {
+    pub pipeline: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    pub vertices: vk::Buffer,
+    pub indices16: vk::Buffer,
+    pub indices32: vk::Buffer,
+    pub material_sets: &'a [vk::DescriptorSet],
+    pub chunks: &'a [Chunk],
+    /// Per instance: its model matrix. Draw item `i` is chunk `i % chunks`
+    /// of instance `i / chunks` (instance-major, so the order is fixed).
+    pub instances: &'a [Mat4],
+    pub view_projection: Mat4,
+    pub extent: vk::Extent2D,
+    pub inheritance: Inheritance,
+}
+
+impl DrawContext<'_> {
+    pub fn draw_count(&self) -> usize {
+        self.chunks.len() * self.instances.len().max(1)
+    }
+}
+
+/// Which OS thread recorded which range of draws with which pool, and when.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ThreadSpan {
+    pub thread: String,
+    pub pool: u64,
+    pub first_draw: usize,
+    pub draws: usize,
+    /// Milliseconds since the frame's recording began.
+    pub start_ms: f64,
+    pub end_ms: f64,
+    /// Of which: resetting the pool.
+    pub reset_ms: f64,
+}
+
+/// Records every worker's secondary for `slot` on its own scoped thread.
+pub(crate) fn record_parallel(
+    dev: &ash::Device,
+    workers: &mut [Worker],
+    slot: usize,
+    ranges: &[Range<usize>],
+    ctx: &DrawContext<'_>,
+    epoch: Instant,
+) -> Result<Vec<ThreadSpan>> {
+    debug_assert_eq!(workers.len(), ranges.len());
+    std::thread::scope(|s| {
+        let handles: Vec<_> = workers
+            .iter_mut()
+            .zip(ranges.iter().cloned())
+            .map(|(worker, range)| {
+                s.spawn(move || record_range(dev, worker, slot, range, ctx, epoch))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(RenderError::Input("a recording thread panicked".into()))
+                })
+            })
+            .collect()
+    })
+}
+
+fn record_range(
+    dev: &ash::Device,
+    worker: &mut Worker,
+    slot: usize,
+    range: Range<usize>,
+    ctx: &DrawContext<'_>,
+    epoch: Instant,
+) -> Result<ThreadSpan> {
+    let start = Instant::now();
+    let (pool, cb) = (worker.pools[slot], worker.buffers[slot]);
+    // SAFETY: the pool is owned by this worker (`&mut`), externally
+    // synchronised by that borrow, and its last submission finished (the
+    // renderer waited on its timeline value before reusing the slot).
+    unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
+        .map_err(vk_err("vkResetCommandPool"))?;
+    let reset_done = Instant::now();
+    let first_draw = range.start;
+    let draws = range.len();
+    begin_secondary(dev, cb, &ctx.inheritance)?;
+    // SAFETY: `cb` is recording in this thread only; all handles in `ctx`
+    // stay alive until the frame's timeline value is reached.
+    unsafe {
+        set_viewport(dev, cb, ctx.extent);
+        dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
+        dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
+        let mut bound_material = usize::MAX;
+        let mut bound_width = None;
+        let n = ctx.chunks.len().max(1);
+        for item in range {
+            let chunk = &ctx.chunks[item % n];
+            let model = ctx
+                .instances
+                .get(item / n)
+                .copied()
+                .unwrap_or(Mat4::IDENTITY);
+            if chunk.material != bound_material {
+                dev.cmd_bind_descriptor_sets(
+                    cb,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    ctx.layout,
+                    0,
+                    &[ctx.material_sets[chunk.material]],
+                    &[],
+                );
+                bound_material = chunk.material;
+            }
+            if bound_width != Some(chunk.width) {
+                match chunk.width {
+                    IndexWidth::U16 => {
+                        dev.cmd_bind_index_buffer(cb, ctx.indices16, 0, vk::IndexType::UINT16)
+                    }
+                    IndexWidth::U32 => {
+                        dev.cmd_bind_index_buffer(cb, ctx.indices32, 0, vk::IndexType::UINT32)
+                    }
+                }
+                bound_width = Some(chunk.width);
+            }
+            let mvp = ctx.view_projection * model;
+            let bytes: [u8; MVP_BYTES as usize] = bytemuck_mat4(&mvp);
+            dev.cmd_push_constants(cb, ctx.layout, vk::ShaderStageFlags::VERTEX, 0, &bytes);
+            dev.cmd_draw_indexed(
+                cb,
+                chunk.index_count,
+                1,
+                chunk.first_index,
+                chunk.vertex_offset,
+                0,
+            );
+        }
+        dev.end_command_buffer(cb)
+            .map_err(vk_err("vkEndCommandBuffer"))?;
+    }
+    let end = Instant::now();
+    let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
+    Ok(ThreadSpan {
+        thread: format!("{:?}", std::thread::current().id()),
+        pool: ash::vk::Handle::as_raw(pool),
+        first_draw,
+        draws,
+        start_ms: ms(start),
+        end_ms: ms(end),
+        reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
+    })
+}
+
+/// Begins a secondary that continues the render pass (or dynamic rendering).
+pub(crate) fn begin_secondary(
+    dev: &ash::Device,
+    cb: vk::CommandBuffer,
+    inh: &Inheritance,
+) -> Result<()> {
+    let formats;
+    let mut rendering;
+    let mut inheritance = vk::CommandBufferInheritanceInfo::default();
+    match *inh {
+        Inheritance::RenderPass {
+            pass,
+            subpass,
+            framebuffer,
+        } => {
+            inheritance = inheritance
+                .render_pass(pass)
+                .subpass(subpass)
+                .framebuffer(framebuffer);
+        }
+        Inheritance::Dynamic {
+            colour,
+            depth,
+            samples,
+        } => {
+            formats = [colour];
+            rendering = vk::CommandBufferInheritanceRenderingInfo::default()
+                .color_attachment_formats(&formats)
+                .depth_attachment_format(depth)
+                .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+            inheritance = inheritance.push_next(&mut rendering);
+        }
+    }
+    let begin = vk::CommandBufferBeginInfo::default()
+        .flags(
+            vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT
+                | vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE,
+        )
+        .inheritance_info(&inheritance);
+    // SAFETY: `cb` was reset with its pool and is recorded by this thread only.
+    unsafe { dev.begin_command_buffer(cb, &begin) }.map_err(vk_err("vkBeginCommandBuffer"))
+}
+
+/// Viewport and scissor are dynamic state, which secondaries do not inherit.
+/// SAFETY: `cb` must be recording.
+pub(crate) unsafe fn set_viewport(dev: &ash::Device, cb: vk::CommandBuffer, extent: vk::Extent2D) {
+    let viewport = vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    // SAFETY: per the function's contract.
+    unsafe {
+        dev.cmd_set_viewport(cb, 0, &[viewport]);
+        dev.cmd_set_scissor(
+            cb,
+            0,
+            &[vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            }],
+        );
+    }
+}
+
+fn bytemuck_mat4(m: &Mat4) -> [u8; 64] {
+    let mut out = [0u8; 64];
+    for (dst, v) in out.chunks_exact_mut(4).zip(m.to_cols_array()) {
+        dst.copy_from_slice(&v.to_ne_bytes());
+    }
+    out
+}

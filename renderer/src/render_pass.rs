@@ -1,0 +1,390 @@
+//! The Vulkan side of the render-pass configurations: which attachments each
+//! one has, with which usage, and the render-pass objects that load and store
+//! them. One value per configuration, not a fork of the render loop.
+
+use crate::context::Device;
+use crate::error::{vk_err, Result};
+use crate::pass::PassKind;
+use ash::vk;
+
+pub(crate) const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// The attachments a configuration needs at a sample count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct Plan {
+    pub kind: PassKind,
+    pub samples: u32,
+}
+
+impl Plan {
+    /// A multisampled colour image exists only when samples > 1; otherwise the
+    /// scene draws straight into the single-sample `resolved` image.
+    pub fn has_msaa(&self) -> bool {
+        self.samples > 1
+    }
+
+    pub fn has_post(&self) -> bool {
+        self.kind.is_post()
+    }
+
+    /// `vkCmdResolveImage` after the pass rather than a resolve attachment.
+    pub fn resolves_outside(&self) -> bool {
+        matches!(self.kind, PassKind::Baseline | PassKind::Load) && self.has_msaa()
+    }
+
+    /// MSAA colour and depth never leave the tile except in `baseline`
+    /// (stores both) and `load` (stores colour for the separate resolve).
+    pub fn msaa_transient(&self) -> bool {
+        !matches!(self.kind, PassKind::Baseline | PassKind::Load)
+    }
+
+    pub fn depth_transient(&self) -> bool {
+        self.kind != PassKind::Baseline
+    }
+
+    /// `subpass` keeps its resolved colour on chip (an input attachment).
+    pub fn resolved_transient(&self) -> bool {
+        self.kind == PassKind::Subpass
+    }
+
+    pub fn msaa_usage(&self) -> vk::ImageUsageFlags {
+        let mut u = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        if self.resolves_outside() {
+            u |= vk::ImageUsageFlags::TRANSFER_SRC;
+        }
+        if self.kind == PassKind::Load {
+            u |= vk::ImageUsageFlags::TRANSFER_DST;
+        }
+        if self.msaa_transient() {
+            u |= vk::ImageUsageFlags::TRANSIENT_ATTACHMENT;
+        }
+        u
+    }
+
+    pub fn depth_usage(&self) -> vk::ImageUsageFlags {
+        let mut u = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+        if self.depth_transient() {
+            u |= vk::ImageUsageFlags::TRANSIENT_ATTACHMENT;
+        }
+        u
+    }
+
+    pub fn resolved_usage(&self) -> vk::ImageUsageFlags {
+        let mut u = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        match self.kind {
+            PassKind::TwoPass => u |= vk::ImageUsageFlags::SAMPLED,
+            PassKind::Subpass => {
+                u |= vk::ImageUsageFlags::INPUT_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
+            }
+            _ => u |= vk::ImageUsageFlags::TRANSFER_SRC,
+        }
+        if self.resolves_outside() || (self.kind == PassKind::Load && !self.has_msaa()) {
+            u |= vk::ImageUsageFlags::TRANSFER_DST;
+        }
+        u
+    }
+
+    /// The image read back: `post` for the post-processing configurations.
+    pub fn output_is_post(&self) -> bool {
+        self.has_post()
+    }
+}
+
+fn attachment(
+    format: vk::Format,
+    samples: u32,
+    load: vk::AttachmentLoadOp,
+    store: vk::AttachmentStoreOp,
+    initial: vk::ImageLayout,
+    final_layout: vk::ImageLayout,
+) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::from_raw(samples))
+        .load_op(load)
+        .store_op(store)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(initial)
+        .final_layout(final_layout)
+}
+
+use vk::AttachmentLoadOp as L;
+use vk::AttachmentStoreOp as S;
+use vk::ImageLayout as Lay;
+
+/// Render-pass objects of a plan: the main pass, and for `two-pass` the post
+/// pass. `dynamic` has none.
+pub(crate) struct PassObjects {
+    pub main: vk::RenderPass,
+    pub post: vk::RenderPass,
+}
+
+/// Attachment order in the main pass: [colour (msaa or resolved), depth,
+/// resolved (when msaa), post (subpass only)].
+pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjects> {
+    if plan.kind == PassKind::Dynamic {
+        return Ok(PassObjects {
+            main: vk::RenderPass::null(),
+            post: vk::RenderPass::null(),
+        });
+    }
+    let s = plan.samples;
+    let colour_load = match plan.kind {
+        PassKind::Load => L::LOAD,
+        PassKind::DontCare => L::DONT_CARE,
+        _ => L::CLEAR,
+    };
+    let colour_initial = if plan.kind == PassKind::Load {
+        Lay::TRANSFER_DST_OPTIMAL
+    } else {
+        Lay::UNDEFINED
+    };
+    let stores_colour = !plan.msaa_transient();
+    // Final layout of the single-sample picture: read back, sampled by the
+    // post pass, or read as an input attachment.
+    let resolved_final = match plan.kind {
+        PassKind::TwoPass => Lay::SHADER_READ_ONLY_OPTIMAL,
+        PassKind::Subpass => Lay::SHADER_READ_ONLY_OPTIMAL,
+        _ => Lay::TRANSFER_SRC_OPTIMAL,
+    };
+    let resolved_store = if plan.resolved_transient() {
+        S::DONT_CARE
+    } else {
+        S::STORE
+    };
+    let mut atts = vec![];
+    if plan.has_msaa() {
+        let store = if stores_colour {
+            S::STORE
+        } else {
+            S::DONT_CARE
+        };
+        let final_l = if plan.resolves_outside() {
+            Lay::TRANSFER_SRC_OPTIMAL
+        } else {
+            Lay::COLOR_ATTACHMENT_OPTIMAL
+        };
+        atts.push(attachment(
+            COLOUR_FORMAT,
+            s,
+            colour_load,
+            store,
+            colour_initial,
+            final_l,
+        ));
+    } else {
+        atts.push(attachment(
+            COLOUR_FORMAT,
+            1,
+            colour_load,
+            resolved_store,
+            colour_initial,
+            resolved_final,
+        ));
+    }
+    let depth_store = if plan.depth_transient() {
+        S::DONT_CARE
+    } else {
+        S::STORE
+    };
+    atts.push(attachment(
+        DEPTH_FORMAT,
+        s,
+        L::CLEAR,
+        depth_store,
+        Lay::UNDEFINED,
+        Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    ));
+    let resolved_index = if plan.has_msaa() && !plan.resolves_outside() {
+        atts.push(attachment(
+            COLOUR_FORMAT,
+            1,
+            L::DONT_CARE,
+            resolved_store,
+            Lay::UNDEFINED,
+            resolved_final,
+        ));
+        Some(2)
+    } else {
+        None
+    };
+    let picture_index = resolved_index.unwrap_or(0);
+    let post_index = atts.len() as u32;
+    if plan.kind == PassKind::Subpass {
+        atts.push(attachment(
+            COLOUR_FORMAT,
+            1,
+            L::DONT_CARE,
+            S::STORE,
+            Lay::UNDEFINED,
+            Lay::TRANSFER_SRC_OPTIMAL,
+        ));
+    }
+
+    let colour_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let resolve_ref = resolved_index.map(|i| {
+        [vk::AttachmentReference {
+            attachment: i,
+            layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
+        }]
+    });
+    let mut draw = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour_ref)
+        .depth_stencil_attachment(&depth_ref);
+    if let Some(r) = &resolve_ref {
+        draw = draw.resolve_attachments(r);
+    }
+    let input_ref = [vk::AttachmentReference {
+        attachment: picture_index,
+        layout: Lay::SHADER_READ_ONLY_OPTIMAL,
+    }];
+    let post_ref = [vk::AttachmentReference {
+        attachment: post_index,
+        layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let effect = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .input_attachments(&input_ref)
+        .color_attachments(&post_ref);
+    let mut subpasses = vec![draw];
+    if plan.kind == PassKind::Subpass {
+        subpasses.push(effect);
+    }
+    let last = subpasses.len() as u32 - 1;
+    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+        | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let attachment_access = vk::AccessFlags::COLOR_ATTACHMENT_READ
+        | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    let mut deps = vec![
+        // The previous frame's use of these images (attachment writes, the
+        // copy to the readback buffer, the post pass's reads) and `load`'s
+        // clear come before this pass touches them.
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(
+                attachment_stages
+                    | vk::PipelineStageFlags::TRANSFER
+                    | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            )
+            .src_access_mask(
+                vk::AccessFlags::TRANSFER_WRITE
+                    | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            )
+            .dst_stage_mask(attachment_stages)
+            .dst_access_mask(attachment_access),
+        // The picture is read after the pass: by the copy to the readback
+        // buffer, `vkCmdResolveImage`, or the post pass's fragment shader.
+        vk::SubpassDependency::default()
+            .src_subpass(last)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            )
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::SHADER_READ),
+    ];
+    if plan.kind == PassKind::Subpass {
+        // Subpass 1 reads, at the same pixel, what subpass 0 resolved.
+        deps.push(
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(1)
+                .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+                .dst_access_mask(vk::AccessFlags::INPUT_ATTACHMENT_READ)
+                .dependency_flags(vk::DependencyFlags::BY_REGION),
+        );
+    }
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&atts)
+        .subpasses(&subpasses)
+        .dependencies(&deps);
+    // SAFETY: the create info points at locals alive for this call.
+    let main =
+        unsafe { dev.raw.create_render_pass(&info, None) }.map_err(vk_err("vkCreateRenderPass"))?;
+    let post = if plan.kind == PassKind::TwoPass {
+        match create_post_pass(dev) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: unused.
+                unsafe { dev.raw.destroy_render_pass(main, None) };
+                return Err(e);
+            }
+        }
+    } else {
+        vk::RenderPass::null()
+    };
+    Ok(PassObjects { main, post })
+}
+
+/// `two-pass`'s second pass: one single-sample colour attachment that a
+/// full-screen draw overwrites (DONT_CARE load) and stores.
+fn create_post_pass(dev: &Device) -> Result<vk::RenderPass> {
+    let atts = [attachment(
+        COLOUR_FORMAT,
+        1,
+        L::DONT_CARE,
+        S::STORE,
+        Lay::UNDEFINED,
+        Lay::TRANSFER_SRC_OPTIMAL,
+    )];
+    let colour_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let subpass = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour_ref)];
+    let deps = [
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
+            )
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .dst_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE),
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+    ];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&atts)
+        .subpasses(&subpass)
+        .dependencies(&deps);
+    // SAFETY: the create info points at locals alive for this call.
+    unsafe { dev.raw.create_render_pass(&info, None) }.map_err(vk_err("vkCreateRenderPass"))
+}
+
+impl PassObjects {
+    pub fn destroy(&self, dev: &Device) {
+        // SAFETY: device idle; null handles are ignored.
+        unsafe {
+            dev.raw.destroy_render_pass(self.main, None);
+            dev.raw.destroy_render_pass(self.post, None);
+        }
+    }
+}
