@@ -1,1 +1,634 @@
-//! (being written)
+//! The attachment-traffic model: the bytes each render-pass configuration
+//! makes its attachments load from and store to memory per frame.
+//!
+//! SPEC.md asks the report to put, beside the measured time of each
+//! configuration, what its load/store operations *cost in memory traffic*.
+//! On a tile-based GPU that is the figure that matters (ANCHORS.md: LOAD
+//! instead of CLEAR adds ~600 MiB/s of reads at 1080p60; a separate
+//! `vkCmdResolveImage` adds ~5 GB/s), yet no desktop driver or lavapipe can
+//! measure it. So it is computed, purely, from what the configuration
+//! determines: load/store ops, sample count, format size, resolution,
+//! transient usage and the resolve path.
+//!
+//! What the model deliberately leaves out, because the configuration does not
+//! determine it: caches, framebuffer compression (AFBC, DCC, …), tile-memory
+//! spills, texture and vertex traffic, and the readback of the output image
+//! to the host (the same for every configuration). A `CLEAR` or `DONT_CARE`
+//! load moves nothing; a `DONT_CARE` store moves nothing; a `LOAD` reads the
+//! whole attachment and a `STORE` writes it; transfer commands outside the
+//! pass (`vkCmdClearColorImage`, `vkCmdResolveImage`) read and write whole
+//! images. An image of `s` samples holds `width * height * s * bytes` bytes.
+//!
+//! The renderer's attachments per configuration (`s` = samples; at `s == 1`
+//! there is no MSAA image and no resolve, the colour attachment is the
+//! single-sample image itself):
+//!
+//! | pass | colour | depth | resolve / post |
+//! |---|---|---|---|
+//! | `baseline` | CLEAR/STORE | CLEAR/STORE | `vkCmdResolveImage` after the pass |
+//! | `load` | `vkCmdClearColorImage`, then LOAD/STORE | CLEAR/DONT_CARE | as baseline |
+//! | `tiled`, `dynamic` | CLEAR/DONT_CARE, transient | CLEAR/DONT_CARE, transient | resolve attachment DONT_CARE/STORE |
+//! | `dont-care` | DONT_CARE/DONT_CARE, transient | CLEAR/DONT_CARE, transient | as tiled |
+//! | `two-pass` | pass 1 as tiled | | pass 2 fetches the resolved image, writes `post-colour` DONT_CARE/STORE |
+//! | `subpass` | subpass 0 as tiled, resolve DONT_CARE store, transient | | subpass 1 reads it as an input attachment, writes `post-colour` STORE |
+
+use crate::pass::PassKind;
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+/// Bytes in a mebibyte, the unit of [`traffic_table`].
+pub const MIB: f64 = 1024.0 * 1024.0;
+
+/// The memory traffic of one image in one step of the frame.
+///
+/// A row is one *image × step* (a render pass, a subpass or a transfer
+/// command), not one image: `baseline`'s MSAA colour is stored by the pass
+/// and read again by `vkCmdResolveImage`, and keeping the two apart is what
+/// lets the report say where the bytes go. [`Traffic::images`] folds the rows
+/// per image for the memory footprint.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AttachmentTraffic {
+    /// The image: `"msaa-colour"`, `"colour"` (the single-sample colour image
+    /// drawn directly at `s == 1`), `"depth"`, `"resolve"` (the single-sample
+    /// image an MSAA colour resolves into) or `"post-colour"` (the output of
+    /// the post effect).
+    pub name: &'static str,
+    /// The step that moves the bytes: `"pass"`, `"pass 1"`, `"pass 2"`,
+    /// `"subpass 0"`, `"subpass 1"`, `"vkCmdClearColorImage"` or
+    /// `"vkCmdResolveImage"`.
+    pub step: &'static str,
+    /// Bytes read from memory in this step.
+    pub loaded: u64,
+    /// Bytes written to memory in this step.
+    pub stored: u64,
+    /// Whether the image is created with `TRANSIENT_ATTACHMENT` usage: its
+    /// contents never need memory, so where the device offers
+    /// `LAZILY_ALLOCATED` memory it may occupy none at all.
+    pub transient: bool,
+    /// The size of the whole image, `width * height * samples * bytes`.
+    pub image_bytes: u64,
+    /// The load/store ops or the command, in words.
+    pub note: &'static str,
+}
+
+impl AttachmentTraffic {
+    /// Loaded plus stored.
+    pub fn total(&self) -> u64 {
+        self.loaded + self.stored
+    }
+}
+
+/// The memory an image occupies, with and without lazily allocated memory.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ImageFootprint {
+    pub name: &'static str,
+    pub transient: bool,
+    /// Bytes resident when the device offers no `LAZILY_ALLOCATED` memory
+    /// type: every image is backed in full.
+    pub resident_without_lazy: u64,
+    /// Bytes resident when it does: a transient image is backed lazily and,
+    /// on a tiler that keeps it in tile memory, never gets pages (modelled as
+    /// 0); any other image is backed in full.
+    pub resident_with_lazy: u64,
+}
+
+/// The attachment traffic of one configuration for one frame.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Traffic {
+    pub pass: PassKind,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// One row per image and step, in frame order.
+    pub attachments: Vec<AttachmentTraffic>,
+    /// What the model says of this configuration beyond the bytes (e.g. that
+    /// `dont-care` differs from `tiled` by its clear, not by its traffic).
+    pub note: &'static str,
+}
+
+impl Traffic {
+    /// Bytes read from memory per frame.
+    pub fn loaded(&self) -> u64 {
+        self.attachments.iter().map(|a| a.loaded).sum()
+    }
+
+    /// Bytes written to memory per frame.
+    pub fn stored(&self) -> u64 {
+        self.attachments.iter().map(|a| a.stored).sum()
+    }
+
+    /// Bytes moved either way per frame.
+    pub fn total(&self) -> u64 {
+        self.loaded() + self.stored()
+    }
+
+    /// The rows of one image, in frame order.
+    pub fn rows<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a AttachmentTraffic> + 'a {
+        self.attachments.iter().filter(move |a| a.name == name)
+    }
+
+    /// Each distinct image once, in first-use order, with its footprint.
+    pub fn images(&self) -> Vec<ImageFootprint> {
+        let mut seen = BTreeSet::new();
+        self.attachments
+            .iter()
+            .filter(|a| seen.insert(a.name))
+            .map(|a| ImageFootprint {
+                name: a.name,
+                transient: a.transient,
+                resident_without_lazy: a.image_bytes,
+                resident_with_lazy: if a.transient { 0 } else { a.image_bytes },
+            })
+            .collect()
+    }
+
+    /// Bytes the frame's images occupy, with or without lazily allocated
+    /// memory (see [`ImageFootprint`]).
+    pub fn resident_bytes(&self, lazy_available: bool) -> u64 {
+        self.images()
+            .iter()
+            .map(|i| {
+                if lazy_available {
+                    i.resident_with_lazy
+                } else {
+                    i.resident_without_lazy
+                }
+            })
+            .sum()
+    }
+}
+
+/// The attachment traffic of `pass` at `width`×`height` with `samples`
+/// samples, colour formats of `colour_bytes` per sample (4 for RGBA8) and a
+/// depth format of `depth_bytes` (4 for D32_SFLOAT).
+///
+/// `samples == 0` is taken as 1 (the renderer has no zero-sample images).
+pub fn attachment_traffic(
+    pass: PassKind,
+    width: u32,
+    height: u32,
+    samples: u32,
+    colour_bytes: u32,
+    depth_bytes: u32,
+) -> Traffic {
+    let s = u64::from(samples.max(1));
+    let px = u64::from(width) * u64::from(height);
+    let colour_ms = px * s * u64::from(colour_bytes); // the (MSAA) colour image
+    let colour_ss = px * u64::from(colour_bytes); // a single-sample colour image
+    let depth = px * s * u64::from(depth_bytes);
+    let msaa = s > 1;
+
+    let row = |name, step, loaded, stored, transient, image_bytes, note| AttachmentTraffic {
+        name,
+        step,
+        loaded,
+        stored,
+        transient,
+        image_bytes,
+        note,
+    };
+    // The colour attachment drawn into: the MSAA image, or at s == 1 the
+    // single-sample image itself.
+    let drawn = if msaa { "msaa-colour" } else { "colour" };
+
+    let mut rows = Vec::new();
+    let mut note = "";
+    match pass {
+        PassKind::Baseline => {
+            rows.push(row(
+                drawn,
+                "pass",
+                0,
+                colour_ms,
+                false,
+                colour_ms,
+                "CLEAR / STORE",
+            ));
+            rows.push(row(
+                "depth",
+                "pass",
+                0,
+                depth,
+                false,
+                depth,
+                "CLEAR / STORE",
+            ));
+            if msaa {
+                rows.push(row(
+                    "msaa-colour",
+                    "vkCmdResolveImage",
+                    colour_ms,
+                    0,
+                    false,
+                    colour_ms,
+                    "the resolve after the pass reads every sample back",
+                ));
+                rows.push(row(
+                    "resolve",
+                    "vkCmdResolveImage",
+                    0,
+                    colour_ss,
+                    false,
+                    colour_ss,
+                    "the resolve after the pass writes the single-sample image",
+                ));
+            }
+        }
+        PassKind::Load => {
+            rows.push(row(
+                drawn,
+                "vkCmdClearColorImage",
+                0,
+                colour_ms,
+                false,
+                colour_ms,
+                "cleared outside the pass: a full write",
+            ));
+            rows.push(row(
+                drawn,
+                "pass",
+                colour_ms,
+                colour_ms,
+                false,
+                colour_ms,
+                "LOAD / STORE: reads the cleared image back",
+            ));
+            rows.push(row(
+                "depth",
+                "pass",
+                0,
+                0,
+                false,
+                depth,
+                "CLEAR / DONT_CARE",
+            ));
+            if msaa {
+                rows.push(row(
+                    "msaa-colour",
+                    "vkCmdResolveImage",
+                    colour_ms,
+                    0,
+                    false,
+                    colour_ms,
+                    "the resolve after the pass reads every sample back",
+                ));
+                rows.push(row(
+                    "resolve",
+                    "vkCmdResolveImage",
+                    0,
+                    colour_ss,
+                    false,
+                    colour_ss,
+                    "the resolve after the pass writes the single-sample image",
+                ));
+            }
+        }
+        PassKind::Tiled | PassKind::Dynamic | PassKind::DontCare => {
+            let dont_care = pass == PassKind::DontCare;
+            push_tiled(
+                &mut rows, "pass", dont_care, msaa, colour_ms, colour_ss, depth,
+            );
+            if dont_care {
+                note = "same bytes as tiled: DONT_CARE instead of CLEAR saves the clear, \
+                        not memory traffic (neither load reads memory)";
+            } else if pass == PassKind::Dynamic {
+                note = "tiled through VK_KHR_dynamic_rendering: the same load/store ops";
+            }
+        }
+        PassKind::TwoPass => {
+            push_tiled(
+                &mut rows, "pass 1", false, msaa, colour_ms, colour_ss, depth,
+            );
+            let intermediate = if msaa { "resolve" } else { "colour" };
+            rows.push(row(
+                intermediate,
+                "pass 2",
+                colour_ss,
+                0,
+                false,
+                colour_ss,
+                "texelFetch of the stored image by the post effect",
+            ));
+            rows.push(row(
+                "post-colour",
+                "pass 2",
+                0,
+                colour_ss,
+                false,
+                colour_ss,
+                "DONT_CARE / STORE: the post-processed output",
+            ));
+        }
+        PassKind::Subpass => {
+            if msaa {
+                rows.push(row(
+                    "msaa-colour",
+                    "subpass 0",
+                    0,
+                    0,
+                    true,
+                    colour_ms,
+                    "CLEAR / DONT_CARE, transient",
+                ));
+            }
+            rows.push(row(
+                "depth",
+                "subpass 0",
+                0,
+                0,
+                true,
+                depth,
+                "CLEAR / DONT_CARE, transient",
+            ));
+            let (intermediate, how) = if msaa {
+                ("resolve", "resolve attachment of subpass 0, input attachment of subpass 1; DONT_CARE store, transient: never leaves the tile")
+            } else {
+                ("colour", "drawn by subpass 0, input attachment of subpass 1; DONT_CARE store, transient: never leaves the tile")
+            };
+            rows.push(row(intermediate, "subpass 0", 0, 0, true, colour_ss, how));
+            rows.push(row(
+                "post-colour",
+                "subpass 1",
+                0,
+                colour_ss,
+                false,
+                colour_ss,
+                "DONT_CARE / STORE: the post-processed output",
+            ));
+        }
+    }
+    Traffic {
+        pass,
+        width,
+        height,
+        samples: samples.max(1),
+        attachments: rows,
+        note,
+    }
+}
+
+/// The rows of a `tiled`-style pass (also `dont-care`, `dynamic` and pass 1
+/// of `two-pass`): MSAA colour and depth never leave the tile; only the
+/// single-sample result is stored.
+fn push_tiled(
+    rows: &mut Vec<AttachmentTraffic>,
+    step: &'static str,
+    dont_care: bool,
+    msaa: bool,
+    colour_ms: u64,
+    colour_ss: u64,
+    depth: u64,
+) {
+    let colour_load = if dont_care {
+        "DONT_CARE / DONT_CARE, transient (a background draw covers every pixel)"
+    } else {
+        "CLEAR / DONT_CARE, transient"
+    };
+    if msaa {
+        rows.push(AttachmentTraffic {
+            name: "msaa-colour",
+            step,
+            loaded: 0,
+            stored: 0,
+            transient: true,
+            image_bytes: colour_ms,
+            note: colour_load,
+        });
+    } else {
+        rows.push(AttachmentTraffic {
+            name: "colour",
+            step,
+            loaded: 0,
+            stored: colour_ss,
+            transient: false,
+            image_bytes: colour_ss,
+            note: if dont_care {
+                "DONT_CARE / STORE (a background draw covers every pixel)"
+            } else {
+                "CLEAR / STORE"
+            },
+        });
+    }
+    rows.push(AttachmentTraffic {
+        name: "depth",
+        step,
+        loaded: 0,
+        stored: 0,
+        transient: true,
+        image_bytes: depth,
+        note: "CLEAR / DONT_CARE, transient",
+    });
+    if msaa {
+        rows.push(AttachmentTraffic {
+            name: "resolve",
+            step,
+            loaded: 0,
+            stored: colour_ss,
+            transient: false,
+            image_bytes: colour_ss,
+            note: "resolve attachment in the subpass: DONT_CARE / STORE",
+        });
+    }
+}
+
+/// A markdown table of every configuration's per-frame traffic at
+/// `width`×`height` for each sample count, RGBA8 colour and D32_SFLOAT depth
+/// (the renderer's formats), in MiB to two decimals. The report prints it
+/// beside the measured times.
+pub fn traffic_table(width: u32, height: u32, samples: &[u32]) -> String {
+    let mut out = String::new();
+    out.push_str("| pass | samples | MiB loaded | MiB stored | MiB total |\n");
+    out.push_str("|---|---:|---:|---:|---:|\n");
+    for &s in samples {
+        for pass in PassKind::ALL {
+            let t = attachment_traffic(pass, width, height, s, 4, 4);
+            let _ = writeln!(
+                out,
+                "| {} | {} | {:.2} | {:.2} | {:.2} |",
+                pass,
+                t.samples,
+                t.loaded() as f64 / MIB,
+                t.stored() as f64 / MIB,
+                t.total() as f64 / MIB,
+            );
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const W: u32 = 1920;
+    const H: u32 = 1080;
+
+    fn t(pass: PassKind, s: u32) -> Traffic {
+        attachment_traffic(pass, W, H, s, 4, 4)
+    }
+
+    fn row<'a>(t: &'a Traffic, name: &str, step: &str) -> &'a AttachmentTraffic {
+        t.attachments
+            .iter()
+            .find(|a| a.name == name && a.step == step)
+            .unwrap_or_else(|| panic!("no row {name} / {step} in {t:#?}"))
+    }
+
+    #[test]
+    fn baseline_msaa4() {
+        let b = t(PassKind::Baseline, 4);
+        // colour: 1920*1080*4 samples*4 B = 33_177_600 stored by the pass
+        assert_eq!(row(&b, "msaa-colour", "pass").stored, 1920 * 1080 * 4 * 4);
+        assert_eq!(row(&b, "msaa-colour", "pass").stored, 33_177_600);
+        // depth: 1920*1080*4*4 = 33_177_600 stored
+        assert_eq!(row(&b, "depth", "pass").stored, 33_177_600);
+        // resolve reads 1920*1080*16 = 33_177_600, writes 1920*1080*4 = 8_294_400
+        assert_eq!(
+            row(&b, "msaa-colour", "vkCmdResolveImage").loaded,
+            1920 * 1080 * 16
+        );
+        assert_eq!(row(&b, "resolve", "vkCmdResolveImage").stored, 8_294_400);
+        // loaded: 33_177_600; stored: 33_177_600 + 33_177_600 + 8_294_400 = 74_649_600
+        assert_eq!(b.loaded(), 33_177_600);
+        assert_eq!(b.stored(), 74_649_600);
+        assert_eq!(b.total(), 107_827_200);
+        assert!(b.attachments.iter().all(|a| !a.transient));
+    }
+
+    #[test]
+    fn tiled_msaa4_stores_only_the_resolve() {
+        let t4 = t(PassKind::Tiled, 4);
+        // only the resolved image leaves the tile: 1920*1080*4 = 8_294_400
+        assert_eq!(t4.loaded(), 0);
+        assert_eq!(t4.stored(), 1920 * 1080 * 4);
+        assert_eq!(t4.stored(), 8_294_400);
+        assert_eq!(row(&t4, "msaa-colour", "pass").total(), 0);
+        assert_eq!(row(&t4, "depth", "pass").total(), 0);
+        assert!(row(&t4, "msaa-colour", "pass").transient);
+        assert!(row(&t4, "depth", "pass").transient);
+        assert!(!row(&t4, "resolve", "pass").transient);
+        // baseline moves 107_827_200 / 8_294_400 = 13x the bytes of tiled
+        assert_eq!(t(PassKind::Baseline, 4).total(), 13 * t4.total());
+    }
+
+    #[test]
+    fn load_msaa4() {
+        let l = t(PassKind::Load, 4);
+        // clear writes 33_177_600; LOAD reads 33_177_600, STORE writes 33_177_600;
+        // depth CLEAR/DONT_CARE 0; resolve reads 33_177_600, writes 8_294_400.
+        assert_eq!(
+            row(&l, "msaa-colour", "vkCmdClearColorImage").stored,
+            33_177_600
+        );
+        assert_eq!(row(&l, "msaa-colour", "pass").loaded, 33_177_600);
+        assert_eq!(row(&l, "msaa-colour", "pass").stored, 33_177_600);
+        assert_eq!(row(&l, "depth", "pass").total(), 0);
+        // loaded: 33_177_600 * 2 = 66_355_200
+        assert_eq!(l.loaded(), 66_355_200);
+        // stored: 33_177_600 * 2 + 8_294_400 = 74_649_600
+        assert_eq!(l.stored(), 74_649_600);
+    }
+
+    #[test]
+    fn dont_care_and_dynamic_match_tiled_bytes() {
+        for s in [1, 2, 4, 8] {
+            let tiled = t(PassKind::Tiled, s);
+            for p in [PassKind::DontCare, PassKind::Dynamic] {
+                let o = t(p, s);
+                assert_eq!(
+                    (o.loaded(), o.stored()),
+                    (tiled.loaded(), tiled.stored()),
+                    "{p} s={s}"
+                );
+                assert_eq!(o.resident_bytes(true), tiled.resident_bytes(true));
+            }
+        }
+        assert!(t(PassKind::DontCare, 4).note.contains("not memory traffic"));
+    }
+
+    #[test]
+    fn two_pass_vs_subpass_msaa4() {
+        let tp = t(PassKind::TwoPass, 4);
+        // pass 1 stores the resolve: 8_294_400; pass 2 fetches it: 8_294_400
+        // and stores the post output: 8_294_400.
+        assert_eq!(row(&tp, "resolve", "pass 1").stored, 8_294_400);
+        assert_eq!(row(&tp, "resolve", "pass 2").loaded, 8_294_400);
+        assert_eq!(row(&tp, "post-colour", "pass 2").stored, 8_294_400);
+        assert_eq!(tp.loaded(), 8_294_400);
+        assert_eq!(tp.stored(), 16_588_800);
+        let sp = t(PassKind::Subpass, 4);
+        // subpass: only the post output, 8_294_400, leaves the tile
+        assert_eq!(sp.loaded(), 0);
+        assert_eq!(sp.stored(), 8_294_400);
+        assert!(row(&sp, "resolve", "subpass 0").transient);
+        // two-pass moves 24_883_200 = 3x subpass's 8_294_400
+        assert_eq!(tp.total(), 3 * sp.total());
+    }
+
+    #[test]
+    fn single_sample_cases() {
+        // s == 1: no MSAA image, no resolve.
+        for p in PassKind::ALL {
+            let x = t(p, 1);
+            assert!(
+                x.attachments
+                    .iter()
+                    .all(|a| a.name != "msaa-colour" && a.name != "resolve"),
+                "{p}"
+            );
+            assert!(
+                x.attachments.iter().all(|a| !a.step.contains("Resolve")),
+                "{p}"
+            );
+        }
+        // baseline: colour 1920*1080*4 = 8_294_400 + depth 8_294_400 stored
+        let b = t(PassKind::Baseline, 1);
+        assert_eq!((b.loaded(), b.stored()), (0, 16_588_800));
+        // load: clear writes 8_294_400, LOAD reads 8_294_400, STORE writes 8_294_400
+        let l = t(PassKind::Load, 1);
+        assert_eq!((l.loaded(), l.stored()), (8_294_400, 16_588_800));
+        // tiled: colour CLEAR/STORE 8_294_400, depth DONT_CARE
+        let ti = t(PassKind::Tiled, 1);
+        assert_eq!((ti.loaded(), ti.stored()), (0, 8_294_400));
+        assert!(!row(&ti, "colour", "pass").transient);
+        // two-pass: pass 1 stores 8_294_400, pass 2 reads 8_294_400 and stores 8_294_400
+        let tp = t(PassKind::TwoPass, 1);
+        assert_eq!((tp.loaded(), tp.stored()), (8_294_400, 16_588_800));
+        // subpass: the intermediate is transient (0); only post-colour, 8_294_400
+        let sp = t(PassKind::Subpass, 1);
+        assert_eq!((sp.loaded(), sp.stored()), (0, 8_294_400));
+        assert!(row(&sp, "colour", "subpass 0").transient);
+    }
+
+    #[test]
+    fn residency() {
+        // tiled, 4x: msaa 33_177_600 + depth 33_177_600 + resolve 8_294_400 = 74_649_600
+        // without lazy memory; with it only the resolve, 8_294_400.
+        let ti = t(PassKind::Tiled, 4);
+        assert_eq!(ti.resident_bytes(false), 74_649_600);
+        assert_eq!(ti.resident_bytes(true), 8_294_400);
+        // baseline has no transient image: the same either way (msaa counted once)
+        let b = t(PassKind::Baseline, 4);
+        assert_eq!(b.resident_bytes(false), 74_649_600);
+        assert_eq!(b.resident_bytes(true), 74_649_600);
+        assert_eq!(b.images().len(), 3);
+        // subpass, 4x: msaa + depth + resolve transient, post-colour 8_294_400 resident
+        let sp = t(PassKind::Subpass, 4);
+        assert_eq!(sp.resident_bytes(false), 33_177_600 * 2 + 8_294_400 * 2);
+        assert_eq!(sp.resident_bytes(true), 8_294_400);
+    }
+
+    #[test]
+    fn format_sizes_scale() {
+        // RGBA16F colour (8 B), D24S8-ish depth (4 B), 2x MSAA, 100x100:
+        // baseline stores 100*100*2*8 = 160_000 colour + 100*100*2*4 = 80_000 depth
+        // + resolve 100*100*8 = 80_000; reads 160_000.
+        let b = attachment_traffic(PassKind::Baseline, 100, 100, 2, 8, 4);
+        assert_eq!((b.loaded(), b.stored()), (160_000, 320_000));
+    }
+
+    #[test]
+    fn table_snapshot() {
+        insta::assert_snapshot!(traffic_table(1920, 1080, &[1, 4]));
+    }
+}
