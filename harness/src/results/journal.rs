@@ -1,0 +1,253 @@
+//! `DIR/results.jsonl`: the run as it happens, one JSON object a line.
+//!
+//! ```text
+//! {"header":{"schema_version":1,...}}
+//! {"case":{"name":"mask/front/...","outcome":"pass",...}}
+//! {"case":{...}}
+//! ```
+//!
+//! Each line is written whole with one write, then flushed and
+//! `sync_data()`'d before [`Journal::append`] returns, so a run that is
+//! interrupted — even by SIGKILL or a power cut — keeps every case that
+//! finished. At worst the last line is cut short; [`read_journal`] drops it
+//! with a warning. Anything else that does not parse is an error that names
+//! the file and the line.
+
+use super::schema::{CaseResult, RunHeader};
+use super::{sync_dir, ResultsError, JOURNAL_FILE};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::fmt;
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// One line of the journal.
+#[derive(Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum Line {
+    Header(RunHeader),
+    Case(CaseResult),
+}
+
+/// The borrowed form, so that appending does not clone the case.
+#[derive(Serialize)]
+#[serde(rename_all = "kebab-case")]
+enum LineRef<'a> {
+    Header(&'a RunHeader),
+    Case(&'a CaseResult),
+}
+
+/// An open journal. `append` takes `&self`, so worker threads may share one.
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: Mutex<File>,
+}
+
+impl Journal {
+    /// Creates (or truncates) `dir/results.jsonl` and writes the header line.
+    pub fn create(dir: &Path, header: &RunHeader) -> Result<Journal, ResultsError> {
+        fs::create_dir_all(dir).map_err(|e| ResultsError::io("create folder", dir, e))?;
+        let path = dir.join(JOURNAL_FILE);
+        let file = File::create(&path).map_err(|e| ResultsError::io("create", &path, e))?;
+        let journal = Journal {
+            path,
+            file: Mutex::new(file),
+        };
+        journal.write_line(&LineRef::Header(header))?;
+        sync_dir(dir);
+        Ok(journal)
+    }
+
+    /// Appends a finished case; it is on disk when this returns.
+    pub fn append(&self, case: &CaseResult) -> Result<(), ResultsError> {
+        self.write_line(&LineRef::Case(case))
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn write_line(&self, line: &LineRef<'_>) -> Result<(), ResultsError> {
+        let mut bytes = serde_json::to_vec(line).map_err(|source| ResultsError::Serialize {
+            path: self.path.clone(),
+            source,
+        })?;
+        bytes.push(b'\n');
+        // A poisoned lock only means another thread panicked mid-append; the
+        // file itself is still fine to write to.
+        let mut file = self.file.lock().unwrap_or_else(|p| p.into_inner());
+        file.write_all(&bytes)
+            .and_then(|()| file.flush())
+            .map_err(|e| ResultsError::io("append to", &self.path, e))?;
+        file.sync_data()
+            .map_err(|e| ResultsError::io("sync", &self.path, e))
+    }
+}
+
+/// Something [`read_journal`] recovered from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum JournalWarning {
+    /// The last line did not parse (the run was cut off while writing it)
+    /// and was dropped.
+    TruncatedLastLine {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    /// A case was written more than once (a rerun appended); the last
+    /// line won.
+    DuplicateCase { name: String, lines: Vec<usize> },
+}
+
+impl fmt::Display for JournalWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            JournalWarning::TruncatedLastLine { path, line, reason } => write!(
+                f,
+                "dropped line {line} of `{}`, the last, cut short: {reason}",
+                path.display()
+            ),
+            JournalWarning::DuplicateCase { name, lines } => {
+                let lines: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+                write!(
+                    f,
+                    "case `{name}` appears on lines {}; the last one is kept",
+                    lines.join(", ")
+                )
+            }
+        }
+    }
+}
+
+/// What [`read_journal`] recovered from, for the caller to print.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct JournalWarnings {
+    pub warnings: Vec<JournalWarning>,
+}
+
+impl JournalWarnings {
+    pub fn is_empty(&self) -> bool {
+        self.warnings.is_empty()
+    }
+
+    /// Whether the last line was dropped.
+    pub fn truncated(&self) -> bool {
+        self.warnings
+            .iter()
+            .any(|w| matches!(w, JournalWarning::TruncatedLastLine { .. }))
+    }
+}
+
+/// Reads a journal: the header, then the cases in the order they first
+/// finished (a case written twice keeps its first place and its last
+/// value). A last line that does not parse is dropped with a warning; a bad
+/// line anywhere else, or a missing header, is an error.
+pub fn read_journal(
+    path: &Path,
+) -> Result<(RunHeader, Vec<CaseResult>, JournalWarnings), ResultsError> {
+    let bytes = fs::read(path).map_err(|e| ResultsError::io("read", path, e))?;
+    parse_journal(path, &bytes)
+}
+
+fn parse_journal(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(RunHeader, Vec<CaseResult>, JournalWarnings), ResultsError> {
+    let mut warnings = JournalWarnings::default();
+    // (1-based line number, text) of every non-blank line.
+    let lines: Vec<(usize, &[u8])> = bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .map(|(i, l)| (i + 1, l))
+        .filter(|(_, l)| !l.iter().all(u8::is_ascii_whitespace))
+        .collect();
+    let last = lines.last().map(|&(n, _)| n);
+
+    let mut header: Option<RunHeader> = None;
+    let mut cases: Vec<CaseResult> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut seen_on: HashMap<String, Vec<usize>> = HashMap::new();
+
+    for &(n, raw) in &lines {
+        let parsed = std::str::from_utf8(raw)
+            .map_err(|_| ResultsError::Utf8 {
+                path: path.to_owned(),
+                line: n,
+            })
+            .and_then(|text| {
+                serde_json::from_str::<Line>(text).map_err(|source| ResultsError::Parse {
+                    path: path.to_owned(),
+                    line: n,
+                    source,
+                })
+            });
+        let line = match parsed {
+            Ok(line) => line,
+            Err(e) if Some(n) == last => {
+                if header.is_none() {
+                    return Err(ResultsError::MissingHeader {
+                        path: path.to_owned(),
+                        detail: format!("line {n}, the only line, is cut short"),
+                    });
+                }
+                let reason = match &e {
+                    ResultsError::Parse { source, .. } => source.to_string(),
+                    _ => "not valid UTF-8".to_owned(),
+                };
+                warnings.warnings.push(JournalWarning::TruncatedLastLine {
+                    path: path.to_owned(),
+                    line: n,
+                    reason,
+                });
+                break;
+            }
+            Err(e) => return Err(e),
+        };
+        match (line, &header) {
+            (Line::Header(h), None) => header = Some(h),
+            (Line::Header(_), Some(_)) => {
+                return Err(ResultsError::SecondHeader {
+                    path: path.to_owned(),
+                    line: n,
+                })
+            }
+            (Line::Case(_), None) => {
+                return Err(ResultsError::MissingHeader {
+                    path: path.to_owned(),
+                    detail: format!("line {n} is a case"),
+                })
+            }
+            (Line::Case(case), Some(_)) => {
+                seen_on.entry(case.name.clone()).or_default().push(n);
+                match index.get(&case.name) {
+                    Some(&i) => cases[i] = case,
+                    None => {
+                        index.insert(case.name.clone(), cases.len());
+                        cases.push(case);
+                    }
+                }
+            }
+        }
+    }
+
+    let header = header.ok_or_else(|| ResultsError::MissingHeader {
+        path: path.to_owned(),
+        detail: "the file is empty".to_owned(),
+    })?;
+    for case in &cases {
+        if let Some(lines) = seen_on.remove(&case.name) {
+            if lines.len() > 1 {
+                warnings.warnings.push(JournalWarning::DuplicateCase {
+                    name: case.name.clone(),
+                    lines,
+                });
+            }
+        }
+    }
+    Ok((header, cases, warnings))
+}

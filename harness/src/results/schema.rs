@@ -1,0 +1,654 @@
+//! The results schema: what `results.jsonl` and `results.json` hold, and what
+//! every writer and reader (report, merge, bless, tests) shares.
+//!
+//! Stability rules (as `nextest-metadata` keeps them):
+//!
+//! - fields are only ever added, never renamed or repurposed; a change that
+//!   breaks readers bumps [`SCHEMA_VERSION`];
+//! - readers ignore fields they do not know, and every field added after
+//!   version 1 has a serde default, so older files still read;
+//! - types are `#[non_exhaustive]`: crates outside vkgate read them, and
+//!   build them only through the constructors.
+//!
+//! Times are milliseconds as `f64` unless the name says otherwise; paths are
+//! relative to the run folder, with `/` separators.
+
+use crate::exit;
+use crate::outcome::{Outcome, Verdict};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// Version of the on-disk schema, written in every run header.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Everything known about a run before its first case: what ran, where, how.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct RunHeader {
+    pub schema_version: u32,
+    /// `CARGO_PKG_VERSION` of the vkgate that ran.
+    pub vkgate_version: String,
+    /// Git commit vkgate was built from, when known (the caller fills it).
+    pub vkgate_commit: Option<String>,
+    /// RFC 3339 UTC, e.g. `2024-05-01T12:34:56.789Z` (see [`format_rfc3339`]).
+    pub started_at: String,
+    /// The suite manifest, as given on the command line.
+    pub suite: String,
+    /// The filters given on the command line, in order.
+    pub filters: Vec<String>,
+    /// Whether filters matched whole names (`--exact`).
+    pub exact: bool,
+    /// `--shard I/N` as `(I, N)`, I counted from 1.
+    pub shard: Option<(u32, u32)>,
+    /// Whether flakes fail the run (`--flaky-result=fail`); the writers
+    /// follow it so that a rebuilt report agrees with the run's exit status.
+    pub flaky_is_failure: bool,
+    pub device: DeviceInfo,
+    pub validation: ValidationInfo,
+    pub host: HostInfo,
+    /// Environment variables that change what the driver does
+    /// (`VK_ICD_FILENAMES`, `VK_DRIVER_FILES`, `VK_INSTANCE_LAYERS`,
+    /// `LP_NUM_THREADS`, `MESA_*`, …), as the caller collected them.
+    pub environment: BTreeMap<String, String>,
+    pub expectations: ExpectationsInfo,
+}
+
+impl RunHeader {
+    /// A header for this build of vkgate, started now; the caller fills the rest.
+    pub fn new() -> Self {
+        RunHeader {
+            schema_version: SCHEMA_VERSION,
+            vkgate_version: env!("CARGO_PKG_VERSION").to_owned(),
+            started_at: format_rfc3339(SystemTime::now()),
+            ..RunHeader::default()
+        }
+    }
+}
+
+/// The Vulkan device a run used.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct DeviceInfo {
+    /// `VkPhysicalDeviceProperties::deviceName`.
+    pub name: String,
+    /// `VkPhysicalDeviceIDProperties::deviceUUID`, lowercase hex.
+    pub uuid: String,
+    /// Canonical driver name from the driver ID: `lavapipe`, `nvidia`, `radv`, …
+    pub driver: String,
+    /// Raw `VkDriverId`.
+    pub driver_id: u32,
+    /// Driver version decoded per vendor, e.g. `24.0.5` or `550.54.14`.
+    pub driver_version: String,
+    /// Vulkan API version, e.g. `1.3.278`.
+    pub api_version: String,
+    pub vendor_id: u32,
+    pub device_id: u32,
+    /// `discrete-gpu`, `integrated-gpu`, `virtual-gpu`, `cpu` or `other`.
+    pub device_type: String,
+}
+
+impl DeviceInfo {
+    /// `name, driver version`, as failure lists show it.
+    pub fn describe(&self) -> String {
+        format!("{}, {} {}", self.name, self.driver, self.driver_version)
+    }
+}
+
+/// Whether the validation layers watched the run.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct ValidationInfo {
+    pub enabled: bool,
+    /// Synchronisation validation on.
+    pub sync: bool,
+    /// Version of the validation layer found, when enabled.
+    pub layer_version: Option<String>,
+}
+
+impl ValidationInfo {
+    pub fn describe(&self) -> String {
+        if !self.enabled {
+            return "validation off".to_owned();
+        }
+        let mut s = "validation on".to_owned();
+        if self.sync {
+            s.push_str(" + sync");
+        }
+        if let Some(v) = &self.layer_version {
+            s.push_str(&format!(" (layer {v})"));
+        }
+        s
+    }
+}
+
+/// The machine the run was on.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct HostInfo {
+    pub cpu: String,
+    pub cores: u32,
+    pub os: String,
+}
+
+/// Which expectations judged the run.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct ExpectationsInfo {
+    /// `ci/expectations/<device>` as looked up (found or not).
+    pub device_folder: Option<String>,
+    /// Whether that folder existed; when not, every failure is a regression.
+    pub found: bool,
+}
+
+/// One finished case.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct CaseResult {
+    /// `fixture/view/WxH/threads-N/msaa-M/pass-P`.
+    pub name: String,
+    /// The first run's outcome: what the expectations judged.
+    pub outcome: Outcome,
+    pub verdict: Verdict,
+    /// The outcome `fails.csv` lists for the case; `None` when it is not
+    /// listed (then `pass` was expected).
+    #[serde(default)]
+    pub expected: Option<Outcome>,
+    /// Why it failed or skipped (by how much, which capability); may be empty.
+    #[serde(default)]
+    pub message: String,
+    /// The outcome of every run: the first, then each rerun.
+    #[serde(default)]
+    pub attempts: Vec<Outcome>,
+    /// Wall time of the case, reruns included.
+    #[serde(default)]
+    pub duration_ms: f64,
+    /// Comparison metrics (`differing_pixels`, `flip_mean`, `psnr`, …).
+    /// Non-finite values are stored as the strings `inf`, `-inf`, `nan`.
+    #[serde(default, with = "float_map")]
+    pub metrics: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub timings: Option<CaseTimings>,
+    /// Bytes the attachments move per frame, from the load/store model.
+    #[serde(default)]
+    pub attachment_bytes: Option<AttachmentBytes>,
+    /// What the renderer chose instead of what was asked, for a person to read
+    /// (e.g. `lazily allocated memory not available: device-local used`).
+    #[serde(default)]
+    pub notes: Vec<String>,
+    #[serde(default)]
+    pub images: CaseImages,
+    /// This case's picture against the same case under another pass
+    /// configuration that must draw the same image.
+    #[serde(default)]
+    pub equivalence: Option<Equivalence>,
+}
+
+impl CaseResult {
+    /// A case with the given status and nothing else recorded.
+    pub fn new(name: impl Into<String>, outcome: Outcome, verdict: Verdict) -> Self {
+        CaseResult {
+            name: name.into(),
+            outcome,
+            verdict,
+            expected: None,
+            message: String::new(),
+            attempts: vec![outcome],
+            duration_ms: 0.0,
+            metrics: BTreeMap::new(),
+            timings: None,
+            attachment_bytes: None,
+            notes: Vec::new(),
+            images: CaseImages::default(),
+            equivalence: None,
+        }
+    }
+
+    /// The first component of the name: the fixture.
+    pub fn fixture(&self) -> &str {
+        self.name.split('/').next().unwrap_or(&self.name)
+    }
+
+    /// The render-pass configuration, from the `pass-P` component of the name.
+    pub fn pass_config(&self) -> Option<&str> {
+        self.name.split('/').find_map(|c| c.strip_prefix("pass-"))
+    }
+
+    /// What was expected, as a word: the listed outcome, `flaky` for a known
+    /// flake, `pass` otherwise.
+    pub fn expected_name(&self) -> &'static str {
+        match (self.verdict, self.expected) {
+            (Verdict::KnownFlake, _) => "flaky",
+            (_, Some(o)) => o.name(),
+            (_, None) => "pass",
+        }
+    }
+}
+
+/// Attachment traffic of one frame, from the load/store model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct AttachmentBytes {
+    pub loaded: u64,
+    pub stored: u64,
+}
+
+impl AttachmentBytes {
+    pub fn new(loaded: u64, stored: u64) -> Self {
+        AttachmentBytes { loaded, stored }
+    }
+}
+
+/// Where a case's pictures were written, relative to the run folder.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct CaseImages {
+    pub actual: Option<String>,
+    pub reference: Option<String>,
+    pub diff: Option<String>,
+}
+
+/// The comparison of a case's picture with the same case under another pass
+/// configuration.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct Equivalence {
+    /// The other case's name.
+    pub against: String,
+    pub differing_pixels: u64,
+    pub passed: bool,
+}
+
+impl Equivalence {
+    pub fn new(against: impl Into<String>, differing_pixels: u64, passed: bool) -> Self {
+        Equivalence {
+            against: against.into(),
+            differing_pixels,
+            passed,
+        }
+    }
+}
+
+/// Where a case's time went. Milliseconds.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct CaseTimings {
+    pub upload_ms: f64,
+    /// Wall time of all recording, secondaries and primary.
+    pub record_ms: f64,
+    pub primary_record_ms: f64,
+    /// One span per recording thread.
+    pub threads: Vec<ThreadSpan>,
+    pub submit_ms: f64,
+    pub wait_ms: f64,
+    pub readback_ms: f64,
+    pub compare_ms: f64,
+    /// GPU time of the whole frame, from timestamps; `None` where the queue
+    /// has no timestamps.
+    pub gpu_ms: Option<f64>,
+    /// GPU time per segment: `clear`, `pass`, `resolve`, `post`.
+    pub gpu_segments: BTreeMap<String, f64>,
+    /// Process CPU time over wall time while rendering (1.0 = one core busy).
+    pub cpu_utilisation: Option<f64>,
+    /// Raw per-frame samples of `--repeat K`, kept so reports can compare runs.
+    pub samples: Option<Samples>,
+    /// Summary statistics of the samples (median, p95, min, cv, …), computed
+    /// by the caller; non-finite values are stored as strings.
+    #[serde(with = "float_map")]
+    pub stats: BTreeMap<String, f64>,
+}
+
+/// What one recording thread did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct ThreadSpan {
+    /// OS thread id.
+    pub thread: String,
+    /// Command pool handle.
+    pub pool: String,
+    pub first_chunk: u32,
+    pub chunks: u32,
+    /// From the start of recording.
+    pub start_ms: f64,
+    pub end_ms: f64,
+}
+
+impl ThreadSpan {
+    pub fn new(
+        thread: impl Into<String>,
+        pool: impl Into<String>,
+        first_chunk: u32,
+        chunks: u32,
+        start_ms: f64,
+        end_ms: f64,
+    ) -> Self {
+        ThreadSpan {
+            thread: thread.into(),
+            pool: pool.into(),
+            first_chunk,
+            chunks,
+            start_ms,
+            end_ms,
+        }
+    }
+}
+
+/// Raw samples of repeated frames, one entry per frame.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+#[non_exhaustive]
+pub struct Samples {
+    pub gpu_ms: Vec<f64>,
+    pub frame_ms: Vec<f64>,
+    pub record_ms: Vec<f64>,
+}
+
+/// A whole run: `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Results {
+    pub header: RunHeader,
+    pub cases: Vec<CaseResult>,
+    /// Wall time of the run; 0 when unknown (rebuilt from the journal).
+    #[serde(default)]
+    pub wall_ms: f64,
+    /// Time the harness itself spent (everything but rendering and
+    /// comparing), when measured.
+    #[serde(default)]
+    pub harness_ms: Option<f64>,
+    /// Rebuilt from `results.jsonl` because the run did not write
+    /// `results.json`: the run was interrupted and may lack cases.
+    #[serde(default)]
+    pub partial: bool,
+}
+
+/// How many cases ended in each outcome and each verdict. Every outcome and
+/// verdict has an entry, zero or not.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct Counts {
+    pub total: usize,
+    pub outcomes: BTreeMap<Outcome, usize>,
+    pub verdicts: BTreeMap<Verdict, usize>,
+}
+
+impl Counts {
+    pub fn outcome(&self, o: Outcome) -> usize {
+        self.outcomes.get(&o).copied().unwrap_or(0)
+    }
+
+    pub fn verdict(&self, v: Verdict) -> usize {
+        self.verdicts.get(&v).copied().unwrap_or(0)
+    }
+}
+
+/// Every verdict, in the order reports list them.
+pub const VERDICTS: [Verdict; 7] = [
+    Verdict::Regression,
+    Verdict::UnexpectedPass,
+    Verdict::Flake,
+    Verdict::KnownFlake,
+    Verdict::ExpectedFail,
+    Verdict::Skip,
+    Verdict::Pass,
+];
+
+impl Results {
+    pub fn new(header: RunHeader, cases: Vec<CaseResult>, wall_ms: f64) -> Self {
+        Results {
+            header,
+            cases,
+            wall_ms,
+            harness_ms: None,
+            partial: false,
+        }
+    }
+
+    pub fn counts(&self) -> Counts {
+        let mut outcomes: BTreeMap<Outcome, usize> = Outcome::ALL.iter().map(|&o| (o, 0)).collect();
+        let mut verdicts: BTreeMap<Verdict, usize> = VERDICTS.iter().map(|&v| (v, 0)).collect();
+        for case in &self.cases {
+            *outcomes.entry(case.outcome).or_default() += 1;
+            *verdicts.entry(case.verdict).or_default() += 1;
+        }
+        Counts {
+            total: self.cases.len(),
+            outcomes,
+            verdicts,
+        }
+    }
+
+    /// The cases that make the run fail, in the order they are stored.
+    pub fn regressions(&self, flaky_is_failure: bool) -> Vec<&CaseResult> {
+        self.cases
+            .iter()
+            .filter(|c| c.verdict.is_regression(flaky_is_failure))
+            .collect()
+    }
+
+    /// [`exit::REGRESSION`] when any case regressed, else [`exit::SUCCESS`].
+    pub fn exit_code(&self, flaky_is_failure: bool) -> i32 {
+        if self
+            .cases
+            .iter()
+            .any(|c| c.verdict.is_regression(flaky_is_failure))
+        {
+            exit::REGRESSION
+        } else {
+            exit::SUCCESS
+        }
+    }
+
+    /// The case with this name.
+    pub fn case(&self, name: &str) -> Option<&CaseResult> {
+        self.cases.iter().find(|c| c.name == name)
+    }
+}
+
+/// Formats a time as RFC 3339 in UTC with milliseconds:
+/// `2024-05-01T12:34:56.789Z`. Times before 1970 clamp to the epoch.
+pub fn format_rfc3339(t: SystemTime) -> String {
+    let d = t.duration_since(UNIX_EPOCH).unwrap_or_default();
+    let secs = d.as_secs();
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let (y, m, day) = civil_from_days(days);
+    format!(
+        "{y:04}-{m:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60,
+        d.subsec_millis()
+    )
+}
+
+/// Days since 1970-01-01 to (year, month, day), proleptic Gregorian
+/// (Howard Hinnant's `civil_from_days`).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+/// Serde for `BTreeMap<String, f64>` that keeps non-finite values (a PSNR of
+/// identical images is infinite; JSON has no infinity, and serde_json would
+/// write `null` and then refuse to read it back).
+mod float_map {
+    use serde::de::{self, Deserializer, Visitor};
+    use serde::ser::{SerializeMap, Serializer};
+    use serde::Deserialize;
+    use std::collections::BTreeMap;
+    use std::fmt;
+
+    pub fn serialize<S: Serializer>(map: &BTreeMap<String, f64>, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(map.len()))?;
+        for (k, v) in map {
+            if v.is_finite() {
+                m.serialize_entry(k, v)?;
+            } else if v.is_nan() {
+                m.serialize_entry(k, "nan")?;
+            } else if *v > 0.0 {
+                m.serialize_entry(k, "inf")?;
+            } else {
+                m.serialize_entry(k, "-inf")?;
+            }
+        }
+        m.end()
+    }
+
+    struct FloatOrWord(f64);
+
+    impl<'de> Deserialize<'de> for FloatOrWord {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl Visitor<'_> for V {
+                type Value = FloatOrWord;
+                fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                    f.write_str("a number, `inf`, `-inf` or `nan`")
+                }
+                fn visit_f64<E: de::Error>(self, v: f64) -> Result<FloatOrWord, E> {
+                    Ok(FloatOrWord(v))
+                }
+                fn visit_u64<E: de::Error>(self, v: u64) -> Result<FloatOrWord, E> {
+                    Ok(FloatOrWord(v as f64))
+                }
+                fn visit_i64<E: de::Error>(self, v: i64) -> Result<FloatOrWord, E> {
+                    Ok(FloatOrWord(v as f64))
+                }
+                fn visit_unit<E: de::Error>(self) -> Result<FloatOrWord, E> {
+                    // What serde_json writes for a non-finite f64.
+                    Ok(FloatOrWord(f64::NAN))
+                }
+                fn visit_str<E: de::Error>(self, v: &str) -> Result<FloatOrWord, E> {
+                    match v {
+                        "inf" => Ok(FloatOrWord(f64::INFINITY)),
+                        "-inf" => Ok(FloatOrWord(f64::NEG_INFINITY)),
+                        "nan" => Ok(FloatOrWord(f64::NAN)),
+                        _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                    }
+                }
+            }
+            d.deserialize_any(V)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<BTreeMap<String, f64>, D::Error> {
+        let m = BTreeMap::<String, FloatOrWord>::deserialize(d)?;
+        Ok(m.into_iter().map(|(k, v)| (k, v.0)).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn rfc3339_known_instants() {
+        let at = |s: u64, ms: u64| {
+            format_rfc3339(UNIX_EPOCH + Duration::from_secs(s) + Duration::from_millis(ms))
+        };
+        assert_eq!(at(0, 0), "1970-01-01T00:00:00.000Z");
+        assert_eq!(at(951_782_400, 5), "2000-02-29T00:00:00.005Z");
+        assert_eq!(at(1_714_566_896, 789), "2024-05-01T12:34:56.789Z");
+        assert_eq!(at(4_107_542_399, 999), "2100-02-28T23:59:59.999Z");
+        assert_eq!(at(4_107_542_400, 0), "2100-03-01T00:00:00.000Z");
+    }
+
+    #[test]
+    fn non_finite_metrics_round_trip() {
+        let mut c = CaseResult::new("a/b", Outcome::Pass, Verdict::Pass);
+        c.metrics.insert("psnr".into(), f64::INFINITY);
+        c.metrics.insert("neg".into(), f64::NEG_INFINITY);
+        c.metrics.insert("nan".into(), f64::NAN);
+        c.metrics.insert("flip".into(), 0.25);
+        let json = serde_json::to_string(&c).unwrap();
+        let back: CaseResult = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.metrics["psnr"], f64::INFINITY);
+        assert_eq!(back.metrics["neg"], f64::NEG_INFINITY);
+        assert!(back.metrics["nan"].is_nan());
+        assert_eq!(back.metrics["flip"], 0.25);
+    }
+
+    #[test]
+    fn unknown_fields_and_missing_optional_fields_read() {
+        let json =
+            r#"{"name":"a/b","outcome":"fail","verdict":"regression","from_the_future":[1,2]}"#;
+        let c: CaseResult = serde_json::from_str(json).unwrap();
+        assert_eq!(c.outcome, Outcome::Fail);
+        assert!(c.attempts.is_empty() && c.message.is_empty());
+        let h: RunHeader = serde_json::from_str(r#"{"schema_version":1,"new":true}"#).unwrap();
+        assert_eq!(h.schema_version, 1);
+    }
+
+    fn case(verdict: Verdict) -> CaseResult {
+        CaseResult::new("x", Outcome::Fail, verdict)
+    }
+
+    #[test]
+    fn exit_code_table() {
+        use Verdict::*;
+        // (verdict, exit with flakes passing, exit with --flaky-result=fail)
+        let table = [
+            (Pass, 0, 0),
+            (Skip, 0, 0),
+            (ExpectedFail, 0, 0),
+            (KnownFlake, 0, 0),
+            (Flake, 0, 1),
+            (UnexpectedPass, 1, 1),
+            (Regression, 1, 1),
+        ];
+        for (v, lenient, strict) in table {
+            let r = Results::new(RunHeader::new(), vec![case(Pass), case(v)], 1.0);
+            assert_eq!(r.exit_code(false), lenient, "{v} lenient");
+            assert_eq!(r.exit_code(true), strict, "{v} strict");
+            assert_eq!(r.regressions(true).len(), strict as usize, "{v}");
+        }
+        let empty = Results::new(RunHeader::new(), vec![], 0.0);
+        assert_eq!(empty.exit_code(true), exit::SUCCESS);
+    }
+
+    #[test]
+    fn counts_have_every_key() {
+        let r = Results::new(
+            RunHeader::new(),
+            vec![case(Verdict::Regression), case(Verdict::ExpectedFail)],
+            1.0,
+        );
+        let c = r.counts();
+        assert_eq!(c.total, 2);
+        assert_eq!(c.outcome(Outcome::Fail), 2);
+        assert_eq!(c.outcome(Outcome::Pass), 0);
+        assert_eq!(c.outcomes.len(), 5);
+        assert_eq!(c.verdicts.len(), 7);
+        assert_eq!(c.verdict(Verdict::Regression), 1);
+    }
+
+    #[test]
+    fn name_components() {
+        let c = CaseResult::new(
+            "mask/front/1024x1024/threads-4/msaa-4/pass-tiled",
+            Outcome::Pass,
+            Verdict::Pass,
+        );
+        assert_eq!(c.fixture(), "mask");
+        assert_eq!(c.pass_config(), Some("tiled"));
+    }
+}
