@@ -14,7 +14,9 @@
 //! the file and the line.
 
 use super::schema::{CaseResult, RunHeader};
-use super::{sync_dir, ResultsError, JOURNAL_FILE};
+use super::{
+    sync_dir, ResultsError, FAILURES_FILE, JOURNAL_FILE, JUNIT_FILE, RESULTS_FILE, SUMMARY_FILE,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fmt;
@@ -22,6 +24,15 @@ use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+
+/// What a run writes at its end, made stale by a new journal.
+const FINAL_FILES: [&str; 5] = [
+    RESULTS_FILE,
+    JUNIT_FILE,
+    SUMMARY_FILE,
+    FAILURES_FILE,
+    "report.html",
+];
 
 /// One line of the journal.
 #[derive(Serialize, Deserialize)]
@@ -48,8 +59,22 @@ pub struct Journal {
 
 impl Journal {
     /// Creates (or truncates) `dir/results.jsonl` and writes the header line.
+    ///
+    /// Removes the final files of an earlier run in `dir` first
+    /// (`results.json`, `junit.xml`, `summary.md`, `failures.csv`,
+    /// `report.html`): were this run interrupted, they would otherwise stand
+    /// for it, and [`load_results`](super::load_results) would prefer the
+    /// old `results.json` to this run's journal.
     pub fn create(dir: &Path, header: &RunHeader) -> Result<Journal, ResultsError> {
         fs::create_dir_all(dir).map_err(|e| ResultsError::io("create folder", dir, e))?;
+        for name in FINAL_FILES {
+            let stale = dir.join(name);
+            match fs::remove_file(&stale) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(ResultsError::io("remove stale", &stale, e)),
+            }
+        }
         let path = dir.join(JOURNAL_FILE);
         let file = File::create(&path).map_err(|e| ResultsError::io("create", &path, e))?;
         let journal = Journal {
@@ -188,6 +213,9 @@ fn parse_journal(
             });
         let line = match parsed {
             Ok(line) => line,
+            // A record kind from a newer vkgate (an object keyed by neither
+            // `header` nor `case`): skip it, as unknown fields are skipped.
+            Err(_) if is_unknown_record(raw) => continue,
             Err(e) if Some(n) == last => {
                 if header.is_none() {
                     return Err(ResultsError::MissingHeader {
@@ -250,4 +278,12 @@ fn parse_journal(
         }
     }
     Ok((header, cases, warnings))
+}
+
+/// Whether `raw` is a whole JSON object that is neither a header nor a case.
+fn is_unknown_record(raw: &[u8]) -> bool {
+    match serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(raw) {
+        Ok(map) => !map.contains_key("header") && !map.contains_key("case"),
+        Err(_) => false,
+    }
 }

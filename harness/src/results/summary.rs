@@ -297,6 +297,22 @@ fn write_summary(out: &mut String, r: &Results, options: &WriteOptions) -> std::
         writeln!(out)?;
     }
 
+    // Notes: what the renderer chose instead of what was asked.
+    let mut notes: BTreeMap<&str, usize> = BTreeMap::new();
+    for c in &r.cases {
+        for n in &c.notes {
+            *notes.entry(n.as_str()).or_default() += 1;
+        }
+    }
+    if !notes.is_empty() {
+        writeln!(out, "## Notes")?;
+        writeln!(out)?;
+        for (note, n) in notes {
+            writeln!(out, "- {} × {}", cell(note), plural(n, "case", "cases"))?;
+        }
+        writeln!(out)?;
+    }
+
     // Time.
     writeln!(out, "## Time")?;
     writeln!(out)?;

@@ -511,6 +511,37 @@ fn journal_tolerates_blank_lines_and_unknown_fields() {
     assert!(warnings.is_empty());
 }
 
+#[test]
+fn journal_skips_record_kinds_it_does_not_know() {
+    let dir = TempDir::new("unknown-kind");
+    let path = write_journal(dir.path(), &[]);
+    append_raw(&path, b"{\"progress\":{\"done\":3}}\n");
+    append_raw(
+        &path,
+        b"{\"case\":{\"name\":\"a/b\",\"outcome\":\"pass\",\"verdict\":\"pass\"}}\n",
+    );
+    let (_, read, _) = read_journal(&path).unwrap();
+    assert_eq!(read.len(), 1);
+}
+
+/// A new run into an old run's folder, interrupted: what loads is the new
+/// run's journal, never the old run's results.
+#[test]
+fn new_journal_removes_stale_final_files() {
+    let dir = TempDir::new("stale");
+    write_all(dir.path(), &sample()).unwrap();
+    let journal = Journal::create(dir.path(), &header()).unwrap();
+    journal
+        .append(&case("new/case", Outcome::Pass, Verdict::Pass, ""))
+        .unwrap();
+    for name in [RESULTS_FILE, JUNIT_FILE, SUMMARY_FILE, FAILURES_FILE] {
+        assert!(!dir.path().join(name).exists(), "{name} left");
+    }
+    let loaded = load_results(dir.path()).unwrap();
+    assert!(loaded.partial);
+    assert_eq!(loaded.cases.len(), 1);
+}
+
 // ---- merge ----------------------------------------------------------------
 
 fn shard(i: u32, names: &[&str], wall_ms: f64) -> Results {
