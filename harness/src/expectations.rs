@@ -1,1 +1,541 @@
-//! (being written)
+//! What a device is expected to do, deqp-runner style, and the verdict of a
+//! case's outcomes against it.
+//!
+//! Each device has a folder `ci/expectations/<device>/` (device = canonical
+//! driver name: `lavapipe`, `nvidia`, `radv`, ...) with three optional files:
+//!
+//! - `fails.csv`: `case,outcome` lines; outcome is `fail`, `crash` or
+//!   `timeout` (any case). A case failing with another outcome than listed is
+//!   a regression (a failure turning into a crash must not hide).
+//! - `flakes.txt`: one case a line; any outcome of these is reported but is
+//!   never a regression.
+//! - `skips.txt`: one case a line; these are not run at all.
+//!
+//! An entry is a case name or a regular expression (`regex` syntax), always
+//! matched against the whole name (anchored, as deqp-runner does): case names
+//! hold no regex metacharacters, so a plain name matches only itself. Lines
+//! starting with `#` are comments, blank lines are ignored; put the reason
+//! for an entry in a comment above it. In `fails.csv` the outcome follows the
+//! last comma, so regexes with `{m,n}` work.
+//!
+//! Sample counts a device lacks are not skips.txt entries: the runner skips
+//! them from the device's capabilities, with the reason.
+
+use regex::Regex;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::outcome::{Outcome, Verdict};
+
+/// The expectations folder a device's files live in, under `root`
+/// (normally `ci/expectations`).
+pub fn device_dir(root: &Path, device: &str) -> PathBuf {
+    root.join(device)
+}
+
+/// An expectations file could not be read or parsed. `vkgate` exits 2 on it.
+#[derive(Debug, thiserror::Error)]
+pub struct ExpectationsError {
+    pub path: PathBuf,
+    /// 1-based line, where the problem is on one.
+    pub line: Option<usize>,
+    pub problem: String,
+}
+
+impl fmt::Display for ExpectationsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "{}:{l}: {}", self.path.display(), self.problem),
+            None => write!(f, "{}: {}", self.path.display(), self.problem),
+        }
+    }
+}
+
+#[derive(Debug)]
+enum Matcher {
+    /// A plain name: compared as a string (the same as its anchored regex,
+    /// and cheaper on a suite of thousands of cases).
+    Name(String),
+    Regex(Regex),
+}
+
+/// One line of an expectations file.
+#[derive(Debug)]
+struct Entry {
+    matcher: Matcher,
+    /// The line as written (without comments), for messages.
+    text: String,
+    file: PathBuf,
+    line: usize,
+    /// Whether any case name matched it (for "matched nothing" warnings).
+    used: AtomicBool,
+}
+
+impl Entry {
+    fn new(
+        pattern: &str,
+        text: &str,
+        file: &Path,
+        line: usize,
+    ) -> Result<Entry, ExpectationsError> {
+        let matcher = if regex::escape(pattern) == pattern {
+            Matcher::Name(pattern.to_string())
+        } else {
+            Matcher::Regex(Regex::new(&format!("^(?:{pattern})$")).map_err(|e| {
+                ExpectationsError {
+                    path: file.to_path_buf(),
+                    line: Some(line),
+                    problem: format!("invalid regular expression `{pattern}`: {e}"),
+                }
+            })?)
+        };
+        Ok(Entry {
+            matcher,
+            text: text.to_string(),
+            file: file.to_path_buf(),
+            line,
+            used: AtomicBool::new(false),
+        })
+    }
+
+    fn matches(&self, case: &str) -> bool {
+        let hit = match &self.matcher {
+            Matcher::Name(n) => n == case,
+            Matcher::Regex(r) => r.is_match(case),
+        };
+        if hit {
+            self.used.store(true, Ordering::Relaxed);
+        }
+        hit
+    }
+}
+
+/// A device's expectations. Shared by the runner's workers (`Sync`): usage
+/// tracking is atomic.
+#[derive(Debug)]
+pub struct Expectations {
+    device: String,
+    /// The device folder existed.
+    present: bool,
+    fails: Vec<(Entry, Outcome)>,
+    flakes: Vec<Entry>,
+    skips: Vec<Entry>,
+}
+
+/// The lines of a file worth parsing: (1-based line number, trimmed text).
+fn content_lines(src: &str) -> impl Iterator<Item = (usize, &str)> {
+    src.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+}
+
+fn read_optional(path: &Path) -> Result<String, ExpectationsError> {
+    match std::fs::read_to_string(path) {
+        Ok(s) => Ok(s),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(String::new()),
+        Err(e) => Err(ExpectationsError {
+            path: path.to_path_buf(),
+            line: None,
+            problem: format!("cannot read: {e}"),
+        }),
+    }
+}
+
+impl Expectations {
+    /// No expectations: every failure is a regression. `is_present()` is
+    /// false so that the summary can say "no expectations for device X".
+    pub fn none(device: &str) -> Expectations {
+        Expectations {
+            device: device.to_string(),
+            present: false,
+            fails: Vec::new(),
+            flakes: Vec::new(),
+            skips: Vec::new(),
+        }
+    }
+
+    /// Loads `root/<device>/`. A missing folder gives [`Expectations::none`];
+    /// a missing file inside it is an empty list.
+    pub fn load(root: &Path, device: &str) -> Result<Expectations, ExpectationsError> {
+        let dir = device_dir(root, device);
+        if !dir.is_dir() {
+            return Ok(Expectations::none(device));
+        }
+        let files = ["fails.csv", "flakes.txt", "skips.txt"].map(|f| dir.join(f));
+        let [fails, flakes, skips] = [&files[0], &files[1], &files[2]].map(|p| read_optional(p));
+        Self::parse(
+            device,
+            (&files[0], &fails?),
+            (&files[1], &flakes?),
+            (&files[2], &skips?),
+        )
+    }
+
+    /// Parses the three files' text; each comes with the path that names it
+    /// in messages.
+    pub fn parse(
+        device: &str,
+        fails: (&Path, &str),
+        flakes: (&Path, &str),
+        skips: (&Path, &str),
+    ) -> Result<Expectations, ExpectationsError> {
+        let mut out = Expectations::none(device);
+        out.present = true;
+        let (path, src) = fails;
+        for (line, text) in content_lines(src) {
+            let err = |problem: String| ExpectationsError {
+                path: path.to_path_buf(),
+                line: Some(line),
+                problem,
+            };
+            let (case, outcome) = text
+                .rsplit_once(',')
+                .ok_or_else(|| err(format!("expected `case,outcome`, got `{text}`")))?;
+            let (case, outcome) = (case.trim(), outcome.trim());
+            if case.is_empty() {
+                return Err(err("the case name is empty".into()));
+            }
+            let outcome: Outcome = outcome.parse().map_err(err)?;
+            if !outcome.is_failure() {
+                return Err(err(format!(
+                    "outcome `{outcome}` cannot be expected: use fail, crash or timeout (skips go in skips.txt)"
+                )));
+            }
+            out.fails
+                .push((Entry::new(case, text, path, line)?, outcome));
+        }
+        for ((path, src), list) in [(flakes, &mut out.flakes), (skips, &mut out.skips)] {
+            for (line, text) in content_lines(src) {
+                // A pasted fails.csv line would otherwise be read as a regex
+                // that matches nothing.
+                let pasted = text
+                    .rsplit_once(',')
+                    .is_some_and(|(_, tail)| tail.parse::<Outcome>().is_ok());
+                if pasted {
+                    return Err(ExpectationsError {
+                        path: path.to_path_buf(),
+                        line: Some(line),
+                        problem: format!("`{text}` is not a case name or regular expression (outcomes belong in fails.csv)"),
+                    });
+                }
+                list.push(Entry::new(text, text, path, line)?);
+            }
+        }
+        Ok(out)
+    }
+
+    pub fn device(&self) -> &str {
+        &self.device
+    }
+
+    /// Whether the device's folder existed. When not, the summary should say
+    /// that the device has no expectations.
+    pub fn is_present(&self) -> bool {
+        self.present
+    }
+
+    /// Whether skips.txt lists the case; the runner asks before running it.
+    pub fn is_skipped(&self, case: &str) -> bool {
+        first_match(&self.skips, case).is_some()
+    }
+
+    /// The outcome fails.csv expects of the case (its first matching line).
+    pub fn expected_failure(&self, case: &str) -> Option<Outcome> {
+        self.fails
+            .iter()
+            .find(|(e, _)| e.matches(case))
+            .map(|&(_, o)| o)
+    }
+
+    /// Whether flakes.txt lists the case.
+    pub fn is_known_flake(&self, case: &str) -> bool {
+        first_match(&self.flakes, case).is_some()
+    }
+
+    /// The verdict on a case from its attempts: the first run, then any
+    /// reruns. In order: a listed skip or a skipped attempt is `Skip`; a
+    /// listed flake is `KnownFlake` whatever happened; attempts that disagree
+    /// (some pass, some fail) are a `Flake`; otherwise the first outcome is
+    /// judged against fails.csv (`ExpectedFail` when it matches,
+    /// `UnexpectedPass` when the case passed, `Regression` for another
+    /// failure), and an unlisted failure is a `Regression`. No attempts at
+    /// all (the case never ran) is `Skip`.
+    pub fn verdict(&self, case: &str, attempts: &[Outcome]) -> Verdict {
+        // Look every list up first so that usage tracking sees the case
+        // whichever branch decides.
+        let skipped = self.is_skipped(case);
+        let flake = self.is_known_flake(case);
+        let expected = self.expected_failure(case);
+        let Some(&first) = attempts.first() else {
+            return Verdict::Skip;
+        };
+        if skipped || attempts.contains(&Outcome::Skip) {
+            return Verdict::Skip;
+        }
+        if flake {
+            return Verdict::KnownFlake;
+        }
+        let passed = attempts.contains(&Outcome::Pass);
+        let failed = attempts.iter().any(|o| o.is_failure());
+        if passed && failed {
+            return Verdict::Flake;
+        }
+        match (expected, first) {
+            (Some(_), Outcome::Pass) => Verdict::UnexpectedPass,
+            (Some(e), o) if e == o => Verdict::ExpectedFail,
+            (Some(_), _) => Verdict::Regression,
+            (None, Outcome::Pass) => Verdict::Pass,
+            (None, _) => Verdict::Regression,
+        }
+    }
+
+    /// Entries that matched no case so far, as `file:line: entry`, in file
+    /// order (fails, flakes, skips): stale expectations to remove. Only
+    /// meaningful after an unfiltered, unsharded run.
+    pub fn unused_entries(&self) -> Vec<String> {
+        self.fails
+            .iter()
+            .map(|(e, _)| e)
+            .chain(&self.flakes)
+            .chain(&self.skips)
+            .filter(|e| !e.used.load(Ordering::Relaxed))
+            .map(|e| format!("{}:{}: {}", e.file.display(), e.line, e.text))
+            .collect()
+    }
+
+    /// `case,outcome` lines for every failing result (fail, crash, timeout),
+    /// sorted by name, ready to paste into fails.csv. A case repeated in the
+    /// results keeps its first failing outcome.
+    pub fn failures_csv<'a>(results: impl Iterator<Item = (&'a str, Outcome)>) -> String {
+        let mut failing: BTreeMap<&str, Outcome> = BTreeMap::new();
+        for (case, outcome) in results {
+            if outcome.is_failure() {
+                failing.entry(case).or_insert(outcome);
+            }
+        }
+        failing
+            .into_iter()
+            .map(|(case, outcome)| format!("{case},{outcome}\n"))
+            .collect()
+    }
+}
+
+fn first_match<'a>(entries: &'a [Entry], case: &str) -> Option<&'a Entry> {
+    entries.iter().find(|e| e.matches(case))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Outcome::{Crash, Fail, Pass, Skip, Timeout};
+
+    const FAILS: &str = "\
+# deqp-runner style: case,outcome
+mask/front/256x256/threads-1/msaa-4/pass-load,fail
+re-crash,crash
+box/.*/pass-subpass,fail
+
+# outcome after the last comma, so {m,n} works
+grid/front/512x512/threads-[0-9]{1,2}/msaa-1/pass-tiled,timeout
+never/matches,fail
+";
+    const FLAKES: &str = "# flaky on this driver\nflaky/case\n";
+    const SKIPS: &str = "\n# too slow\nslow/.*\nnever/skipped\n";
+
+    fn load() -> Expectations {
+        Expectations::parse(
+            "lavapipe",
+            (Path::new("fails.csv"), FAILS),
+            (Path::new("flakes.txt"), FLAKES),
+            (Path::new("skips.txt"), SKIPS),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn verdict_table() {
+        let e = load();
+        let load_case = "mask/front/256x256/threads-1/msaa-4/pass-load";
+        let table: &[(&str, &[Outcome], Verdict)] = &[
+            ("plain", &[Pass], Verdict::Pass),
+            ("plain", &[], Verdict::Skip),
+            ("plain", &[Skip], Verdict::Skip),
+            ("slow/anything", &[Pass], Verdict::Skip),
+            ("slow/anything", &[Fail], Verdict::Skip),
+            ("flaky/case", &[Fail], Verdict::KnownFlake),
+            ("flaky/case", &[Pass], Verdict::KnownFlake),
+            ("flaky/case", &[Crash, Pass], Verdict::KnownFlake),
+            ("plain", &[Fail, Pass], Verdict::Flake),
+            ("plain", &[Timeout, Pass, Pass], Verdict::Flake),
+            (load_case, &[Fail, Pass], Verdict::Flake),
+            (load_case, &[Fail], Verdict::ExpectedFail),
+            (load_case, &[Fail, Fail], Verdict::ExpectedFail),
+            (load_case, &[Pass], Verdict::UnexpectedPass),
+            (load_case, &[Pass, Pass], Verdict::UnexpectedPass),
+            (load_case, &[Crash], Verdict::Regression),
+            (load_case, &[Timeout], Verdict::Regression),
+            ("re-crash", &[Crash], Verdict::ExpectedFail),
+            ("re-crash", &[Fail], Verdict::Regression),
+            (
+                "box/front/128x128/threads-2/msaa-1/pass-subpass",
+                &[Fail],
+                Verdict::ExpectedFail,
+            ),
+            (
+                "grid/front/512x512/threads-16/msaa-1/pass-tiled",
+                &[Timeout],
+                Verdict::ExpectedFail,
+            ),
+            (
+                "grid/front/512x512/threads-160/msaa-1/pass-tiled",
+                &[Timeout],
+                Verdict::Regression,
+            ),
+            ("plain", &[Fail], Verdict::Regression),
+            ("plain", &[Crash], Verdict::Regression),
+            ("plain", &[Timeout, Timeout], Verdict::Regression),
+        ];
+        for &(case, attempts, want) in table {
+            assert_eq!(e.verdict(case, attempts), want, "{case} {attempts:?}");
+        }
+    }
+
+    #[test]
+    fn regexes_are_anchored() {
+        let e = load();
+        // `box/.*/pass-subpass` must not match a longer or prefixed name.
+        assert_eq!(e.expected_failure("box/a/pass-subpass"), Some(Fail));
+        assert_eq!(e.expected_failure("xbox/a/pass-subpass"), None);
+        assert_eq!(e.expected_failure("box/a/pass-subpass-post"), None);
+        // Plain names match only themselves.
+        assert_eq!(e.expected_failure("re-crash/more"), None);
+        assert!(e.is_skipped("slow/x") && !e.is_skipped("x/slow/x"));
+    }
+
+    #[test]
+    fn unused_entries_name_file_and_line() {
+        let e = load();
+        for case in [
+            "mask/front/256x256/threads-1/msaa-4/pass-load",
+            "re-crash",
+            "box/x/pass-subpass",
+            "grid/front/512x512/threads-4/msaa-1/pass-tiled",
+            "flaky/case",
+            "slow/a",
+        ] {
+            e.verdict(case, &[Fail]);
+        }
+        assert_eq!(
+            e.unused_entries(),
+            vec![
+                "fails.csv:8: never/matches,fail".to_string(),
+                "skips.txt:4: never/skipped".to_string(),
+            ]
+        );
+        // Before anything ran, everything is unused.
+        assert_eq!(load().unused_entries().len(), 5 + 1 + 2);
+    }
+
+    #[test]
+    fn parse_errors_name_file_and_line() {
+        let cases: &[(&str, &str, &str, &str)] = &[
+            (
+                "a,fail\nno-comma\n",
+                "",
+                "",
+                "fails.csv:2: expected `case,outcome`",
+            ),
+            (
+                "a,explode\n",
+                "",
+                "",
+                "fails.csv:1: unknown outcome `explode`",
+            ),
+            (
+                "a,pass\n",
+                "",
+                "",
+                "fails.csv:1: outcome `pass` cannot be expected",
+            ),
+            ("# c\n\na,skip\n", "", "", "fails.csv:3: outcome `skip`"),
+            (",fail\n", "", "", "fails.csv:1: the case name is empty"),
+            (
+                "a(,fail\n",
+                "",
+                "",
+                "fails.csv:1: invalid regular expression `a(`",
+            ),
+            (
+                "",
+                "ok\nbad[\n",
+                "",
+                "flakes.txt:2: invalid regular expression",
+            ),
+            (
+                "",
+                "",
+                "x,fail\n",
+                "skips.txt:1: `x,fail` is not a case name",
+            ),
+        ];
+        for &(fails, flakes, skips, want) in cases {
+            let err = Expectations::parse(
+                "d",
+                (Path::new("fails.csv"), fails),
+                (Path::new("flakes.txt"), flakes),
+                (Path::new("skips.txt"), skips),
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(err.starts_with(want), "got `{err}`, want `{want}`");
+        }
+    }
+
+    #[test]
+    fn missing_folder_and_files() {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/suite/expectations");
+        let none = Expectations::load(&root, "no-such-device").unwrap();
+        assert!(!none.is_present());
+        assert_eq!(none.device(), "no-such-device");
+        assert_eq!(none.verdict("a", &[Fail]), Verdict::Regression);
+        // `partial` holds only skips.txt: the other lists are empty.
+        let partial = Expectations::load(&root, "partial").unwrap();
+        assert!(partial.is_present());
+        assert!(partial.is_skipped("slow/a"));
+        assert_eq!(partial.verdict("a", &[Fail]), Verdict::Regression);
+        assert_eq!(
+            partial.unused_entries(),
+            Vec::<String>::new(),
+            "slow/.* was used by is_skipped"
+        );
+    }
+
+    #[test]
+    fn shipped_lavapipe_expectations_parse() {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../ci/expectations");
+        let e = Expectations::load(&root, "lavapipe").unwrap();
+        assert!(e.is_present());
+    }
+
+    #[test]
+    fn failures_csv_output() {
+        let results = [
+            ("mask/front/256x256/threads-4/msaa-4/pass-tiled", Pass),
+            ("mask/front/256x256/threads-2/msaa-4/pass-subpass", Fail),
+            (
+                "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled",
+                Timeout,
+            ),
+            (
+                "fault/crash/front/128x128/threads-1/msaa-1/pass-tiled",
+                Crash,
+            ),
+            ("box/front/256x256/threads-1/msaa-2/pass-tiled", Skip),
+            ("mask/front/256x256/threads-2/msaa-4/pass-subpass", Crash),
+        ];
+        insta::assert_snapshot!(Expectations::failures_csv(results.into_iter()));
+    }
+}
