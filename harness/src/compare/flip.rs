@@ -53,6 +53,16 @@ pub(super) fn compare(
         };
     }
 
+    // nv-flip sizes its buffers as `width * height * 3` in u32 and panics on
+    // overflow; refuse such a picture instead.
+    if u64::from(w) * u64::from(h) * 3 > u64::from(u32::MAX) {
+        return Comparison {
+            passed: false,
+            message: format!("flip: {w}x{h} is too large for nv-flip"),
+            metrics: BTreeMap::new(),
+            diff: marked_everywhere(w, h),
+        };
+    }
     let error_map = nv_flip::flip(
         flip_image(reference),
         flip_image(actual),

@@ -82,7 +82,7 @@ impl ImageFileError {
 /// Conversion: RGBA8 is returned as stored. Other PNGs are converted the way
 /// `image` does: RGB8 gains alpha 255; grey and grey+alpha replicate grey
 /// into R, G, B; palette and sub-byte depths are expanded; 16-bit channels are
-/// rounded to 8 bits (`v * 255 / 65535`). Sample values are kept as they are
+/// rounded to the nearest 8-bit value. Sample values are kept as they are
 /// (no gamma or colour-profile handling): a reference is sRGB-encoded like
 /// the GPU's read-back.
 pub fn load_png(path: &Path) -> Result<RgbaImage, ImageFileError> {

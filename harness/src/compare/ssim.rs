@@ -22,10 +22,16 @@
 //! judges what a person sees; `exact` and `threshold` check alpha.
 //!
 //! The score (`ssim` metric) is 1.0 for identical pictures, lower for less
-//! similar ones (SSIM can go below 0 for inverted structure). The crate's
-//! map gives each pixel's per-channel SSIM; the message names the worst 8x8
-//! regions (the SSIM windows) and the diff paints one minus the worst
-//! channel's SSIM through the heat ramp.
+//! similar ones (SSIM can go below 0 for inverted structure). Calibrate
+//! `min_score` against this implementation, not textbook SSIM: image-compare
+//! 0.5 sums the (co)variances over a window instead of averaging them (so
+//! the stabilising constant C2 weighs 64x less than in the paper and
+//! low-contrast changes score much lower) and uses plain 8x8 tiles, not a
+//! Gaussian window.
+//!
+//! The crate's map gives each pixel's per-channel SSIM; the message names
+//! the worst 8x8 regions (the SSIM windows) and the diff paints one minus
+//! the worst channel's SSIM through the heat ramp.
 
 use std::collections::BTreeMap;
 
@@ -98,7 +104,7 @@ pub(super) fn compare(
                 let (tx, ty) = ((index % tiles_x) as u32, (index / tiles_x) as u32);
                 let (x0, y0) = (tx * WINDOW, ty * WINDOW);
                 let (x1, y1) = ((x0 + WINDOW).min(w) - 1, (y0 + WINDOW).min(h) - 1);
-                format!("({x0},{y0})-({x1},{y1}) at {:.3}", 1.0 - mean)
+                format!("({x0},{y0})-({x1},{y1}) (SSIM {:.3})", 1.0 - mean)
             })
             .collect();
         message.push_str(&regions.join(", "));
