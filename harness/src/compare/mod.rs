@@ -11,6 +11,20 @@
 //! `exact` and `threshold` compare all four channels (a driver that writes a
 //! wrong alpha is wrong); `ssim` and `flip` judge what a person sees, so they
 //! compare RGB only.
+//!
+//! # Metrics (keys of [`Comparison::metrics`], stable for `results.json`)
+//!
+//! - `exact`: `differing_pixels`, `max_channel_delta`.
+//! - `threshold`: `failing_pixels` (the budgeted count), `shifted_pixels`,
+//!   `shifted_fraction`, `over_threshold_pixels` (failing the same-position
+//!   compare, before the shift), `max_channel_delta`, `max_failing_delta`,
+//!   and with `allow_shift` `missing_pixels` / `extra_pixels` (see
+//!   `threshold.rs` for the exact semantics).
+//! - `ssim`: `ssim`.
+//! - `flip`: `flip_mean`, `flip_p<NN>` (`flip_p99` for percentile 0.99,
+//!   `flip_p99_5` for 0.995), `flip_max`.
+//! - any method, sizes differ: `actual_width`, `actual_height`,
+//!   `reference_width`, `reference_height`.
 
 mod exact;
 mod flip;
