@@ -13,6 +13,8 @@ pub struct DeviceInfo {
     /// Canonical driver name (`lavapipe`, `nvidia`, …): the expectations folder.
     pub driver: String,
     pub driver_id: String,
+    /// The numeric `VkDriverId`.
+    pub driver_id_code: u32,
     /// The driver version, parsed the way its vendor encodes it.
     pub driver_version: String,
     pub driver_info: String,

@@ -299,6 +299,7 @@ impl Instance {
             name: caps::cstr_field(&props.device_name),
             driver: caps::canonical_driver_name(driver.driver_id).to_string(),
             driver_id: format!("{:?}", driver.driver_id),
+            driver_id_code: driver.driver_id.as_raw() as u32,
             driver_version: caps::driver_version_string(
                 driver.driver_id,
                 props.vendor_id,

@@ -2,7 +2,7 @@
 //! the textures with their CPU-built mip chains, samplers and one descriptor
 //! set per material.
 
-use crate::chunk::{chunk_scene, ChunkedMesh, CHUNK_TRIANGLES};
+use crate::chunk::{chunk_scene, ChunkedMesh};
 use crate::context::Device;
 use crate::error::{vk_err, RenderError, Result};
 use crate::memory::{range, Buffer, Image, ImageDesc};
@@ -34,8 +34,8 @@ pub(crate) trait Uploader {
 }
 
 impl GpuScene {
-    pub fn upload(up: &mut dyn Uploader, layouts: &Layouts, scene: &Scene) -> Result<GpuScene> {
-        let mesh = chunk_scene(scene, CHUNK_TRIANGLES);
+    pub fn upload(up: &mut dyn Uploader, layouts: &Layouts, scene: &Scene, per_chunk: usize) -> Result<GpuScene> {
+        let mesh = chunk_scene(scene, per_chunk);
         if mesh.chunks.is_empty() {
             return Err(RenderError::Input(format!(
                 "{}: no triangles to draw",

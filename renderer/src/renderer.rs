@@ -260,9 +260,15 @@ impl Renderer {
 
     /// Uploads a scene; it stays loaded until `unload` or drop.
     pub fn load(&mut self, scene: &Scene) -> Result<SceneId> {
+        self.load_chunked(scene, crate::chunk::CHUNK_TRIANGLES)
+    }
+
+    /// As `load`, with at most `per_chunk` triangles per draw (a draw-heavy
+    /// fixture fixes its draw count this way, whatever the mesh's size).
+    pub fn load_chunked(&mut self, scene: &Scene, per_chunk: usize) -> Result<SceneId> {
         let start = Instant::now();
         let layouts = std::mem::replace(&mut self.layouts, Layouts::null());
-        let result = GpuScene::upload(self, &layouts, scene);
+        let result = GpuScene::upload(self, &layouts, scene, per_chunk);
         self.layouts = layouts;
         self.upload_ms = start.elapsed().as_secs_f64() * 1e3;
         self.scenes.push(Some(result?));

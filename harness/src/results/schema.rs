@@ -187,6 +187,10 @@ pub struct CaseResult {
     /// configuration that must draw the same image.
     #[serde(default)]
     pub equivalence: Option<Equivalence>,
+    /// A digest of the picture (FNV-1a of the pixels and the size), so that
+    /// bless can check that the cases sharing a reference drew the same one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub picture_digest: Option<String>,
 }
 
 impl CaseResult {
@@ -206,6 +210,7 @@ impl CaseResult {
             notes: Vec::new(),
             images: CaseImages::default(),
             equivalence: None,
+            picture_digest: None,
         }
     }
 

@@ -1,0 +1,374 @@
+//! `vkgate run`: select cases, decide skips, run the rest in worker
+//! processes (batches per device, so instance creation and scene loads are not
+//! paid per case), rerun failures to find flakes, judge outcomes against the
+//! device's expectations, and journal every finished case as it finishes.
+
+pub mod execute;
+pub mod header;
+pub mod process;
+pub mod protocol;
+pub mod worker;
+
+use crate::expectations::Expectations;
+use crate::outcome::{Outcome, Verdict};
+use crate::results::schema::{CaseResult, Results, RunHeader};
+use crate::results::{self, journal::Journal};
+use crate::suite::{Case, Filter, LoadOptions, Shard, Suite};
+use process::{Answer, WorkerCommand, WorkerProcess};
+use std::collections::VecDeque;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::{Duration, Instant};
+use vkgate_renderer::{DeviceChoice, DeviceInfo, Instance, PassKind, Validation};
+
+/// Everything `vkgate run` (and the `cargo test` harness) can be told.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub suite: PathBuf,
+    pub filters: Vec<String>,
+    pub skips: Vec<String>,
+    pub exact: bool,
+    pub shard: Option<Shard>,
+    pub device: DeviceChoice,
+    pub out: PathBuf,
+    pub repeat: u32,
+    /// Root of `<device>/{fails.csv,flakes.txt,skips.txt}`.
+    pub expectations: PathBuf,
+    pub references: PathBuf,
+    pub jobs: usize,
+    /// Overrides every case's manifest timeout.
+    pub timeout: Option<Duration>,
+    /// Reruns of a failure that its expectation does not explain.
+    pub reruns: u32,
+    pub flaky_is_failure: bool,
+    pub validation: Validation,
+    /// Run cases in worker processes (the default); off runs them in this
+    /// process, to measure what isolation costs.
+    pub isolation: bool,
+    /// The vkgate binary to start workers from.
+    pub worker_exe: PathBuf,
+}
+
+impl RunOptions {
+    /// Defaults relative to a repository root (`fixtures/`, `ci/`, …).
+    pub fn new(root: &Path, worker_exe: PathBuf) -> RunOptions {
+        RunOptions {
+            suite: root.join(crate::suite::DEFAULT_SUITE),
+            filters: vec![],
+            skips: vec![],
+            exact: false,
+            shard: None,
+            device: DeviceChoice::Default,
+            out: root.join("results").join(default_run_name()),
+            repeat: 1,
+            expectations: root.join("ci").join("expectations"),
+            references: root.join("reference-images"),
+            jobs: 1,
+            timeout: None,
+            reruns: 1,
+            flaky_is_failure: false,
+            validation: Validation::OnWithSync,
+            isolation: true,
+            worker_exe,
+        }
+    }
+}
+
+/// `run-YYYYMMDD-HHMMSS` in UTC.
+pub fn default_run_name() -> String {
+    let stamp = results::format_rfc3339(std::time::SystemTime::now());
+    let digits: String = stamp.chars().filter(|c| c.is_ascii_digit()).take(14).collect();
+    format!("run-{}-{}", &digits[..8.min(digits.len())], &digits[8.min(digits.len())..])
+}
+
+/// Errors that stop a run before it starts (exit status 2).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Manifest(#[from] crate::suite::ManifestError),
+    #[error("{0}")]
+    Filter(String),
+    #[error("{0}")]
+    Expectations(#[from] crate::expectations::ExpectationsError),
+    #[error("{0}")]
+    Device(String),
+    #[error("{0}")]
+    Results(#[from] crate::results::ResultsError),
+    #[error("{0}")]
+    Worker(String),
+}
+
+/// A prepared run: suite, device, expectations, and idle workers.
+pub struct Runner {
+    pub opts: RunOptions,
+    pub suite: Suite,
+    pub device: DeviceInfo,
+    pub validation_layer: Option<String>,
+    pub expectations: Expectations,
+    filter: Filter,
+    idle: Mutex<Vec<WorkerProcess>>,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl Runner {
+    pub fn prepare(opts: RunOptions) -> Result<Runner, RunError> {
+        let suite = Suite::load_with(&opts.suite, LoadOptions { check_meshes: true })?;
+        let filter = Filter::new(&opts.filters, &opts.skips, opts.exact).map_err(|e| RunError::Filter(e.to_string()))?;
+        // Enumerating devices needs no validation; the workers enable it.
+        let instance = Instance::new(if opts.validation == Validation::Off { Validation::Off } else { Validation::On })
+            .map_err(|e| RunError::Device(e.to_string()))?;
+        let index = instance.choose(&opts.device).map_err(|e| RunError::Device(e.to_string()))?;
+        let device = instance.devices().find(|d| d.index == index).cloned().ok_or_else(|| RunError::Device("device vanished".into()))?;
+        let validation_layer = instance.validation.clone();
+        let expectations = Expectations::load(&opts.expectations, &device.driver)?;
+        Ok(Runner {
+            opts,
+            suite,
+            device,
+            validation_layer,
+            expectations,
+            filter,
+            idle: Mutex::new(vec![]),
+            interrupted: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    /// The cases this run executes, in suite order.
+    pub fn selected(&self) -> Vec<&Case> {
+        self.suite.select(&self.filter, self.opts.shard)
+    }
+
+    /// Set from a signal handler: stop after the cases in flight.
+    pub fn interrupt_flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.interrupted)
+    }
+
+    /// Why a case is skipped before it runs: a capability the device lacks,
+    /// or an entry in skips.txt. Known at listing time.
+    pub fn skip_reason(&self, case: &Case) -> Option<String> {
+        if let Some(why) = self.device.samples_unsupported(case.msaa) {
+            return Some(format!("not supported: {why}"));
+        }
+        if case.pass == PassKind::Dynamic && !self.device.dynamic_rendering {
+            return Some("not supported: dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)".into());
+        }
+        if self.expectations.is_skipped(&case.name) {
+            return Some(format!("listed in {}/skips.txt", self.device.driver));
+        }
+        None
+    }
+
+    fn timeout(&self, case: &Case) -> Duration {
+        self.opts.timeout.unwrap_or(case.timeout)
+    }
+
+    fn worker_command(&self) -> WorkerCommand {
+        let v = match self.opts.validation {
+            Validation::Off => "off",
+            Validation::On => "on",
+            Validation::OnWithSync => "sync",
+        };
+        let args: Vec<OsString> = vec![
+            "__worker".into(),
+            "--suite".into(),
+            self.opts.suite.clone().into(),
+            "--device".into(),
+            self.device.index.to_string().into(),
+            "--validation".into(),
+            v.into(),
+            "--references".into(),
+            self.opts.references.clone().into(),
+            "--out".into(),
+            self.opts.out.clone().into(),
+            "--repeat".into(),
+            self.opts.repeat.to_string().into(),
+        ];
+        WorkerCommand { exe: self.opts.worker_exe.clone(), args }
+    }
+
+    /// Runs one case to its verdict: the first attempt, then reruns of a
+    /// failure its expectation does not explain. `slot` holds this caller's
+    /// worker between cases; a worker that crashed or hung is replaced.
+    pub fn run_case(&self, case: &Case, slot: &mut Option<Slot>) -> CaseResult {
+        let start = Instant::now();
+        if let Some(why) = self.skip_reason(case) {
+            let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
+            r.message = why;
+            return r;
+        }
+        let mut first = self.attempt(case, 0, slot);
+        let mut attempts = vec![first.outcome];
+        let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
+        if first.outcome.is_failure() && !explained {
+            for n in 1..=self.opts.reruns {
+                let again = self.attempt(case, n, slot);
+                attempts.push(again.outcome);
+                if again.outcome == Outcome::Pass {
+                    first.message = format!("{} (attempt {} passed)", first.message, n + 1);
+                    break;
+                }
+            }
+        }
+        first.verdict = self.expectations.verdict(&case.name, &attempts);
+        first.expected = self.expectations.expected_failure(&case.name);
+        first.attempts = attempts;
+        first.duration_ms = start.elapsed().as_secs_f64() * 1e3;
+        first
+    }
+
+    fn attempt(&self, case: &Case, attempt: u32, slot: &mut Option<Slot>) -> CaseResult {
+        if slot.is_none() {
+            match self.start_slot() {
+                Ok(s) => *slot = Some(s),
+                Err(why) => {
+                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
+                    r.message = format!("no worker: {why}");
+                    return r;
+                }
+            }
+        }
+        let Some(s) = slot.as_mut() else { unreachable!("slot was just filled") };
+        match s {
+            Slot::InProcess(exec) => exec.run(&self.suite, case, attempt).0,
+            Slot::Process(w) => match w.run(&case.name, attempt, self.timeout(case)) {
+                Answer::Done(r) => {
+                    if matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
+                        *slot = None; // the worker exits after losing its device
+                    }
+                    *r
+                }
+                Answer::Died(how) => {
+                    *slot = None;
+                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
+                    r.message = how;
+                    r
+                }
+                Answer::TimedOut => {
+                    *slot = None;
+                    let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
+                    r.message = format!("no result within {:?}; the worker was killed", self.timeout(case));
+                    r
+                }
+            },
+        }
+    }
+
+    fn start_slot(&self) -> Result<Slot, String> {
+        if !self.opts.isolation {
+            let renderer = vkgate_renderer::Renderer::new(&DeviceChoice::Index(self.device.index), self.opts.validation)
+                .map_err(|e| e.to_string())?;
+            return Ok(Slot::InProcess(Box::new(execute::Executor::new(renderer, self.exec_options()))));
+        }
+        if let Some(w) = self.idle.lock().unwrap_or_else(|e| e.into_inner()).pop() {
+            return Ok(Slot::Process(w));
+        }
+        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120)).map(Slot::Process)
+    }
+
+    pub fn exec_options(&self) -> execute::ExecOptions {
+        execute::ExecOptions { references: self.opts.references.clone(), out: self.opts.out.clone(), repeat: self.opts.repeat }
+    }
+
+    /// Returns a caller's worker to the pool for the next caller.
+    pub fn release(&self, slot: Option<Slot>) {
+        if let Some(Slot::Process(w)) = slot {
+            self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
+        }
+    }
+
+    pub fn header(&self) -> RunHeader {
+        header::run_header(self)
+    }
+
+    /// Runs every selected case, journaling each as it finishes, and writes
+    /// the final files. `on_case` sees each result (progress display).
+    pub fn run_all(&self, on_case: &mut dyn FnMut(&CaseResult, usize, usize)) -> Result<Results, RunError> {
+        let start = Instant::now();
+        std::fs::create_dir_all(&self.opts.out).map_err(|e| RunError::Worker(format!("{}: {e}", self.opts.out.display())))?;
+        let header = self.header();
+        let journal = Journal::create(&self.opts.out, &header)?;
+        let cases = self.selected();
+        let total = cases.len();
+        // Dispatch whole equivalence groups so that a worker keeps the
+        // picture every configuration of the group is checked against.
+        let mut groups: Vec<Vec<&Case>> = vec![];
+        let mut keys: Vec<String> = vec![];
+        for c in &cases {
+            let key = execute::equivalence_key(c);
+            match keys.iter().position(|k| *k == key) {
+                Some(i) => groups[i].push(c),
+                None => {
+                    keys.push(key);
+                    groups.push(vec![c]);
+                }
+            }
+        }
+        let queue = Mutex::new(groups.into_iter().collect::<VecDeque<_>>());
+        let jobs = if self.opts.isolation { self.opts.jobs.max(1) } else { 1 };
+        let (tx, rx) = mpsc::channel::<CaseResult>();
+        let mut finished = vec![];
+        let mut work_ms = 0.0;
+        std::thread::scope(|s| {
+            for _ in 0..jobs {
+                let tx = tx.clone();
+                let queue = &queue;
+                s.spawn(move || {
+                    let mut slot = None;
+                    loop {
+                        if self.interrupted.load(Ordering::SeqCst) {
+                            break;
+                        }
+                        let Some(group) = queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front() else { break };
+                        for case in group {
+                            if self.interrupted.load(Ordering::SeqCst) {
+                                break;
+                            }
+                            let r = self.run_case(case, &mut slot);
+                            if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass {
+                                break; // killed by the interrupt, not a result
+                            }
+                            if tx.send(r).is_err() {
+                                return;
+                            }
+                        }
+                    }
+                    drop(slot);
+                });
+            }
+            drop(tx);
+            for r in rx {
+                if let Err(e) = journal.append(&r) {
+                    eprintln!("vkgate: cannot journal {}: {e}", r.name);
+                }
+                work_ms += case_work_ms(&r);
+                on_case(&r, finished.len() + 1, total);
+                finished.push(r);
+            }
+        });
+        // Suite order, whatever order the workers finished in.
+        let order: std::collections::HashMap<&str, usize> = cases.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
+        finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
+        let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut results = Results::new(header, finished, wall_ms);
+        results.harness_ms = Some((wall_ms - work_ms).max(0.0));
+        results.partial = self.interrupted.load(Ordering::SeqCst);
+        results::write_all(&self.opts.out, &results)?;
+        Ok(results)
+    }
+}
+
+/// A caller's worker: a process (isolated) or an executor in this process.
+pub enum Slot {
+    Process(WorkerProcess),
+    InProcess(Box<execute::Executor>),
+}
+
+/// Time a case spent rendering, reading back and comparing: the work, as
+/// opposed to the harness's own share of the wall time.
+fn case_work_ms(r: &CaseResult) -> f64 {
+    let render = r.metrics.get("render_ms").copied().unwrap_or(0.0);
+    let compare = r.timings.as_ref().map_or(0.0, |t| t.compare_ms);
+    render + compare
+}
