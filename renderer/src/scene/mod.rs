@@ -11,9 +11,11 @@ mod mip;
 mod obj_loader;
 mod texture;
 
+mod panic_guard;
+
 pub use error::{SceneError, SceneErrorKind};
-pub use mip::build_mip_chain;
-pub use texture::{decode_texture, TextureLimits};
+pub use mip::{build_mip_chain, mip_level_count};
+pub use texture::{decode_texture, load_texture_file, TextureError, TextureLimits};
 
 use std::path::{Path, PathBuf};
 
@@ -128,19 +130,109 @@ impl Scene {
     }
 
     /// As [`Scene::load`], with explicit limits on texture decoding.
+    ///
+    /// Never panics on bad input: the loaders check what they read, and as a
+    /// last resort a panic inside a parser (the gltf crate indexes without
+    /// checking in places) is caught and returned as
+    /// [`SceneErrorKind::Panicked`], with the default panic message
+    /// suppressed for this thread. (With `panic = "abort"` nothing can be
+    /// caught; vkgate does not build that way.)
     pub fn load_with(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("obj") => obj_loader::load(path, limits),
-            Some("gltf") | Some("glb") => gltf_loader::load(path, limits),
-            _ => Err(SceneError::new(path, SceneErrorKind::UnknownFormat)),
-        }
+        let (parser, load): (&'static str, fn(&Path, &TextureLimits) -> _) = match ext.as_deref() {
+            Some("obj") => ("obj", obj_loader::load),
+            Some("gltf") | Some("glb") => ("gltf", gltf_loader::load),
+            _ => return Err(SceneError::new(path, SceneErrorKind::UnknownFormat)),
+        };
+        panic_guard::contain(|| load(path, limits)).unwrap_or_else(|message| {
+            Err(SceneError::new(
+                path,
+                SceneErrorKind::Panicked { parser, message },
+            ))
+        })
     }
 
     pub fn triangle_count(&self) -> usize {
         self.groups.iter().map(|g| g.indices.len() / 3).sum()
+    }
+
+    /// Checks what a loader produced and computes the bounds: every index in
+    /// range, every position and UV finite, every material and texture
+    /// reference valid, at least one triangle. Empty groups are dropped.
+    /// Shared by all formats so that they reject the same things.
+    pub(crate) fn validated(
+        source: &Path,
+        mut groups: Vec<DrawGroup>,
+        materials: Vec<Material>,
+        textures: Vec<Texture>,
+    ) -> Result<Scene, SceneError> {
+        groups.retain(|g| !g.indices.is_empty());
+        if groups.is_empty() {
+            return Err(SceneError::new(source, SceneErrorKind::NoTriangles));
+        }
+        let mut min = [f32::INFINITY; 3];
+        let mut max = [f32::NEG_INFINITY; 3];
+        for g in &groups {
+            if g.indices.len() % 3 != 0 {
+                return Err(SceneError::invalid(
+                    source,
+                    "index count is not a multiple of 3",
+                ));
+            }
+            if let Some(&i) = g.indices.iter().find(|&&i| i as usize >= g.vertices.len()) {
+                return Err(SceneError::invalid(
+                    source,
+                    format!(
+                        "vertex index {i} out of range ({} vertices)",
+                        g.vertices.len()
+                    ),
+                ));
+            }
+            for (n, v) in g.vertices.iter().enumerate() {
+                if !v.pos.iter().all(|c| c.is_finite()) {
+                    return Err(SceneError::invalid(
+                        source,
+                        format!("vertex {n} has a non-finite position {:?}", v.pos),
+                    ));
+                }
+                if !v.uv.iter().all(|c| c.is_finite()) {
+                    return Err(SceneError::invalid(
+                        source,
+                        format!("vertex {n} has a non-finite texture coordinate {:?}", v.uv),
+                    ));
+                }
+            }
+            // Bounds of the vertices that triangles use, not of stray ones.
+            for &i in &g.indices {
+                let p = g.vertices[i as usize].pos;
+                for c in 0..3 {
+                    min[c] = min[c].min(p[c]);
+                    max[c] = max[c].max(p[c]);
+                }
+            }
+            let m = materials.get(g.material).ok_or_else(|| {
+                SceneError::invalid(source, format!("material {} does not exist", g.material))
+            })?;
+            let t = textures.get(m.texture).ok_or_else(|| {
+                SceneError::invalid(source, format!("texture {} does not exist", m.texture))
+            })?;
+            let expected = mip_level_count(t.width, t.height) as usize;
+            if t.mips.len() != expected {
+                return Err(SceneError::invalid(
+                    source,
+                    format!("texture {} has an incomplete mip chain", t.name),
+                ));
+            }
+        }
+        Ok(Scene {
+            source: source.to_path_buf(),
+            groups,
+            materials,
+            textures,
+            bounds: Aabb { min, max },
+        })
     }
 }

@@ -1,5 +1,374 @@
-//! (being written)
+//! Wavefront OBJ + MTL through `tobj`.
+//!
+//! What the renderer gets from an OBJ:
+//! - faces triangulated (tobj fans polygons), one index per corner
+//!   (`single_index`); points and lines are ignored;
+//! - UVs with V flipped (`v' = 1 - v`): OBJ's texture origin is bottom-left,
+//!   Vulkan's (and glTF's) top-left; missing UVs are (0, 0);
+//! - one [`DrawGroup`] per material actually used (tobj's models, which it
+//!   splits at every `usemtl`, are merged by material), materials that no
+//!   face uses are dropped (their textures are not even read);
+//! - a material's texture is its `map_Kd`, with `\` read as `/` (so
+//!   `.\SpiderTex.jpg` works on Linux) and resolved relative to the MTL file's
+//!   folder; without `map_Kd`, a 1x1 texture of `Kd` (taken as linear,
+//!   sRGB-encoded; white when absent). With `map_Kd`, `Kd` is ignored (many
+//!   exporters write `Kd 0.8` beside a texture). `d`/`Tr` are ignored;
+//! - faces with no material, or a `usemtl` naming no known material, get a
+//!   default white material;
+//! - the sampler is always [`SamplerDesc::DEFAULT`] (linear, mipmapped,
+//!   repeat), as OBJ names none, except `-clamp on` which gives clamp-to-edge.
+//!
+//! A `mtllib` that cannot be read or parsed is an error, not a silent white
+//! mesh: a gate must not bless a picture of the wrong material.
+
+use super::texture::{load_texture_file, solid_texture};
 use super::*;
-pub fn load(path: &Path, _l: &TextureLimits) -> Result<Scene, SceneError> {
-    Err(SceneError::new(path, SceneErrorKind::UnknownFormat))
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::BufReader;
+
+/// Loads an OBJ file and the MTL files and textures it names.
+pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
+    let file = File::open(path).map_err(|e| {
+        SceneError::new(
+            path,
+            SceneErrorKind::Io {
+                what: "file".into(),
+                error: e.to_string(),
+            },
+        )
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+    // Which MTL each material came from (for texture paths and messages),
+    // and the first material library that failed.
+    let origins: RefCell<HashMap<String, PathBuf>> = RefCell::default();
+    let mtl_failure: RefCell<Option<SceneErrorKind>> = RefCell::default();
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let result = tobj::load_obj_buf(&mut BufReader::new(file), &options, |mtl| {
+        let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
+        let what = format!("material library {}", mtl_path.display());
+        let fail = |error: String| {
+            mtl_failure
+                .borrow_mut()
+                .get_or_insert(SceneErrorKind::Io {
+                    what: what.clone(),
+                    error,
+                });
+        };
+        let file = match File::open(&mtl_path) {
+            Ok(f) => f,
+            Err(e) => {
+                fail(e.to_string());
+                return Err(tobj::LoadError::OpenFileFailed);
+            }
+        };
+        let loaded = tobj::load_mtl_buf(&mut BufReader::new(file));
+        match &loaded {
+            Ok((mats, _)) => {
+                let mut origins = origins.borrow_mut();
+                for m in mats {
+                    origins
+                        .entry(m.name.clone())
+                        .or_insert_with(|| mtl_path.clone());
+                }
+            }
+            Err(e) => fail(format!("mtl parse error: {e}")),
+        }
+        loaded
+    });
+    if let Some(kind) = mtl_failure.into_inner() {
+        return Err(SceneError::new(path, kind));
+    }
+    let (models, tobj_materials) =
+        result.map_err(|e| SceneError::invalid(path, format!("obj parse error: {e}")))?;
+    // All libraries loaded (a failure returned above), so this is Ok.
+    let tobj_materials = tobj_materials.unwrap_or_default();
+    let origins = origins.into_inner();
+
+    let mut builder = Builder::default();
+    for model in &models {
+        let mesh = &model.mesh;
+        let group = builder.group_for(path, mesh.material_id, &tobj_materials, &origins, limits)?;
+        append_mesh(path, &model.name, mesh, &mut builder.groups[group])?;
+    }
+    Scene::validated(path, builder.groups, builder.materials, builder.textures)
+}
+
+/// Appends one tobj mesh (triangulated, single-indexed) to a group.
+fn append_mesh(
+    path: &Path,
+    model: &str,
+    mesh: &tobj::Mesh,
+    group: &mut DrawGroup,
+) -> Result<(), SceneError> {
+    let count = mesh.positions.len() / 3;
+    if mesh.positions.len() % 3 != 0 {
+        return Err(SceneError::invalid(
+            path,
+            format!("object '{model}': position data is not xyz triples"),
+        ));
+    }
+    let has_uv = !mesh.texcoords.is_empty();
+    if has_uv && mesh.texcoords.len() != count * 2 {
+        return Err(SceneError::invalid(
+            path,
+            format!("object '{model}': texture coordinate count does not match vertex count"),
+        ));
+    }
+    // tobj passes 1- and 2-corner faces through untriangulated.
+    if mesh.face_arities.iter().any(|&a| a < 3) || mesh.indices.len() % 3 != 0 {
+        return Err(SceneError::invalid(
+            path,
+            format!("object '{model}': face with fewer than 3 vertices"),
+        ));
+    }
+    let base = group.vertices.len();
+    let too_many = || {
+        SceneError::invalid(
+            path,
+            format!("object '{model}': more vertices than 32-bit indices can address"),
+        )
+    };
+    let base_u32 = u32::try_from(base + count).map_err(|_| too_many())?;
+    let base_u32 = base_u32 - count as u32;
+    group.vertices.extend((0..count).map(|i| Vertex {
+        pos: [
+            mesh.positions[3 * i],
+            mesh.positions[3 * i + 1],
+            mesh.positions[3 * i + 2],
+        ],
+        uv: if has_uv {
+            [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
+        } else {
+            [0.0, 0.0]
+        },
+    }));
+    for &i in &mesh.indices {
+        if i as usize >= count {
+            return Err(SceneError::invalid(
+                path,
+                format!("object '{model}': vertex index {i} out of range ({count} vertices)"),
+            ));
+        }
+        group.indices.push(base_u32 + i);
+    }
+    Ok(())
+}
+
+/// Accumulates groups, materials and textures, each created on first use.
+#[derive(Default)]
+struct Builder {
+    groups: Vec<DrawGroup>,
+    materials: Vec<Material>,
+    textures: Vec<Texture>,
+    /// tobj material id (None = default white) → index in `groups`; groups
+    /// and materials are created together, so it is also the material index.
+    by_material: HashMap<Option<usize>, usize>,
+    /// Resolved texture path (and sampler-neutral) → index in `textures`.
+    by_texture: HashMap<PathBuf, usize>,
+}
+
+impl Builder {
+    fn group_for(
+        &mut self,
+        path: &Path,
+        id: Option<usize>,
+        mats: &[tobj::Material],
+        origins: &HashMap<String, PathBuf>,
+        limits: &TextureLimits,
+    ) -> Result<usize, SceneError> {
+        // An id tobj cannot resolve falls back to the default material.
+        let id = id.filter(|&i| i < mats.len());
+        if let Some(&g) = self.by_material.get(&id) {
+            return Ok(g);
+        }
+        let material = match id.and_then(|i| mats.get(i)) {
+            None => Material {
+                name: "default".into(),
+                texture: self.solid("default (white)".into(), [1.0; 3]),
+                sampler: SamplerDesc::DEFAULT,
+            },
+            Some(m) => self.material(path, m, origins, limits)?,
+        };
+        let index = self.materials.len();
+        self.materials.push(material);
+        self.groups.push(DrawGroup {
+            material: index,
+            ..Default::default()
+        });
+        self.by_material.insert(id, index);
+        Ok(index)
+    }
+
+    fn material(
+        &mut self,
+        path: &Path,
+        m: &tobj::Material,
+        origins: &HashMap<String, PathBuf>,
+        limits: &TextureLimits,
+    ) -> Result<Material, SceneError> {
+        let mtl = origins.get(&m.name);
+        let used_by = match mtl {
+            Some(mtl) => format!("material '{}' in {}", m.name, mtl.display()),
+            None => format!("material '{}'", m.name),
+        };
+        let Some(map_kd) = &m.diffuse_texture else {
+            let kd = m.diffuse.unwrap_or([1.0; 3]);
+            return Ok(Material {
+                name: m.name.clone(),
+                texture: self.solid(format!("{used_by} Kd {kd:?}"), kd),
+                sampler: SamplerDesc::DEFAULT,
+            });
+        };
+        let tex_error = |texture: String, problem: String| {
+            SceneError::new(
+                path,
+                SceneErrorKind::Texture {
+                    texture,
+                    used_by: used_by.clone(),
+                    problem,
+                },
+            )
+        };
+        let map = parse_texture_map(map_kd).map_err(|p| tex_error(map_kd.clone(), p))?;
+        let base = mtl
+            .and_then(|p| p.parent())
+            .or_else(|| path.parent())
+            .unwrap_or(Path::new(""));
+        let file = base.join(normalise(&map.file));
+        let texture = match self.by_texture.get(&file) {
+            Some(&t) => t,
+            None => {
+                let name = file.display().to_string();
+                let tex = load_texture_file(&file, &name, limits)
+                    .map_err(|e| tex_error(name, e.to_string()))?;
+                self.textures.push(tex);
+                self.by_texture.insert(file, self.textures.len() - 1);
+                self.textures.len() - 1
+            }
+        };
+        let mut sampler = SamplerDesc::DEFAULT;
+        if map.clamp {
+            sampler.wrap_u = Wrap::ClampToEdge;
+            sampler.wrap_v = Wrap::ClampToEdge;
+        }
+        Ok(Material {
+            name: m.name.clone(),
+            texture,
+            sampler,
+        })
+    }
+
+    fn solid(&mut self, name: String, rgb: [f32; 3]) -> usize {
+        self.textures.push(solid_texture(name, rgb, 1.0));
+        self.textures.len() - 1
+    }
+}
+
+/// Texture path separators as written on Windows → `/`.
+fn normalise(p: &str) -> String {
+    p.replace('\\', "/")
+}
+
+/// A `map_Kd` statement's file and the options vkgate honours.
+#[derive(Debug, PartialEq)]
+struct TextureMap {
+    file: String,
+    clamp: bool,
+}
+
+/// Parses `map_Kd [options] file`. Options that do not change the base
+/// colour (`-bm`, `-blendu`, `-blendv`, `-boost`, `-texres`, `-imfchan`,
+/// `-type`, `-cc off`) are skipped; `-clamp on|off` sets the wrap mode;
+/// `-o`/`-s`/`-t` and `-mm` are accepted only with their identity values,
+/// since the renderer has no texture transform. Anything else is rejected
+/// with a message, not guessed at. The file name is the rest of the line
+/// (names may contain spaces).
+fn parse_texture_map(statement: &str) -> Result<TextureMap, String> {
+    let words: Vec<&str> = statement.split_whitespace().collect();
+    let mut clamp = false;
+    let mut i = 0;
+    while let Some(&opt) = words.get(i).filter(|w| w.starts_with('-')) {
+        let arg = |k: usize| {
+            words
+                .get(i + k)
+                .copied()
+                .ok_or_else(|| format!("texture option {opt} lacks its value"))
+        };
+        match opt {
+            "-bm" | "-boost" | "-texres" | "-imfchan" | "-type" | "-blendu" | "-blendv" => {
+                arg(1)?;
+                i += 2;
+            }
+            "-cc" | "-clamp" => {
+                let on = match arg(1)? {
+                    "on" => true,
+                    "off" => false,
+                    v => return Err(format!("texture option {opt} {v}: expected on or off")),
+                };
+                if opt == "-cc" && on {
+                    return Err("texture option -cc on is not supported".into());
+                }
+                clamp |= opt == "-clamp" && on;
+                i += 2;
+            }
+            "-o" | "-s" | "-t" | "-mm" => {
+                let identity = if opt == "-s" { 1.0 } else { 0.0 };
+                let mut n = 0;
+                while n < 3 {
+                    let Some(v) = words.get(i + 1 + n).and_then(|w| w.parse::<f32>().ok()) else {
+                        break;
+                    };
+                    // -mm is "base gain": identity is 0 1.
+                    let want = if opt == "-mm" && n == 1 { 1.0 } else { identity };
+                    if v != want {
+                        return Err(format!("texture option {opt} is not supported"));
+                    }
+                    n += 1;
+                }
+                if n == 0 {
+                    return Err(format!("texture option {opt} lacks its value"));
+                }
+                i += 1 + n;
+            }
+            _ => return Err(format!("unknown texture option {opt}")),
+        }
+    }
+    if i >= words.len() {
+        return Err("map_Kd names no file".into());
+    }
+    Ok(TextureMap {
+        file: words[i..].join(" "),
+        clamp,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texture_options() {
+        let t = |s: &str| parse_texture_map(s);
+        assert_eq!(t(".\\a b.jpg").map(|m| m.file), Ok(".\\a b.jpg".into()));
+        assert_eq!(t("-bm 2 bump 01.png").map(|m| m.file), Ok("bump 01.png".into()));
+        assert_eq!(t("-clamp on x.png").map(|m| m.clamp), Ok(true));
+        assert_eq!(t("-s 1 1 1 -o 0 0 x.png").map(|m| m.file), Ok("x.png".into()));
+        assert!(t("-s 2 2 x.png").is_err_and(|e| e.contains("-s")));
+        assert!(t("-zz x.png").is_err_and(|e| e.contains("unknown texture option -zz")));
+        assert!(t("-bm").is_err());
+        assert!(t("-clamp on").is_err_and(|e| e.contains("no file")));
+    }
+
+    #[test]
+    fn backslashes_become_slashes() {
+        assert_eq!(normalise(".\\tex\\a.jpg"), "./tex/a.jpg");
+    }
 }

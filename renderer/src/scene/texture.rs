@@ -1,4 +1,191 @@
-//! (being written)
-#[derive(Default)]
-pub struct TextureLimits;
-pub fn decode_texture() {}
+//! Texture decoding (PNG, JPEG) under bounded limits, to RGBA8 sRGB with a
+//! full mip chain.
+//!
+//! Why limits: a texture is untrusted input, and a PNG header can claim
+//! 100000x100000 pixels in a few dozen bytes. The size is checked from the
+//! header, before any pixel buffer is allocated, and `image::Limits` bounds
+//! what the decoder itself may allocate.
+
+use super::mip::{build_mip_chain, linear_f32_to_srgb};
+use super::Texture;
+use image::ImageDecoder;
+use std::io::Cursor;
+use std::path::Path;
+
+/// Bounds on texture decoding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextureLimits {
+    /// Largest accepted width and height, in pixels.
+    pub max_width: u32,
+    pub max_height: u32,
+    /// Largest accepted decoded size (RGBA8 level 0, and the decoder's own
+    /// allocations), in bytes.
+    pub max_decoded_bytes: u64,
+}
+
+impl Default for TextureLimits {
+    fn default() -> Self {
+        TextureLimits {
+            max_width: 16384,
+            max_height: 16384,
+            max_decoded_bytes: 512 << 20,
+        }
+    }
+}
+
+/// Why a texture was not decoded. Display is a lowercase fragment; the
+/// caller adds the texture's name and who referenced it.
+#[derive(Debug, thiserror::Error)]
+pub enum TextureError {
+    #[error("cannot read file: {0}")]
+    Io(String),
+    #[error("unrecognised image format (expected png or jpeg)")]
+    UnknownFormat,
+    #[error("image is {width}x{height}, larger than the limit of {max_width}x{max_height}")]
+    TooLarge {
+        width: u32,
+        height: u32,
+        max_width: u32,
+        max_height: u32,
+    },
+    #[error("image is {width}x{height}: {bytes} bytes decoded, more than the limit of {max} bytes")]
+    TooManyBytes {
+        width: u32,
+        height: u32,
+        bytes: u64,
+        max: u64,
+    },
+    #[error("image has zero size")]
+    Empty,
+    #[error("cannot decode image: {0}")]
+    Decode(String),
+}
+
+/// Reads and decodes a texture file; `name` is what [`Texture::name`] gets.
+pub fn load_texture_file(
+    path: &Path,
+    name: &str,
+    limits: &TextureLimits,
+) -> Result<Texture, TextureError> {
+    let bytes = std::fs::read(path).map_err(|e| TextureError::Io(e.to_string()))?;
+    decode_texture(&bytes, name, limits)
+}
+
+/// Decodes PNG or JPEG bytes (format sniffed from the content, not a file
+/// name) to an RGBA8 sRGB [`Texture`] with its full mip chain.
+///
+/// The pixel values are taken as sRGB whatever the file says (gAMA/iCCP
+/// chunks are ignored): glTF and OBJ base-colour textures are sRGB by
+/// definition.
+pub fn decode_texture(
+    bytes: &[u8],
+    name: &str,
+    limits: &TextureLimits,
+) -> Result<Texture, TextureError> {
+    let mut reader = image::ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| TextureError::Io(e.to_string()))?;
+    if reader.format().is_none() {
+        return Err(TextureError::UnknownFormat);
+    }
+    let mut image_limits = image::Limits::default();
+    image_limits.max_image_width = Some(limits.max_width);
+    image_limits.max_image_height = Some(limits.max_height);
+    image_limits.max_alloc = Some(limits.max_decoded_bytes);
+    reader.limits(image_limits);
+    // `into_decoder` reads only the header; check the size ourselves so the
+    // message says how large the image claims to be.
+    let decoder = reader.into_decoder().map_err(decode_error)?;
+    let (width, height) = decoder.dimensions();
+    check_size(width, height, limits)?;
+    let image = image::DynamicImage::from_decoder(decoder).map_err(decode_error)?;
+    let rgba = image.into_rgba8();
+    // Level 0 is exactly width * height * 4 bytes by construction of RgbaImage.
+    let (width, height) = rgba.dimensions();
+    Ok(Texture {
+        name: name.to_owned(),
+        width,
+        height,
+        mips: build_mip_chain(width, height, rgba.into_raw()),
+    })
+}
+
+fn check_size(width: u32, height: u32, limits: &TextureLimits) -> Result<(), TextureError> {
+    if width == 0 || height == 0 {
+        return Err(TextureError::Empty);
+    }
+    if width > limits.max_width || height > limits.max_height {
+        return Err(TextureError::TooLarge {
+            width,
+            height,
+            max_width: limits.max_width,
+            max_height: limits.max_height,
+        });
+    }
+    let bytes = u64::from(width) * u64::from(height) * 4;
+    if bytes > limits.max_decoded_bytes {
+        return Err(TextureError::TooManyBytes {
+            width,
+            height,
+            bytes,
+            max: limits.max_decoded_bytes,
+        });
+    }
+    Ok(())
+}
+
+fn decode_error(e: image::ImageError) -> TextureError {
+    match e {
+        image::ImageError::Unsupported(_) => TextureError::UnknownFormat,
+        other => TextureError::Decode(other.to_string()),
+    }
+}
+
+/// A 1x1 texture of one colour: `rgb` in linear light (0..=1, sRGB-encoded
+/// here), `alpha` linear.
+pub(crate) fn solid_texture(name: String, rgb: [f32; 3], alpha: f32) -> Texture {
+    let a = if alpha.is_nan() { 1.0 } else { alpha.clamp(0.0, 1.0) };
+    let px = vec![
+        linear_f32_to_srgb(rgb[0]),
+        linear_f32_to_srgb(rgb[1]),
+        linear_f32_to_srgb(rgb[2]),
+        (a * 255.0).round() as u8,
+    ];
+    Texture {
+        name,
+        width: 1,
+        height: 1,
+        mips: vec![px],
+    }
+}
+
+/// Multiplies level 0 by a linear RGBA factor (glTF `baseColorFactor`) and
+/// rebuilds the chain. Colour is multiplied in linear light through the same
+/// deterministic tables as the mip chain.
+pub(crate) fn apply_factor(tex: &Texture, factor: [f32; 4]) -> Texture {
+    use super::mip::{linear_to_srgb, srgb_to_linear, LINEAR_ONE};
+    // Factor in 2^16 fixed point; clamp so the products fit u64 trivially.
+    let fixed = factor.map(|f| {
+        let f = if f.is_nan() { 0.0 } else { f.clamp(0.0, 1.0) };
+        (f * 65536.0).round() as u64
+    });
+    let level0 = tex.mips.first().map(Vec::as_slice).unwrap_or(&[]);
+    let out: Vec<u8> = level0
+        .chunks_exact(4)
+        .flat_map(|p| {
+            let mut q = [0u8; 4];
+            for c in 0..3 {
+                let l = (u64::from(srgb_to_linear(p[c])) * fixed[c] + 32768) >> 16;
+                q[c] = linear_to_srgb(l.min(u64::from(LINEAR_ONE)) as u32);
+            }
+            q[3] = ((u64::from(p[3]) * fixed[3] + 32768) >> 16).min(255) as u8;
+            q
+        })
+        .collect();
+    Texture {
+        name: tex.name.clone(),
+        width: tex.width,
+        height: tex.height,
+        mips: build_mip_chain(tex.width, tex.height, out),
+    }
+}

@@ -1,0 +1,43 @@
+//! Containing parser panics (the last line of defence for untrusted files).
+//!
+//! `catch_unwind` stops the unwinding, but the default panic hook would still
+//! print "thread panicked at ..." for what is, to vkgate, just a bad file.
+//! A process-wide hook is installed once; it stays silent for threads that
+//! are inside [`contain`] and defers to the previous hook everywhere else, so
+//! real panics elsewhere (tests, the harness) are reported as before.
+
+use std::cell::Cell;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::Once;
+
+thread_local! {
+    static CONTAINED: Cell<u32> = const { Cell::new(0) };
+}
+
+fn install_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let previous = panic::take_hook();
+        panic::set_hook(Box::new(move |info| {
+            if CONTAINED.with(Cell::get) == 0 {
+                previous(info);
+            }
+        }));
+    });
+}
+
+/// Runs `f`, turning a panic into `Err(message)`.
+pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    install_hook();
+    CONTAINED.with(|c| c.set(c.get() + 1));
+    // The closure's state is discarded on panic, so unwind safety holds.
+    let result = panic::catch_unwind(AssertUnwindSafe(f));
+    CONTAINED.with(|c| c.set(c.get().saturating_sub(1)));
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_owned())
+    })
+}
