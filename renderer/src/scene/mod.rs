@@ -7,6 +7,7 @@
 
 mod error;
 mod gltf_loader;
+mod gltf_refs;
 mod mip;
 mod obj_loader;
 mod texture;
