@@ -272,5 +272,5 @@ mod tests {
         assert_eq!(digest, EXPECTED_DIGEST, "digest {digest:#x}");
     }
 
-    const EXPECTED_DIGEST: u64 = 0;
+    const EXPECTED_DIGEST: u64 = 0x35cb_d44f_82bd_843f;
 }

@@ -30,7 +30,7 @@ use std::io::BufReader;
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let file = File::open(path).map_err(|e| {
+    let bytes = std::fs::read(path).map_err(|e| {
         SceneError::new(
             path,
             SceneErrorKind::Io {
@@ -39,6 +39,10 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             },
         )
     })?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        SceneError::invalid(path, "not utf-8 text (obj files are ascii or utf-8)")
+    })?;
+    let text = strip_polylines(&text);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from (for texture paths and messages),
     // and the first material library that failed.
@@ -51,7 +55,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         ignore_lines: true,
         ..Default::default()
     };
-    let result = tobj::load_obj_buf(&mut BufReader::new(file), &options, |mtl| {
+    let result = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
         let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
         let what = format!("material library {}", mtl_path.display());
         let fail = |error: String| {
@@ -272,6 +276,23 @@ impl Builder {
     }
 }
 
+/// Blanks `l` (polyline) statements, keeping line numbers. tobj parses `l`
+/// exactly like `f`, so a 3-point polyline would become a triangle; 1- and
+/// 2-corner faces it drops itself (`ignore_points`, `ignore_lines`).
+fn strip_polylines(text: &str) -> String {
+    text.split_inclusive('\n')
+        .map(|line| {
+            let t = line.trim_start();
+            let is_l = t.strip_prefix('l').is_some_and(|r| r.is_empty() || r.starts_with(char::is_whitespace));
+            if is_l {
+                "\n"
+            } else {
+                line
+            }
+        })
+        .collect()
+}
+
 /// Texture path separators as written on Windows → `/`.
 fn normalise(p: &str) -> String {
     p.replace('\\', "/")
@@ -365,6 +386,11 @@ mod tests {
         assert!(t("-zz x.png").is_err_and(|e| e.contains("unknown texture option -zz")));
         assert!(t("-bm").is_err());
         assert!(t("-clamp on").is_err_and(|e| e.contains("no file")));
+    }
+
+    #[test]
+    fn polylines_are_dropped() {
+        assert_eq!(strip_polylines("v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1"), "v 1\n\n\nlx 1\nf 1");
     }
 
     #[test]

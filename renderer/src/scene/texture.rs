@@ -82,22 +82,27 @@ pub fn decode_texture(
     name: &str,
     limits: &TextureLimits,
 ) -> Result<Texture, TextureError> {
-    let mut reader = image::ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| TextureError::Io(e.to_string()))?;
-    if reader.format().is_none() {
-        return Err(TextureError::UnknownFormat);
-    }
+    let reader = |limits: image::Limits| -> Result<_, TextureError> {
+        let mut r = image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| TextureError::Io(e.to_string()))?;
+        if r.format().is_none() {
+            return Err(TextureError::UnknownFormat);
+        }
+        r.limits(limits);
+        r.into_decoder().map_err(decode_error)
+    };
+    // First read only the header, without limits, so that the message can
+    // say how large the image claims to be (image's own limit error does
+    // not); nothing is allocated for pixels yet.
+    let (width, height) = reader(image::Limits::no_limits())?.dimensions();
+    check_size(width, height, limits)?;
+    // Then decode under limits, which also bound the decoder's allocations.
     let mut image_limits = image::Limits::default();
     image_limits.max_image_width = Some(limits.max_width);
     image_limits.max_image_height = Some(limits.max_height);
     image_limits.max_alloc = Some(limits.max_decoded_bytes);
-    reader.limits(image_limits);
-    // `into_decoder` reads only the header; check the size ourselves so the
-    // message says how large the image claims to be.
-    let decoder = reader.into_decoder().map_err(decode_error)?;
-    let (width, height) = decoder.dimensions();
-    check_size(width, height, limits)?;
+    let decoder = reader(image_limits)?;
     let image = image::DynamicImage::from_decoder(decoder).map_err(decode_error)?;
     let rgba = image.into_rgba8();
     // Level 0 is exactly width * height * 4 bytes by construction of RgbaImage.
