@@ -48,10 +48,14 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     if bytes.is_empty() {
         return Err(SceneError::invalid(path, "file is empty"));
     }
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| SceneError::invalid(path, format!("gltf parse error: {e}")))?;
+    let parse_error = |e: gltf::Error| SceneError::invalid(path, format!("gltf parse error: {e}"));
+    // Our reference checks run before the crate's validation, which itself
+    // indexes unchecked (a dangling POSITION accessor panics inside it).
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(parse_error)?;
+    check_document(document.as_json()).map_err(|p| SceneError::invalid(path, p))?;
+    let document = gltf::Document::from_json(document.into_json()).map_err(parse_error)?;
     let root = document.as_json();
-    check_document(root).map_err(|p| SceneError::invalid(path, p))?;
     if let Some(ext) = root
         .extensions_required
         .iter()
@@ -327,6 +331,12 @@ impl Builder<'_> {
             return Ok(());
         };
         let positions: Vec<[f32; 3]> = positions.collect();
+        if let Some(v) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(self.invalid(format!(
+                "{what}: vertex {v} has a non-finite position {:?}",
+                positions[v]
+            )));
+        }
         let uvs: Vec<[f32; 2]> = match reader.read_tex_coords(set) {
             Some(t) => t.into_f32().collect(),
             None => vec![[0.0; 2]; positions.len()],

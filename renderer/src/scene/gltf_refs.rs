@@ -15,7 +15,7 @@ fn check_index(what: &str, index: usize, len: usize) -> Result<(), Problem> {
     if index < len {
         Ok(())
     } else {
-        Err(format!("{what} refers to index {index}, but only {len} exist"))
+        Err(format!("{what} refers to index {index}, but only {len} exist (index out of bounds)"))
     }
 }
 
@@ -118,10 +118,11 @@ pub(crate) fn check_document(root: &json::Root) -> Result<(), Problem> {
         for (pi, p) in mesh.primitives.iter().enumerate() {
             let what = format!("mesh {mi} primitive {pi}");
             for (semantic, a) in &p.attributes {
-                if let Checked::Invalid = semantic {
+                let Checked::Valid(semantic) = semantic else {
                     return Err(format!("{what} has an invalid attribute name"));
-                }
-                check_index(&format!("{what}'s attribute"), a.value(), root.accessors.len())?;
+                };
+                let role = format!("{what}'s attribute {}", semantic.to_string());
+                check_index(&role, a.value(), root.accessors.len())?;
             }
             if let Some(a) = p.indices {
                 check_index(&format!("{what}'s indices"), a.value(), root.accessors.len())?;

@@ -25,8 +25,6 @@ use super::texture::{load_texture_file, solid_texture};
 use super::*;
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::fs::File;
-use std::io::BufReader;
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
@@ -39,9 +37,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             },
         )
     })?;
-    let text = String::from_utf8(bytes).map_err(|_| {
-        SceneError::invalid(path, "not utf-8 text (obj files are ascii or utf-8)")
-    })?;
+    let text = text_of(&bytes).map_err(|p| SceneError::invalid(path, p))?;
     let text = strip_polylines(&text);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from (for texture paths and messages),
@@ -66,14 +62,18 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
                     error,
                 });
         };
-        let file = match File::open(&mtl_path) {
-            Ok(f) => f,
+        let text = match std::fs::read(&mtl_path) {
+            Ok(bytes) => text_of(&bytes),
+            Err(e) => Err(e.to_string()),
+        };
+        let text = match text {
+            Ok(t) => t,
             Err(e) => {
-                fail(e.to_string());
+                fail(e);
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
-        let loaded = tobj::load_mtl_buf(&mut BufReader::new(file));
+        let loaded = tobj::load_mtl_buf(&mut text.as_bytes());
         match &loaded {
             Ok((mats, _)) => {
                 let mut origins = origins.borrow_mut();
@@ -274,6 +274,16 @@ impl Builder {
         self.textures.push(solid_texture(name, rgb, 1.0));
         self.textures.len() - 1
     }
+}
+
+/// OBJ and MTL text. UTF-16 (which some Windows tools write) is refused
+/// clearly; other invalid UTF-8 (Latin-1 names, say) is replaced with U+FFFD
+/// the same way in `newmtl` and `usemtl`, so names still match.
+fn text_of(bytes: &[u8]) -> Result<String, String> {
+    if bytes.starts_with(&[0xFE, 0xFF]) || bytes.starts_with(&[0xFF, 0xFE]) {
+        return Err("utf-16 text is not supported (save as ascii or utf-8)".into());
+    }
+    Ok(String::from_utf8_lossy(bytes).into_owned())
 }
 
 /// Blanks `l` (polyline) statements, keeping line numbers. tobj parses `l`

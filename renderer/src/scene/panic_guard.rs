@@ -41,3 +41,14 @@ pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
             .unwrap_or_else(|| "unknown panic".to_owned())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn panics_become_errors_and_the_thread_goes_on() {
+        let r: Result<(), String> = super::contain(|| panic!("boom {}", 42));
+        assert_eq!(r, Err("boom 42".to_owned()));
+        assert_eq!(super::contain(|| 7), Ok(7));
+        assert_eq!(super::CONTAINED.with(std::cell::Cell::get), 0);
+    }
+}
