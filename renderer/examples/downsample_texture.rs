@@ -22,7 +22,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tex = load_texture_file(Path::new(input), input, &TextureLimits::default())?;
     let (w, h) = ((tex.width >> level).max(1), (tex.height >> level).max(1));
     let rgba = tex.mips.get(level).ok_or("no such mip level")?;
-    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
     let file = std::io::BufWriter::new(std::fs::File::create(output)?);
     image::codecs::jpeg::JpegEncoder::new_with_quality(file, quality).encode(
         &rgb,

@@ -21,7 +21,10 @@ fn load(rel: &str) -> Scene {
 
 fn load_err(rel: &str) -> String {
     match Scene::load(&fixture(rel)) {
-        Ok(s) => panic!("{rel} loaded ({} triangles) but should not", s.triangle_count()),
+        Ok(s) => panic!(
+            "{rel} loaded ({} triangles) but should not",
+            s.triangle_count()
+        ),
         Err(e) => e.to_string(),
     }
 }
@@ -42,11 +45,20 @@ fn mask_obj_and_gltf_agree() {
     assert_eq!(obj.triangle_count(), 100_000);
     assert_eq!(gltf.triangle_count(), 100_000);
     assert_eq!((obj.groups.len(), gltf.groups.len()), (1, 1));
-    assert_eq!((obj.textures[0].width, gltf.textures[0].width), (1024, 1024));
-    assert_eq!(obj.textures[0].mips, gltf.textures[0].mips, "same texture, same chain");
+    assert_eq!(
+        (obj.textures[0].width, gltf.textures[0].width),
+        (1024, 1024)
+    );
+    assert_eq!(
+        obj.textures[0].mips, gltf.textures[0].mips,
+        "same texture, same chain"
+    );
     assert_eq!(obj.materials[0].sampler, SamplerDesc::DEFAULT);
     let g = gltf.materials[0].sampler;
-    assert_eq!((g.mag, g.min, g.mipmap), (Filter::Linear, Filter::Linear, MipmapMode::Linear));
+    assert_eq!(
+        (g.mag, g.min, g.mipmap),
+        (Filter::Linear, Filter::Linear, MipmapMode::Linear)
+    );
     assert_eq!((g.wrap_u, g.wrap_v), (Wrap::ClampToEdge, Wrap::ClampToEdge));
 
     // The OBJ was written with 6 decimals, so positions agree to 5e-7 and
@@ -63,12 +75,23 @@ fn mask_obj_and_gltf_agree() {
     let (a, b) = (corners(&obj), corners(&gltf));
     assert_eq!(a.len(), b.len());
     for (n, (p, q)) in a.iter().zip(&b).enumerate() {
-        let dp = (0..3).map(|c| (p.pos[c] - q.pos[c]).abs()).fold(0.0, f32::max);
-        let du = (0..2).map(|c| (p.uv[c] - q.uv[c]).abs()).fold(0.0, f32::max);
-        assert!(dp <= pos_tol && du <= uv_tol, "corner {n}: obj {p:?} gltf {q:?}");
+        let dp = (0..3)
+            .map(|c| (p.pos[c] - q.pos[c]).abs())
+            .fold(0.0, f32::max);
+        let du = (0..2)
+            .map(|c| (p.uv[c] - q.uv[c]).abs())
+            .fold(0.0, f32::max);
+        assert!(
+            dp <= pos_tol && du <= uv_tol,
+            "corner {n}: obj {p:?} gltf {q:?}"
+        );
     }
     // Budget for the dev profile (deps optimised), generous for shared CI.
-    assert!(start.elapsed() < Duration::from_secs(20), "{:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_secs(20),
+        "{:?}",
+        start.elapsed()
+    );
 }
 
 #[test]
@@ -98,10 +121,17 @@ fn box_textured_samplers() {
         assert!((max_u - 6.0).abs() < 1e-4, "UVs reach 6, got {max_u}");
     }
     let s = gltf.materials[0].sampler;
-    assert_eq!((s.wrap_u, s.wrap_v), (Wrap::MirroredRepeat, Wrap::ClampToEdge));
+    assert_eq!(
+        (s.wrap_u, s.wrap_v),
+        (Wrap::MirroredRepeat, Wrap::ClampToEdge)
+    );
     let s = glb.materials[0].sampler;
     assert_eq!((s.wrap_u, s.wrap_v), (Wrap::Repeat, Wrap::Repeat));
-    assert!(glb.textures[0].name.contains("#image0"), "{}", glb.textures[0].name);
+    assert!(
+        glb.textures[0].name.contains("#image0"),
+        "{}",
+        glb.textures[0].name
+    );
     // Same PNG, embedded or not.
     assert_eq!(gltf.textures[0].mips, glb.textures[0].mips);
 }
@@ -118,7 +148,11 @@ fn spider_multimaterial_with_windows_paths() {
     names.sort_unstable();
     assert_eq!(names, ["Augentex", "BeinTex", "HLeibTex", "Skin"]);
     for t in &s.textures {
-        assert!(t.name.ends_with(".jpg") && !t.name.contains('\\'), "{}", t.name);
+        assert!(
+            t.name.ends_with(".jpg") && !t.name.contains('\\'),
+            "{}",
+            t.name
+        );
         assert!(t.width > 1);
     }
 }
@@ -144,7 +178,11 @@ fn every_malformed_file_loads_or_names_itself() {
         let Ok((scene, image, elapsed)) = outcome else {
             panic!("{} panicked", f.display());
         };
-        assert!(elapsed < Duration::from_secs(5), "{} took {elapsed:?}", f.display());
+        assert!(
+            elapsed < Duration::from_secs(5),
+            "{} took {elapsed:?}",
+            f.display()
+        );
         match scene {
             Ok(n) => report.push(format!("ok   {name}: {n} triangles")),
             Err(e) => {
@@ -190,21 +228,56 @@ fn own_malformed_files_give_specific_errors() {
     let start = Instant::now();
     assert_rejected(
         &format!("{v}huge-png.obj"),
-        &["huge-header.png", "100000x100000", "material 'm'", "huge-png.mtl"],
+        &[
+            "huge-header.png",
+            "100000x100000",
+            "material 'm'",
+            "huge-png.mtl",
+        ],
     );
-    assert_rejected(&format!("{v}huge-png.gltf"), &["huge-header.png", "100000x100000"]);
-    assert!(start.elapsed() < Duration::from_secs(1), "size check must not decode");
-    assert_rejected(&format!("{v}truncated-png.obj"), &["truncated.png", "cannot decode"]);
-    assert_rejected(&format!("{v}truncated-png.gltf"), &["truncated.png", "cannot decode"]);
-    assert_rejected(&format!("{v}missing-texture.obj"), &["does-not-exist.png", "cannot read"]);
-    assert_rejected(&format!("{v}missing-texture.gltf"), &["does-not-exist.png", "cannot read"]);
+    assert_rejected(
+        &format!("{v}huge-png.gltf"),
+        &["huge-header.png", "100000x100000"],
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(1),
+        "size check must not decode"
+    );
+    assert_rejected(
+        &format!("{v}truncated-png.obj"),
+        &["truncated.png", "cannot decode"],
+    );
+    assert_rejected(
+        &format!("{v}truncated-png.gltf"),
+        &["truncated.png", "cannot decode"],
+    );
+    assert_rejected(
+        &format!("{v}missing-texture.obj"),
+        &["does-not-exist.png", "cannot read"],
+    );
+    assert_rejected(
+        &format!("{v}missing-texture.gltf"),
+        &["does-not-exist.png", "cannot read"],
+    );
     assert_rejected(&format!("{v}missing-mtl.obj"), &["nowhere.mtl"]);
-    assert_rejected(&format!("{v}bad-texture-option.obj"), &["-s", "not supported"]);
-    assert_rejected(&format!("{v}out-of-range-index.obj"), &["index out of bounds"]);
-    assert_rejected(&format!("{v}out-of-range-index.gltf"), &["index 7 out of range"]);
+    assert_rejected(
+        &format!("{v}bad-texture-option.obj"),
+        &["-s", "not supported"],
+    );
+    assert_rejected(
+        &format!("{v}out-of-range-index.obj"),
+        &["index out of bounds"],
+    );
+    assert_rejected(
+        &format!("{v}out-of-range-index.gltf"),
+        &["index 7 out of range"],
+    );
     assert_rejected(&format!("{v}nan-vertex.obj"), &["non-finite position"]);
     assert_rejected(&format!("{v}nan-vertex.gltf"), &["non-finite position"]);
-    assert_rejected(&format!("{v}inf-uv.obj"), &["non-finite texture coordinate"]);
+    assert_rejected(
+        &format!("{v}inf-uv.obj"),
+        &["non-finite texture coordinate"],
+    );
     assert_rejected(&format!("{v}lines-only.obj"), &["contains no triangles"]);
     assert_rejected(&format!("{v}points-only.gltf"), &["contains no triangles"]);
     assert_rejected(&format!("{v}empty.obj"), &["contains no triangles"]);
@@ -213,7 +286,10 @@ fn own_malformed_files_give_specific_errors() {
     assert_rejected(&format!("{v}garbage.gltf"), &["gltf parse error"]);
     assert_rejected(&format!("{v}garbage.glb"), &["gltf parse error"]);
     assert_rejected(&format!("{v}bad-json.gltf"), &["gltf parse error"]);
-    assert_rejected(&format!("{v}dangling-accessor.gltf"), &["TEXCOORD_0", "out of bounds"]);
+    assert_rejected(
+        &format!("{v}dangling-accessor.gltf"),
+        &["TEXCOORD_0", "out of bounds"],
+    );
     assert_rejected(&format!("{v}dangling-position.gltf"), &["out of bounds"]);
     assert_rejected(&format!("{v}dangling-indices.gltf"), &["out of bounds"]);
     assert_rejected(&format!("{v}accessor-overrun.gltf"), &["do not fit"]);
@@ -237,8 +313,16 @@ fn own_valid_files_load() {
 
 #[test]
 fn errors_display_file_then_problem() {
-    let e: SceneError = Scene::load(Path::new("no/such/file.obj")).err().expect("missing file");
-    assert_eq!(e.to_string(), "no/such/file.obj: cannot read file: No such file or directory (os error 2)");
-    let e = Scene::load(Path::new("mesh.fbx")).err().map(|e| e.to_string());
-    assert_eq!(e.as_deref(), Some("mesh.fbx: unknown mesh format (expected .obj, .gltf or .glb)"));
+    let e: SceneError = Scene::load(Path::new("no/such/file.obj")).expect_err("missing file");
+    assert_eq!(
+        e.to_string(),
+        "no/such/file.obj: cannot read file: No such file or directory (os error 2)"
+    );
+    let e = Scene::load(Path::new("mesh.fbx"))
+        .err()
+        .map(|e| e.to_string());
+    assert_eq!(
+        e.as_deref(),
+        Some("mesh.fbx: unknown mesh format (expected .obj, .gltf or .glb)")
+    );
 }

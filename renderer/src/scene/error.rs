@@ -50,7 +50,10 @@ pub enum SceneErrorKind {
     },
     /// A parser panicked; the panic was contained (see `Scene::load_with`).
     #[error("malformed file (the {parser} parser panicked: {message})")]
-    Panicked { parser: &'static str, message: String },
+    Panicked {
+        parser: &'static str,
+        message: String,
+    },
     #[error("{0}")]
     Invalid(String),
 }

@@ -309,13 +309,22 @@ impl Builder<'_> {
     fn primitive(&mut self, prim: &gltf::Primitive, world: &glam::Mat4) -> Result<(), SceneError> {
         let what = format!("primitive {}", prim.index());
         let mode = prim.mode();
-        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
             return Ok(()); // points and lines: nothing to draw
         }
         let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
             return Ok(()); // the spec says to skip such primitives
         };
-        self.expect_type(&what, "POSITION", pos_acc.index(), &[gltf::json::accessor::ComponentType::F32], 3)?;
+        self.expect_type(
+            &what,
+            "POSITION",
+            pos_acc.index(),
+            &[gltf::json::accessor::ComponentType::F32],
+            3,
+        )?;
         let (group, set) = self.material(prim)?;
         if let Some(uv) = prim.get(&gltf::Semantic::TexCoords(set)) {
             use gltf::json::accessor::ComponentType::*;
@@ -331,7 +340,10 @@ impl Builder<'_> {
             return Ok(());
         };
         let positions: Vec<[f32; 3]> = positions.collect();
-        if let Some(v) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        if let Some(v) = positions
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
             return Err(self.invalid(format!(
                 "{what}: vertex {v} has a non-finite position {:?}",
                 positions[v]
@@ -351,20 +363,25 @@ impl Builder<'_> {
         let n = positions.len();
         let raw: Vec<u32> = match reader.read_indices() {
             Some(i) => i.into_u32().collect(),
-            None => (0..u32::try_from(n).map_err(|_| self.invalid(format!("{what}: too many vertices")))?).collect(),
+            None => (0..u32::try_from(n)
+                .map_err(|_| self.invalid(format!("{what}: too many vertices")))?)
+                .collect(),
         };
         if let Some(&i) = raw.iter().find(|&&i| i as usize >= n) {
-            return Err(self.invalid(format!("{what}: vertex index {i} out of range ({n} vertices)")));
+            return Err(self.invalid(format!(
+                "{what}: vertex index {i} out of range ({n} vertices)"
+            )));
         }
         let tris = to_triangle_list(mode, &raw);
         let g = &mut self.groups[group];
         let base = u32::try_from(g.vertices.len() + n)
             .map_err(|_| SceneError::invalid(self.path, format!("{what}: too many vertices")))?
             - n as u32;
-        g.vertices.extend(positions.iter().zip(&uvs).map(|(p, uv)| Vertex {
-            pos: world.transform_point3(glam::Vec3::from(*p)).to_array(),
-            uv: *uv,
-        }));
+        g.vertices
+            .extend(positions.iter().zip(&uvs).map(|(p, uv)| Vertex {
+                pos: world.transform_point3(glam::Vec3::from(*p)).to_array(),
+                uv: *uv,
+            }));
         g.indices.extend(tris.iter().map(|&i| base + i));
         Ok(())
     }
@@ -385,7 +402,9 @@ impl Builder<'_> {
         if ok {
             Ok(())
         } else {
-            Err(self.invalid(format!("{what}: {role} accessor {accessor} has the wrong type")))
+            Err(self.invalid(format!(
+                "{what}: {role} accessor {accessor} has the wrong type"
+            )))
         }
     }
 
@@ -415,7 +434,11 @@ impl Builder<'_> {
             Some(info) => {
                 let t = info.texture();
                 let image = t.source().index();
-                (self.texture(image, factor, &name)?, sampler(&t.sampler()), info.tex_coord())
+                (
+                    self.texture(image, factor, &name)?,
+                    sampler(&t.sampler()),
+                    info.tex_coord(),
+                )
             }
         };
         let index = self.materials.len();
@@ -433,7 +456,12 @@ impl Builder<'_> {
     }
 
     /// Decodes an image (once per image and factor) into a scene texture.
-    fn texture(&mut self, image: usize, factor: [f32; 4], used_by: &str) -> Result<usize, SceneError> {
+    fn texture(
+        &mut self,
+        image: usize,
+        factor: [f32; 4],
+        used_by: &str,
+    ) -> Result<usize, SceneError> {
         let key = (image, factor.map(f32::to_bits));
         if let Some(&t) = self.by_texture.get(&key) {
             return Ok(t);
@@ -442,14 +470,22 @@ impl Builder<'_> {
         let (name, bytes) = match (&json.uri, json.buffer_view) {
             (Some(uri), _) if !uri.starts_with("data:") => {
                 let rel = percent_decode(uri).unwrap_or_else(|_| uri.clone());
-                (self.dir.join(rel).display().to_string(), read_uri(self.dir, uri))
+                (
+                    self.dir.join(rel).display().to_string(),
+                    read_uri(self.dir, uri),
+                )
             }
-            (Some(uri), _) => (format!("{}#image{image}", self.path.display()), read_uri(self.dir, uri)),
+            (Some(uri), _) => (
+                format!("{}#image{image}", self.path.display()),
+                read_uri(self.dir, uri),
+            ),
             (None, Some(view)) => {
                 let v = &self.root.buffer_views[view.value()];
                 let start = v.byte_offset.map_or(0, |o| o.0) as usize;
                 let end = start + v.byte_length.0 as usize; // checked by gltf_refs
-                let data = self.buffers[v.buffer.value()].get(start..end).map(<[u8]>::to_vec);
+                let data = self.buffers[v.buffer.value()]
+                    .get(start..end)
+                    .map(<[u8]>::to_vec);
                 (
                     format!("{}#image{image}", self.path.display()),
                     data.ok_or_else(|| "bufferView outside its buffer".to_owned()),
@@ -471,7 +507,8 @@ impl Builder<'_> {
             )
         };
         let bytes = bytes.map_err(|e| tex_error(format!("cannot read: {e}")))?;
-        let mut tex = decode_texture(&bytes, &name, self.limits).map_err(|e| tex_error(e.to_string()))?;
+        let mut tex =
+            decode_texture(&bytes, &name, self.limits).map_err(|e| tex_error(e.to_string()))?;
         if factor != [1.0; 4] {
             tex = apply_factor(&tex, factor);
         }
@@ -495,7 +532,9 @@ fn to_triangle_list(mode: Mode, idx: &[u32]) -> Vec<u32> {
                 }
             })
             .collect(),
-        Mode::TriangleFan if n >= 3 => (1..n - 1).flat_map(|i| [idx[0], idx[i], idx[i + 1]]).collect(),
+        Mode::TriangleFan if n >= 3 => (1..n - 1)
+            .flat_map(|i| [idx[0], idx[i], idx[i + 1]])
+            .collect(),
         Mode::Triangles => idx[..n - n % 3].to_vec(),
         _ => Vec::new(),
     }
@@ -521,8 +560,14 @@ mod tests {
 
     #[test]
     fn strips_and_fans() {
-        assert_eq!(to_triangle_list(Mode::TriangleStrip, &[0, 1, 2, 3]), [0, 1, 2, 2, 1, 3]);
-        assert_eq!(to_triangle_list(Mode::TriangleFan, &[0, 1, 2, 3]), [0, 1, 2, 0, 2, 3]);
+        assert_eq!(
+            to_triangle_list(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            [0, 1, 2, 2, 1, 3]
+        );
+        assert_eq!(
+            to_triangle_list(Mode::TriangleFan, &[0, 1, 2, 3]),
+            [0, 1, 2, 0, 2, 3]
+        );
         assert_eq!(to_triangle_list(Mode::Triangles, &[0, 1, 2, 3]), [0, 1, 2]);
     }
 }

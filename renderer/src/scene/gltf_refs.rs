@@ -15,7 +15,9 @@ fn check_index(what: &str, index: usize, len: usize) -> Result<(), Problem> {
     if index < len {
         Ok(())
     } else {
-        Err(format!("{what} refers to index {index}, but only {len} exist (index out of bounds)"))
+        Err(format!(
+            "{what} refers to index {index}, but only {len} exist (index out of bounds)"
+        ))
     }
 }
 
@@ -38,7 +40,11 @@ fn check_range(
     size: u64,
     stride: Option<u64>,
 ) -> Result<(), Problem> {
-    check_index(&format!("{what}'s bufferView"), view, root.buffer_views.len())?;
+    check_index(
+        &format!("{what}'s bufferView"),
+        view,
+        root.buffer_views.len(),
+    )?;
     let v = &root.buffer_views[view];
     let stride = stride
         .or(v.byte_stride.as_ref().map(|s| s.0 as u64))
@@ -64,7 +70,11 @@ fn check_range(
 pub(crate) fn check_view(root: &json::Root, view: usize) -> Result<(), Problem> {
     let v = &root.buffer_views[view];
     let what = format!("bufferView {view}");
-    check_index(&format!("{what}'s buffer"), v.buffer.value(), root.buffers.len())?;
+    check_index(
+        &format!("{what}'s buffer"),
+        v.buffer.value(),
+        root.buffers.len(),
+    )?;
     let buffer_len = root.buffers[v.buffer.value()].byte_length.0;
     let start = v.byte_offset.map_or(0, |o| o.0);
     match start.checked_add(v.byte_length.0) {
@@ -99,7 +109,15 @@ fn check_accessor(root: &json::Root, index: usize) -> Result<(), Problem> {
         let (iv, io) = (s.indices.buffer_view.value(), s.indices.byte_offset.0);
         let (vv, vo) = (s.values.buffer_view.value(), s.values.byte_offset.0);
         let sparse_what = format!("{what}'s sparse indices");
-        check_range(root, &sparse_what, iv, io, s.count.0, index_size, Some(index_size))?;
+        check_range(
+            root,
+            &sparse_what,
+            iv,
+            io,
+            s.count.0,
+            index_size,
+            Some(index_size),
+        )?;
         let sparse_what = format!("{what}'s sparse values");
         check_range(root, &sparse_what, vv, vo, s.count.0, size, Some(size))?;
     }
@@ -125,17 +143,29 @@ pub(crate) fn check_document(root: &json::Root) -> Result<(), Problem> {
                 check_index(&role, a.value(), root.accessors.len())?;
             }
             if let Some(a) = p.indices {
-                check_index(&format!("{what}'s indices"), a.value(), root.accessors.len())?;
+                check_index(
+                    &format!("{what}'s indices"),
+                    a.value(),
+                    root.accessors.len(),
+                )?;
             }
             if let Some(m) = p.material {
-                check_index(&format!("{what}'s material"), m.value(), root.materials.len())?;
+                check_index(
+                    &format!("{what}'s material"),
+                    m.value(),
+                    root.materials.len(),
+                )?;
             }
             for target in p.targets.iter().flatten() {
                 for a in [target.positions, target.normals, target.tangents]
                     .into_iter()
                     .flatten()
                 {
-                    check_index(&format!("{what}'s morph target"), a.value(), root.accessors.len())?;
+                    check_index(
+                        &format!("{what}'s morph target"),
+                        a.value(),
+                        root.accessors.len(),
+                    )?;
                 }
             }
         }
@@ -150,9 +180,17 @@ pub(crate) fn check_document(root: &json::Root) -> Result<(), Problem> {
         }
     }
     for (i, t) in root.textures.iter().enumerate() {
-        check_index(&format!("texture {i}'s source"), t.source.value(), root.images.len())?;
+        check_index(
+            &format!("texture {i}'s source"),
+            t.source.value(),
+            root.images.len(),
+        )?;
         if let Some(s) = t.sampler {
-            check_index(&format!("texture {i}'s sampler"), s.value(), root.samplers.len())?;
+            check_index(
+                &format!("texture {i}'s sampler"),
+                s.value(),
+                root.samplers.len(),
+            )?;
         }
     }
     for (i, img) in root.images.iter().enumerate() {
@@ -160,9 +198,17 @@ pub(crate) fn check_document(root: &json::Root) -> Result<(), Problem> {
         match (&img.uri, img.buffer_view) {
             (Some(_), None) => {}
             (None, Some(v)) => {
-                check_index(&format!("{what}'s bufferView"), v.value(), root.buffer_views.len())?;
+                check_index(
+                    &format!("{what}'s bufferView"),
+                    v.value(),
+                    root.buffer_views.len(),
+                )?;
             }
-            _ => return Err(format!("{what} must have exactly one of uri and bufferView")),
+            _ => {
+                return Err(format!(
+                    "{what} must have exactly one of uri and bufferView"
+                ))
+            }
         }
     }
     for (i, n) in root.nodes.iter().enumerate() {

@@ -44,23 +44,22 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // and the first material library that failed.
     let origins: RefCell<HashMap<String, PathBuf>> = RefCell::default();
     let mtl_failure: RefCell<Option<SceneErrorKind>> = RefCell::default();
+    // Every field named (tobj's `merging`/`reordering` features, off here,
+    // would add fields and make this fail to compile, which is wanted).
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let result = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
         let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
         let what = format!("material library {}", mtl_path.display());
         let fail = |error: String| {
-            mtl_failure
-                .borrow_mut()
-                .get_or_insert(SceneErrorKind::Io {
-                    what: what.clone(),
-                    error,
-                });
+            mtl_failure.borrow_mut().get_or_insert(SceneErrorKind::Io {
+                what: what.clone(),
+                error,
+            });
         };
         let text = match std::fs::read(&mtl_path) {
             Ok(bytes) => text_of(&bytes),
@@ -293,7 +292,9 @@ fn strip_polylines(text: &str) -> String {
     text.split_inclusive('\n')
         .map(|line| {
             let t = line.trim_start();
-            let is_l = t.strip_prefix('l').is_some_and(|r| r.is_empty() || r.starts_with(char::is_whitespace));
+            let is_l = t
+                .strip_prefix('l')
+                .is_some_and(|r| r.is_empty() || r.starts_with(char::is_whitespace));
             if is_l {
                 "\n"
             } else {
@@ -358,7 +359,11 @@ fn parse_texture_map(statement: &str) -> Result<TextureMap, String> {
                         break;
                     };
                     // -mm is "base gain": identity is 0 1.
-                    let want = if opt == "-mm" && n == 1 { 1.0 } else { identity };
+                    let want = if opt == "-mm" && n == 1 {
+                        1.0
+                    } else {
+                        identity
+                    };
                     if v != want {
                         return Err(format!("texture option {opt} is not supported"));
                     }
@@ -389,9 +394,15 @@ mod tests {
     fn texture_options() {
         let t = |s: &str| parse_texture_map(s);
         assert_eq!(t(".\\a b.jpg").map(|m| m.file), Ok(".\\a b.jpg".into()));
-        assert_eq!(t("-bm 2 bump 01.png").map(|m| m.file), Ok("bump 01.png".into()));
+        assert_eq!(
+            t("-bm 2 bump 01.png").map(|m| m.file),
+            Ok("bump 01.png".into())
+        );
         assert_eq!(t("-clamp on x.png").map(|m| m.clamp), Ok(true));
-        assert_eq!(t("-s 1 1 1 -o 0 0 x.png").map(|m| m.file), Ok("x.png".into()));
+        assert_eq!(
+            t("-s 1 1 1 -o 0 0 x.png").map(|m| m.file),
+            Ok("x.png".into())
+        );
         assert!(t("-s 2 2 x.png").is_err_and(|e| e.contains("-s")));
         assert!(t("-zz x.png").is_err_and(|e| e.contains("unknown texture option -zz")));
         assert!(t("-bm").is_err());
@@ -400,7 +411,10 @@ mod tests {
 
     #[test]
     fn polylines_are_dropped() {
-        assert_eq!(strip_polylines("v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1"), "v 1\n\n\nlx 1\nf 1");
+        assert_eq!(
+            strip_polylines("v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1"),
+            "v 1\n\n\nlx 1\nf 1"
+        );
     }
 
     #[test]

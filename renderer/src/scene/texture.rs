@@ -48,7 +48,9 @@ pub enum TextureError {
         max_width: u32,
         max_height: u32,
     },
-    #[error("image is {width}x{height}: {bytes} bytes decoded, more than the limit of {max} bytes")]
+    #[error(
+        "image is {width}x{height}: {bytes} bytes decoded, more than the limit of {max} bytes"
+    )]
     TooManyBytes {
         width: u32,
         height: u32,
@@ -149,7 +151,11 @@ fn decode_error(e: image::ImageError) -> TextureError {
 /// A 1x1 texture of one colour: `rgb` in linear light (0..=1, sRGB-encoded
 /// here), `alpha` linear.
 pub(crate) fn solid_texture(name: String, rgb: [f32; 3], alpha: f32) -> Texture {
-    let a = if alpha.is_nan() { 1.0 } else { alpha.clamp(0.0, 1.0) };
+    let a = if alpha.is_nan() {
+        1.0
+    } else {
+        alpha.clamp(0.0, 1.0)
+    };
     let px = vec![
         linear_f32_to_srgb(rgb[0]),
         linear_f32_to_srgb(rgb[1]),
