@@ -24,7 +24,7 @@
 //! are used, since they index without checking.
 
 use super::gltf_refs::{check_document, element_size};
-use super::texture::{apply_factor, decode_texture, solid_texture};
+use super::texture::{apply_factor, decode_texture, read_regular_file, solid_texture};
 use super::*;
 use gltf::json::validation::Checked;
 use gltf::mesh::Mode;
@@ -34,6 +34,10 @@ use std::collections::HashMap;
 /// Extensions that may be required because ignoring them is correct for an
 /// unlit base-colour renderer.
 const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_unlit"];
+
+/// Bound on vertices after instancing: a small file can name one big mesh
+/// from many nodes, and running out of memory aborts rather than unwinds.
+const MAX_VERTICES: usize = 1 << 26;
 
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     let bytes = std::fs::read(path).map_err(|e| {
@@ -78,6 +82,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         groups: Vec::new(),
         materials: Vec::new(),
         textures: Vec::new(),
+        total_vertices: 0,
         by_material: HashMap::new(),
         by_texture: HashMap::new(),
     };
@@ -205,7 +210,7 @@ fn read_uri(dir: &Path, uri: &str) -> Result<Vec<u8>, String> {
         return Err(format!("unsupported uri scheme in '{uri}'"));
     }
     let file = dir.join(percent_decode(rel)?);
-    std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))
+    read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))
 }
 
 fn percent_decode(s: &str) -> Result<String, String> {
@@ -294,6 +299,7 @@ struct Builder<'a> {
     groups: Vec<DrawGroup>,
     materials: Vec<Material>,
     textures: Vec<Texture>,
+    total_vertices: usize,
     /// glTF material index (None = default) → scene material (= group) index
     /// and the UV set its texture reads.
     by_material: HashMap<Option<usize>, (usize, u32)>,
@@ -373,6 +379,12 @@ impl Builder<'_> {
             )));
         }
         let tris = to_triangle_list(mode, &raw);
+        self.total_vertices += n;
+        if self.total_vertices > MAX_VERTICES {
+            return Err(self.invalid(format!(
+                "more than {MAX_VERTICES} vertices once node instances are expanded"
+            )));
+        }
         let g = &mut self.groups[group];
         let base = u32::try_from(g.vertices.len() + n)
             .map_err(|_| SceneError::invalid(self.path, format!("{what}: too many vertices")))?

@@ -11,6 +11,9 @@ use gltf::json::{self, validation::Checked};
 
 type Problem = String;
 
+/// Largest element count of a sparse accessor with no bufferView.
+const MAX_UNBACKED_COUNT: u64 = 1 << 24;
+
 fn check_index(what: &str, index: usize, len: usize) -> Result<(), Problem> {
     if index < len {
         Ok(())
@@ -97,6 +100,13 @@ fn check_accessor(root: &json::Root, index: usize) -> Result<(), Problem> {
         check_range(root, &what, view.value(), offset, a.count.0, size, None)?;
     } else if a.sparse.is_none() {
         return Err(format!("{what} has neither a bufferView nor sparse data"));
+    } else if a.count.0 > MAX_UNBACKED_COUNT {
+        // Without a bufferView nothing in the file bounds `count`, and the
+        // reader would allocate all of it (an abort, not a catchable panic).
+        return Err(format!(
+            "{what}: {} elements without a bufferView (limit {MAX_UNBACKED_COUNT})",
+            a.count.0
+        ));
     }
     if let Some(s) = &a.sparse {
         if s.count.0 > a.count.0 {

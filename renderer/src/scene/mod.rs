@@ -126,6 +126,13 @@ pub struct Scene {
 
 impl Scene {
     /// Loads an OBJ (+MTL), glTF or GLB file, chosen by extension.
+    ///
+    /// Per format (details in the loader modules): OBJ faces are fan
+    /// triangulated, V is flipped (`v' = 1 - v`), one group per material
+    /// used, sampler [`SamplerDesc::DEFAULT`]; glTF takes the default scene
+    /// with node transforms baked in, UVs as stored, samplers as the file
+    /// says. Every format is then checked the same way: indices in range,
+    /// positions and UVs finite, at least one triangle.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         Self::load_with(path, &TextureLimits::default())
     }

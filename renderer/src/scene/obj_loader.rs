@@ -21,7 +21,7 @@
 //! A `mtllib` that cannot be read or parsed is an error, not a silent white
 //! mesh: a gate must not bless a picture of the wrong material.
 
-use super::texture::{load_texture_file, solid_texture};
+use super::texture::{load_texture_file, read_regular_file, solid_texture};
 use super::*;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -61,7 +61,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
                 error,
             });
         };
-        let text = match std::fs::read(&mtl_path) {
+        let text = match read_regular_file(&mtl_path) {
             Ok(bytes) => text_of(&bytes),
             Err(e) => Err(e.to_string()),
         };

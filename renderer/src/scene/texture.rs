@@ -69,8 +69,17 @@ pub fn load_texture_file(
     name: &str,
     limits: &TextureLimits,
 ) -> Result<Texture, TextureError> {
-    let bytes = std::fs::read(path).map_err(|e| TextureError::Io(e.to_string()))?;
+    let bytes = read_regular_file(path).map_err(|e| TextureError::Io(e.to_string()))?;
     decode_texture(&bytes, name, limits)
+}
+
+/// Reads a file that a mesh names, refusing devices and FIFOs (a texture
+/// path of `/dev/zero` would otherwise read forever).
+pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
+    }
+    std::fs::read(path)
 }
 
 /// Decodes PNG or JPEG bytes (format sniffed from the content, not a file
