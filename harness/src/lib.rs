@@ -2,11 +2,16 @@
 //!
 //! The library does the work; `main.rs` only parses the command line.
 
+pub mod bless;
+pub mod cli;
 pub mod compare;
 pub mod exit;
 pub mod expectations;
 pub mod outcome;
-pub mod runner;
+pub mod progress;
+pub mod render_report;
+pub mod report_cmd;
 pub mod results;
+pub mod runner;
 pub mod stats;
 pub mod suite;

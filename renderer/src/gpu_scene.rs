@@ -34,7 +34,12 @@ pub(crate) trait Uploader {
 }
 
 impl GpuScene {
-    pub fn upload(up: &mut dyn Uploader, layouts: &Layouts, scene: &Scene, per_chunk: usize) -> Result<GpuScene> {
+    pub fn upload(
+        up: &mut dyn Uploader,
+        layouts: &Layouts,
+        scene: &Scene,
+        per_chunk: usize,
+    ) -> Result<GpuScene> {
         let mesh = chunk_scene(scene, per_chunk);
         if mesh.chunks.is_empty() {
             return Err(RenderError::Input(format!(

@@ -13,11 +13,18 @@ pub fn checker_scene() -> Scene {
     for y in 0..n {
         for x in 0..n {
             let on = (x + y) % 2 == 0;
-            texels.extend_from_slice(&if on { [230, 200, 40, 255] } else { [30, 90, 200, 255] });
+            texels.extend_from_slice(&if on {
+                [230, 200, 40, 255]
+            } else {
+                [30, 90, 200, 255]
+            });
         }
     }
     let mips = vec![texels];
-    let v = |x: f32, y: f32, z: f32, u: f32, w: f32| Vertex { pos: [x, y, z], uv: [u, w] };
+    let v = |x: f32, y: f32, z: f32, u: f32, w: f32| Vertex {
+        pos: [x, y, z],
+        uv: [u, w],
+    };
     Scene {
         source: "checker".into(),
         groups: vec![DrawGroup {
@@ -32,9 +39,21 @@ pub fn checker_scene() -> Scene {
             ],
             indices: vec![0, 1, 2, 3, 4, 5],
         }],
-        materials: vec![Material { name: "checker".into(), texture: 0, sampler: SamplerDesc::DEFAULT }],
-        textures: vec![Texture { name: "checker".into(), width: n, height: n, mips }],
-        bounds: Aabb { min: [-1.0, -1.0, -0.3], max: [1.0, 1.0, 0.3] },
+        materials: vec![Material {
+            name: "checker".into(),
+            texture: 0,
+            sampler: SamplerDesc::DEFAULT,
+        }],
+        textures: vec![Texture {
+            name: "checker".into(),
+            width: n,
+            height: n,
+            mips,
+        }],
+        bounds: Aabb {
+            min: [-1.0, -1.0, -0.3],
+            max: [1.0, 1.0, 0.3],
+        },
     }
 }
 
@@ -44,7 +63,10 @@ fn every_configuration_renders_without_validation_errors_and_agrees() {
         Ok(r) => r,
         Err(e) => panic!("no Vulkan device: {e}"),
     };
-    assert!(r.validation().is_some(), "tests need the validation layers installed");
+    assert!(
+        r.validation().is_some(),
+        "tests need the validation layers installed"
+    );
     let scene = r.load(&checker_scene()).expect("upload");
     for samples in [1, 4] {
         let mut plain = vec![];
@@ -55,23 +77,44 @@ fn every_configuration_renders_without_validation_errors_and_agrees() {
             cfg.pass = pass;
             cfg.threads = 2;
             cfg.frames = 2;
-            let frame = r.render(scene, &cfg).unwrap_or_else(|e| panic!("{pass} x{samples}: {e}"));
+            let frame = r
+                .render(scene, &cfg)
+                .unwrap_or_else(|e| panic!("{pass} x{samples}: {e}"));
             let errors = r.take_validation_errors();
             assert!(errors.is_empty(), "{pass} x{samples}: {errors:#?}");
-            assert_eq!(frame.pictures[0], frame.pictures[1], "{pass} x{samples} unstable");
-            if pass.is_post() { &mut post } else { &mut plain }.push((pass, frame.pictures[0].clone()));
+            assert_eq!(
+                frame.pictures[0], frame.pictures[1],
+                "{pass} x{samples} unstable"
+            );
+            if pass.is_post() {
+                &mut post
+            } else {
+                &mut plain
+            }
+            .push((pass, frame.pictures[0].clone()));
         }
         for list in [&plain, &post] {
             for (pass, pic) in &list[1..] {
                 let (p0, first) = &list[0];
-                let diff = pic.pixels().zip(first.pixels()).filter(|(a, b)| a != b).count();
-                assert_eq!(diff, 0, "{pass} differs from {p0} at x{samples} in {diff} pixels");
+                let diff = pic
+                    .pixels()
+                    .zip(first.pixels())
+                    .filter(|(a, b)| a != b)
+                    .count();
+                assert_eq!(
+                    diff, 0,
+                    "{pass} differs from {p0} at x{samples} in {diff} pixels"
+                );
             }
         }
         // The picture is not just the clear colour.
         let pic = &plain[0].1;
         let distinct: std::collections::HashSet<_> = pic.pixels().collect();
         assert!(distinct.len() > 3, "picture looks empty");
-        pic.save(format!("{}/first-light-x{samples}.png", env!("CARGO_TARGET_TMPDIR"))).ok();
+        pic.save(format!(
+            "{}/first-light-x{samples}.png",
+            env!("CARGO_TARGET_TMPDIR")
+        ))
+        .ok();
     }
 }

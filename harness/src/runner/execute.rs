@@ -4,7 +4,9 @@
 
 use crate::compare::{self, Comparison};
 use crate::outcome::{Outcome, Verdict};
-use crate::results::schema::{AttachmentBytes, CaseResult, CaseTimings, Equivalence, Samples, ThreadSpan};
+use crate::results::schema::{
+    AttachmentBytes, CaseResult, CaseTimings, Equivalence, Samples, ThreadSpan,
+};
 use crate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::HashMap;
@@ -40,7 +42,12 @@ pub enum After {
 
 impl Executor {
     pub fn new(renderer: Renderer, opts: ExecOptions) -> Executor {
-        Executor { renderer, scenes: HashMap::new(), anchors: HashMap::new(), opts }
+        Executor {
+            renderer,
+            scenes: HashMap::new(),
+            anchors: HashMap::new(),
+            opts,
+        }
     }
 
     pub fn run(&mut self, suite: &Suite, case: &Case, attempt: u32) -> (CaseResult, After) {
@@ -48,10 +55,18 @@ impl Executor {
         let mut result = CaseResult::new(&case.name, Outcome::Pass, Verdict::Pass);
         let after = match self.run_inner(suite, case, attempt, &mut result) {
             Ok(()) => After::Continue,
-            Err(Failure { outcome, message, exit }) => {
+            Err(Failure {
+                outcome,
+                message,
+                exit,
+            }) => {
                 result.outcome = outcome;
                 result.message = message;
-                if exit { After::Exit } else { After::Continue }
+                if exit {
+                    After::Exit
+                } else {
+                    After::Continue
+                }
             }
         };
         // Errors the layers raised anywhere in this case fail it.
@@ -59,14 +74,24 @@ impl Executor {
         if !errors.is_empty() && result.outcome != Outcome::Crash {
             result.outcome = Outcome::Fail;
             let shown: Vec<_> = errors.iter().take(3).cloned().collect();
-            result.message = format!("validation: {} error(s): {}", errors.len(), shown.join(" | "));
+            result.message = format!(
+                "validation: {} error(s): {}",
+                errors.len(),
+                shown.join(" | ")
+            );
         }
         result.attempts = vec![result.outcome];
         result.duration_ms = ms(start);
         (result, after)
     }
 
-    fn run_inner(&mut self, suite: &Suite, case: &Case, attempt: u32, result: &mut CaseResult) -> Result<(), Failure> {
+    fn run_inner(
+        &mut self,
+        suite: &Suite,
+        case: &Case,
+        attempt: u32,
+        result: &mut CaseResult,
+    ) -> Result<(), Failure> {
         let fault = case.fixture.source.fault();
         match fault {
             Some(FaultKind::Crash) => {
@@ -74,13 +99,20 @@ impl Executor {
                 std::process::abort();
             }
             Some(FaultKind::Flaky) if attempt == 0 => {
-                return Err(Failure::fail("fault/flaky: injected failure on the first attempt"));
+                return Err(Failure::fail(
+                    "fault/flaky: injected failure on the first attempt",
+                ));
             }
+            _ => {}
+        }
+        let (scene, bounds) = self.scene(&case.fixture.source)?;
+        // Injected at the ash call boundary once the scene is on the GPU, so
+        // that the frame's own submit and wait meet the fault.
+        match fault {
             Some(FaultKind::Hang) => self.renderer.inject(InjectedFault::WaitForever),
             Some(FaultKind::DeviceLost) => self.renderer.inject(InjectedFault::DeviceLostOnSubmit),
             _ => {}
         }
-        let (scene, bounds) = self.scene(&case.fixture.source)?;
         let mut cfg = RenderConfig::new(case.width, case.height);
         cfg.threads = case.threads as usize;
         cfg.samples = case.msaa;
@@ -102,17 +134,31 @@ impl Executor {
         let frame = self.renderer.render(scene, &cfg).map_err(render_failure)?;
         let render_ms = ms(t0);
         result.notes = frame.notes.clone();
-        let traffic = vkgate_renderer::traffic::attachment_traffic(case.pass, case.width, case.height, case.msaa, 4, 4);
+        let traffic = vkgate_renderer::traffic::attachment_traffic(
+            case.pass,
+            case.width,
+            case.height,
+            case.msaa,
+            4,
+            4,
+        );
         result.attachment_bytes = Some(AttachmentBytes::new(traffic.loaded(), traffic.stored()));
         result.timings = Some(timings(&frame, self.renderer.upload_ms));
         result.metrics.insert("render_ms".into(), render_ms);
 
         let picture = frame.picture().clone();
         result.picture_digest = Some(digest(&picture));
-        let unstable = frame.pictures.iter().map(|p| compare::differing_pixels(p, &frame.pictures[0])).max().unwrap_or(0);
+        let unstable = frame
+            .pictures
+            .iter()
+            .map(|p| compare::differing_pixels(p, &frame.pictures[0]))
+            .max()
+            .unwrap_or(0);
         if unstable > 0 {
             self.write_artifacts(case, result, &picture, None, None);
-            return Err(Failure::fail(format!("unstable: {unstable} pixels differ between repeats")));
+            return Err(Failure::fail(format!(
+                "unstable: {unstable} pixels differ between repeats"
+            )));
         }
 
         let t1 = Instant::now();
@@ -134,7 +180,13 @@ impl Executor {
     }
 
     /// Reference comparison, then the equivalence check.
-    fn check(&mut self, suite: &Suite, case: &Case, picture: &RgbaImage, result: &mut CaseResult) -> Result<(), Failure> {
+    fn check(
+        &mut self,
+        suite: &Suite,
+        case: &Case,
+        picture: &RgbaImage,
+        result: &mut CaseResult,
+    ) -> Result<(), Failure> {
         let reference_rel = reference_path(suite, case);
         let reference_path = self.opts.references.join(&reference_rel);
         let reference = match compare::load_reference(&reference_path, case.width, case.height) {
@@ -166,11 +218,13 @@ impl Executor {
         let key = equivalence_key(case);
         match self.anchors.get(&key) {
             None => {
-                self.anchors.insert(key, (case.name.clone(), picture.clone()));
+                self.anchors
+                    .insert(key, (case.name.clone(), picture.clone()));
             }
             Some((against, anchor)) => {
                 let differing = compare::differing_pixels(picture, anchor);
-                result.equivalence = Some(Equivalence::new(against.clone(), differing, differing == 0));
+                result.equivalence =
+                    Some(Equivalence::new(against.clone(), differing, differing == 0));
                 if differing > 0 {
                     let diff = compare::diff_heatmap(picture, anchor);
                     let anchor = anchor.clone();
@@ -199,7 +253,9 @@ impl Executor {
         }
         let save = |name: &str, img: &RgbaImage| {
             let path = dir.join(name);
-            compare::save_png(&path, img).ok().map(|()| rel(&self.opts.out, &path))
+            compare::save_png(&path, img)
+                .ok()
+                .map(|()| rel(&self.opts.out, &path))
         };
         result.images.actual = save("actual.png", actual);
         result.images.reference = reference.and_then(|r| save("reference.png", r));
@@ -210,7 +266,10 @@ impl Executor {
         let (path, per_chunk) = match source {
             FixtureSource::Mesh(p) => (p.clone(), vkgate_renderer::chunk::CHUNK_TRIANGLES as u32),
             FixtureSource::Grid(g) => (g.mesh.clone(), 0),
-            FixtureSource::Fault { mesh, .. } => (mesh.clone().unwrap_or_default(), vkgate_renderer::chunk::CHUNK_TRIANGLES as u32),
+            FixtureSource::Fault { mesh, .. } => (
+                mesh.clone().unwrap_or_default(),
+                vkgate_renderer::chunk::CHUNK_TRIANGLES as u32,
+            ),
         };
         let draws = match source {
             FixtureSource::Grid(g) => g.draws_per_instance.max(1),
@@ -229,7 +288,10 @@ impl Executor {
                 } else {
                     per_chunk as usize
                 };
-                self.renderer.load_chunked(&scene, per).map(|id| (id, scene.bounds)).map_err(|e| e.to_string())
+                self.renderer
+                    .load_chunked(&scene, per)
+                    .map(|id| (id, scene.bounds))
+                    .map_err(|e| e.to_string())
             });
             self.scenes.insert(key.clone(), uploaded);
         }
@@ -245,17 +307,37 @@ struct Failure {
 
 impl Failure {
     fn fail(message: impl Into<String>) -> Failure {
-        Failure { outcome: Outcome::Fail, message: message.into(), exit: false }
+        Failure {
+            outcome: Outcome::Fail,
+            message: message.into(),
+            exit: false,
+        }
     }
 }
 
 fn render_failure(e: RenderError) -> Failure {
     let message = e.to_string();
     match e {
-        RenderError::NotSupported(_) => Failure { outcome: Outcome::Skip, message, exit: false },
-        RenderError::DeviceLost(_) => Failure { outcome: Outcome::Crash, message, exit: true },
-        RenderError::Timeout(_) => Failure { outcome: Outcome::Timeout, message, exit: true },
-        _ => Failure { outcome: Outcome::Fail, message, exit: false },
+        RenderError::NotSupported(_) => Failure {
+            outcome: Outcome::Skip,
+            message,
+            exit: false,
+        },
+        RenderError::DeviceLost(_) => Failure {
+            outcome: Outcome::Crash,
+            message,
+            exit: true,
+        },
+        RenderError::Timeout(_) => Failure {
+            outcome: Outcome::Timeout,
+            message,
+            exit: true,
+        },
+        _ => Failure {
+            outcome: Outcome::Fail,
+            message,
+            exit: false,
+        },
     }
 }
 
@@ -263,17 +345,25 @@ fn render_failure(e: RenderError) -> Failure {
 /// within the plain or the post-processed family.
 pub fn equivalence_key(case: &Case) -> String {
     let family = if case.pass.is_post() { "post" } else { "plain" };
-    let stem = case.name.rsplit_once("/pass-").map_or(case.name.as_str(), |(s, _)| s);
+    let stem = case
+        .name
+        .rsplit_once("/pass-")
+        .map_or(case.name.as_str(), |(s, _)| s);
     format!("{stem}#{family}")
 }
 
-/// The reference a case compares with. `fault/wrong-image` compares with the
-/// reference of an ordinary fixture that draws the same mesh, so that its
-/// wrong picture is caught by a real comparison.
+/// The reference a case compares with. A fault fixture that draws a mesh
+/// (`fault/wrong-image`, `fault/flaky`) compares with the reference of an
+/// ordinary fixture that draws the same mesh, so that a wrong picture is
+/// caught by a real comparison and a right one passes.
 pub fn reference_path(suite: &Suite, case: &Case) -> PathBuf {
-    if case.fixture.source.fault() == Some(FaultKind::WrongImage) {
+    if case.fixture.source.fault().is_some() {
         let mesh = case.fixture.source.mesh();
-        if let Some(f) = suite.fixtures.iter().find(|f| matches!(&f.source, FixtureSource::Mesh(p) if Some(p.as_path()) == mesh)) {
+        if let Some(f) = suite
+            .fixtures
+            .iter()
+            .find(|f| matches!(&f.source, FixtureSource::Mesh(p) if Some(p.as_path()) == mesh))
+        {
             let own = case.reference_path();
             let fault_parts = case.fixture.name.split('/').count();
             let mut p = PathBuf::new();
@@ -291,8 +381,17 @@ pub fn reference_path(suite: &Suite, case: &Case) -> PathBuf {
 
 fn camera(c: &SuiteCamera) -> Camera {
     match *c {
-        SuiteCamera::Framed { yaw, pitch, fov } => Camera::Framed { yaw_deg: yaw, pitch_deg: pitch, fov_deg: fov },
-        SuiteCamera::LookAt { eye, target, up, fov } => Camera::LookAt {
+        SuiteCamera::Framed { yaw, pitch, fov } => Camera::Framed {
+            yaw_deg: yaw,
+            pitch_deg: pitch,
+            fov_deg: fov,
+        },
+        SuiteCamera::LookAt {
+            eye,
+            target,
+            up,
+            fov,
+        } => Camera::LookAt {
             eye: eye.into(),
             target: target.into(),
             up: up.into(),
@@ -304,7 +403,10 @@ fn camera(c: &SuiteCamera) -> Camera {
 /// Model matrices of a grid fixture: rows × columns in the XZ plane around
 /// the mesh's own position, `spacing` × its largest extent apart.
 pub fn grid_instances(grid: &crate::suite::Grid, bounds: &Aabb) -> Vec<glam::Mat4> {
-    let ext = (0..3).map(|i| bounds.max[i] - bounds.min[i]).fold(0.0f32, f32::max).max(1e-6);
+    let ext = (0..3)
+        .map(|i| bounds.max[i] - bounds.min[i])
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
     let step = ext * grid.spacing;
     let (cols, rows) = (grid.columns as f32, grid.rows as f32);
     let mut out = Vec::with_capacity(grid.instances() as usize);
@@ -348,7 +450,11 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: f64) -> CaseTimings {
         s.gpu_ms = frame.timings.iter().filter_map(|f| f.gpu_ms).collect();
         s.frame_ms = frame.timings.iter().map(|f| f.frame_ms).collect();
         s.record_ms = frame.timings.iter().map(|f| f.record_ms).collect();
-        for (name, xs) in [("gpu_ms", &s.gpu_ms), ("frame_ms", &s.frame_ms), ("record_ms", &s.record_ms)] {
+        for (name, xs) in [
+            ("gpu_ms", &s.gpu_ms),
+            ("frame_ms", &s.frame_ms),
+            ("record_ms", &s.record_ms),
+        ] {
             if let Some(sum) = crate::stats::Summary::of(xs) {
                 t.stats.insert(format!("{name}.median"), sum.median);
                 t.stats.insert(format!("{name}.p95"), sum.p95);
@@ -374,7 +480,10 @@ pub fn digest(img: &RgbaImage) -> String {
 }
 
 fn rel(base: &Path, path: &Path) -> String {
-    path.strip_prefix(base).unwrap_or(path).to_string_lossy().replace('\\', "/")
+    path.strip_prefix(base)
+        .unwrap_or(path)
+        .to_string_lossy()
+        .replace('\\', "/")
 }
 
 fn ms(t: Instant) -> f64 {
@@ -383,12 +492,31 @@ fn ms(t: Instant) -> f64 {
 
 /// A one-triangle scene for fault fixtures that name no mesh.
 fn builtin_scene() -> Scene {
-    let v = |x: f32, y: f32| Vertex { pos: [x, y, 0.0], uv: [x * 0.5 + 0.5, y * 0.5 + 0.5] };
+    let v = |x: f32, y: f32| Vertex {
+        pos: [x, y, 0.0],
+        uv: [x * 0.5 + 0.5, y * 0.5 + 0.5],
+    };
     Scene {
         source: PathBuf::from("<built-in triangle>"),
-        groups: vec![DrawGroup { material: 0, vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(0.0, 1.0)], indices: vec![0, 1, 2] }],
-        materials: vec![Material { name: "white".into(), texture: 0, sampler: SamplerDesc::DEFAULT }],
-        textures: vec![Texture { name: "white".into(), width: 1, height: 1, mips: vec![vec![255; 4]] }],
-        bounds: Aabb { min: [-1.0, -1.0, 0.0], max: [1.0, 1.0, 0.0] },
+        groups: vec![DrawGroup {
+            material: 0,
+            vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(0.0, 1.0)],
+            indices: vec![0, 1, 2],
+        }],
+        materials: vec![Material {
+            name: "white".into(),
+            texture: 0,
+            sampler: SamplerDesc::DEFAULT,
+        }],
+        textures: vec![Texture {
+            name: "white".into(),
+            width: 1,
+            height: 1,
+            mips: vec![vec![255; 4]],
+        }],
+        bounds: Aabb {
+            min: [-1.0, -1.0, 0.0],
+            max: [1.0, 1.0, 0.0],
+        },
     }
 }

@@ -41,7 +41,10 @@ pub fn run_header(r: &Runner) -> RunHeader {
         .iter()
         .filter_map(|k| std::env::var(k).ok().map(|v| (k.to_string(), v)))
         .collect();
-    h.expectations = ExpectationsInfo { device_folder: Some(r.device.driver.clone()), found: r.expectations.is_present() };
+    h.expectations = ExpectationsInfo {
+        device_folder: Some(r.device.driver.clone()),
+        found: r.expectations.is_present(),
+    };
     h
 }
 
@@ -62,12 +65,22 @@ pub fn device_info(d: &vkgate_renderer::DeviceInfo) -> DeviceInfo {
 pub fn host_info() -> HostInfo {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
     let os = std::fs::read_to_string("/etc/os-release")
         .ok()
-        .and_then(|s| s.lines().find_map(|l| l.strip_prefix("PRETTY_NAME=").map(|v| v.trim_matches('"').to_string())))
+        .and_then(|s| {
+            s.lines().find_map(|l| {
+                l.strip_prefix("PRETTY_NAME=")
+                    .map(|v| v.trim_matches('"').to_string())
+            })
+        })
         .unwrap_or_else(|| std::env::consts::OS.to_string());
     HostInfo { cpu, cores, os }
 }

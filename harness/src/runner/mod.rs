@@ -79,8 +79,16 @@ impl RunOptions {
 /// `run-YYYYMMDD-HHMMSS` in UTC.
 pub fn default_run_name() -> String {
     let stamp = results::format_rfc3339(std::time::SystemTime::now());
-    let digits: String = stamp.chars().filter(|c| c.is_ascii_digit()).take(14).collect();
-    format!("run-{}-{}", &digits[..8.min(digits.len())], &digits[8.min(digits.len())..])
+    let digits: String = stamp
+        .chars()
+        .filter(|c| c.is_ascii_digit())
+        .take(14)
+        .collect();
+    format!(
+        "run-{}-{}",
+        &digits[..8.min(digits.len())],
+        &digits[8.min(digits.len())..]
+    )
 }
 
 /// Errors that stop a run before it starts (exit status 2).
@@ -115,12 +123,23 @@ pub struct Runner {
 impl Runner {
     pub fn prepare(opts: RunOptions) -> Result<Runner, RunError> {
         let suite = Suite::load_with(&opts.suite, LoadOptions { check_meshes: true })?;
-        let filter = Filter::new(&opts.filters, &opts.skips, opts.exact).map_err(|e| RunError::Filter(e.to_string()))?;
+        let filter = Filter::new(&opts.filters, &opts.skips, opts.exact)
+            .map_err(|e| RunError::Filter(e.to_string()))?;
         // Enumerating devices needs no validation; the workers enable it.
-        let instance = Instance::new(if opts.validation == Validation::Off { Validation::Off } else { Validation::On })
+        let instance = Instance::new(if opts.validation == Validation::Off {
+            Validation::Off
+        } else {
+            Validation::On
+        })
+        .map_err(|e| RunError::Device(e.to_string()))?;
+        let index = instance
+            .choose(&opts.device)
             .map_err(|e| RunError::Device(e.to_string()))?;
-        let index = instance.choose(&opts.device).map_err(|e| RunError::Device(e.to_string()))?;
-        let device = instance.devices().find(|d| d.index == index).cloned().ok_or_else(|| RunError::Device("device vanished".into()))?;
+        let device = instance
+            .devices()
+            .find(|d| d.index == index)
+            .cloned()
+            .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
         let expectations = Expectations::load(&opts.expectations, &device.driver)?;
         Ok(Runner {
@@ -152,7 +171,10 @@ impl Runner {
             return Some(format!("not supported: {why}"));
         }
         if case.pass == PassKind::Dynamic && !self.device.dynamic_rendering {
-            return Some("not supported: dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)".into());
+            return Some(
+                "not supported: dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)"
+                    .into(),
+            );
         }
         if self.expectations.is_skipped(&case.name) {
             return Some(format!("listed in {}/skips.txt", self.device.driver));
@@ -185,7 +207,10 @@ impl Runner {
             "--repeat".into(),
             self.opts.repeat.to_string().into(),
         ];
-        WorkerCommand { exe: self.opts.worker_exe.clone(), args }
+        WorkerCommand {
+            exe: self.opts.worker_exe.clone(),
+            args,
+        }
     }
 
     /// Runs one case to its verdict: the first attempt, then reruns of a
@@ -229,7 +254,9 @@ impl Runner {
                 }
             }
         }
-        let Some(s) = slot.as_mut() else { unreachable!("slot was just filled") };
+        let Some(s) = slot.as_mut() else {
+            unreachable!("slot was just filled")
+        };
         match s {
             Slot::InProcess(exec) => exec.run(&self.suite, case, attempt).0,
             Slot::Process(w) => match w.run(&case.name, attempt, self.timeout(case)) {
@@ -248,7 +275,10 @@ impl Runner {
                 Answer::TimedOut => {
                     *slot = None;
                     let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
-                    r.message = format!("no result within {:?}; the worker was killed", self.timeout(case));
+                    r.message = format!(
+                        "no result within {:?}; the worker was killed",
+                        self.timeout(case)
+                    );
                     r
                 }
             },
@@ -257,9 +287,15 @@ impl Runner {
 
     fn start_slot(&self) -> Result<Slot, String> {
         if !self.opts.isolation {
-            let renderer = vkgate_renderer::Renderer::new(&DeviceChoice::Index(self.device.index), self.opts.validation)
-                .map_err(|e| e.to_string())?;
-            return Ok(Slot::InProcess(Box::new(execute::Executor::new(renderer, self.exec_options()))));
+            let renderer = vkgate_renderer::Renderer::new(
+                &DeviceChoice::Index(self.device.index),
+                self.opts.validation,
+            )
+            .map_err(|e| e.to_string())?;
+            return Ok(Slot::InProcess(Box::new(execute::Executor::new(
+                renderer,
+                self.exec_options(),
+            ))));
         }
         if let Some(w) = self.idle.lock().unwrap_or_else(|e| e.into_inner()).pop() {
             return Ok(Slot::Process(w));
@@ -268,7 +304,11 @@ impl Runner {
     }
 
     pub fn exec_options(&self) -> execute::ExecOptions {
-        execute::ExecOptions { references: self.opts.references.clone(), out: self.opts.out.clone(), repeat: self.opts.repeat }
+        execute::ExecOptions {
+            references: self.opts.references.clone(),
+            out: self.opts.out.clone(),
+            repeat: self.opts.repeat,
+        }
     }
 
     /// Returns a caller's worker to the pool for the next caller.
@@ -284,9 +324,13 @@ impl Runner {
 
     /// Runs every selected case, journaling each as it finishes, and writes
     /// the final files. `on_case` sees each result (progress display).
-    pub fn run_all(&self, on_case: &mut dyn FnMut(&CaseResult, usize, usize)) -> Result<Results, RunError> {
+    pub fn run_all(
+        &self,
+        on_case: &mut dyn FnMut(&CaseResult, usize, usize),
+    ) -> Result<Results, RunError> {
         let start = Instant::now();
-        std::fs::create_dir_all(&self.opts.out).map_err(|e| RunError::Worker(format!("{}: {e}", self.opts.out.display())))?;
+        std::fs::create_dir_all(&self.opts.out)
+            .map_err(|e| RunError::Worker(format!("{}: {e}", self.opts.out.display())))?;
         let header = self.header();
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
@@ -306,7 +350,11 @@ impl Runner {
             }
         }
         let queue = Mutex::new(groups.into_iter().collect::<VecDeque<_>>());
-        let jobs = if self.opts.isolation { self.opts.jobs.max(1) } else { 1 };
+        let jobs = if self.opts.isolation {
+            self.opts.jobs.max(1)
+        } else {
+            1
+        };
         let (tx, rx) = mpsc::channel::<CaseResult>();
         let mut finished = vec![];
         let mut work_ms = 0.0;
@@ -320,13 +368,18 @@ impl Runner {
                         if self.interrupted.load(Ordering::SeqCst) {
                             break;
                         }
-                        let Some(group) = queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front() else { break };
+                        let Some(group) =
+                            queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front()
+                        else {
+                            break;
+                        };
                         for case in group {
                             if self.interrupted.load(Ordering::SeqCst) {
                                 break;
                             }
                             let r = self.run_case(case, &mut slot);
-                            if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass {
+                            if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass
+                            {
                                 break; // killed by the interrupt, not a result
                             }
                             if tx.send(r).is_err() {
@@ -348,7 +401,11 @@ impl Runner {
             }
         });
         // Suite order, whatever order the workers finished in.
-        let order: std::collections::HashMap<&str, usize> = cases.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
+        let order: std::collections::HashMap<&str, usize> = cases
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (c.name.as_str(), i))
+            .collect();
         finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);

@@ -41,7 +41,11 @@ impl WorkerProcess {
     /// Starts a worker and waits (up to `startup`) until its device is ready.
     pub fn spawn(cmd: &WorkerCommand, startup: Duration) -> Result<WorkerProcess, String> {
         let mut command = Command::new(&cmd.exe);
-        command.args(&cmd.args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
+        command
+            .args(&cmd.args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
         #[cfg(unix)]
         {
             // Own process group: a Ctrl-C at the terminal reaches the parent,
@@ -49,8 +53,12 @@ impl WorkerProcess {
             use std::os::unix::process::CommandExt;
             command.process_group(0);
         }
-        let mut child = command.spawn().map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
-        let (Some(stdin), Some(stdout), Some(mut stderr_pipe)) = (child.stdin.take(), child.stdout.take(), child.stderr.take()) else {
+        let mut child = command
+            .spawn()
+            .map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
+        let (Some(stdin), Some(stdout), Some(mut stderr_pipe)) =
+            (child.stdin.take(), child.stdout.take(), child.stderr.take())
+        else {
             let _ = child.kill();
             return Err("worker pipes unavailable".into());
         };
@@ -80,7 +88,12 @@ impl WorkerProcess {
                 }
             }
         });
-        let mut worker = WorkerProcess { child, stdin, lines, stderr };
+        let mut worker = WorkerProcess {
+            child,
+            stdin,
+            lines,
+            stderr,
+        };
         match worker.lines.recv_timeout(startup) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
                 Ok(Reply::Ready { .. }) => Ok(worker),
@@ -106,8 +119,14 @@ impl WorkerProcess {
 
     /// Sends one case and waits for its result.
     pub fn run(&mut self, case: &str, attempt: u32, timeout: Duration) -> Answer {
-        let req = encode(&Request { case: case.to_string(), attempt });
-        if writeln!(self.stdin, "{req}").and_then(|()| self.stdin.flush()).is_err() {
+        let req = encode(&Request {
+            case: case.to_string(),
+            attempt,
+        });
+        if writeln!(self.stdin, "{req}")
+            .and_then(|()| self.stdin.flush())
+            .is_err()
+        {
             return Answer::Died(self.reap());
         }
         match self.lines.recv_timeout(timeout) {
@@ -142,13 +161,23 @@ impl WorkerProcess {
         std::thread::sleep(Duration::from_millis(20));
         let tail = {
             let t = self.stderr.lock().unwrap_or_else(|e| e.into_inner());
-            String::from_utf8_lossy(&t.iter().copied().collect::<Vec<u8>>()).trim().to_string()
+            String::from_utf8_lossy(&t.iter().copied().collect::<Vec<u8>>())
+                .trim()
+                .to_string()
         };
         let how = match status {
             Ok(s) => describe_exit(s),
             Err(e) => format!("cannot wait for the worker: {e}"),
         };
-        let last = tail.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" / ");
+        let last = tail
+            .lines()
+            .rev()
+            .take(3)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<Vec<_>>()
+            .join(" / ");
         if last.is_empty() {
             how
         } else {

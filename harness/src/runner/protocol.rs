@@ -20,7 +20,11 @@ pub struct Request {
 #[serde(rename_all = "kebab-case")]
 pub enum Reply {
     /// The worker created its device and is ready for cases.
-    Ready { device: String, validation: Option<String>, sync_validation: bool },
+    Ready {
+        device: String,
+        validation: Option<String>,
+        sync_validation: bool,
+    },
     Result(Box<CaseResult>),
     /// The worker cannot go on (no device, bad suite); the run stops.
     Fatal(String),

@@ -23,7 +23,12 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         let _ = writeln!(out, "{PREFIX}{}", encode(reply));
         let _ = out.flush();
     };
-    let suite = match Suite::load_with(&args.suite, LoadOptions { check_meshes: false }) {
+    let suite = match Suite::load_with(
+        &args.suite,
+        LoadOptions {
+            check_meshes: false,
+        },
+    ) {
         Ok(s) => s,
         Err(e) => {
             send(&Reply::Fatal(e.to_string()));

@@ -1,0 +1,214 @@
+//! `vkgate bless`, `report` and `merge`: commands that work on finished run
+//! folders rather than on a device.
+
+use crate::compare;
+use crate::results::{self, schema::Results};
+use crate::runner::execute::reference_path;
+use crate::suite::{LoadOptions, Suite};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Turns a run's canonical pictures into references. Refuses when the cases
+/// that share a reference drew different pictures (the gate would then be
+/// blessing one of two answers), and says what changed and by how much.
+pub fn bless(dir: &Path, references: Option<&Path>, dry_run: bool) -> Result<i32, String> {
+    let results = results::load_results(dir).map_err(|e| e.to_string())?;
+    let suite_path = PathBuf::from(&results.header.suite);
+    let suite = Suite::load_with(
+        &suite_path,
+        LoadOptions {
+            check_meshes: false,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let root = crate::cli::root_of(&suite_path);
+    let references = references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
+
+    // Every reference file with the digests of the cases that share it.
+    let mut files: BTreeMap<PathBuf, Vec<(&str, Option<&str>, bool)>> = BTreeMap::new();
+    let mut unsupported = 0;
+    for r in &results.cases {
+        let Some(case) = suite.case(&r.name) else {
+            continue;
+        };
+        if case.fixture.source.fault().is_some() {
+            continue; // fault fixtures draw no reference of their own
+        }
+        if r.outcome == crate::outcome::Outcome::Skip {
+            // The device cannot render it: neither blessed nor a disagreement.
+            unsupported += usize::from(case.is_canonical());
+            continue;
+        }
+        files
+            .entry(reference_path(&suite, case))
+            .or_default()
+            .push((
+                r.name.as_str(),
+                r.picture_digest.as_deref(),
+                case.is_canonical(),
+            ));
+    }
+    let mut refused = vec![];
+    let mut plan = vec![];
+    for (rel, cases) in &files {
+        let Some((canonical, digest, _)) = cases.iter().find(|c| c.2) else {
+            continue; // no canonical case ran for this file
+        };
+        let Some(digest) = digest else {
+            refused.push(format!(
+                "{}: the canonical case {canonical} produced no picture",
+                rel.display()
+            ));
+            continue;
+        };
+        let disagree: Vec<&str> = cases
+            .iter()
+            .filter(|c| c.1.is_some_and(|d| d != *digest))
+            .map(|c| c.0)
+            .collect();
+        if !disagree.is_empty() {
+            refused.push(format!(
+                "{}: {} case(s) drew a different picture than {canonical}: {}",
+                rel.display(),
+                disagree.len(),
+                disagree
+                    .iter()
+                    .take(3)
+                    .copied()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+            continue;
+        }
+        plan.push((rel.clone(), canonical.to_string()));
+    }
+    if !refused.is_empty() {
+        for r in &refused {
+            eprintln!("vkgate: bless refused: {r}");
+        }
+        return Err(format!(
+            "{} reference file(s) cannot be blessed; nothing written",
+            refused.len()
+        ));
+    }
+    let (mut new, mut changed, mut same) = (0, 0, 0);
+    for (rel, canonical) in plan {
+        let actual_path = dir.join("actual").join(&rel);
+        let actual = compare::load_png(&actual_path).map_err(|e| e.to_string())?;
+        let dest = references.join(&rel);
+        let status = match compare::load_png(&dest) {
+            Ok(old) if old == actual => {
+                same += 1;
+                continue;
+            }
+            Ok(old) if old.dimensions() == actual.dimensions() => {
+                changed += 1;
+                let n = compare::differing_pixels(&old, &actual);
+                let max = old
+                    .as_raw()
+                    .iter()
+                    .zip(actual.as_raw())
+                    .map(|(a, b)| a.abs_diff(*b))
+                    .max()
+                    .unwrap_or(0);
+                format!("changed: {n} pixels, max channel delta {max}")
+            }
+            Ok(old) => {
+                changed += 1;
+                format!(
+                    "changed size: {}x{} -> {}x{}",
+                    old.width(),
+                    old.height(),
+                    actual.width(),
+                    actual.height()
+                )
+            }
+            Err(_) => {
+                new += 1;
+                "new".to_string()
+            }
+        };
+        println!("{}: {status} (from {canonical})", rel.display());
+        if dry_run {
+            continue;
+        }
+        if let Some(parent) = dest.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        }
+        compare::save_png(&dest, &actual).map_err(|e| e.to_string())?;
+        let sidecar = provenance(&results, &canonical);
+        results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
+    println!(
+        "{}{new} new, {changed} changed, {same} unchanged reference(s) in {}; {unsupported} skipped on this device",
+        if dry_run { "dry run: " } else { "" },
+        references.display()
+    );
+    Ok(crate::exit::SUCCESS)
+}
+
+/// Where a reference came from: device, driver, vkgate commit, date.
+fn provenance(results: &Results, case: &str) -> String {
+    let h = &results.header;
+    let v = serde_json::json!({
+        "case": case,
+        "device": h.device.name,
+        "driver": h.device.driver,
+        "driver_version": h.device.driver_version,
+        "api_version": h.device.api_version,
+        "vkgate_commit": h.vkgate_commit,
+        "run_started_at": h.started_at,
+        "blessed_at": results::format_rfc3339(std::time::SystemTime::now()),
+        "validation": h.validation.layer_version,
+    });
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}
+
+/// Rebuilds a run's summary, JUnit and failures files (from the journal
+/// when results.json is missing); with base runs, compares timings.
+pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32, String> {
+    let (results, warnings) =
+        results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
+    for w in &warnings.warnings {
+        eprintln!("vkgate: warning: {w}");
+    }
+    let mut base_runs = vec![];
+    for b in bases {
+        base_runs.push(results::load_results(b).map_err(|e| e.to_string())?);
+    }
+    results::write_all(dir, &results).map_err(|e| e.to_string())?;
+    let code = crate::report_cmd::write_report(dir, &results, &base_runs, allow_mismatch)?;
+    println!(
+        "rebuilt {} ({} cases{})",
+        dir.display(),
+        results.cases.len(),
+        if results.partial {
+            ", from the journal"
+        } else {
+            ""
+        }
+    );
+    Ok(code.max(results.exit_code(results.header.flaky_is_failure)))
+}
+
+/// Merges shard folders into one.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
+    let mut runs = vec![];
+    for d in dirs {
+        runs.push((
+            d.display().to_string(),
+            results::load_results(d).map_err(|e| e.to_string())?,
+        ));
+    }
+    let merged = results::merge::merge_labelled(runs).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    results::write_all(out, &merged).map_err(|e| e.to_string())?;
+    println!(
+        "merged {} runs ({} cases) into {}",
+        dirs.len(),
+        merged.cases.len(),
+        out.display()
+    );
+    Ok(merged.exit_code(merged.header.flaky_is_failure))
+}

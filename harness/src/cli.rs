@@ -1,0 +1,563 @@
+//! The command line (SPEC.md "Command line"). Parsing lives here; the work
+//! lives in the library modules. Every error that reaches the user names the
+//! file and the problem, and exits with status 2.
+
+use crate::exit;
+use crate::runner::{self, RunOptions, Runner};
+use crate::suite::{Filter, LoadOptions, Resolution, Shard, Suite};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vkgate_renderer::{DeviceChoice, Instance, PassKind, Validation};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "vkgate",
+    version,
+    about = "Conformance and regression gate for Vulkan drivers"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// The Vulkan devices found, with what the suite needs of each.
+    Devices {
+        #[arg(long)]
+        json: bool,
+    },
+    /// The cases a run with the same arguments would execute.
+    List(SelectArgs),
+    /// Runs a suite (default: fixtures/default.toml on the best device).
+    Run(RunArgs),
+    /// Renders one case, or any mesh file, to a PNG for a person to look at.
+    Render(RenderArgs),
+    /// Turns a run's actual images into references, case by case.
+    Bless {
+        dir: PathBuf,
+        #[arg(long)]
+        references: Option<PathBuf>,
+        /// Say what would change without writing.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Rebuilds a run's summary (and report); with base runs, compares timings.
+    Report {
+        dir: PathBuf,
+        bases: Vec<PathBuf>,
+        /// Compare runs whose device, driver or validation differ.
+        #[arg(long)]
+        allow_mismatch: bool,
+    },
+    /// Merges shard results into one run folder.
+    Merge {
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    #[command(name = "__worker", hide = true)]
+    Worker(WorkerArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SelectArgs {
+    /// A suite manifest (`*.toml`) and/or name filters (substrings; `re:` for a regex).
+    pub args: Vec<String>,
+    /// Filters must match whole case names.
+    #[arg(long)]
+    pub exact: bool,
+    /// Leave out cases containing this (repeatable).
+    #[arg(long)]
+    pub skip: Vec<String>,
+    /// Run only shard I of N (`I/N`).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub select: SelectArgs,
+    /// Results folder (default: results/run-<date>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Timed frames per case; their pictures must be identical.
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+    /// Root of the per-device expectations folders.
+    #[arg(long)]
+    pub expectations: Option<PathBuf>,
+    #[arg(long)]
+    pub references: Option<PathBuf>,
+    /// Worker processes running cases at once.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Per-case timeout, overriding the manifest (e.g. 30s, 2m).
+    #[arg(long)]
+    pub timeout: Option<String>,
+    /// Reruns of an unexpected failure, to tell flakes from regressions.
+    #[arg(long, default_value_t = 1)]
+    pub reruns: u32,
+    /// `fail` makes a flake a regression.
+    #[arg(long, default_value = "pass")]
+    pub flaky_result: String,
+    /// Run without the validation layers.
+    #[arg(long)]
+    pub no_validation: bool,
+    /// Run cases in this process instead of worker processes.
+    #[arg(long)]
+    pub no_isolation: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A case name of the suite.
+    pub case: Option<String>,
+    #[arg(long)]
+    pub suite: Option<PathBuf>,
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    #[arg(long, default_value_t = 1)]
+    pub msaa: u32,
+    #[arg(long, default_value = "tiled")]
+    pub pass: String,
+    #[arg(long, default_value = "512x512")]
+    pub size: String,
+    #[arg(long)]
+    pub device: Option<String>,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub no_validation: bool,
+    /// Timed frames (timings are the median).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct WorkerArgs {
+    #[arg(long)]
+    pub suite: PathBuf,
+    #[arg(long)]
+    pub device: String,
+    #[arg(long)]
+    pub validation: String,
+    #[arg(long)]
+    pub references: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+}
+
+/// A usage or input error: printed as one line, exit status 2.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl<E: std::fmt::Display> From<E> for UsageError {
+    fn from(e: E) -> Self {
+        UsageError(e.to_string())
+    }
+}
+
+type CliResult = Result<i32, UsageError>;
+
+pub fn main_with(cli: Cli) -> i32 {
+    let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
+        Command::Devices { json } => devices(json),
+        Command::List(a) => list(&a),
+        Command::Run(a) => run(a),
+        Command::Render(a) => render(&a),
+        Command::Bless {
+            dir,
+            references,
+            dry_run,
+        } => crate::bless::bless(&dir, references.as_deref(), dry_run).map_err(UsageError),
+        Command::Report {
+            dir,
+            bases,
+            allow_mismatch,
+        } => crate::bless::report(&dir, &bases, allow_mismatch).map_err(UsageError),
+        Command::Merge { dirs, out } => crate::bless::merge(&dirs, &out).map_err(UsageError),
+        Command::Worker(a) => Ok(worker(a)),
+    };
+    match result {
+        Ok(code) => code,
+        Err(UsageError(msg)) => {
+            eprintln!("vkgate: {msg}");
+            exit::USAGE
+        }
+    }
+}
+
+impl RunArgs {
+    fn default_args() -> RunArgs {
+        RunArgs {
+            select: SelectArgs {
+                args: vec![],
+                exact: false,
+                skip: vec![],
+                shard: None,
+                device: None,
+            },
+            out: None,
+            repeat: 1,
+            expectations: None,
+            references: None,
+            jobs: 1,
+            timeout: None,
+            reruns: 1,
+            flaky_result: "pass".into(),
+            no_validation: false,
+            no_isolation: false,
+        }
+    }
+}
+
+/// The repository root a suite belongs to: the parent of its `fixtures/`
+/// folder, else the current directory.
+pub fn root_of(suite: &Path) -> PathBuf {
+    let abs = std::path::absolute(suite).unwrap_or_else(|_| suite.to_path_buf());
+    abs.parent()
+        .filter(|d| d.file_name().is_some_and(|n| n == "fixtures"))
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| std::env::current_dir().unwrap_or_default())
+}
+
+/// Splits positionals into the suite (a `.toml` path) and filters.
+fn split_args(args: &[String]) -> (PathBuf, Vec<String>) {
+    let mut suite = None;
+    let mut filters = vec![];
+    for a in args {
+        if a.ends_with(".toml") && suite.is_none() {
+            suite = Some(PathBuf::from(a));
+        } else {
+            filters.push(a.clone());
+        }
+    }
+    (
+        suite.unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE)),
+        filters,
+    )
+}
+
+fn devices(json: bool) -> CliResult {
+    let instance = Instance::new(Validation::Off)?;
+    let list: Vec<_> = instance.devices().cloned().collect();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&list)?);
+        return Ok(exit::SUCCESS);
+    }
+    if list.is_empty() {
+        println!("no Vulkan devices found (install mesa-vulkan-drivers for lavapipe)");
+    }
+    let default = instance.choose(&DeviceChoice::Default).ok();
+    for d in &list {
+        let mark = if Some(d.index) == default {
+            " (default)"
+        } else {
+            ""
+        };
+        println!("{}: {}{mark}", d.index, d.name);
+        println!(
+            "   driver       {} {} ({}; {})",
+            d.driver, d.driver_version, d.driver_id, d.driver_info
+        );
+        println!(
+            "   api          {}  type {}  uuid {}",
+            d.api_version, d.device_type, d.uuid
+        );
+        println!("   msaa         {:?}", d.sample_counts);
+        println!("   lazy memory  {}", yes(d.lazily_allocated_memory));
+        println!(
+            "   timestamps   {} (validBits {}, period {} ns)",
+            yes(d.timestamp_valid_bits > 0),
+            d.timestamp_valid_bits,
+            d.timestamp_period_ns
+        );
+        println!(
+            "   dynamic rendering {}  portability subset {}",
+            yes(d.dynamic_rendering),
+            yes(d.portability_subset)
+        );
+    }
+    Ok(exit::SUCCESS)
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+fn list(a: &SelectArgs) -> CliResult {
+    let (suite_path, filters) = split_args(&a.args);
+    let suite = Suite::load_with(&suite_path, LoadOptions { check_meshes: true })?;
+    let filter = Filter::new(&filters, &a.skip, a.exact)?;
+    let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    for case in suite.select(&filter, shard) {
+        println!("{}", case.name);
+    }
+    Ok(exit::SUCCESS)
+}
+
+pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
+    let (suite, filters) = split_args(&a.select.args);
+    let root = root_of(&suite);
+    let exe = std::env::current_exe()?;
+    let mut o = RunOptions::new(&root, exe);
+    o.suite = suite;
+    o.filters = filters;
+    o.skips = a.select.skip.clone();
+    o.exact = a.select.exact;
+    o.shard = a
+        .select
+        .shard
+        .as_deref()
+        .map(str::parse::<Shard>)
+        .transpose()?;
+    o.device = a
+        .select
+        .device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    if let Some(out) = &a.out {
+        o.out = out.clone();
+    }
+    o.repeat = a.repeat.max(1);
+    if let Some(e) = &a.expectations {
+        o.expectations = e.clone();
+    }
+    if let Some(r) = &a.references {
+        o.references = r.clone();
+    }
+    o.jobs = a.jobs.max(1);
+    o.timeout = a
+        .timeout
+        .as_deref()
+        .map(|t| {
+            humantime::parse_duration(t).map_err(|e| UsageError(format!("--timeout {t}: {e}")))
+        })
+        .transpose()?;
+    o.reruns = a.reruns;
+    o.flaky_is_failure = match a.flaky_result.as_str() {
+        "pass" => false,
+        "fail" => true,
+        other => {
+            return Err(UsageError(format!(
+                "--flaky-result {other}: expected pass or fail"
+            )))
+        }
+    };
+    if a.no_validation {
+        o.validation = Validation::Off;
+    }
+    o.isolation = !a.no_isolation;
+    Ok(o)
+}
+
+fn run(a: RunArgs) -> CliResult {
+    let opts = run_options(&a)?;
+    let runner = Runner::prepare(opts)?;
+    let flag = runner.interrupt_flag();
+    let _ = ctrlc::set_handler(move || {
+        eprintln!("\nvkgate: interrupted; finishing the cases in flight and writing results");
+        flag.store(true, std::sync::atomic::Ordering::SeqCst);
+    });
+    let total = runner.selected().len();
+    eprintln!(
+        "vkgate: {} cases on {} ({} {}), validation {}, into {}",
+        total,
+        runner.device.name,
+        runner.device.driver,
+        runner.device.driver_version,
+        runner
+            .validation_layer
+            .as_deref()
+            .filter(|_| runner.opts.validation != Validation::Off)
+            .unwrap_or("off"),
+        runner.opts.out.display()
+    );
+    if !runner.expectations.is_present() {
+        eprintln!(
+            "vkgate: no expectations for device {} (running against none)",
+            runner.device.driver
+        );
+    }
+    let mut progress = crate::progress::Progress::new(total);
+    let results = runner.run_all(&mut |r, done, total| progress.case(r, done, total))?;
+    progress.finish();
+    let counts = results.counts();
+    let harness = results
+        .harness_ms
+        .map_or(0.0, |h| 100.0 * h / results.wall_ms.max(1e-9));
+    eprintln!(
+        "vkgate: {} cases in {:.1} s (harness {:.1} % of wall time): {}",
+        counts.total,
+        results.wall_ms / 1e3,
+        harness,
+        crate::results::VERDICTS
+            .iter()
+            .map(|v| (v, counts.verdict(*v)))
+            .filter(|(_, n)| *n > 0)
+            .map(|(v, n)| format!("{n} {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if runner.opts.filters.is_empty() && runner.opts.shard.is_none() && !results.partial {
+        for entry in runner.expectations.unused_entries() {
+            eprintln!("vkgate: warning: expectation matched no case: {entry}");
+        }
+    }
+    eprintln!("vkgate: results in {}", runner.opts.out.display());
+    if results.partial {
+        return Ok(130);
+    }
+    Ok(results.exit_code(runner.opts.flaky_is_failure))
+}
+
+fn worker(a: WorkerArgs) -> i32 {
+    let validation = match a.validation.as_str() {
+        "off" => Validation::Off,
+        "on" => Validation::On,
+        _ => Validation::OnWithSync,
+    };
+    runner::worker::worker_main(runner::worker::WorkerArgs {
+        suite: a.suite,
+        device: DeviceChoice::parse(&a.device),
+        validation,
+        exec: runner::execute::ExecOptions {
+            references: a.references,
+            out: a.out,
+            repeat: a.repeat,
+        },
+    })
+}
+
+fn render(a: &RenderArgs) -> CliResult {
+    let validation = if a.no_validation {
+        Validation::Off
+    } else {
+        Validation::On
+    };
+    let device = a
+        .device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    let (mesh, mut cfg) = match (&a.case, &a.mesh) {
+        (Some(name), None) => {
+            let suite_path = a
+                .suite
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE));
+            let suite = Suite::load(&suite_path)?;
+            let case = suite.case(name).ok_or_else(|| {
+                UsageError(format!("{}: no case named {name}", suite_path.display()))
+            })?;
+            let mesh = case
+                .fixture
+                .source
+                .mesh()
+                .map(Path::to_path_buf)
+                .ok_or_else(|| UsageError(format!("{name}: fixture draws no mesh")))?;
+            let mut cfg = vkgate_renderer::RenderConfig::new(case.width, case.height);
+            cfg.threads = case.threads as usize;
+            cfg.samples = case.msaa;
+            cfg.pass = case.pass;
+            cfg.camera = match case.view.camera {
+                crate::suite::Camera::Framed { yaw, pitch, fov } => {
+                    vkgate_renderer::Camera::Framed {
+                        yaw_deg: yaw,
+                        pitch_deg: pitch,
+                        fov_deg: fov,
+                    }
+                }
+                crate::suite::Camera::LookAt {
+                    eye,
+                    target,
+                    up,
+                    fov,
+                } => vkgate_renderer::Camera::LookAt {
+                    eye: eye.into(),
+                    target: target.into(),
+                    up: up.into(),
+                    fov_deg: fov,
+                },
+            };
+            (mesh, cfg)
+        }
+        (None, Some(mesh)) => {
+            let size: Resolution = a
+                .size
+                .parse()
+                .map_err(|e| UsageError(format!("--size {}: {e}", a.size)))?;
+            let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
+            cfg.threads = a.threads;
+            cfg.samples = a.msaa;
+            cfg.pass = a.pass.parse::<PassKind>()?;
+            (mesh.clone(), cfg)
+        }
+        _ => {
+            return Err(UsageError(
+                "render needs a CASE name or --mesh FILE (not both)".into(),
+            ))
+        }
+    };
+    if ![1, 2, 4, 8].contains(&cfg.samples) {
+        return Err(UsageError(format!(
+            "--msaa {}: expected 1, 2, 4 or 8",
+            cfg.samples
+        )));
+    }
+    if cfg.threads == 0 {
+        return Err(UsageError(
+            "--threads 0: at least one thread records".into(),
+        ));
+    }
+    cfg.frames = a.repeat.max(1);
+    cfg.warmup = u32::from(cfg.frames > 1);
+    let t0 = Instant::now();
+    let scene = vkgate_renderer::scene::Scene::load(&mesh)?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut renderer = vkgate_renderer::Renderer::new(&device, validation)?;
+    renderer.check_supported(&cfg)?;
+    let id = renderer.load(&scene)?;
+    let frame = renderer.render(id, &cfg)?;
+    let errors = renderer.take_validation_errors();
+    crate::compare::save_png(&a.out, frame.picture())?;
+    let t = crate::render_report::median_timings(&frame.timings);
+    println!(
+        "{} ({} triangles, {} draws) on {} ({} {})",
+        mesh.display(),
+        scene.triangle_count(),
+        renderer.chunk_count(id),
+        renderer.info().name,
+        renderer.info().driver,
+        renderer.info().driver_version
+    );
+    println!(
+        "{}",
+        crate::render_report::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
+    );
+    for note in &frame.notes {
+        println!("note: {note}");
+    }
+    println!("wrote {}", a.out.display());
+    if !errors.is_empty() {
+        for e in &errors {
+            eprintln!("validation: {e}");
+        }
+        return Ok(exit::REGRESSION);
+    }
+    Ok(exit::SUCCESS)
+}
