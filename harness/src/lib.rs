@@ -6,6 +6,7 @@ pub mod compare;
 pub mod exit;
 pub mod expectations;
 pub mod outcome;
+pub mod report;
 pub mod results;
 pub mod stats;
 pub mod suite;

@@ -1,0 +1,267 @@
+//! Inline SVG charts, drawn with plotters' SVG backend (text is left to the
+//! browser: no fonts are read). Each function returns one `<svg>` element,
+//! or, should plotters refuse the data, a `<p>` saying so: a report never
+//! fails for want of a chart.
+
+use super::esc;
+use plotters::coord::ranged1d::SegmentValue;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::error::Error;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+type DrawResult = Result<(), Box<dyn Error>>;
+
+const W: u32 = 640;
+const H: u32 = 360;
+
+/// Colours of the series, in order.
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+];
+const FRONT: RGBColor = RGBColor(214, 39, 40);
+const IDEAL: RGBColor = RGBColor(150, 150, 150);
+
+pub(crate) fn colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+fn draw<F>(w: u32, h: u32, f: F) -> String
+where
+    F: FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
+{
+    let mut buf = String::new();
+    let res = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        f(&root).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    }));
+    match res {
+        Ok(Ok(())) => {
+            let svg = buf.trim().to_owned();
+            // Mark the chart for the stylesheet (and the tests).
+            svg.replacen("<svg ", "<svg class=\"chart\" ", 1)
+        }
+        Ok(Err(e)) => format!("<p class=\"warn\">chart not drawn: {}</p>", esc(&e)),
+        Err(_) => "<p class=\"warn\">chart not drawn: the plotting library failed</p>".to_owned(),
+    }
+}
+
+/// A finite, non-empty range `[0, max·1.1]`, or `[0, 1]`.
+fn upper(values: impl Iterator<Item = f64>) -> f64 {
+    let m = values.filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+    if m > 0.0 {
+        m * 1.1
+    } else {
+        1.0
+    }
+}
+
+/// A series of a line chart.
+pub(crate) struct Line {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Speedup (or any ratio) against threads, with the ideal line `y = x / x0`
+/// where `ideal_from` is `Some(x0)`.
+pub(crate) fn line_chart(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[Line],
+    ideal_from: Option<f64>,
+) -> String {
+    let pts = || lines.iter().flat_map(|l| l.points.iter().copied());
+    let x_max = upper(pts().map(|p| p.0));
+    let mut y_max = upper(pts().map(|p| p.1));
+    if let Some(x0) = ideal_from.filter(|x0| *x0 > 0.0) {
+        y_max = y_max.max(x_max / x0);
+    }
+    draw(W, H, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0f64..x_max, 0f64..y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()?;
+        if let Some(x0) = ideal_from.filter(|x0| *x0 > 0.0) {
+            chart
+                .draw_series(LineSeries::new(
+                    [(x0, 1.0), (x_max, x_max / x0)],
+                    IDEAL.stroke_width(1),
+                ))?
+                .label("ideal")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], IDEAL));
+        }
+        for (i, l) in lines.iter().enumerate() {
+            let c = colour(i);
+            let points: Vec<(f64, f64)> = l
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), c.stroke_width(2)))?
+                .label(l.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// One bar of a Gantt chart.
+pub(crate) struct Span {
+    pub label: String,
+    pub start: f64,
+    pub end: f64,
+}
+
+/// One row per span (a recording thread), from `start` to `end` ms.
+pub(crate) fn gantt(title: &str, spans: &[Span]) -> String {
+    let x_max = upper(spans.iter().map(|s| s.end.max(s.start)));
+    let n = spans.len().max(1);
+    let h = (80 + 28 * n as u32).clamp(140, 900);
+    draw(W, h, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0f64..x_max, (0..n).into_segmented())?;
+        let labels: Vec<String> = spans.iter().map(|s| s.label.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .x_desc("ms from the start of recording")
+            .y_labels(n)
+            .y_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+                    labels.get(*i).cloned().unwrap_or_default()
+                }
+                SegmentValue::Last => String::new(),
+            })
+            .draw()?;
+        chart.draw_series(spans.iter().enumerate().map(|(i, s)| {
+            let (a, b) = if s.start.is_finite() && s.end.is_finite() {
+                (s.start.min(s.end), s.start.max(s.end))
+            } else {
+                (0.0, 0.0)
+            };
+            Rectangle::new(
+                [(a, SegmentValue::Exact(i)), (b, SegmentValue::Exact(i + 1))],
+                colour(i).mix(0.8).filled(),
+            )
+        }))?;
+        Ok(())
+    })
+}
+
+/// A point of the speed-against-accuracy scatter.
+pub(crate) struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub label: String,
+    pub on_front: bool,
+}
+
+/// Error against time, the Pareto front joined in red.
+pub(crate) fn scatter(title: &str, x_desc: &str, y_desc: &str, points: &[Point]) -> String {
+    let x_max = upper(points.iter().map(|p| p.x));
+    let y_max = upper(points.iter().map(|p| p.y));
+    draw(W, H + 40, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0f64..x_max, 0f64..y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()?;
+        let mut front: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.on_front)
+            .map(|p| (p.x, p.y))
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        chart
+            .draw_series(LineSeries::new(front, FRONT.stroke_width(2)))?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], FRONT));
+        chart.draw_series(points.iter().map(|p| {
+            let c = if p.on_front { FRONT } else { colour(0) };
+            EmptyElement::at((p.x, p.y))
+                + Circle::new((0, 0), 4, c.filled())
+                + Text::new(p.label.clone(), (6, -10), ("sans-serif", 11))
+        }))?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// One bar per label.
+pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String {
+    let y_max = upper(bars.iter().map(|b| b.1));
+    let n = bars.len().max(1);
+    draw(W, H, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d((0..n).into_segmented(), 0f64..y_max)?;
+        let labels: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .y_desc(y_desc)
+            .x_labels(n)
+            .x_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+                    labels.get(*i).cloned().unwrap_or_default()
+                }
+                SegmentValue::Last => String::new(),
+            })
+            .draw()?;
+        chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
+            let v = if b.1.is_finite() { b.1.max(0.0) } else { 0.0 };
+            let mut r = Rectangle::new(
+                [
+                    (SegmentValue::Exact(i), 0.0),
+                    (SegmentValue::Exact(i + 1), v),
+                ],
+                colour(i).filled(),
+            );
+            r.set_margin(0, 0, 8, 8);
+            r
+        }))?;
+        Ok(())
+    })
+}

@@ -1,0 +1,1044 @@
+//! `report.html`, and the comparison of a run with base runs.
+//!
+//! [`render_html`] turns a run (and optionally base runs) into one
+//! self-contained XHTML file: inline CSS, inline SVG charts (plotters' SVG
+//! backend), no script, images linked by the relative paths the results
+//! hold, so it opens from the run folder without a server. Sections:
+//!
+//! | section | reads |
+//! |---|---|
+//! | header | `header.device`, `header.validation`, `header.host`, `header.vkgate_*`, verdict counts |
+//! | Table 1 (FPS, CPU) | `timings.samples.frame_ms`, `timings.samples.gpu_ms` / `timings.gpu_ms`, `timings.cpu_utilisation` |
+//! | Table 2 (threads) | `timings.samples.record_ms` / `timings.record_ms`, `timings.samples.frame_ms`, `timings.threads[]` |
+//! | speed against accuracy | `metrics.ground_truth_flip_mean` (else `metrics.ground_truth_rmse`), GPU / frame time, `notes` |
+//! | pass configurations | GPU / frame time, `timings.gpu_segments`, `attachment_bytes` |
+//! | stability | `timings.samples.*` |
+//! | failures | `verdict`, `outcome`, `expected`, `attempts`, `message`, `metrics`, `images` |
+//! | comparison | [`compare_with_bases`] |
+//!
+//! Everything is sorted, so the same results give the same bytes.
+
+pub mod charts;
+pub mod compare;
+pub mod names;
+
+#[cfg(test)]
+mod tests;
+
+pub use compare::{
+    compare_with_bases, comparison_markdown, metric_samples, CaseDelta, CompareOptions, Comparison,
+    HeaderMismatch, NotComparable,
+};
+pub use names::CaseName;
+
+use crate::outcome::Verdict;
+use crate::results::schema::{CaseResult, Results, VERDICTS};
+use crate::stats::{self, Moved, Summary};
+use charts::{Line, Point, Span};
+use compare::{change, num3};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+
+/// The accuracy metrics of the speed-against-accuracy section, preferred
+/// first: a case's error against a ground-truth image.
+pub const ACCURACY_METRICS: [&str; 2] = ["ground_truth_flip_mean", "ground_truth_rmse"];
+
+/// How to build the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportOptions {
+    /// A timing whose coefficient of variation is above this is flagged
+    /// "too noisy to gate" (0.05 = 5 %).
+    pub noisy_cv: f64,
+    /// How the comparison with base runs is made. The report always
+    /// compares (header differences are shown as warnings); the gate's
+    /// refusal is [`compare_with_bases`]'s.
+    pub compare: CompareOptions,
+    /// The page title; `vkgate report` when `None`.
+    pub title: Option<String>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            noisy_cv: 0.05,
+            compare: CompareOptions::default(),
+            title: None,
+        }
+    }
+}
+
+/// Escapes text for XHTML content and attribute values. Characters that
+/// XML 1.0 forbids (most C0 controls) become U+FFFD.
+pub fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            '\t' | '\n' | '\r' => out.push(c),
+            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => out.push('\u{FFFD}'),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn ms(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.2}"),
+        _ => "n/a".to_owned(),
+    }
+}
+
+fn opt_num(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        _ => "n/a".to_owned(),
+    }
+}
+
+fn mib(bytes: u64) -> String {
+    format!("{:.2}", bytes as f64 / (1024.0 * 1024.0))
+}
+
+/// The median of one metric of a case (see [`metric_samples`]).
+fn case_median(c: &CaseResult, metric: &str) -> Option<f64> {
+    stats::median(&metric_samples(c, metric))
+}
+
+/// GPU time when measured, else frame time: (value, which).
+fn case_time(c: &CaseResult) -> Option<(f64, &'static str)> {
+    case_median(c, "gpu_ms")
+        .map(|v| (v, "GPU"))
+        .or_else(|| case_median(c, "frame_ms").map(|v| (v, "frame")))
+}
+
+fn median_of(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    stats::median(&v)
+}
+
+/// The order of the pass configurations (SPEC.md), unknown ones after.
+fn pass_rank(p: &str) -> usize {
+    const ORDER: [&str; 7] = [
+        "baseline",
+        "load",
+        "tiled",
+        "dont-care",
+        "two-pass",
+        "subpass",
+        "dynamic",
+    ];
+    ORDER.iter().position(|o| *o == p).unwrap_or(ORDER.len())
+}
+
+fn verdict_rank(v: Verdict) -> usize {
+    VERDICTS
+        .iter()
+        .position(|x| *x == v)
+        .unwrap_or(VERDICTS.len())
+}
+
+const CSS: &str = "
+body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
+table{border-collapse:collapse;margin:.6em 0}
+th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left;vertical-align:top}
+td.n{text-align:right;font-variant-numeric:tabular-nums}
+th{background:#f4f4f4}
+code,pre{font-family:ui-monospace,monospace;font-size:.9em}
+pre{background:#f8f8f8;padding:.5em;white-space:pre-wrap}
+.bad{color:#b00020;font-weight:bold}.good{color:#1b7f1b;font-weight:bold}
+.warn{color:#8a5a00}.muted{color:#777}
+.imgs img{max-width:32%;margin-right:1%;border:1px solid #ccc;image-rendering:pixelated}
+svg.chart{display:block;margin:.5em 0;max-width:100%;height:auto}
+nav a{margin-right:1em}
+";
+
+/// Renders `report.html` for `run`, compared with `bases` when there are
+/// any. Never fails: missing data gives "n/a" or a sentence saying so.
+pub fn render_html(run: &Results, bases: &[Results], opts: &ReportOptions) -> String {
+    let mut out = String::new();
+    // Writing to a String cannot fail.
+    let _ = write_html(&mut out, run, bases, opts);
+    out
+}
+
+fn write_html(
+    out: &mut String,
+    run: &Results,
+    bases: &[Results],
+    opts: &ReportOptions,
+) -> std::fmt::Result {
+    let title = opts.title.clone().unwrap_or_else(|| "vkgate report".into());
+    writeln!(out, "<!DOCTYPE html>")?;
+    writeln!(
+        out,
+        "<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">"
+    )?;
+    writeln!(out, "<head>")?;
+    writeln!(out, "<meta charset=\"utf-8\" />")?;
+    writeln!(out, "<title>{}</title>", esc(&title))?;
+    writeln!(out, "<style>{CSS}</style>")?;
+    writeln!(out, "</head>")?;
+    writeln!(out, "<body>")?;
+    writeln!(out, "<h1>{}</h1>", esc(&title))?;
+    writeln!(
+        out,
+        "<nav><a href=\"#table1\">Table 1</a><a href=\"#table2\">Table 2</a>\
+         <a href=\"#accuracy\">Speed against accuracy</a><a href=\"#passes\">Pass configurations</a>\
+         <a href=\"#stability\">Stability</a><a href=\"#failures\">Failures</a>\
+         <a href=\"#comparison\">Comparison</a></nav>"
+    )?;
+    write_header(out, run)?;
+    write_table1(out, run, bases)?;
+    write_table2(out, run)?;
+    write_accuracy(out, run, bases)?;
+    write_passes(out, run)?;
+    write_stability(out, run, opts)?;
+    write_failures(out, run)?;
+    write_comparison(out, run, bases, opts)?;
+    writeln!(out, "</body>")?;
+    writeln!(out, "</html>")
+}
+
+fn write_header(out: &mut String, run: &Results) -> std::fmt::Result {
+    let h = &run.header;
+    let d = &h.device;
+    let row = |out: &mut String, k: &str, v: &str| {
+        writeln!(out, "<tr><th>{k}</th><td>{}</td></tr>", esc(v))
+    };
+    writeln!(out, "<h2 id=\"run\">Run</h2>")?;
+    if run.partial {
+        writeln!(
+            out,
+            "<p class=\"bad\">Partial run: rebuilt from results.jsonl; cases may be missing.</p>"
+        )?;
+    }
+    writeln!(out, "<table>")?;
+    row(out, "device", &format!("{} ({})", d.name, d.device_type))?;
+    row(out, "device UUID", &d.uuid)?;
+    row(out, "driver", &format!("{} {}", d.driver, d.driver_version))?;
+    row(out, "Vulkan", &d.api_version)?;
+    row(out, "validation", &h.validation.describe())?;
+    row(
+        out,
+        "CPU",
+        &format!("{} ({} cores, {})", h.host.cpu, h.host.cores, h.host.os),
+    )?;
+    row(
+        out,
+        "vkgate",
+        &format!(
+            "{} ({})",
+            h.vkgate_version,
+            h.vkgate_commit.as_deref().unwrap_or("commit unknown")
+        ),
+    )?;
+    row(out, "suite", &h.suite)?;
+    if !h.filters.is_empty() {
+        row(out, "filters", &h.filters.join(" "))?;
+    }
+    row(out, "started", &h.started_at)?;
+    if run.wall_ms > 0.0 && run.wall_ms.is_finite() {
+        row(out, "wall time", &format!("{:.1} s", run.wall_ms / 1000.0))?;
+    }
+    writeln!(out, "</table>")?;
+    let counts = run.counts();
+    writeln!(out, "<table><tr><th>cases</th>")?;
+    for v in VERDICTS {
+        writeln!(out, "<th>{}</th>", v.name())?;
+    }
+    writeln!(out, "</tr><tr><td class=\"n\">{}</td>", counts.total)?;
+    for v in VERDICTS {
+        let n = counts.verdict(v);
+        let class = if n > 0 && v.is_regression(h.flaky_is_failure) {
+            "n bad"
+        } else {
+            "n"
+        };
+        writeln!(out, "<td class=\"{class}\">{n}</td>")?;
+    }
+    writeln!(out, "</tr></table>")
+}
+
+/// The runs a table lists: this run, then each base.
+fn labelled<'a>(run: &'a Results, bases: &'a [Results]) -> Vec<(String, &'a Results)> {
+    let mut v = vec![("this run".to_owned(), run)];
+    v.extend(
+        bases
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (format!("base {}", i + 1), b)),
+    );
+    v
+}
+
+fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt::Result {
+    writeln!(
+        out,
+        "<h2 id=\"table1\">Table 1: frame rate and CPU usage per device</h2>"
+    )?;
+    writeln!(
+        out,
+        "<p>As the seed paper's Table 1. Per resolution: FPS is 1000 / the median over the cases \
+         of each case's median frame time (and of its GPU time, where timestamps exist); CPU \
+         usage is the median process CPU time over wall time while rendering (1.00 = one core \
+         busy).</p>"
+    )?;
+    writeln!(
+        out,
+        "<table><tr><th>run</th><th>device</th><th>driver</th><th>CPU</th><th>resolution</th>\
+         <th>cases</th><th>FPS (frame)</th><th>FPS (GPU)</th><th>CPU usage</th></tr>"
+    )?;
+    for (label, r) in labelled(run, bases) {
+        let h = &r.header;
+        let mut by_res: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
+        for c in &r.cases {
+            let res = CaseName::parse(&c.name).res;
+            by_res.entry(res).or_default().push(c);
+        }
+        if by_res.is_empty() {
+            by_res.insert(String::new(), Vec::new());
+        }
+        for (res, cases) in by_res {
+            let frame = median_of(cases.iter().filter_map(|c| case_median(c, "frame_ms")));
+            let gpu = median_of(cases.iter().filter_map(|c| case_median(c, "gpu_ms")));
+            let cpu = median_of(
+                cases
+                    .iter()
+                    .filter_map(|c| c.timings.as_ref().and_then(|t| t.cpu_utilisation)),
+            );
+            let fps = |t: Option<f64>| opt_num(t.filter(|t| *t > 0.0).map(|t| 1000.0 / t), 1);
+            let cpu_text = match cpu {
+                Some(u) if u.is_finite() && h.host.cores > 0 => format!(
+                    "{u:.2} cores ({:.1} % of {})",
+                    u / f64::from(h.host.cores) * 100.0,
+                    h.host.cores
+                ),
+                Some(u) if u.is_finite() => format!("{u:.2} cores"),
+                _ => "n/a".to_owned(),
+            };
+            writeln!(
+                out,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
+                esc(&label),
+                esc(&h.device.name),
+                esc(&format!("{} {}", h.device.driver, h.device.driver_version)),
+                esc(&h.host.cpu),
+                esc(if res.is_empty() { "n/a" } else { &res }),
+                cases.len(),
+                fps(frame),
+                fps(gpu),
+                esc(&cpu_text)
+            )?;
+        }
+    }
+    writeln!(out, "</table>")
+}
+
+/// One row of Table 2.
+struct ThreadRow<'a> {
+    threads: u32,
+    case: &'a CaseResult,
+    record: Option<f64>,
+    frame: Option<f64>,
+}
+
+fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
+    writeln!(
+        out,
+        "<h2 id=\"table2\">Table 2: recording against threads</h2>"
+    )?;
+    writeln!(
+        out,
+        "<p>As the seed paper's Table 2: for each configuration run at several thread counts, \
+         the median record time (all secondaries and the primary) and frame time; speedup \
+         t<sub>1</sub>/t<sub>n</sub>, parallel efficiency speedup/n, and the Karp–Flatt serial \
+         fraction (1/S − 1/n)/(1 − 1/n), all from record time.</p>"
+    )?;
+    let mut groups: BTreeMap<String, BTreeMap<u32, &CaseResult>> = BTreeMap::new();
+    for c in &run.cases {
+        let n = CaseName::parse(&c.name);
+        if let Some(t) = n.threads {
+            groups
+                .entry(n.without_threads())
+                .or_default()
+                .entry(t)
+                .or_insert(c);
+        }
+    }
+    groups.retain(|_, g| g.len() >= 2);
+    if groups.is_empty() {
+        return writeln!(
+            out,
+            "<p class=\"muted\">No configuration ran at more than one thread count.</p>"
+        );
+    }
+    for (group, cases) in &groups {
+        let rows: Vec<ThreadRow<'_>> = cases
+            .iter()
+            .map(|(&threads, c)| ThreadRow {
+                threads,
+                case: c,
+                record: case_median(c, "record_ms"),
+                frame: case_median(c, "frame_ms"),
+            })
+            .collect();
+        writeln!(out, "<h3><code>{}</code></h3>", esc(group))?;
+        let base = &rows[0];
+        if base.threads != 1 {
+            writeln!(
+                out,
+                "<p class=\"warn\">No 1-thread case: speedups are relative to {} threads, \
+                 efficiency is scaled to it, and the serial fraction is not computed.</p>",
+                base.threads
+            )?;
+        }
+        writeln!(
+            out,
+            "<table><tr><th>threads</th><th>record ms</th><th>frame ms</th><th>speedup</th>\
+             <th>efficiency</th><th>serial fraction</th><th>frame speedup</th></tr>"
+        )?;
+        let mut record_pts = Vec::new();
+        let mut frame_pts = Vec::new();
+        for r in &rows {
+            let s = match (base.record, r.record) {
+                (Some(b), Some(t)) if t > 0.0 => Some(stats::speedup(b, t)),
+                _ => None,
+            };
+            let fs = match (base.frame, r.frame) {
+                (Some(b), Some(t)) if t > 0.0 => Some(stats::speedup(b, t)),
+                _ => None,
+            };
+            let eff = s.map(|s| s * f64::from(base.threads) / f64::from(r.threads.max(1)));
+            let kf = if base.threads == 1 {
+                s.and_then(|s| stats::amdahl_serial_fraction(s, r.threads))
+            } else {
+                None
+            };
+            if let Some(s) = s.filter(|s| s.is_finite()) {
+                record_pts.push((f64::from(r.threads), s));
+            }
+            if let Some(s) = fs.filter(|s| s.is_finite()) {
+                frame_pts.push((f64::from(r.threads), s));
+            }
+            writeln!(
+                out,
+                "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">{}</td></tr>",
+                r.threads,
+                ms(r.record),
+                ms(r.frame),
+                opt_num(s, 2),
+                opt_num(eff, 2),
+                opt_num(kf, 3),
+                opt_num(fs, 2)
+            )?;
+        }
+        writeln!(out, "</table>")?;
+        let mut lines = Vec::new();
+        if !record_pts.is_empty() {
+            lines.push(Line {
+                label: "record".into(),
+                points: record_pts,
+            });
+        }
+        if !frame_pts.is_empty() {
+            lines.push(Line {
+                label: "frame".into(),
+                points: frame_pts,
+            });
+        }
+        if lines.is_empty() {
+            writeln!(
+                out,
+                "<p class=\"muted\">No record or frame times to chart.</p>"
+            )?;
+        } else {
+            let chart = charts::line_chart(
+                &format!("speedup against threads: {group}"),
+                "threads",
+                "speedup",
+                &lines,
+                Some(f64::from(base.threads)),
+            );
+            writeln!(out, "{chart}")?;
+        }
+        // The recording timeline of the largest thread count.
+        if let Some(last) = rows.last() {
+            let spans: Vec<Span> = last
+                .case
+                .timings
+                .as_ref()
+                .map(|t| {
+                    t.threads
+                        .iter()
+                        .enumerate()
+                        .map(|(i, s)| Span {
+                            label: format!("T{i} ({} ch)", s.chunks),
+                            start: s.start_ms,
+                            end: s.end_ms,
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            if spans.is_empty() {
+                writeln!(
+                    out,
+                    "<p class=\"muted\">No per-thread spans recorded at {} threads.</p>",
+                    last.threads
+                )?;
+            } else {
+                let chart = charts::gantt(
+                    &format!("recording threads at {} threads", last.threads),
+                    &spans,
+                );
+                writeln!(out, "{chart}")?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Marks the points no other point beats in both time and error.
+fn pareto(points: &mut [Point]) {
+    let coords: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.y)).collect();
+    for p in points.iter_mut() {
+        p.on_front = !coords
+            .iter()
+            .any(|&(x, y)| x <= p.x && y <= p.y && (x < p.x || y < p.y));
+    }
+}
+
+/// Knob labels that the notes add: render scale and filter, leniently.
+fn note_knobs(c: &CaseResult) -> Vec<String> {
+    c.notes
+        .iter()
+        .filter(|n| {
+            let l = n.to_ascii_lowercase();
+            l.contains("scale") || l.contains("filter")
+        })
+        .map(|n| {
+            let s: String = n.chars().take(40).collect();
+            if s.len() < n.len() {
+                format!("{s}…")
+            } else {
+                s
+            }
+        })
+        .collect()
+}
+
+fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt::Result {
+    writeln!(out, "<h2 id=\"accuracy\">Speed against accuracy</h2>")?;
+    writeln!(
+        out,
+        "<p>Each case's error against a ground-truth image (<code>ground_truth_flip_mean</code>, \
+         else <code>ground_truth_rmse</code>) against its median GPU time (frame time where the \
+         device has no timestamps). Lower is better on both axes; the Pareto front (no other \
+         configuration is both faster and more accurate) is in red.</p>"
+    )?;
+    // Each device once: the first run that used it.
+    let mut seen = BTreeSet::new();
+    let mut any = false;
+    for (label, r) in labelled(run, bases) {
+        let d = &r.header.device;
+        if !seen.insert((d.uuid.clone(), d.name.clone(), d.driver_version.clone())) {
+            continue;
+        }
+        let mut by_fixture: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
+        for c in &r.cases {
+            by_fixture
+                .entry(CaseName::parse(&c.name).fixture)
+                .or_default()
+                .push(c);
+        }
+        for (fixture, cases) in by_fixture {
+            let Some(metric) = ACCURACY_METRICS.iter().find(|m| {
+                cases
+                    .iter()
+                    .any(|c| c.metrics.get(**m).is_some_and(|v| v.is_finite()))
+            }) else {
+                continue;
+            };
+            let mut points = Vec::new();
+            let mut which = BTreeSet::new();
+            let mut names = Vec::new();
+            for c in &cases {
+                let (Some(&err), Some((t, w))) = (c.metrics.get(*metric), case_time(c)) else {
+                    continue;
+                };
+                if !err.is_finite() || !t.is_finite() {
+                    continue;
+                }
+                which.insert(w);
+                let mut label = CaseName::parse(&c.name).knob_label();
+                for k in note_knobs(c) {
+                    label.push(' ');
+                    label.push_str(&k);
+                }
+                points.push(Point {
+                    x: t,
+                    y: err,
+                    label,
+                    on_front: false,
+                });
+                names.push(c.name.clone());
+            }
+            if points.is_empty() {
+                continue;
+            }
+            any = true;
+            pareto(&mut points);
+            let time_kind = if which.len() == 1 && which.contains("GPU") {
+                "GPU"
+            } else if which.contains("GPU") {
+                "GPU or frame"
+            } else {
+                "frame"
+            };
+            writeln!(
+                out,
+                "<h3><code>{}</code> on {} ({})</h3>",
+                esc(&fixture),
+                esc(&d.describe()),
+                esc(&label)
+            )?;
+            let chart = charts::scatter(
+                &format!("{fixture}: {metric} against {time_kind} time"),
+                &format!("{time_kind} time (ms)"),
+                metric,
+                &points,
+            );
+            writeln!(out, "{chart}")?;
+            let mut order: Vec<usize> = (0..points.len()).collect();
+            order.sort_by(|&a, &b| {
+                points[a]
+                    .x
+                    .total_cmp(&points[b].x)
+                    .then(points[a].y.total_cmp(&points[b].y))
+                    .then(names[a].cmp(&names[b]))
+            });
+            writeln!(
+                out,
+                "<table><tr><th>case</th><th>knobs</th><th>time ms</th><th>{}</th><th>Pareto</th></tr>",
+                esc(metric)
+            )?;
+            for i in order {
+                let p = &points[i];
+                writeln!(
+                    out,
+                    "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{:.3}</td>\
+                     <td class=\"n\">{:.5}</td><td>{}</td></tr>",
+                    esc(&names[i]),
+                    esc(&p.label),
+                    p.x,
+                    p.y,
+                    if p.on_front { "front" } else { "" }
+                )?;
+            }
+            writeln!(out, "</table>")?;
+        }
+    }
+    if !any {
+        writeln!(
+            out,
+            "<p class=\"muted\">No ground-truth error measured in this run.</p>"
+        )?;
+    }
+    Ok(())
+}
+
+/// One pass configuration of a group.
+struct PassRow {
+    pass: String,
+    gpu: Option<f64>,
+    frame: Option<f64>,
+    segments: BTreeMap<String, f64>,
+    bytes: Option<(u64, u64)>,
+    cases: usize,
+}
+
+fn write_passes(out: &mut String, run: &Results) -> std::fmt::Result {
+    writeln!(
+        out,
+        "<h2 id=\"passes\">GPU time per pass configuration</h2>"
+    )?;
+    writeln!(
+        out,
+        "<p>For each fixture, view, resolution and MSAA level: the median over thread counts of \
+         each case's median GPU time (and frame time), its GPU segments, and the bytes the \
+         attachments load from and store to memory per frame (from the load/store model).</p>"
+    )?;
+    let mut groups: BTreeMap<String, BTreeMap<String, Vec<&CaseResult>>> = BTreeMap::new();
+    for c in &run.cases {
+        let n = CaseName::parse(&c.name);
+        if let Some(p) = &n.pass {
+            groups
+                .entry(n.without_threads_and_pass())
+                .or_default()
+                .entry(p.clone())
+                .or_default()
+                .push(c);
+        }
+    }
+    if groups.is_empty() {
+        return writeln!(
+            out,
+            "<p class=\"muted\">No case names a pass configuration.</p>"
+        );
+    }
+    for (group, passes) in &groups {
+        let mut rows: Vec<PassRow> = passes
+            .iter()
+            .map(|(pass, cases)| {
+                let mut seg: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+                for c in cases {
+                    if let Some(t) = &c.timings {
+                        for (k, v) in &t.gpu_segments {
+                            seg.entry(k.clone()).or_default().push(*v);
+                        }
+                    }
+                }
+                PassRow {
+                    pass: pass.clone(),
+                    gpu: median_of(cases.iter().filter_map(|c| case_median(c, "gpu_ms"))),
+                    frame: median_of(cases.iter().filter_map(|c| case_median(c, "frame_ms"))),
+                    segments: seg
+                        .into_iter()
+                        .filter_map(|(k, v)| median_of(v.into_iter()).map(|m| (k, m)))
+                        .collect(),
+                    bytes: cases
+                        .iter()
+                        .find_map(|c| c.attachment_bytes.map(|b| (b.loaded, b.stored))),
+                    cases: cases.len(),
+                }
+            })
+            .collect();
+        rows.sort_by(|a, b| {
+            pass_rank(&a.pass)
+                .cmp(&pass_rank(&b.pass))
+                .then_with(|| a.pass.cmp(&b.pass))
+        });
+        writeln!(out, "<h3><code>{}</code></h3>", esc(group))?;
+        writeln!(
+            out,
+            "<table><tr><th>pass</th><th>cases</th><th>GPU ms</th><th>frame ms</th>\
+             <th>GPU segments ms</th><th>MiB loaded</th><th>MiB stored</th></tr>"
+        )?;
+        for r in &rows {
+            let segs = r
+                .segments
+                .iter()
+                .map(|(k, v)| format!("{k} {v:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let (l, s) = match r.bytes {
+                Some((l, s)) => (mib(l), mib(s)),
+                None => ("n/a".into(), "n/a".into()),
+            };
+            writeln!(
+                out,
+                "<tr><td><code>{}</code></td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
+                esc(&r.pass),
+                r.cases,
+                ms(r.gpu),
+                ms(r.frame),
+                esc(if segs.is_empty() { "n/a" } else { &segs }),
+                l,
+                s
+            )?;
+        }
+        writeln!(out, "</table>")?;
+        let use_gpu = rows.iter().any(|r| r.gpu.is_some());
+        let bars: Vec<(String, f64)> = rows
+            .iter()
+            .filter_map(|r| {
+                let v = if use_gpu { r.gpu } else { r.frame };
+                v.filter(|v| v.is_finite()).map(|v| (r.pass.clone(), v))
+            })
+            .collect();
+        if bars.is_empty() {
+            writeln!(
+                out,
+                "<p class=\"muted\">No GPU or frame times to chart.</p>"
+            )?;
+        } else {
+            let what = if use_gpu { "GPU" } else { "frame" };
+            let chart = charts::bars(
+                &format!("{what} time per pass configuration: {group}"),
+                &format!("{what} ms"),
+                &bars,
+            );
+            writeln!(out, "{chart}")?;
+        }
+    }
+    Ok(())
+}
+
+fn write_stability(out: &mut String, run: &Results, opts: &ReportOptions) -> std::fmt::Result {
+    writeln!(out, "<h2 id=\"stability\">Stability</h2>")?;
+    let limit = opts.noisy_cv;
+    let mut rows = Vec::new();
+    for c in &run.cases {
+        let Some(s) = c.timings.as_ref().and_then(|t| t.samples.as_ref()) else {
+            continue;
+        };
+        for (metric, v) in [
+            ("gpu_ms", &s.gpu_ms),
+            ("frame_ms", &s.frame_ms),
+            ("record_ms", &s.record_ms),
+        ] {
+            if let Some(sum) = Summary::of(v).filter(|s| s.n >= 2) {
+                let noisy = sum.cv.is_some_and(|cv| !cv.is_finite() || cv > limit);
+                rows.push((noisy, c.name.as_str(), metric, sum));
+            }
+        }
+    }
+    if rows.is_empty() {
+        return writeln!(
+            out,
+            "<p class=\"muted\">No repeated samples (run with --repeat K to measure noise).</p>"
+        );
+    }
+    rows.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)).then(a.2.cmp(b.2)));
+    let noisy = rows.iter().filter(|r| r.0).count();
+    writeln!(
+        out,
+        "<p>Coefficient of variation (stddev / mean) of each timing's samples; above {:.1} % a \
+         timing is too noisy to gate. {} of {} timings are.</p>",
+        limit * 100.0,
+        noisy,
+        rows.len()
+    )?;
+    writeln!(
+        out,
+        "<table><tr><th>case</th><th>metric</th><th>n</th><th>median</th><th>p95</th>\
+         <th>min</th><th>max</th><th>CV</th><th></th></tr>"
+    )?;
+    for (is_noisy, name, metric, s) in rows {
+        writeln!(
+            out,
+            "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{:.3}</td>\
+             <td class=\"n\">{:.3}</td><td class=\"n\">{:.3}</td><td class=\"n\">{:.3}</td>\
+             <td class=\"n\">{}</td><td>{}</td></tr>",
+            esc(name),
+            metric,
+            s.n,
+            s.median,
+            s.p95,
+            s.min,
+            s.max,
+            s.cv.map_or("n/a".to_owned(), |cv| format!("{:.1} %", cv * 100.0)),
+            if is_noisy {
+                "<span class=\"warn\">too noisy to gate</span>"
+            } else {
+                ""
+            }
+        )?;
+    }
+    writeln!(out, "</table>")
+}
+
+fn write_failures(out: &mut String, run: &Results) -> std::fmt::Result {
+    writeln!(out, "<h2 id=\"failures\">Failures</h2>")?;
+    let mut cases: Vec<&CaseResult> = run
+        .cases
+        .iter()
+        .filter(|c| {
+            matches!(
+                c.verdict,
+                Verdict::Regression
+                    | Verdict::UnexpectedPass
+                    | Verdict::Flake
+                    | Verdict::ExpectedFail
+            )
+        })
+        .collect();
+    if cases.is_empty() {
+        return writeln!(out, "<p class=\"good\">No failures.</p>");
+    }
+    cases.sort_by(|a, b| {
+        verdict_rank(a.verdict)
+            .cmp(&verdict_rank(b.verdict))
+            .then_with(|| a.name.cmp(&b.name))
+    });
+    for c in cases {
+        let class = if c.verdict.is_regression(run.header.flaky_is_failure) {
+            "bad"
+        } else {
+            "warn"
+        };
+        writeln!(
+            out,
+            "<h3><span class=\"{class}\">{}</span> <code>{}</code></h3>",
+            c.verdict.name(),
+            esc(&c.name)
+        )?;
+        let attempts = c
+            .attempts
+            .iter()
+            .map(|o| o.name())
+            .collect::<Vec<_>>()
+            .join(", ");
+        writeln!(
+            out,
+            "<p>outcome <b>{}</b>, expected {}{}</p>",
+            c.outcome.name(),
+            c.expected_name(),
+            if c.attempts.len() > 1 {
+                format!("; attempts: {attempts}")
+            } else {
+                String::new()
+            }
+        )?;
+        if !c.message.is_empty() {
+            writeln!(out, "<pre>{}</pre>", esc(&c.message))?;
+        }
+        if !c.metrics.is_empty() {
+            let m = c
+                .metrics
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            writeln!(out, "<p class=\"muted\">{}</p>", esc(&m))?;
+        }
+        let imgs: Vec<(&str, &String)> = [
+            ("actual", &c.images.actual),
+            ("reference", &c.images.reference),
+            ("diff", &c.images.diff),
+        ]
+        .into_iter()
+        .filter_map(|(k, p)| p.as_ref().map(|p| (k, p)))
+        .collect();
+        if !imgs.is_empty() {
+            write!(out, "<p class=\"imgs\">")?;
+            for (kind, path) in imgs {
+                write!(
+                    out,
+                    "<a href=\"{p}\"><img src=\"{p}\" alt=\"{kind}\" title=\"{kind}: {p}\" /></a>",
+                    p = esc(path)
+                )?;
+            }
+            writeln!(out, "</p>")?;
+        }
+    }
+    Ok(())
+}
+
+fn write_comparison(
+    out: &mut String,
+    run: &Results,
+    bases: &[Results],
+    opts: &ReportOptions,
+) -> std::fmt::Result {
+    writeln!(out, "<h2 id=\"comparison\">Comparison with base runs</h2>")?;
+    if bases.is_empty() {
+        return writeln!(
+            out,
+            "<p class=\"muted\">No base run given (<code>vkgate report DIR BASE_DIR</code> compares).</p>"
+        );
+    }
+    let copts = CompareOptions {
+        allow_mismatch: true,
+        ..opts.compare.clone()
+    };
+    let c = match compare_with_bases(run, bases, &copts) {
+        Ok(c) => c,
+        Err(e) => return writeln!(out, "<p class=\"bad\">{}</p>", esc(&e.to_string())),
+    };
+    for m in &c.mismatches {
+        writeln!(
+            out,
+            "<p class=\"warn\">Base {} differs in {}: <code>{}</code> (run) vs <code>{}</code> \
+             (base); timings may not be comparable.</p>",
+            m.base_index,
+            esc(m.field),
+            esc(&m.run),
+            esc(&m.base)
+        )?;
+    }
+    let moved = c.moved();
+    let regressions = c.regressions(c.options.max_slowdown).len();
+    writeln!(
+        out,
+        "<p>Against {} base run{}: {} metrics compared, {} moved beyond the noise, \
+         <span class=\"{}\">{} slower than the gate allows</span> (ratio &gt; {}). \
+         Ratio = median(this run) / median of the bases' medians, with its bootstrap \
+         interval.</p>",
+        c.bases,
+        if c.bases == 1 { "" } else { "s" },
+        c.deltas.len(),
+        moved.len(),
+        if regressions > 0 { "bad" } else { "good" },
+        regressions,
+        c.options.max_slowdown
+    )?;
+    if !moved.is_empty() {
+        writeln!(
+            out,
+            "<table><tr><th>case</th><th>metric</th><th>change</th><th>ratio</th>\
+             <th>interval</th><th>moved</th></tr>"
+        )?;
+        for d in moved {
+            let gate = d.moved == Moved::Slower && d.ratio > c.options.max_slowdown;
+            let class = match d.moved {
+                Moved::Slower => "bad",
+                Moved::Faster => "good",
+                Moved::Unchanged => "",
+            };
+            writeln!(
+                out,
+                "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">[{}, {}]</td><td class=\"{class}\">{}{}</td></tr>",
+                esc(&d.name),
+                d.metric,
+                change(d.ratio),
+                num3(d.ratio),
+                num3(d.lo),
+                num3(d.hi),
+                d.moved,
+                if gate { " (regression)" } else { "" }
+            )?;
+        }
+        writeln!(out, "</table>")?;
+    }
+    if !c.not_comparable.is_empty() {
+        writeln!(
+            out,
+            "<p class=\"muted\">Not comparable ({}, too few samples):</p><ul>",
+            c.not_comparable.len()
+        )?;
+        for n in &c.not_comparable {
+            writeln!(
+                out,
+                "<li><code>{}</code> {}: {}</li>",
+                esc(&n.name),
+                n.metric,
+                esc(&n.reason)
+            )?;
+        }
+        writeln!(out, "</ul>")?;
+    }
+    for (what, list) in [
+        ("Only in this run", &c.only_in_run),
+        ("Only in the base runs", &c.only_in_bases),
+    ] {
+        if !list.is_empty() {
+            writeln!(out, "<p class=\"muted\">{what} ({}):</p><ul>", list.len())?;
+            for n in list {
+                writeln!(out, "<li><code>{}</code></li>", esc(n))?;
+            }
+            writeln!(out, "</ul>")?;
+        }
+    }
+    Ok(())
+}
