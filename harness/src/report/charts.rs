@@ -147,7 +147,7 @@ pub(crate) fn gantt(title: &str, spans: &[Span]) -> String {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(48)
-            .build_cartesian_2d(0f64..x_max, (0..n).into_segmented())?;
+            .build_cartesian_2d(0f64..x_max, (0..n - 1).into_segmented())?;
         let labels: Vec<String> = spans.iter().map(|s| s.label.clone()).collect();
         chart
             .configure_mesh()
@@ -184,9 +184,10 @@ pub(crate) struct Point {
     pub on_front: bool,
 }
 
-/// Error against time, the Pareto front joined in red.
+/// Error against time, the Pareto front red and joined.
 pub(crate) fn scatter(title: &str, x_desc: &str, y_desc: &str, points: &[Point]) -> String {
-    let x_max = upper(points.iter().map(|p| p.x));
+    // Room on the right for the labels of the slowest points.
+    let x_max = upper(points.iter().map(|p| p.x)) * 1.2;
     let y_max = upper(points.iter().map(|p| p.y));
     draw(W, H + 40, |root| {
         let mut chart = ChartBuilder::on(root)
@@ -206,22 +207,13 @@ pub(crate) fn scatter(title: &str, x_desc: &str, y_desc: &str, points: &[Point])
             .map(|p| (p.x, p.y))
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        chart
-            .draw_series(LineSeries::new(front, FRONT.stroke_width(2)))?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], FRONT));
+        chart.draw_series(LineSeries::new(front, FRONT.stroke_width(2)))?;
         chart.draw_series(points.iter().map(|p| {
             let c = if p.on_front { FRONT } else { colour(0) };
             EmptyElement::at((p.x, p.y))
                 + Circle::new((0, 0), 4, c.filled())
                 + Text::new(p.label.clone(), (6, -10), ("sans-serif", 11))
         }))?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
         Ok(())
     })
 }
@@ -236,7 +228,7 @@ pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String 
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(56)
-            .build_cartesian_2d((0..n).into_segmented(), 0f64..y_max)?;
+            .build_cartesian_2d((0..n - 1).into_segmented(), 0f64..y_max)?;
         let labels: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
         chart
             .configure_mesh()

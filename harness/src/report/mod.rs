@@ -296,15 +296,16 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
     )?;
     for (label, r) in labelled(run, bases) {
         let h = &r.header;
-        let mut by_res: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
+        // Names without a resolution last.
+        let mut by_res: BTreeMap<(bool, String), Vec<&CaseResult>> = BTreeMap::new();
         for c in &r.cases {
             let res = CaseName::parse(&c.name).res;
-            by_res.entry(res).or_default().push(c);
+            by_res.entry((res.is_empty(), res)).or_default().push(c);
         }
         if by_res.is_empty() {
-            by_res.insert(String::new(), Vec::new());
+            by_res.insert((true, String::new()), Vec::new());
         }
-        for (res, cases) in by_res {
+        for ((_, res), cases) in by_res {
             let frame = median_of(cases.iter().filter_map(|c| case_median(c, "frame_ms")));
             let gpu = median_of(cases.iter().filter_map(|c| case_median(c, "gpu_ms")));
             let cpu = median_of(
@@ -578,7 +579,11 @@ fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fm
                     continue;
                 }
                 which.insert(w);
-                let mut label = CaseName::parse(&c.name).knob_label();
+                let parsed = CaseName::parse(&c.name);
+                let mut label = parsed.knob_label();
+                if let Some(t) = parsed.threads {
+                    label.push_str(&format!(" threads-{t}"));
+                }
                 for k in note_knobs(c) {
                     label.push(' ');
                     label.push_str(&k);

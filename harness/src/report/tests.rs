@@ -212,9 +212,6 @@ fn html_scatter_with_ground_truth_and_pareto_front() {
         c.metrics.insert("ground_truth_flip_mean".into(), err);
     }
     let html = render_html(&run, &[sample_run()], &ReportOptions::default());
-    if let Ok(p) = std::env::var("VKGATE_REPORT_DUMP") {
-        std::fs::write(p, &html).unwrap();
-    }
     let doc = parse(&html);
     assert_eq!(svg_count(&doc), 4);
     assert!(!html.contains("No ground-truth error measured"));
@@ -263,9 +260,23 @@ fn odd_runs_do_not_panic() {
     let mut d = c.clone();
     d.name = "a/b/1x1/threads-2/msaa-1/pass-tiled".into();
     d.timings.as_mut().unwrap().threads = vec![ThreadSpan::new("1", "p", 0, 1, f64::NAN, 1.0)];
-    let r = Results::new(header(), vec![c, d], f64::NAN);
+    // A group of one pass configuration: one bar.
+    let one = timed(
+        "z/v/2x2/threads-1/msaa-1/pass-tiled",
+        vec![1.0, 1.1, 1.2],
+        vec![],
+        vec![],
+    );
+    let html = render_html(
+        &Results::new(header(), vec![one.clone()], 1.0),
+        &[],
+        &ReportOptions::default(),
+    );
+    assert_eq!(svg_count(&parse(&html)), 1);
+    let r = Results::new(header(), vec![c, d, one], f64::NAN);
     let html = render_html(&r, std::slice::from_ref(&r), &ReportOptions::default());
     parse(&html);
+    assert!(!html.contains("chart not drawn"), "{html}");
     let html = render_html(&r, std::slice::from_ref(&empty), &ReportOptions::default());
     parse(&html);
 }
