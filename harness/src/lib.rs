@@ -10,6 +10,7 @@ pub mod expectations;
 pub mod outcome;
 pub mod progress;
 pub mod render_report;
+pub mod report;
 pub mod report_cmd;
 pub mod results;
 pub mod runner;

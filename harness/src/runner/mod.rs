@@ -412,6 +412,8 @@ impl Runner {
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));
         results.partial = self.interrupted.load(Ordering::SeqCst);
         results::write_all(&self.opts.out, &results)?;
+        crate::report_cmd::write_report(&self.opts.out, &results, &[], false)
+            .map_err(RunError::Worker)?;
         Ok(results)
     }
 }
