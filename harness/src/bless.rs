@@ -8,6 +8,9 @@ use crate::suite::{LoadOptions, Suite};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// A case sharing a reference file: name, picture digest, canonical.
+type Sharer<'a> = (&'a str, Option<&'a str>, bool);
+
 /// Turns a run's canonical pictures into references. Refuses when the cases
 /// that share a reference drew different pictures (the gate would then be
 /// blessing one of two answers), and says what changed and by how much.
@@ -25,7 +28,7 @@ pub fn bless(dir: &Path, references: Option<&Path>, dry_run: bool) -> Result<i32
     let references = references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
 
     // Every reference file with the digests of the cases that share it.
-    let mut files: BTreeMap<PathBuf, Vec<(&str, Option<&str>, bool)>> = BTreeMap::new();
+    let mut files: BTreeMap<PathBuf, Vec<Sharer>> = BTreeMap::new();
     let mut unsupported = 0;
     for r in &results.cases {
         let Some(case) = suite.case(&r.name) else {

@@ -25,7 +25,7 @@ pub fn write_report(
         println!("{md}");
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
-        text.push_str("\n");
+        text.push('\n');
         text.push_str(&md);
         results::write_atomic(&summary, text.as_bytes()).map_err(|e| e.to_string())?;
         if cmp.is_regression() {

@@ -88,6 +88,27 @@ pub struct FrameTimings {
     pub gpu_ms: Option<f64>,
     /// clear, pass, resolve, post (those the configuration has).
     pub gpu_segments: Vec<(String, f64)>,
+    /// Process CPU time over wall time during the frame (1.0 = one core
+    /// busy): the seed's "total CPU usage". `None` where not measurable.
+    pub cpu_utilisation: Option<f64>,
+}
+
+/// CPU time of the whole process (all threads), for the utilisation figure.
+fn process_cpu_time() -> Option<Duration> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes one timespec into the valid pointer.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+        (rc == 0).then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
 }
 
 /// The result of a render: a picture per timed frame and their timings.
@@ -458,6 +479,7 @@ impl Renderer {
         target: &Target,
     ) -> Result<(RgbaImage, FrameTimings)> {
         let epoch = Instant::now();
+        let cpu_start = process_cpu_time();
         let slot = self.frame_index % FRAMES_IN_FLIGHT;
         self.frame_index += 1;
         let scene = self
@@ -561,6 +583,10 @@ impl Renderer {
         timings.readback_ms = rb_start.elapsed().as_secs_f64() * 1e3;
         self.read_timestamps(cfg, target, &mut timings)?;
         timings.frame_ms = epoch.elapsed().as_secs_f64() * 1e3;
+        if let (Some(a), Some(b)) = (cpu_start, process_cpu_time()) {
+            timings.cpu_utilisation =
+                Some(b.saturating_sub(a).as_secs_f64() * 1e3 / timings.frame_ms.max(1e-9));
+        }
         Ok((picture, timings))
     }
 

@@ -422,34 +422,37 @@ pub fn grid_instances(grid: &crate::suite::Grid, bounds: &Aabb) -> Vec<glam::Mat
 
 fn timings(frame: &vkgate_renderer::Frame, upload_ms: f64) -> CaseTimings {
     let last = frame.timings.last().cloned().unwrap_or_default();
-    let mut t = CaseTimings::default();
-    t.upload_ms = upload_ms;
-    t.record_ms = last.record_ms;
-    t.primary_record_ms = last.primary_ms;
-    t.threads = last
+    let threads = last
         .threads
         .iter()
-        .map(|s| {
-            let mut span = ThreadSpan::default();
-            span.thread = s.thread.clone();
-            span.pool = format!("{:#x}", s.pool);
-            span.first_chunk = s.first_draw as u32;
-            span.chunks = s.draws as u32;
-            span.start_ms = s.start_ms;
-            span.end_ms = s.end_ms;
-            span
+        .map(|s| ThreadSpan {
+            thread: s.thread.clone(),
+            pool: format!("{:#x}", s.pool),
+            first_chunk: s.first_draw as u32,
+            chunks: s.draws as u32,
+            start_ms: s.start_ms,
+            end_ms: s.end_ms,
         })
         .collect();
-    t.submit_ms = last.submit_ms;
-    t.wait_ms = last.wait_ms;
-    t.readback_ms = last.readback_ms;
-    t.gpu_ms = last.gpu_ms;
-    t.gpu_segments = last.gpu_segments.iter().cloned().collect();
+    let mut t = CaseTimings {
+        upload_ms,
+        record_ms: last.record_ms,
+        primary_record_ms: last.primary_ms,
+        threads,
+        submit_ms: last.submit_ms,
+        wait_ms: last.wait_ms,
+        readback_ms: last.readback_ms,
+        gpu_ms: last.gpu_ms,
+        gpu_segments: last.gpu_segments.iter().cloned().collect(),
+        cpu_utilisation: last.cpu_utilisation,
+        ..CaseTimings::default()
+    };
     if frame.timings.len() > 1 {
-        let mut s = Samples::default();
-        s.gpu_ms = frame.timings.iter().filter_map(|f| f.gpu_ms).collect();
-        s.frame_ms = frame.timings.iter().map(|f| f.frame_ms).collect();
-        s.record_ms = frame.timings.iter().map(|f| f.record_ms).collect();
+        let s = Samples {
+            gpu_ms: frame.timings.iter().filter_map(|f| f.gpu_ms).collect(),
+            frame_ms: frame.timings.iter().map(|f| f.frame_ms).collect(),
+            record_ms: frame.timings.iter().map(|f| f.record_ms).collect(),
+        };
         for (name, xs) in [
             ("gpu_ms", &s.gpu_ms),
             ("frame_ms", &s.frame_ms),
