@@ -5,6 +5,9 @@ if [[ -z "${VKGATE:-}" ]]; then
     VKGATE=target/release/vkgate
     cargo build --release --locked -p vkgate --quiet
 fi
+if [[ ! -x "$VKGATE" && -x "$VKGATE.exe" ]]; then
+    VKGATE="$VKGATE.exe" # Windows (Git Bash)
+fi
 if [[ ! -x "$VKGATE" ]]; then
     echo "ci: $VKGATE is not an executable (set VKGATE, or unset it to build target/release/vkgate)" >&2
     exit 2
