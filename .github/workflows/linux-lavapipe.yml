@@ -26,7 +26,7 @@ jobs:
         run: |
           ci/setup-debian.sh
           ci/setup-debian.sh --check
-          command -v jq >/dev/null || (apt-get install -y -qq --no-install-recommends jq >/dev/null)
+          command -v jq >/dev/null || (apt-get update -qq && apt-get install -y -qq --no-install-recommends jq >/dev/null)
 
       - uses: Swatinem/rust-cache@v2
 
