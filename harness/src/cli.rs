@@ -57,6 +57,18 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Reproduces the seed's Table 2 on the draw-heavy fixture (threads
+    /// capped at the machine's cores), validation off, one case at a time.
+    Bench {
+        /// The bench suite (default fixtures/bench.toml).
+        suite: Option<PathBuf>,
+        #[arg(long, default_value_t = 20)]
+        repeat: u32,
+        #[arg(long)]
+        device: Option<String>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -186,6 +198,12 @@ pub fn main_with(cli: Cli) -> i32 {
             allow_mismatch,
         } => crate::bless::report(&dir, &bases, allow_mismatch).map_err(UsageError),
         Command::Merge { dirs, out } => crate::bless::merge(&dirs, &out).map_err(UsageError),
+        Command::Bench {
+            suite,
+            repeat,
+            device,
+            out,
+        } => bench(suite, repeat, device, out),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -560,4 +578,56 @@ fn render(a: &RenderArgs) -> CliResult {
         return Ok(exit::REGRESSION);
     }
     Ok(exit::SUCCESS)
+}
+
+fn bench(
+    suite: Option<PathBuf>,
+    repeat: u32,
+    device: Option<String>,
+    out: Option<PathBuf>,
+) -> CliResult {
+    let mut a = RunArgs::default_args();
+    a.select.args = vec![suite
+        .unwrap_or_else(|| PathBuf::from("fixtures/bench.toml"))
+        .display()
+        .to_string()];
+    a.select.device = device;
+    a.out = out;
+    a.repeat = repeat.max(3);
+    a.reruns = 0;
+    a.no_validation = true; // timed cases run with validation off
+    let mut opts = run_options(&a)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let suite = Suite::load(&opts.suite)?;
+    let over: Vec<String> = suite
+        .cases()
+        .iter()
+        .filter(|c| c.threads as usize > cores)
+        .map(|c| c.name.clone())
+        .collect();
+    if !over.is_empty() {
+        eprintln!(
+            "vkgate: {} case(s) need more threads than the {cores} cores here: left out",
+            over.len()
+        );
+    }
+    opts.skips = over;
+    opts.exact = true;
+    let runner = Runner::prepare(opts)?;
+    let mut progress = crate::progress::Progress::new(runner.selected().len());
+    let results = runner.run_all(&mut |r, done, total| progress.case(r, done, total))?;
+    progress.finish();
+    let table = crate::bench::table(&crate::bench::table_rows(&results), cores);
+    crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;
+    println!(
+        "{} on {} ({} {}), {} timed frames per case, results in {}",
+        runner.opts.suite.display(),
+        runner.device.name,
+        runner.device.driver,
+        runner.device.driver_version,
+        runner.opts.repeat,
+        runner.opts.out.display()
+    );
+    println!("{table}");
+    Ok(results.exit_code(false))
 }

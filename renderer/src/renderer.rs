@@ -40,6 +40,9 @@ pub struct RenderConfig {
     /// Model matrices of the instances drawn (the draw-heavy fixture); empty
     /// draws the scene once, untransformed.
     pub instances: Vec<Mat4>,
+    /// Bounds the camera frames instead of the scene's own (a grid of
+    /// instances is larger than the mesh it repeats).
+    pub bounds: Option<crate::scene::Aabb>,
     /// Untimed frames before the timed ones.
     pub warmup: u32,
     /// Timed frames (≥ 1); each one's picture is kept.
@@ -61,6 +64,7 @@ impl RenderConfig {
             pass: PassKind::Tiled,
             camera: Camera::FRONT,
             instances: vec![],
+            bounds: None,
             warmup: 0,
             frames: 1,
             clear: [40, 44, 52, 255],

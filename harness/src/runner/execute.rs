@@ -126,6 +126,7 @@ impl Executor {
         }
         if let FixtureSource::Grid(grid) = &case.fixture.source {
             cfg.instances = grid_instances(grid, &bounds);
+            cfg.bounds = Some(grid_bounds(&cfg.instances, &bounds));
         }
         cfg.frames = self.opts.repeat.max(1);
         cfg.warmup = u32::from(cfg.frames > 1);
@@ -415,6 +416,19 @@ pub fn grid_instances(grid: &crate::suite::Grid, bounds: &Aabb) -> Vec<glam::Mat
             let x = (c as f32 - (cols - 1.0) * 0.5) * step;
             let z = (r as f32 - (rows - 1.0) * 0.5) * step;
             out.push(glam::Mat4::from_translation(glam::Vec3::new(x, 0.0, z)));
+        }
+    }
+    out
+}
+
+/// The bounds of all instances (translations of the mesh's bounds).
+fn grid_bounds(instances: &[glam::Mat4], mesh: &Aabb) -> Aabb {
+    let mut out = *mesh;
+    for m in instances {
+        let t = m.w_axis;
+        for i in 0..3 {
+            out.min[i] = out.min[i].min(mesh.min[i] + t[i]);
+            out.max[i] = out.max[i].max(mesh.max[i] + t[i]);
         }
     }
     out

@@ -1,0 +1,111 @@
+//! `vkgate bench`: the seed's Table 2 on the draw-heavy fixture — recording
+//! and frame time against thread count, with speedup, parallel efficiency
+//! and the Karp–Flatt serial fraction — printed last.
+
+use crate::results::schema::{CaseResult, Results};
+use crate::stats;
+
+/// One row of Table 2.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub threads: u32,
+    pub record_ms: f64,
+    pub frame_ms: f64,
+    pub gpu_ms: Option<f64>,
+    /// The serial part: recording the primary plus submitting.
+    pub serial_ms: f64,
+    /// Slowest worker's own recording time (its span), median frame.
+    pub slowest_thread_ms: f64,
+    pub reset_ms: f64,
+    pub cv: Option<f64>,
+}
+
+fn median_of(
+    r: &CaseResult,
+    pick: impl Fn(&crate::results::schema::Samples) -> &Vec<f64>,
+    single: f64,
+) -> f64 {
+    r.timings
+        .as_ref()
+        .and_then(|t| t.samples.as_ref())
+        .and_then(|s| stats::median(pick(s)))
+        .unwrap_or(single)
+}
+
+/// Rows for every case of `results` that has timings, by thread count.
+pub fn table_rows(results: &Results) -> Vec<Row> {
+    let mut rows: Vec<Row> = results
+        .cases
+        .iter()
+        .filter_map(|r| {
+            let t = r.timings.as_ref()?;
+            let threads = r
+                .name
+                .split('/')
+                .find_map(|p| p.strip_prefix("threads-"))?
+                .parse()
+                .ok()?;
+            let slowest = t
+                .threads
+                .iter()
+                .map(|s| s.end_ms - s.start_ms)
+                .fold(0.0, f64::max);
+            Some(Row {
+                threads,
+                record_ms: median_of(r, |s| &s.record_ms, t.record_ms),
+                frame_ms: median_of(r, |s| &s.frame_ms, 0.0),
+                gpu_ms: t
+                    .samples
+                    .as_ref()
+                    .and_then(|s| stats::median(&s.gpu_ms))
+                    .or(t.gpu_ms),
+                serial_ms: t.primary_record_ms + t.submit_ms,
+                slowest_thread_ms: slowest,
+                reset_ms: 0.0,
+                cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
+            })
+        })
+        .collect();
+    rows.sort_by_key(|r| r.threads);
+    rows
+}
+
+/// Table 2 as markdown, with the seed's numbers beside ours.
+pub fn table(rows: &[Row], cores: usize) -> String {
+    let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
+    let mut s = String::from(
+        "| threads | record ms (median) | speedup | efficiency | serial fraction (Karp–Flatt) | slowest worker ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let (sp, eff, kf) = match base {
+            Some(b) if r.record_ms > 0.0 => {
+                let sp = stats::speedup(b, r.record_ms);
+                let kf = stats::amdahl_serial_fraction(sp, r.threads)
+                    .map_or("–".into(), |f| format!("{:.1} %", f * 100.0));
+                (
+                    format!("{sp:.2}×"),
+                    format!(
+                        "{:.0} %",
+                        100.0 * stats::parallel_efficiency(b, r.record_ms, r.threads)
+                    ),
+                    kf,
+                )
+            }
+            _ => ("–".into(), "–".into(), "–".into()),
+        };
+        s += &format!(
+            "| {} | {:.3} | {sp} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            r.threads,
+            r.record_ms,
+            r.slowest_thread_ms,
+            r.serial_ms,
+            r.frame_ms,
+            r.gpu_ms.map_or("n/a".into(), |g| format!("{g:.3}")),
+            r.cv.map_or("–".into(), |c| format!("{:.1} %", c * 100.0)),
+        );
+    }
+    s += &format!(
+        "\nseed (Table 2, 4M-vertex mesh, time to first frame): 454.07 / 233.85 / 173.52 / 125.22 ms at 1–4 threads = 1.94× / 2.61× / 3.63×. Cores here: {cores}.\n"
+    );
+    s
+}
