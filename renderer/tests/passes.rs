@@ -2,60 +2,10 @@
 //! (synchronisation validation included) on: zero errors, and the
 //! configurations that must agree do so bit for bit.
 
-use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
-use vkgate_renderer::{DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
+mod common;
 
-/// Two overlapping textured triangles with a checker texture: edges for MSAA,
-/// overlap for the depth test, texels for the sampler.
-pub fn checker_scene() -> Scene {
-    let n = 16u32;
-    let mut texels = vec![];
-    for y in 0..n {
-        for x in 0..n {
-            let on = (x + y) % 2 == 0;
-            texels.extend_from_slice(&if on {
-                [230, 200, 40, 255]
-            } else {
-                [30, 90, 200, 255]
-            });
-        }
-    }
-    let mips = vec![texels];
-    let v = |x: f32, y: f32, z: f32, u: f32, w: f32| Vertex {
-        pos: [x, y, z],
-        uv: [u, w],
-    };
-    Scene {
-        source: "checker".into(),
-        groups: vec![DrawGroup {
-            material: 0,
-            vertices: vec![
-                v(-1.0, -1.0, 0.0, 0.0, 1.0),
-                v(1.0, -0.8, 0.0, 1.0, 1.0),
-                v(0.0, 1.0, 0.0, 0.5, 0.0),
-                v(-0.9, 0.7, 0.3, 0.0, 0.0),
-                v(0.9, 0.6, -0.3, 1.0, 0.0),
-                v(0.1, -0.9, 0.1, 0.5, 1.0),
-            ],
-            indices: vec![0, 1, 2, 3, 4, 5],
-        }],
-        materials: vec![Material {
-            name: "checker".into(),
-            texture: 0,
-            sampler: SamplerDesc::DEFAULT,
-        }],
-        textures: vec![Texture {
-            name: "checker".into(),
-            width: n,
-            height: n,
-            mips,
-        }],
-        bounds: Aabb {
-            min: [-1.0, -1.0, -0.3],
-            max: [1.0, 1.0, 0.3],
-        },
-    }
-}
+use common::checker_scene;
+use vkgate_renderer::{DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
 
 #[test]
 fn every_configuration_renders_without_validation_errors_and_agrees() {

@@ -1,0 +1,186 @@
+//! Thread-count invariance: the picture must not depend on how many threads
+//! record the draws, and the frame timings must show that the threads really
+//! did the recording (one span per thread, each on its own OS thread with its
+//! own pool, the draws split into contiguous, ordered, non-empty ranges).
+
+mod common;
+
+use common::{assert_no_validation_errors, diff, load_scene, renderer};
+use vkgate_renderer::{Camera, PassKind, RenderConfig, ThreadSpan};
+
+const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
+
+/// Checks one frame's spans for `threads` recording threads over `draws`
+/// draws; `caller` is the id of the thread that called `render`.
+///
+/// This fails if one thread recorded everything: either every span names the
+/// same thread (caught by "distinct threads"), or one span holds all the draws
+/// while the others are empty (caught by "non-empty whenever draws ≥ N"), or
+/// the recording ran on the calling thread (caught by "not the caller"). A
+/// shared pool, a gap, an overlap or an out-of-order range fails as well; the
+/// unit test below feeds such fabricated lists through this same function.
+fn check_spans(
+    spans: &[ThreadSpan],
+    threads: usize,
+    draws: usize,
+    caller: &str,
+) -> Result<(), String> {
+    if spans.len() != threads {
+        return Err(format!("{} spans for {threads} threads", spans.len()));
+    }
+    let distinct = |what: &str, keys: Vec<String>| {
+        let set: std::collections::HashSet<_> = keys.iter().collect();
+        if set.len() == keys.len() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} distinct {what} among {threads} spans: {keys:?}",
+                set.len()
+            ))
+        }
+    };
+    distinct("threads", spans.iter().map(|s| s.thread.clone()).collect())?;
+    distinct("pools", spans.iter().map(|s| s.pool.to_string()).collect())?;
+    if let Some(s) = spans.iter().find(|s| s.thread == caller) {
+        return Err(format!(
+            "span of draws {}..{} was recorded on the calling thread {caller}",
+            s.first_draw,
+            s.first_draw + s.draws
+        ));
+    }
+    let mut next = 0;
+    for (i, s) in spans.iter().enumerate() {
+        if s.first_draw != next {
+            return Err(format!(
+                "span {i} starts at draw {} but the previous one ended at {next}",
+                s.first_draw
+            ));
+        }
+        if draws >= threads && s.draws == 0 {
+            return Err(format!(
+                "span {i} ({}) is empty although {draws} draws ≥ {threads} threads",
+                s.thread
+            ));
+        }
+        if !(s.start_ms <= s.end_ms && s.reset_ms >= 0.0) {
+            return Err(format!(
+                "span {i} has impossible times {} .. {} (reset {})",
+                s.start_ms, s.end_ms, s.reset_ms
+            ));
+        }
+        next += s.draws;
+    }
+    if next != draws {
+        return Err(format!("spans cover {next} of {draws} draws"));
+    }
+    Ok(())
+}
+
+#[test]
+fn mask_renders_identically_on_any_thread_count() {
+    let mut r = renderer();
+    let scene = load_scene("mask/mask.gltf");
+    let id = r.load(&scene).expect("upload the mask");
+    assert_no_validation_errors(&r, "upload");
+    let draws = r.chunk_count(id);
+    assert!(
+        draws >= *THREADS.iter().max().unwrap(),
+        "the mask has only {draws} draws; the test needs at least one per thread"
+    );
+    let caller = format!("{:?}", std::thread::current().id());
+    for samples in [4, 1] {
+        let mut first: Option<image::RgbaImage> = None;
+        for threads in THREADS {
+            let mut cfg = RenderConfig::new(192, 192);
+            cfg.samples = samples;
+            cfg.threads = threads;
+            cfg.pass = PassKind::Tiled;
+            // Two frames: both frame-in-flight slots, so both pools per worker.
+            cfg.frames = 2;
+            cfg.camera = Camera::Framed {
+                yaw_deg: 20.0,
+                pitch_deg: 10.0,
+                fov_deg: 40.0,
+            };
+            let frame = r
+                .render(id, &cfg)
+                .unwrap_or_else(|e| panic!("x{samples}, {threads} threads: {e}"));
+            assert_no_validation_errors(&r, &format!("x{samples}, {threads} threads"));
+            for t in &frame.timings {
+                if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
+                    panic!("x{samples}, {threads} threads: {e}\nspans: {:#?}", t.threads);
+                }
+            }
+            assert_eq!(frame.timings.len(), 2);
+            let d = diff(&frame.pictures[1], &frame.pictures[0], 0, |_, _| true);
+            assert_eq!(d.count, 0, "x{samples}, {threads} threads: frame 2 vs 1: {d}");
+            let pic = frame.picture().clone();
+            match &first {
+                None => {
+                    let distinct: std::collections::HashSet<_> = pic.pixels().collect();
+                    assert!(distinct.len() > 100, "x{samples}: the mask picture looks empty");
+                    first = Some(pic);
+                }
+                Some(one) => {
+                    let d = diff(&pic, one, 0, |_, _| true);
+                    assert_eq!(
+                        d.count, 0,
+                        "x{samples}: {threads} threads vs 1 thread: {d}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn span_checker_rejects_single_threaded_or_broken_recordings() {
+    let span = |thread: &str, pool: u64, first_draw: usize, draws: usize| ThreadSpan {
+        thread: thread.into(),
+        pool,
+        first_draw,
+        draws,
+        start_ms: 0.1,
+        end_ms: 0.2,
+        reset_ms: 0.01,
+    };
+    let caller = "ThreadId(1)";
+    let good = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(8)", 11, 3, 2)];
+    assert_eq!(check_spans(&good, 2, 5, caller), Ok(()));
+    // Fewer draws than threads: empty ranges are allowed.
+    let few = vec![span("ThreadId(7)", 10, 0, 1), span("ThreadId(8)", 11, 1, 0)];
+    assert_eq!(check_spans(&few, 2, 1, caller), Ok(()));
+    let bad: [(&str, Vec<ThreadSpan>); 7] = [
+        (
+            "one thread recorded every range",
+            vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 11, 3, 2)],
+        ),
+        (
+            "one range holds every draw",
+            vec![span("ThreadId(7)", 10, 0, 5), span("ThreadId(8)", 11, 5, 0)],
+        ),
+        (
+            "recorded on the caller",
+            vec![span(caller, 10, 0, 3), span("ThreadId(8)", 11, 3, 2)],
+        ),
+        (
+            "shared pool",
+            vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(8)", 10, 3, 2)],
+        ),
+        (
+            "gap",
+            vec![span("ThreadId(7)", 10, 0, 2), span("ThreadId(8)", 11, 3, 2)],
+        ),
+        (
+            "out of order",
+            vec![span("ThreadId(8)", 11, 3, 2), span("ThreadId(7)", 10, 0, 3)],
+        ),
+        ("too few spans", vec![span("ThreadId(7)", 10, 0, 5)]),
+    ];
+    for (what, spans) in bad {
+        assert!(
+            check_spans(&spans, 2, 5, caller).is_err(),
+            "the checker accepted: {what}"
+        );
+    }
+}
