@@ -30,8 +30,8 @@ const CLEAR: [u8; 4] = [255, 0, 255, 255];
 /// and the filter footprint there reaches the texture border (wrap vs clamp).
 const EDGE_PX: f32 = 2.0;
 /// Where both samplers read the same texels the pictures must agree. Same
-/// texture, filters, mips and coordinates: measured identical on lavapipe;
-/// 1 allows a driver whose mirrored-repeat arithmetic rounds differently.
+/// texture, filters, mips and coordinates: measured identical on lavapipe
+/// (0 of ~4,900 pixels differ at all); 1 allows a driver whose mirrored-repeat arithmetic rounds differently.
 const AGREE_TOL: u8 = 1;
 /// A solid-colour texel neighbourhood must come out as that colour: the
 /// filter averages identical sRGB texels (decode, weight, encode) and every
