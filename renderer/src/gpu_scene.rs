@@ -108,6 +108,7 @@ impl GpuScene {
         // Textures: every mip level from the CPU-built chain.
         let mut tex_copies = vec![];
         for tex in &scene.textures {
+            check_mip_chain(tex)?;
             let levels = tex.mips.len().max(1) as u32;
             let image = Image::new(
                 dev,
@@ -331,6 +332,38 @@ fn image_barrier(image: vk::Image, levels: u32) -> vk::ImageMemoryBarrier<'stati
 
 /// The sampler a file asks for, mapped exactly. No anisotropy: it is
 /// optional and implementation-specific, and would make devices disagree.
+/// A hand-built `Scene` (its fields are public) may carry any mip chain;
+/// `Scene::load` checks files, `Renderer::load` must not pass a wrong one to
+/// Vulkan: more levels than the full chain is invalid usage, a short level
+/// makes the copy read past its staging buffer. A partial chain (level 0
+/// and some levels below) is valid and allowed.
+fn check_mip_chain(tex: &crate::scene::Texture) -> Result<()> {
+    let expected = crate::scene::mip_level_count(tex.width, tex.height) as usize;
+    let level_bytes =
+        |l: usize| ((tex.width >> l).max(1) as usize) * ((tex.height >> l).max(1) as usize) * 4;
+    let sizes_ok = tex
+        .mips
+        .iter()
+        .enumerate()
+        .all(|(l, data)| data.len() == level_bytes(l));
+    if tex.width == 0
+        || tex.height == 0
+        || tex.mips.is_empty()
+        || tex.mips.len() > expected
+        || !sizes_ok
+    {
+        return Err(RenderError::Input(format!(
+            "texture {}: a {}x{} texture takes 1 to {expected} mip levels of the right sizes, got {} ({:?} bytes)",
+            tex.name,
+            tex.width,
+            tex.height,
+            tex.mips.len(),
+            tex.mips.iter().map(Vec::len).collect::<Vec<_>>()
+        )));
+    }
+    Ok(())
+}
+
 fn create_sampler(dev: &Device, d: &SamplerDesc, levels: f32) -> Result<vk::Sampler> {
     let filter = |f| match f {
         Filter::Nearest => vk::Filter::NEAREST,
