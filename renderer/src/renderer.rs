@@ -254,6 +254,23 @@ impl Renderer {
         self.dev.take_validation_errors()
     }
 
+    /// Makes one deliberately invalid Vulkan call — vkCreateSampler with
+    /// `maxLod < minLod` (VUID-VkSamplerCreateInfo-maxLod-01973) — so that a
+    /// test can show the validation messenger reports errors. The sampler, if
+    /// the call goes through to the driver, is destroyed at once. For tests
+    /// only.
+    #[doc(hidden)]
+    pub fn provoke_validation_error(&self) {
+        let info = vk::SamplerCreateInfo::default().min_lod(1.0).max_lod(0.0);
+        // SAFETY: the device is alive; the create info is a valid structure
+        // (its values break a valid-usage rule on purpose, which the layer
+        // reports; drivers accept it). The sampler is never used.
+        if let Ok(sampler) = unsafe { self.dev.raw.create_sampler(&info, None) } {
+            // SAFETY: created just above, never used.
+            unsafe { self.dev.raw.destroy_sampler(sampler, None) };
+        }
+    }
+
     pub fn inject(&mut self, fault: InjectedFault) {
         self.fault = fault;
     }

@@ -56,7 +56,9 @@ fn msaa_changes_only_edges_of_the_box() {
         cfg.samples = samples;
         cfg.camera = camera;
         cfg.clear = CLEAR;
-        let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("x{samples}: {e}"));
+        let frame = r
+            .render(id, &cfg)
+            .unwrap_or_else(|e| panic!("x{samples}: {e}"));
         assert_no_validation_errors(r, &format!("box x{samples}"));
         frame.picture().clone()
     };
@@ -100,7 +102,9 @@ fn msaa_changes_the_mask() {
         let mut cfg = RenderConfig::new(128, 128);
         cfg.samples = samples;
         cfg.threads = 2;
-        let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("x{samples}: {e}"));
+        let frame = r
+            .render(id, &cfg)
+            .unwrap_or_else(|e| panic!("x{samples}: {e}"));
         assert_no_validation_errors(&r, &format!("mask x{samples}"));
         pics.push(frame.picture().clone());
     }

@@ -93,7 +93,10 @@ fn wrap_modes_differ_exactly_where_predicted() {
         mirrored_scene.materials[0].sampler,
         repeat_scene.materials[0].sampler,
     );
-    assert_eq!((sm.wrap_u, sm.wrap_v), (Wrap::MirroredRepeat, Wrap::ClampToEdge));
+    assert_eq!(
+        (sm.wrap_u, sm.wrap_v),
+        (Wrap::MirroredRepeat, Wrap::ClampToEdge)
+    );
     assert_eq!((sr.wrap_u, sr.wrap_v), (Wrap::Repeat, Wrap::Repeat));
     assert_eq!((sm.mag, sm.min, sm.mipmap), (sr.mag, sr.min, sr.mipmap));
 
@@ -163,10 +166,14 @@ fn wrap_modes_differ_exactly_where_predicted() {
                 continue;
             };
             // The footprint from the CPU model's neighbouring pixel centres.
-            let uv_at = |x: u32, y: u32| (x < SIZE && y < SIZE).then(|| cov.hit(x, y))?.map(|h| h.uv);
+            let uv_at =
+                |x: u32, y: u32| (x < SIZE && y < SIZE).then(|| cov.hit(x, y))?.map(|h| h.uv);
             let step = |dx: u32, dy: u32| {
                 let (a, b) = (uv_at(x, y)?, uv_at(x + dx, y + dy)?);
-                let d = [(b[0] - a[0]) * tex.width as f32, (b[1] - a[1]) * tex.height as f32];
+                let d = [
+                    (b[0] - a[0]) * tex.width as f32,
+                    (b[1] - a[1]) * tex.height as f32,
+                ];
                 Some((d[0] * d[0] + d[1] * d[1]).sqrt())
             };
             let (Some(rx), Some(ry)) = (step(1, 0), step(0, 1)) else {

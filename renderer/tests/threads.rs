@@ -108,25 +108,31 @@ fn mask_renders_identically_on_any_thread_count() {
             assert_no_validation_errors(&r, &format!("x{samples}, {threads} threads"));
             for t in &frame.timings {
                 if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
-                    panic!("x{samples}, {threads} threads: {e}\nspans: {:#?}", t.threads);
+                    panic!(
+                        "x{samples}, {threads} threads: {e}\nspans: {:#?}",
+                        t.threads
+                    );
                 }
             }
             assert_eq!(frame.timings.len(), 2);
             let d = diff(&frame.pictures[1], &frame.pictures[0], 0, |_, _| true);
-            assert_eq!(d.count, 0, "x{samples}, {threads} threads: frame 2 vs 1: {d}");
+            assert_eq!(
+                d.count, 0,
+                "x{samples}, {threads} threads: frame 2 vs 1: {d}"
+            );
             let pic = frame.picture().clone();
             match &first {
                 None => {
                     let distinct: std::collections::HashSet<_> = pic.pixels().collect();
-                    assert!(distinct.len() > 100, "x{samples}: the mask picture looks empty");
+                    assert!(
+                        distinct.len() > 100,
+                        "x{samples}: the mask picture looks empty"
+                    );
                     first = Some(pic);
                 }
                 Some(one) => {
                     let d = diff(&pic, one, 0, |_, _| true);
-                    assert_eq!(
-                        d.count, 0,
-                        "x{samples}: {threads} threads vs 1 thread: {d}"
-                    );
+                    assert_eq!(d.count, 0, "x{samples}: {threads} threads vs 1 thread: {d}");
                 }
             }
         }

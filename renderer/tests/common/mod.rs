@@ -47,7 +47,11 @@ pub fn assert_no_validation_errors(r: &Renderer, what: &str) {
 
 /// Largest per-channel difference of two pixels.
 pub fn channel_diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> u8 {
-    a.0.iter().zip(b.0).map(|(x, y)| x.abs_diff(y)).max().unwrap_or(0)
+    a.0.iter()
+        .zip(b.0)
+        .map(|(x, y)| x.abs_diff(y))
+        .max()
+        .unwrap_or(0)
 }
 
 /// Pixels (of those selected) whose largest channel difference exceeds a
@@ -155,7 +159,8 @@ pub fn coverage(scene: &Scene, camera: Camera, width: u32, height: u32, edge_px:
                 "triangle {ti} of group {gi} crosses the eye plane; not modelled"
             );
             // Viewport transform: NDC (-1, -1) is the top-left corner.
-            let s = clip.map(|c| Vec2::new((c.x / c.w + 1.0) * 0.5 * w, (c.y / c.w + 1.0) * 0.5 * h));
+            let s =
+                clip.map(|c| Vec2::new((c.x / c.w + 1.0) * 0.5 * w, (c.y / c.w + 1.0) * 0.5 * h));
             let z = clip.map(|c| c.z / c.w);
             for k in 0..3 {
                 mark_segment(&mut cov, s[k], s[(k + 1) % 3], edge_px);
