@@ -71,8 +71,8 @@ fn obj_and_gltf_masks_render_alike() {
         }
         pics.push(pair);
     }
-    for view in 0..2 {
-        let d = diff(&pics[0][view], &pics[1][view], TOL, |_, _| true);
+    for (view, (o, g)) in pics[0].iter().zip(&pics[1]).enumerate() {
+        let d = diff(o, g, TOL, |_, _| true);
         let allowed = (d.selected as f64 * MAX_OUTLIERS).floor() as usize;
         assert!(
             d.count <= allowed,
