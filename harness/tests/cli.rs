@@ -1,0 +1,314 @@
+//! The `vkgate` binary end to end on the default device (lavapipe in CI):
+//! the fault suite's classifications, a changed reference caught and
+//! re-blessed, manifest errors as exit status 2, and interrupted runs that
+//! keep every finished case.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn vkgate(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("run vkgate")
+}
+
+fn cases(dir: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+    let v: Value = serde_json::from_str(&text).expect("results.json parses");
+    v["cases"].as_array().cloned().unwrap_or_default()
+}
+
+fn field<'a>(c: &'a Value, k: &str) -> &'a str {
+    c[k].as_str().unwrap_or("")
+}
+
+#[test]
+fn fault_suite_classifies_every_fault_and_passes_ordinary_cases() {
+    let out = tmp("faults");
+    let o = vkgate(&[
+        "run",
+        "fixtures/faults.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // The faults are regressions against no expectations: exit 1, not 2.
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let cases = cases(&out);
+    assert_eq!(cases.len(), 12);
+    for c in &cases {
+        let name = field(c, "name");
+        let (outcome, verdict) = (field(c, "outcome"), field(c, "verdict"));
+        let want = if name.starts_with("fault/crash/") {
+            ("crash", "regression")
+        } else if name.starts_with("fault/hang/") {
+            ("timeout", "regression")
+        } else if name.starts_with("fault/flaky/") {
+            ("fail", "flake")
+        } else if name.starts_with("fault/device-lost/") {
+            ("crash", "regression")
+        } else if name.starts_with("fault/wrong-image/") {
+            ("fail", "regression")
+        } else {
+            ("pass", "pass")
+        };
+        assert_eq!((outcome, verdict), want, "{name}: {}", field(c, "message"));
+    }
+    let wrong = cases
+        .iter()
+        .find(|c| field(c, "name").starts_with("fault/wrong-image/"))
+        .unwrap();
+    for img in ["actual", "reference", "diff"] {
+        let rel = wrong["images"][img]
+            .as_str()
+            .unwrap_or_else(|| panic!("no {img} image"));
+        assert!(out.join(rel).is_file(), "{img} image missing");
+    }
+    for f in [
+        "results.jsonl",
+        "junit.xml",
+        "summary.md",
+        "failures.csv",
+        "report.html",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("failures.csv")).unwrap();
+    assert!(
+        csv.contains("fault/crash/front/128x128/threads-1/msaa-1/pass-tiled,crash"),
+        "{csv}"
+    );
+}
+
+#[test]
+fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
+    let refs = tmp("refs");
+    copy_dir(&root().join("reference-images"), &refs);
+    // Change a few pixels of the 4x box picture: a 5x8 block, more than the
+    // 16 failing pixels the box's tolerance allows.
+    let file = refs.join("box/front/256x256/msaa-4.png");
+    let mut img = image::open(&file).unwrap().to_rgba8();
+    for x in 100..105 {
+        for y in 120..128 {
+            img.put_pixel(x, y, image::Rgba([255, 0, 255, 255]));
+        }
+    }
+    img.save(&file).unwrap();
+    let out = tmp("changed");
+    let args = [
+        "run",
+        "box/",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = vkgate(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let cases = cases(&out);
+    let failed: Vec<&str> = cases
+        .iter()
+        .filter(|c| field(c, "outcome") == "fail")
+        .map(|c| field(c, "name"))
+        .collect();
+    // Every plain-picture case at MSAA 4 shares that file: 4 thread counts x 5 passes.
+    assert_eq!(failed.len(), 20, "{failed:#?}");
+    assert!(failed.iter().all(|n| n.starts_with("box/front/256x256/")
+        && n.contains("/msaa-4/")
+        && !n.contains("two-pass")
+        && !n.contains("subpass")));
+    for f in &failed {
+        let dir = out.join("artifacts").join(f);
+        for img in ["actual.png", "reference.png", "diff.png"] {
+            assert!(dir.join(img).is_file(), "{f}: {img}");
+        }
+    }
+    let o = vkgate(&[
+        "bless",
+        out.to_str().unwrap(),
+        "--references",
+        refs.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("box/front/256x256/msaa-4.png: changed: 40 pixels"),
+        "{said}"
+    );
+    let sidecar = std::fs::read_to_string(refs.join("box/front/256x256/msaa-4.png.json")).unwrap();
+    assert!(
+        sidecar.contains("\"driver\"") && sidecar.contains("vkgate_commit"),
+        "{sidecar}"
+    );
+    let again = tmp("changed-again");
+    let o = vkgate(&[
+        "run",
+        "box/",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn manifest_errors_exit_2_naming_the_file_and_problem() {
+    let dir = tmp("manifests");
+    let bad = [
+        (
+            "unknown-key.toml",
+            "[defaults]\nthreds = [1]\n",
+            "unknown field",
+        ),
+        (
+            "wrong-type.toml",
+            "[defaults]\nthreads = \"four\"\n",
+            "invalid type",
+        ),
+        (
+            "bad-pass.toml",
+            "[defaults]\npasses = [\"tiles\"]\n",
+            "tiles",
+        ),
+        ("msaa3.toml", "[defaults]\nmsaa = [3]\n", "3"),
+        ("threads0.toml", "[defaults]\nthreads = [0]\n", "0"),
+        ("syntax.toml", "[defaults\n", "toml"),
+    ];
+    for (name, text, problem) in bad {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let o = vkgate(&["list", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(name),
+            "{name}: message does not name the file: {err}"
+        );
+        assert!(
+            err.to_lowercase().contains(&problem.to_lowercase()),
+            "{name}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    let missing = dir.join("missing-mesh.toml");
+    std::fs::write(
+        &missing,
+        "[[fixture]]\nname = \"x\"\nmesh = \"nowhere.obj\"\ncompare = { method = \"exact\" }\n",
+    )
+    .unwrap();
+    let o = vkgate(&[
+        "run",
+        missing.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere.obj"));
+}
+
+/// Starts a run, waits until `n` cases are journaled, and returns the child.
+fn start_and_wait(out: &Path, n: usize) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args(["run", "mask/", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        let lines =
+            std::fs::read_to_string(out.join("results.jsonl")).map_or(0, |s| s.lines().count());
+        if lines > n {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "run made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_run_keeps_every_finished_case_and_report_rebuilds_it() {
+    let out = tmp("killed");
+    let mut child = start_and_wait(&out, 4);
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    assert!(!out.join("results.json").exists());
+    let o = vkgate(&["report", out.to_str().unwrap()]);
+    assert!(
+        o.status.code().is_some_and(|c| c <= 1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let cases = cases(&out);
+    assert!(cases.len() >= 4, "only {} cases survived", cases.len());
+    assert!(out.join("summary.md").is_file() && out.join("report.html").is_file());
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_stops_cleanly_after_writing_what_finished() {
+    let out = tmp("interrupted");
+    let mut child = start_and_wait(&out, 2);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v["partial"], Value::Bool(true));
+    let n = v["cases"].as_array().unwrap().len();
+    assert!(n >= 2 && n < 112, "{n} cases");
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let dest = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            std::fs::create_dir_all(&dest).unwrap();
+            copy_dir(&entry.path(), &dest);
+        } else {
+            std::fs::copy(entry.path(), dest).unwrap();
+        }
+    }
+}
