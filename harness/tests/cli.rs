@@ -297,7 +297,7 @@ fn sigint_stops_cleanly_after_writing_what_finished() {
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(v["partial"], Value::Bool(true));
     let n = v["cases"].as_array().unwrap().len();
-    assert!(n >= 2 && n < 112, "{n} cases");
+    assert!((2..112).contains(&n), "{n} cases");
 }
 
 fn copy_dir(from: &Path, to: &Path) {
