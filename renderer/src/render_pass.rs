@@ -15,6 +15,9 @@ pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub(crate) struct Plan {
     pub kind: PassKind,
     pub samples: u32,
+    /// The deliberately wrong `dont-care` variant: the colour attachment is
+    /// poisoned by an earlier pass and no background draw covers it.
+    pub poisoned: bool,
 }
 
 impl Plan {
@@ -36,7 +39,8 @@ impl Plan {
     /// MSAA colour and depth never leave the tile except in `baseline`
     /// (stores both) and `load` (stores colour for the separate resolve).
     pub fn msaa_transient(&self) -> bool {
-        !matches!(self.kind, PassKind::Baseline | PassKind::Load)
+        // The poison must be stored to memory, so its image is not transient.
+        !matches!(self.kind, PassKind::Baseline | PassKind::Load) && !self.poisoned
     }
 
     pub fn depth_transient(&self) -> bool {
@@ -120,6 +124,8 @@ use vk::ImageLayout as Lay;
 pub(crate) struct PassObjects {
     pub main: vk::RenderPass,
     pub post: vk::RenderPass,
+    /// Clears and stores the poison colour (poisoned `dont-care` only).
+    pub poison: vk::RenderPass,
 }
 
 /// Attachment order in the main pass: [colour (msaa or resolved), depth,
@@ -129,6 +135,7 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
         return Ok(PassObjects {
             main: vk::RenderPass::null(),
             post: vk::RenderPass::null(),
+            poison: vk::RenderPass::null(),
         });
     }
     let s = plan.samples;
@@ -332,7 +339,58 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
     } else {
         vk::RenderPass::null()
     };
-    Ok(PassObjects { main, post })
+    let poison = if plan.poisoned {
+        match create_poison_pass(dev, s) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: unused.
+                unsafe {
+                    dev.raw.destroy_render_pass(main, None);
+                    dev.raw.destroy_render_pass(post, None);
+                }
+                return Err(e);
+            }
+        }
+    } else {
+        vk::RenderPass::null()
+    };
+    Ok(PassObjects { main, post, poison })
+}
+
+/// The poisoned `dont-care` variant's first pass: clears the colour
+/// attachment to the poison colour and stores it, so that memory holds
+/// something other than the picture when the DONT_CARE load follows.
+fn create_poison_pass(dev: &Device, samples: u32) -> Result<vk::RenderPass> {
+    let atts = [attachment(
+        COLOUR_FORMAT,
+        samples,
+        L::CLEAR,
+        S::STORE,
+        Lay::UNDEFINED,
+        Lay::COLOR_ATTACHMENT_OPTIMAL,
+    )];
+    let colour_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let subpass = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour_ref)];
+    let deps = [vk::SubpassDependency::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .dst_access_mask(
+            vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        )];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&atts)
+        .subpasses(&subpass)
+        .dependencies(&deps);
+    // SAFETY: the create info points at locals alive for this call.
+    unsafe { dev.raw.create_render_pass(&info, None) }.map_err(vk_err("vkCreateRenderPass"))
 }
 
 /// `two-pass`'s second pass: one single-sample colour attachment that a
@@ -385,6 +443,7 @@ impl PassObjects {
         unsafe {
             dev.raw.destroy_render_pass(self.main, None);
             dev.raw.destroy_render_pass(self.post, None);
+            dev.raw.destroy_render_pass(self.poison, None);
         }
     }
 }

@@ -50,6 +50,10 @@ pub struct RenderConfig {
     /// sRGB-encoded clear colour (stored as the linear value the attachment
     /// encodes back to these bytes).
     pub clear: [u8; 4],
+    /// `dont-care` only: poison the colour attachment through an earlier
+    /// pass and leave out the background draw — a deliberately wrong variant
+    /// that the reference and equivalence checks must catch.
+    pub dont_care_poison: Option<[u8; 4]>,
     /// How long the host waits for one frame before giving up.
     pub frame_timeout: Duration,
 }
@@ -68,6 +72,7 @@ impl RenderConfig {
             warmup: 0,
             frames: 1,
             clear: [40, 44, 52, 255],
+            dont_care_poison: None,
             frame_timeout: Duration::from_secs(60),
         }
     }
@@ -355,9 +360,11 @@ impl Renderer {
     /// Renders `cfg` and reads back each timed frame's picture.
     pub fn render(&mut self, id: SceneId, cfg: &RenderConfig) -> Result<Frame> {
         self.check_supported(cfg)?;
+        let poisoned = cfg.pass == PassKind::DontCare && cfg.dont_care_poison.is_some();
         let plan = Plan {
             kind: cfg.pass,
             samples: cfg.samples,
+            poisoned,
         };
         self.ensure_pass(plan)?;
         while self.workers.len() < cfg.threads {
@@ -561,7 +568,8 @@ impl Renderer {
         // for its readback before the next begins).
         unsafe { dev.reset_command_pool(s.pool, vk::CommandPoolResetFlags::empty()) }
             .map_err(vk_err("vkResetCommandPool"))?;
-        if cfg.pass == PassKind::DontCare {
+        let background = cfg.pass == PassKind::DontCare && !target.plan.poisoned;
+        if background {
             self.record_background(
                 background_cb,
                 &inheritance,
@@ -571,7 +579,7 @@ impl Renderer {
             )?;
         }
         let mut secondaries = vec![];
-        if cfg.pass == PassKind::DontCare {
+        if background {
             secondaries.push(background_cb);
         }
         secondaries.extend(self.workers[..cfg.threads].iter().map(|w| w.buffer(slot)));
@@ -729,6 +737,20 @@ impl Renderer {
                     &vk::ClearColorValue { float32: clear },
                     &range,
                 );
+            }
+            if let (true, Some(poison)) = (t.plan.poisoned, cfg.dont_care_poison) {
+                let clears = [vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: srgb_to_linear(poison),
+                    },
+                }];
+                let info = vk::RenderPassBeginInfo::default()
+                    .render_pass(passes.objects.poison)
+                    .framebuffer(t.poison_framebuffer)
+                    .render_area(area)
+                    .clear_values(&clears);
+                dev.cmd_begin_render_pass(cb, &info, vk::SubpassContents::INLINE);
+                dev.cmd_end_render_pass(cb);
             }
             ts(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
             if cfg.pass == PassKind::Dynamic {

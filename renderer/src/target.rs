@@ -20,6 +20,7 @@ pub(crate) struct Target {
     pub post: Option<Image>,
     pub framebuffer: vk::Framebuffer,
     pub post_framebuffer: vk::Framebuffer,
+    pub poison_framebuffer: vk::Framebuffer,
     descriptor_pool: vk::DescriptorPool,
     /// Binds `resolved` for the post effect.
     pub post_set: vk::DescriptorSet,
@@ -49,6 +50,7 @@ impl Target {
             post: None,
             framebuffer: vk::Framebuffer::null(),
             post_framebuffer: vk::Framebuffer::null(),
+            poison_framebuffer: vk::Framebuffer::null(),
             descriptor_pool: vk::DescriptorPool::null(),
             post_set: vk::DescriptorSet::null(),
             sampler: vk::Sampler::null(),
@@ -127,6 +129,11 @@ impl Target {
                 views.push(self.post_image().view);
             }
             self.framebuffer = framebuffer(dev, passes.main, &views, self.width, self.height)?;
+        }
+        if passes.poison != vk::RenderPass::null() {
+            let view = self.msaa.as_ref().unwrap_or(&self.resolved).view;
+            self.poison_framebuffer =
+                framebuffer(dev, passes.poison, &[view], self.width, self.height)?;
         }
         if passes.post != vk::RenderPass::null() {
             self.post_framebuffer = framebuffer(
@@ -211,6 +218,7 @@ impl Target {
         unsafe {
             dev.raw.destroy_framebuffer(self.framebuffer, None);
             dev.raw.destroy_framebuffer(self.post_framebuffer, None);
+            dev.raw.destroy_framebuffer(self.poison_framebuffer, None);
             dev.raw.destroy_descriptor_pool(self.descriptor_pool, None);
             dev.raw.destroy_sampler(self.sampler, None);
         }
