@@ -124,6 +124,10 @@ pub struct RunArgs {
     /// Run cases in this process instead of worker processes.
     #[arg(long)]
     pub no_isolation: bool,
+    /// Fail cases whose timing bound is exceeded beyond noise (for dedicated
+    /// hardware); by default bounds are only reported.
+    #[arg(long)]
+    pub gate_timing: bool,
 }
 
 #[derive(Args, Debug)]
@@ -235,6 +239,7 @@ impl RunArgs {
             flaky_result: "pass".into(),
             no_validation: false,
             no_isolation: false,
+            gate_timing: false,
         }
     }
 }
@@ -381,6 +386,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
         o.validation = Validation::Off;
     }
     o.isolation = !a.no_isolation;
+    o.gate_timing = a.gate_timing;
     Ok(o)
 }
 

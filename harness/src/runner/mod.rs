@@ -3,6 +3,7 @@
 //! paid per case), rerun failures to find flakes, judge outcomes against the
 //! device's expectations, and journal every finished case as it finishes.
 
+pub mod bounds;
 pub mod execute;
 pub mod header;
 pub mod process;
@@ -49,6 +50,9 @@ pub struct RunOptions {
     pub isolation: bool,
     /// The vkgate binary to start workers from.
     pub worker_exe: PathBuf,
+    /// Fail cases whose timing bound is exceeded (dedicated hardware);
+    /// otherwise bounds are reported only (shared CI machines).
+    pub gate_timing: bool,
 }
 
 impl RunOptions {
@@ -72,6 +76,7 @@ impl RunOptions {
             validation: Validation::OnWithSync,
             isolation: true,
             worker_exe,
+            gate_timing: false,
         }
     }
 }
@@ -407,6 +412,14 @@ impl Runner {
             .map(|(i, c)| (c.name.as_str(), i))
             .collect();
         finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
+        bounds::evaluate(
+            &self.suite,
+            &mut finished,
+            cores,
+            &self.device.device_type,
+            self.opts.gate_timing,
+        );
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));
