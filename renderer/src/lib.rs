@@ -27,4 +27,6 @@ pub use context::{DeviceChoice, Instance, Validation};
 pub use error::RenderError;
 pub use pass::PassKind;
 pub use record::ThreadSpan;
+#[doc(hidden)]
+pub use render_pass::SyncFault;
 pub use renderer::{Frame, FrameTimings, InjectedFault, RenderConfig, Renderer, SceneId};

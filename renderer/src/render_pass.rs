@@ -18,6 +18,23 @@ pub(crate) struct Plan {
     /// The deliberately wrong `dont-care` variant: the colour attachment is
     /// poisoned by an earlier pass and no background draw covers it.
     pub poisoned: bool,
+    /// A dependency left out on purpose (synchronisation self-tests).
+    pub sync_fault: Option<SyncFault>,
+}
+
+/// One dependency the render passes leave out on purpose, so that a test can
+/// prove synchronisation validation sees the hazard it guards against.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SyncFault {
+    /// `load`: the LOAD no longer waits for `vkCmdClearColorImage` (RAW).
+    LoadAfterClear,
+    /// `two-pass`: the post pass's sampling no longer waits for pass 1's
+    /// resolve (RAW through a sampled image).
+    PostReadAfterResolve,
+    /// `subpass`: no dependency from subpass 0 to subpass 1 (RAW through an
+    /// input attachment).
+    InputAfterResolve,
 }
 
 impl Plan {
@@ -276,6 +293,7 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
         | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
         | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
         | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    let fault = plan.sync_fault;
     let mut deps = vec![
         // The previous frame's use of these images (attachment writes, the
         // copy to the readback buffer, the post pass's reads) and `load`'s
@@ -283,16 +301,21 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
             .dst_subpass(0)
-            .src_stage_mask(
+            .src_stage_mask(if fault == Some(SyncFault::LoadAfterClear) {
+                attachment_stages
+            } else {
                 attachment_stages
                     | vk::PipelineStageFlags::TRANSFER
-                    | vk::PipelineStageFlags::FRAGMENT_SHADER,
-            )
-            .src_access_mask(
+                    | vk::PipelineStageFlags::FRAGMENT_SHADER
+            })
+            .src_access_mask(if fault == Some(SyncFault::LoadAfterClear) {
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+            } else {
                 vk::AccessFlags::TRANSFER_WRITE
                     | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+            })
             .dst_stage_mask(attachment_stages)
             .dst_access_mask(attachment_access),
         // The picture is read after the pass: by the copy to the readback
@@ -302,12 +325,18 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
             .dst_subpass(vk::SUBPASS_EXTERNAL)
             .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
             .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(
-                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::FRAGMENT_SHADER,
-            )
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::SHADER_READ),
+            .dst_stage_mask(if fault == Some(SyncFault::PostReadAfterResolve) {
+                vk::PipelineStageFlags::TRANSFER
+            } else {
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::FRAGMENT_SHADER
+            })
+            .dst_access_mask(if fault == Some(SyncFault::PostReadAfterResolve) {
+                vk::AccessFlags::TRANSFER_READ
+            } else {
+                vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::SHADER_READ
+            }),
     ];
-    if plan.kind == PassKind::Subpass {
+    if plan.kind == PassKind::Subpass && fault != Some(SyncFault::InputAfterResolve) {
         // Subpass 1 reads, at the same pixel, what subpass 0 resolved.
         deps.push(
             vk::SubpassDependency::default()

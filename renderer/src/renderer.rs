@@ -54,6 +54,9 @@ pub struct RenderConfig {
     /// pass and leave out the background draw — a deliberately wrong variant
     /// that the reference and equivalence checks must catch.
     pub dont_care_poison: Option<[u8; 4]>,
+    /// A dependency left out on purpose (synchronisation self-tests only).
+    #[doc(hidden)]
+    pub sync_fault: Option<crate::render_pass::SyncFault>,
     /// How long the host waits for one frame before giving up.
     pub frame_timeout: Duration,
 }
@@ -73,6 +76,7 @@ impl RenderConfig {
             frames: 1,
             clear: [40, 44, 52, 255],
             dont_care_poison: None,
+            sync_fault: None,
             frame_timeout: Duration::from_secs(60),
         }
     }
@@ -365,6 +369,7 @@ impl Renderer {
             kind: cfg.pass,
             samples: cfg.samples,
             poisoned,
+            sync_fault: cfg.sync_fault,
         };
         self.ensure_pass(plan)?;
         while self.workers.len() < cfg.threads {
