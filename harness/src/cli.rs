@@ -155,6 +155,9 @@ pub struct RenderArgs {
     /// Timed frames (timings are the median).
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
+    /// Recording threads: `pool` (persistent) or `scoped` (spawned per frame).
+    #[arg(long, default_value = "pool")]
+    pub recorder: String,
 }
 
 #[derive(Args, Debug)]
@@ -550,6 +553,15 @@ fn render(a: &RenderArgs) -> CliResult {
     }
     cfg.frames = a.repeat.max(1);
     cfg.warmup = u32::from(cfg.frames > 1);
+    cfg.recorder = match a.recorder.as_str() {
+        "pool" => vkgate_renderer::Recorder::Pool,
+        "scoped" => vkgate_renderer::Recorder::Scoped,
+        other => {
+            return Err(UsageError(format!(
+                "--recorder {other}: expected pool or scoped"
+            )))
+        }
+    };
     let t0 = Instant::now();
     let scene = vkgate_renderer::scene::Scene::load(&mesh)?;
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -15,6 +15,7 @@ mod memory;
 pub mod pass;
 mod pipeline;
 mod record;
+mod record_pool;
 mod render_pass;
 mod renderer;
 pub mod scene;
@@ -29,4 +30,4 @@ pub use pass::PassKind;
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;
-pub use renderer::{Frame, FrameTimings, InjectedFault, RenderConfig, Renderer, SceneId};
+pub use renderer::{Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId};

@@ -153,7 +153,7 @@ pub(crate) fn record_parallel(
     })
 }
 
-fn record_range(
+pub(crate) fn record_range(
     dev: &ash::Device,
     worker: &mut Worker,
     slot: usize,

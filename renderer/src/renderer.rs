@@ -54,6 +54,7 @@ pub struct RenderConfig {
     /// pass and leave out the background draw — a deliberately wrong variant
     /// that the reference and equivalence checks must catch.
     pub dont_care_poison: Option<[u8; 4]>,
+    pub recorder: Recorder,
     /// A dependency left out on purpose (synchronisation self-tests only).
     #[doc(hidden)]
     pub sync_fault: Option<crate::render_pass::SyncFault>,
@@ -77,9 +78,20 @@ impl RenderConfig {
             clear: [40, 44, 52, 255],
             dont_care_poison: None,
             sync_fault: None,
+            recorder: Recorder::default(),
             frame_timeout: Duration::from_secs(60),
         }
     }
+}
+
+/// How the worker threads that record secondaries are provided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Recorder {
+    /// Threads that live as long as the renderer (no spawn per frame).
+    #[default]
+    Pool,
+    /// `std::thread::scope` threads spawned and joined every frame.
+    Scoped,
 }
 
 /// Timings of one frame, in milliseconds.
@@ -179,6 +191,7 @@ pub struct Renderer {
     passes: HashMap<Plan, PassSet>,
     scenes: Vec<Option<GpuScene>>,
     workers: Vec<Worker>,
+    pool: crate::record_pool::RecordPool,
     slots: Vec<Slot>,
     timeline: vk::Semaphore,
     /// The last value submitted for signalling.
@@ -207,6 +220,7 @@ impl Renderer {
             passes: HashMap::new(),
             scenes: vec![],
             workers: vec![],
+            pool: Default::default(),
             slots: vec![],
             timeline: vk::Semaphore::null(),
             value: 0,
@@ -555,14 +569,16 @@ impl Renderer {
         let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
         let mut timings = FrameTimings::default();
         let rec_start = Instant::now();
-        timings.threads = record_parallel(
-            &self.dev.raw,
-            &mut self.workers[..cfg.threads],
-            slot,
-            &ranges,
-            &ctx,
-            epoch,
-        )?;
+        let workers = &mut self.workers[..cfg.threads];
+        timings.threads = match cfg.recorder {
+            Recorder::Scoped => {
+                record_parallel(&self.dev.raw, workers, slot, &ranges, &ctx, epoch)?
+            }
+            Recorder::Pool => {
+                self.pool
+                    .record(&self.dev.raw, workers, slot, &ranges, &ctx, epoch)?
+            }
+        };
         timings.record_ms = rec_start.elapsed().as_secs_f64() * 1e3;
 
         let primary_start = Instant::now();
