@@ -72,6 +72,10 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
+        if let Err(e) = check_mtl_colours(&text) {
+            fail(e);
+            return Err(tobj::LoadError::MaterialParseError);
+        }
         let loaded = tobj::load_mtl_buf(&mut text.as_bytes());
         match &loaded {
             Ok((mats, _)) => {
@@ -285,6 +289,25 @@ fn text_of(bytes: &[u8]) -> Result<String, String> {
     Ok(String::from_utf8_lossy(bytes).into_owned())
 }
 
+/// Refuses `Ka`/`Kd`/`Ks`/`Ke` with fewer than three values: tobj 4.0
+/// unwraps a short array there and panics (found by fuzzing). The one-value
+/// form `Kd r` is refused too (vkgate has never read it).
+fn check_mtl_colours(text: &str) -> Result<(), String> {
+    // tobj reads the MTL with `BufRead::lines`, which splits as `str::lines`.
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            if words.count() < 3 {
+                return Err(format!(
+                    "mtl parse error: line {}: {key} needs 3 values (r g b)",
+                    n + 1
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Blanks `l` (polyline) statements, keeping line numbers. tobj parses `l`
 /// exactly like `f`, so a 3-point polyline would become a triangle; 1- and
 /// 2-corner faces it drops itself (`ignore_points`, `ignore_lines`).
@@ -407,6 +430,14 @@ mod tests {
         assert!(t("-zz x.png").is_err_and(|e| e.contains("unknown texture option -zz")));
         assert!(t("-bm").is_err());
         assert!(t("-clamp on").is_err_and(|e| e.contains("no file")));
+    }
+
+    #[test]
+    fn short_mtl_colours_are_refused() {
+        assert!(check_mtl_colours("newmtl a\nKd 1 1 1\nKs 0 0 0 # x\n").is_ok());
+        assert!(check_mtl_colours("newmtl a\r\n  Kd 0.1 0.2\r\n")
+            .is_err_and(|e| e.contains("line 2: Kd needs 3 values")));
+        assert!(check_mtl_colours("Ke").is_err());
     }
 
     #[test]
