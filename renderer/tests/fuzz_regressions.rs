@@ -56,7 +56,11 @@ fn check(path: &Path) -> String {
     match result {
         Ok(scene) => {
             assert!(scene.triangle_count() > 0);
-            format!("ok   {}: {} triangles", path.display(), scene.triangle_count())
+            format!(
+                "ok   {}: {} triangles",
+                path.display(),
+                scene.triangle_count()
+            )
         }
         Err(e) => {
             assert!(
