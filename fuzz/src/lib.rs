@@ -77,7 +77,10 @@ pub fn run(ext: &str, mesh: &[u8], companions: &[(&str, Option<&[u8]>)]) {
     let path = dir.join(format!("case.{ext}"));
     write(&path, mesh);
     match Scene::load_with(&path, &LIMITS) {
-        Ok(scene) => assert!(scene.triangle_count() > 0, "loaded a scene with no triangle"),
+        Ok(scene) => assert!(
+            scene.triangle_count() > 0,
+            "loaded a scene with no triangle"
+        ),
         Err(e) => {
             if let SceneErrorKind::Panicked { .. } = e.kind {
                 panic!("the loader's panic guard caught: {e}");
