@@ -52,6 +52,22 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     if bytes.is_empty() {
         return Err(SceneError::invalid(path, "file is empty"));
     }
+    // gltf 1.4's `Glb::from_slice` subtracts the 12-byte header from the
+    // declared total length unchecked: an overflow panic in builds with
+    // overflow checks (found by fuzzing). The crate sniffs GLB by its magic
+    // whatever the extension, so this holds for .gltf too.
+    if let Some(len) = bytes
+        .strip_prefix(b"glTF")
+        .and_then(|rest| rest.get(4..8))
+        .map(|l| u32::from_le_bytes([l[0], l[1], l[2], l[3]]))
+    {
+        if len < 12 {
+            return Err(SceneError::invalid(
+                path,
+                format!("glb header declares a total length of {len} bytes, less than the 12-byte header"),
+            ));
+        }
+    }
     let parse_error = |e: gltf::Error| SceneError::invalid(path, format!("gltf parse error: {e}"));
     // Our reference checks run before the crate's validation, which itself
     // indexes unchecked (a dangling POSITION accessor panics inside it).
