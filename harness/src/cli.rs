@@ -331,8 +331,13 @@ fn list(a: &SelectArgs) -> CliResult {
     let suite = Suite::load_with(&suite_path, LoadOptions { check_meshes: true })?;
     let filter = Filter::new(&filters, &a.skip, a.exact)?;
     let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
     for case in suite.select(&filter, shard) {
-        println!("{}", case.name);
+        // A closed pipe (`vkgate list | head`) ends the listing quietly.
+        if writeln!(out, "{}", case.name).is_err() {
+            break;
+        }
     }
     Ok(exit::SUCCESS)
 }
