@@ -539,3 +539,27 @@ never/matches,fail
         insta::assert_snapshot!(Expectations::failures_csv(results.into_iter()));
     }
 }
+
+#[cfg(test)]
+mod fuzz_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Arbitrary expectation files parse or fail naming the file and
+        /// line: never a panic.
+        #[test]
+        fn arbitrary_expectation_files_never_panic(fails in "(?s).{0,300}", flakes in "(?s).{0,200}", skips in "(?s).{0,200}") {
+            let r = Expectations::parse(
+                "dev",
+                (Path::new("fails.csv"), &fails),
+                (Path::new("flakes.txt"), &flakes),
+                (Path::new("skips.txt"), &skips),
+            );
+            if let Err(e) = r {
+                let msg = e.to_string();
+                prop_assert!(msg.contains("fails.csv") || msg.contains("flakes.txt") || msg.contains("skips.txt"), "{}", msg);
+            }
+        }
+    }
+}

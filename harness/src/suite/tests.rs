@@ -424,3 +424,33 @@ fn shipped_manifests() {
     assert_eq!(bench.cases().len(), 5);
     assert!(!bench.bounds.is_empty());
 }
+
+proptest! {
+    /// Any text handed to the manifest parser gives a suite or an error that
+    /// names the file: never a panic.
+    #[test]
+    fn arbitrary_manifest_text_never_panics(src in "(?s).{0,400}") {
+        let path = std::path::Path::new("fuzzed.toml");
+        if let Err(e) = Suite::parse(&src, path, LoadOptions { check_meshes: false }) {
+            prop_assert!(e.to_string().contains("fuzzed.toml"));
+        }
+    }
+
+    /// Manifest-shaped text with arbitrary values in known places.
+    #[test]
+    fn arbitrary_manifest_values_never_panic(
+        threads in "[-0-9a-z\",\\[\\] ]{0,12}",
+        msaa in "[-0-9a-z\",\\[\\] ]{0,12}",
+        res in "[0-9xX\"]{0,12}",
+        method in "[a-z-]{0,10}",
+    ) {
+        let src = format!(
+            "[defaults]\nthreads = {threads}\nmsaa = {msaa}\nresolutions = [{res}]\n\
+             compare = {{ method = \"{method}\" }}\n[[fixture]]\nname = \"f\"\nmesh = \"m.obj\"\n"
+        );
+        let path = std::path::Path::new("fuzzed.toml");
+        if let Err(e) = Suite::parse(&src, path, LoadOptions { check_meshes: false }) {
+            prop_assert!(e.to_string().contains("fuzzed.toml"));
+        }
+    }
+}
