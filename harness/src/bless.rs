@@ -14,7 +14,12 @@ type Sharer<'a> = (&'a str, Option<&'a str>, bool);
 /// Turns a run's canonical pictures into references. Refuses when the cases
 /// that share a reference drew different pictures (the gate would then be
 /// blessing one of two answers), and says what changed and by how much.
-pub fn bless(dir: &Path, references: Option<&Path>, dry_run: bool) -> Result<i32, String> {
+pub fn bless(
+    dir: &Path,
+    references: Option<&Path>,
+    dry_run: bool,
+    override_reason: Option<&str>,
+) -> Result<i32, String> {
     let results = results::load_results(dir).map_err(|e| e.to_string())?;
     let suite_path = PathBuf::from(&results.header.suite);
     let suite = Suite::load_with(
@@ -25,7 +30,42 @@ pub fn bless(dir: &Path, references: Option<&Path>, dry_run: bool) -> Result<i32
     )
     .map_err(|e| e.to_string())?;
     let root = crate::cli::root_of(&suite_path);
-    let references = references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
+    let mut references =
+        references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
+    if let Some(reason) = override_reason {
+        // The run's device family gets its own references, with the reason.
+        references = references.join(crate::runner::execute::override_dir(
+            &results.header.device.driver,
+        ));
+        if reason.trim().is_empty() {
+            return Err(
+                "--override needs a reason: why this device family legitimately differs".into(),
+            );
+        }
+        if !dry_run {
+            std::fs::create_dir_all(&references)
+                .map_err(|e| format!("{}: {e}", references.display()))?;
+            let note = references.join("REASON.md");
+            let mut text = std::fs::read_to_string(&note).unwrap_or_else(|_| {
+                format!(
+                    "# Reference overrides for {}
+
+Why this device family's legitimate differences exceed the tolerance:
+",
+                    results.header.device.driver
+                )
+            });
+            text.push_str(&format!(
+                "\n- {} ({} {}, {}): {}\n",
+                results::format_rfc3339(std::time::SystemTime::now()),
+                results.header.device.name,
+                results.header.device.driver_version,
+                results.header.started_at,
+                reason.trim()
+            ));
+            results::write_atomic(&note, text.as_bytes()).map_err(|e| e.to_string())?;
+        }
+    }
 
     // Every reference file with the digests of the cases that share it.
     let mut files: BTreeMap<PathBuf, Vec<Sharer>> = BTreeMap::new();

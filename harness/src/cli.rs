@@ -42,6 +42,10 @@ pub enum Command {
         /// Say what would change without writing.
         #[arg(long)]
         dry_run: bool,
+        /// Bless into the run device's override folder
+        /// (`reference-images/overrides/<driver>/`), giving the reason.
+        #[arg(long, value_name = "REASON")]
+        r#override: Option<String>,
     },
     /// Rebuilds a run's summary (and report); with base runs, compares timings.
     Report {
@@ -198,7 +202,9 @@ pub fn main_with(cli: Cli) -> i32 {
             dir,
             references,
             dry_run,
-        } => crate::bless::bless(&dir, references.as_deref(), dry_run).map_err(UsageError),
+            r#override,
+        } => crate::bless::bless(&dir, references.as_deref(), dry_run, r#override.as_deref())
+            .map_err(UsageError),
         Command::Report {
             dir,
             bases,

@@ -182,6 +182,73 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
 }
 
 #[test]
+fn an_override_folder_takes_precedence_for_its_device_family() {
+    let refs = tmp("override-refs");
+    copy_dir(&root().join("reference-images"), &refs);
+    let file = refs.join("box/front/256x256/msaa-1.png");
+    let mut img = image::open(&file).unwrap().to_rgba8();
+    for x in 10..20 {
+        for y in 10..20 {
+            img.put_pixel(x, y, image::Rgba([0, 255, 0, 255]));
+        }
+    }
+    img.save(&file).unwrap();
+    let out = tmp("override-run");
+    let filter = "box/front/256x256/threads-1/msaa-1/pass-tiled";
+    let args = [
+        "run",
+        filter,
+        "--exact",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    assert_eq!(vkgate(&args).status.code(), Some(1));
+    let o = vkgate(&[
+        "bless",
+        out.to_str().unwrap(),
+        "--references",
+        refs.to_str().unwrap(),
+        "--override",
+        "test: this family draws differently",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let header: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let driver = header["header"]["device"]["driver"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let dir = refs.join("overrides").join(&driver);
+    let reason = std::fs::read_to_string(dir.join("REASON.md")).unwrap();
+    assert!(reason.contains("this family draws differently"), "{reason}");
+    assert!(dir.join("box/front/256x256/msaa-1.png").is_file());
+    let again = tmp("override-again");
+    let args = [
+        "run",
+        filter,
+        "--exact",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ];
+    let o = vkgate(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let note = cases(&again)[0]["notes"].to_string();
+    assert!(
+        note.contains(&format!("reference override for {driver}")),
+        "{note}"
+    );
+}
+
+#[test]
 fn manifest_errors_exit_2_naming_the_file_and_problem() {
     let dir = tmp("manifests");
     let bad = [

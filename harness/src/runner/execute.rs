@@ -189,7 +189,27 @@ impl Executor {
         result: &mut CaseResult,
     ) -> Result<(), Failure> {
         let reference_rel = reference_path(suite, case);
-        let reference_path = self.opts.references.join(&reference_rel);
+        // A device family whose legitimate differences exceed the tolerance
+        // has its own reference under overrides/<driver>/ (with REASON.md).
+        let override_path = self
+            .opts
+            .references
+            .join(override_dir(&self.renderer.info().driver))
+            .join(&reference_rel);
+        let reference_path = if override_path.is_file() {
+            result.notes.push(format!(
+                "reference override for {}: see {}",
+                self.renderer.info().driver,
+                self.opts
+                    .references
+                    .join(override_dir(&self.renderer.info().driver))
+                    .join("REASON.md")
+                    .display()
+            ));
+            override_path
+        } else {
+            self.opts.references.join(&reference_rel)
+        };
         let reference = match compare::load_reference(&reference_path, case.width, case.height) {
             Ok(r) => r,
             Err(compare::ImageFileError::Missing { .. }) => {
@@ -378,6 +398,12 @@ pub fn reference_path(suite: &Suite, case: &Case) -> PathBuf {
         }
     }
     case.reference_path()
+}
+
+/// Where a device family's override references live, relative to the
+/// reference root.
+pub fn override_dir(driver: &str) -> PathBuf {
+    Path::new("overrides").join(driver)
 }
 
 fn camera(c: &SuiteCamera) -> Camera {
