@@ -5,7 +5,7 @@
 use crate::chunk::{chunk_scene, ChunkedMesh};
 use crate::context::Device;
 use crate::error::{vk_err, RenderError, Result};
-use crate::memory::{range, Buffer, Image, ImageDesc};
+use crate::memory::{colour_barrier, Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
 use crate::scene::{Aabb, Filter, MipmapMode, SamplerDesc, Scene, Wrap};
 use ash::vk;
@@ -169,7 +169,7 @@ impl GpuScene {
                     );
                 }
                 for (src, image, levels, regions) in &tex_copies {
-                    let to_dst = image_barrier(*image, *levels)
+                    let to_dst = colour_barrier(*image, *levels)
                         .old_layout(vk::ImageLayout::UNDEFINED)
                         .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
                         .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
@@ -189,7 +189,7 @@ impl GpuScene {
                         vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                         regions,
                     );
-                    let to_read = image_barrier(*image, *levels)
+                    let to_read = colour_barrier(*image, *levels)
                         .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
                         .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
                         .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
@@ -320,14 +320,6 @@ impl GpuScene {
             dev.raw.destroy_descriptor_pool(self.descriptor_pool, None);
         }
     }
-}
-
-fn image_barrier(image: vk::Image, levels: u32) -> vk::ImageMemoryBarrier<'static> {
-    vk::ImageMemoryBarrier::default()
-        .image(image)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .subresource_range(range(vk::ImageAspectFlags::COLOR, levels))
 }
 
 /// The sampler a file asks for, mapped exactly. No anisotropy: it is

@@ -309,3 +309,13 @@ fn allocate(dev: &Device, req: vk::MemoryRequirements, ty: u32) -> Result<vk::De
     // SAFETY: valid allocate info; freed by the owner's `destroy`.
     unsafe { dev.raw.allocate_memory(&info, None) }.map_err(vk_err("vkAllocateMemory"))
 }
+
+/// An image barrier on the colour aspect's first `levels` mips, with no
+/// queue-family transfer; callers add layouts, stages' accesses.
+pub(crate) fn colour_barrier(image: vk::Image, levels: u32) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .image(image)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .subresource_range(range(vk::ImageAspectFlags::COLOR, levels))
+}

@@ -8,6 +8,7 @@ use crate::chunk::thread_ranges;
 use crate::context::{Device, DeviceChoice, Instance, Validation};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
+use crate::memory::colour_barrier;
 use crate::pass::PassKind;
 use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
@@ -737,7 +738,7 @@ impl Renderer {
             ts(0, vk::PipelineStageFlags::TOP_OF_PIPE);
             if cfg.pass == PassKind::Load {
                 // `load`: clear through memory outside the pass, then LOAD.
-                let to_dst = colour_barrier(colour_image.raw)
+                let to_dst = colour_barrier(colour_image.raw, 1)
                     .old_layout(vk::ImageLayout::UNDEFINED)
                     .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
                     .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
@@ -803,7 +804,7 @@ impl Renderer {
             }
             ts(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
             if t.plan.resolves_outside() {
-                let to_dst = colour_barrier(t.resolved.raw)
+                let to_dst = colour_barrier(t.resolved.raw, 1)
                     .old_layout(vk::ImageLayout::UNDEFINED)
                     .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
                     .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
@@ -842,7 +843,7 @@ impl Renderer {
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                     &[region],
                 );
-                let to_src = colour_barrier(t.resolved.raw)
+                let to_src = colour_barrier(t.resolved.raw, 1)
                     .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
                     .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
                     .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
@@ -894,7 +895,7 @@ impl Renderer {
         let mut before = vec![];
         for img in t.msaa.iter().chain([&t.resolved]) {
             before.push(
-                colour_barrier(img.raw)
+                colour_barrier(img.raw, 1)
                     .old_layout(vk::ImageLayout::UNDEFINED)
                     .new_layout(attach)
                     .src_access_mask(vk::AccessFlags::empty())
@@ -905,7 +906,7 @@ impl Renderer {
             );
         }
         before.push(
-            colour_barrier(t.depth.raw)
+            colour_barrier(t.depth.raw, 1)
                 .subresource_range(crate::memory::range(vk::ImageAspectFlags::DEPTH, 1))
                 .old_layout(vk::ImageLayout::UNDEFINED)
                 .new_layout(depth_layout)
@@ -958,7 +959,7 @@ impl Renderer {
             .layer_count(1)
             .color_attachments(&colours)
             .depth_attachment(&depth);
-        let after = colour_barrier(t.resolved.raw)
+        let after = colour_barrier(t.resolved.raw, 1)
             .old_layout(attach)
             .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
             .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
@@ -1239,14 +1240,6 @@ impl Drop for Renderer {
         }
         self.layouts.destroy(&self.dev);
     }
-}
-
-fn colour_barrier(image: vk::Image) -> vk::ImageMemoryBarrier<'static> {
-    vk::ImageMemoryBarrier::default()
-        .image(image)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .subresource_range(crate::memory::range(vk::ImageAspectFlags::COLOR, 1))
 }
 
 /// The linear value an sRGB attachment encodes back to `c`'s bytes.

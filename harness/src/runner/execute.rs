@@ -136,7 +136,9 @@ impl Executor {
         let render_ms = ms(t0);
         result.notes = frame.notes.clone();
         if frame.timings.iter().all(|t| t.gpu_ms.is_none()) {
-            result.notes.push("GPU time not measured: the graphics queue's timestampValidBits is 0".into());
+            result
+                .notes
+                .push("GPU time not measured: the graphics queue's timestampValidBits is 0".into());
         }
         let traffic = vkgate_renderer::traffic::attachment_traffic(
             case.pass,
