@@ -66,12 +66,13 @@ fn applies(b: &Bound, cores: u32, device_type: &str) -> Result<(), String> {
 /// bound names; with `gate`, an exceeded bound fails its case.
 pub fn evaluate(
     suite: &Suite,
+    bounds: &[Bound],
     cases: &mut [CaseResult],
     cores: u32,
     device_type: &str,
     gate: bool,
 ) {
-    for bound in &suite.bounds {
+    for bound in bounds {
         let applicable = applies(bound, cores, device_type);
         for i in 0..cases.len() {
             let Some(case) = suite.case(&cases[i].name) else {
@@ -184,7 +185,7 @@ min_cores = 4
         let names: Vec<String> = suite.cases().iter().map(|c| c.name.clone()).collect();
         let t1: Vec<f64> = (0..20).map(|i| 10.0 + (i % 5) as f64 * 0.1).collect();
         let mut cases = vec![case(&names[0], &t1), case(&names[1], t4)];
-        evaluate(&suite, &mut cases, cores, "discrete", gate);
+        evaluate(&suite, &suite.bounds, &mut cases, cores, "discrete", gate);
         cases
     }
 

@@ -120,6 +120,8 @@ pub struct Runner {
     pub device: DeviceInfo,
     pub validation_layer: Option<String>,
     pub expectations: Expectations,
+    /// The device family's absolute timing bounds (expectations folder).
+    pub device_bounds: Vec<crate::suite::Bound>,
     filter: Filter,
     idle: Mutex<Vec<WorkerProcess>>,
     interrupted: Arc<AtomicBool>,
@@ -147,12 +149,20 @@ impl Runner {
             .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
         let expectations = Expectations::load(&opts.expectations, &device.driver)?;
+        let bounds_file =
+            crate::expectations::device_dir(&opts.expectations, &device.driver).join("bounds.toml");
+        let device_bounds = match std::fs::read_to_string(&bounds_file) {
+            Ok(src) => suite.device_bounds(&src, &bounds_file)?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => vec![],
+            Err(e) => return Err(RunError::Device(format!("{}: {e}", bounds_file.display()))),
+        };
         Ok(Runner {
             opts,
             suite,
             device,
             validation_layer,
             expectations,
+            device_bounds,
             filter,
             idle: Mutex::new(vec![]),
             interrupted: Arc::new(AtomicBool::new(false)),
@@ -413,13 +423,10 @@ impl Runner {
             .collect();
         finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
-        bounds::evaluate(
-            &self.suite,
-            &mut finished,
-            cores,
-            &self.device.device_type,
-            self.opts.gate_timing,
-        );
+        let (device_type, gate) = (&self.device.device_type, self.opts.gate_timing);
+        for bounds in [&self.suite.bounds, &self.device_bounds] {
+            bounds::evaluate(&self.suite, bounds, &mut finished, cores, device_type, gate);
+        }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));

@@ -216,6 +216,40 @@ impl Suite {
         .build(manifest)
     }
 
+    /// A device family's absolute timing bounds
+    /// (`ci/expectations/<device>/bounds.toml`): `[[bound]]` tables as in a
+    /// manifest, with absolute limits only. One file serves every suite, so a
+    /// bound that matches no case of this suite is left out, not an error.
+    pub fn device_bounds(&self, src: &str, path: &Path) -> Result<Vec<Bound>, ManifestError> {
+        let site = ErrorSite { path, src };
+        let raw: raw::RawDeviceBounds = toml::from_str(src)
+            .map_err(|e| site.at(e.span(), ManifestErrorKind::Toml(e.message().to_string())))?;
+        let builder = Builder {
+            site: &site,
+            base: Path::new("."),
+            options: LoadOptions {
+                check_meshes: false,
+            },
+        };
+        let names: HashSet<String> = self.cases.iter().map(|c| c.name.clone()).collect();
+        let mut out = vec![];
+        for b in &raw.bounds {
+            if !matches!(b.get_ref().at_most.get_ref(), raw::BoundValue::Duration(_)) {
+                return Err(site.at(
+                    Some(b.get_ref().at_most.span()),
+                    ManifestErrorKind::Invalid(
+                        "a device's bounds are absolute (`at_most = \"4ms\"`); ratios between cases belong in the suite".into(),
+                    ),
+                ));
+            }
+            let sel = selector(&b.get_ref().case);
+            if self.cases.iter().any(|c| sel.matches(c)) {
+                out.push(builder.bound(b, &self.cases, &names)?);
+            }
+        }
+        Ok(out)
+    }
+
     /// Every case, in the stable order.
     pub fn cases(&self) -> &[Case] {
         &self.cases

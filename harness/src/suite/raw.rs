@@ -29,6 +29,15 @@ pub(super) struct RawManifest {
     pub bounds: Vec<Spanned<RawBound>>,
 }
 
+/// `ci/expectations/<device>/bounds.toml`: a device family's absolute
+/// timing bounds.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDeviceBounds {
+    #[serde(default, rename = "bound")]
+    pub bounds: Vec<Spanned<RawBound>>,
+}
+
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawDefaults {

@@ -454,3 +454,39 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn device_bounds_are_absolute_and_skip_cases_the_suite_lacks() {
+    let src = "[defaults]\nthreads = [1, 2]\ncompare = { method = \"exact\" }\n[[fixture]]\nname = \"grid\"\nmesh = \"g.obj\"\n";
+    let suite = Suite::parse(
+        src,
+        Path::new("s.toml"),
+        LoadOptions {
+            check_meshes: false,
+        },
+    )
+    .unwrap();
+    let ok = "[[bound]]\nmetric = \"record\"\ncase = { fixture = \"grid\", threads = 1 }\nat_most = \"3ms\"\n\
+              [[bound]]\nmetric = \"gpu\"\ncase = { fixture = \"other\" }\nat_most = \"1ms\"\n";
+    let bounds = suite.device_bounds(ok, Path::new("bounds.toml")).unwrap();
+    assert_eq!(
+        bounds.len(),
+        1,
+        "the bound on a fixture this suite lacks is left out"
+    );
+    let ratio = "[[bound]]\nmetric = \"record\"\ncase = { threads = 2 }\nat_most = 0.5\nof = { threads = 1 }\n";
+    let err = suite
+        .device_bounds(ratio, Path::new("bounds.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("bounds.toml") && err.contains("absolute"),
+        "{err}"
+    );
+    let bad = "[[bound]]\nmetric = \"recrd\"\ncase = {}\nat_most = \"1ms\"\n";
+    let err = suite
+        .device_bounds(bad, Path::new("bounds.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("bounds.toml:2"), "{err}");
+}
