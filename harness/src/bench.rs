@@ -16,7 +16,6 @@ pub struct Row {
     pub serial_ms: f64,
     /// Slowest worker's own recording time (its span), median frame.
     pub slowest_thread_ms: f64,
-    pub reset_ms: f64,
     pub cv: Option<f64>,
 }
 
@@ -61,7 +60,6 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                     .or(t.gpu_ms),
                 serial_ms: t.primary_record_ms + t.submit_ms,
                 slowest_thread_ms: slowest,
-                reset_ms: 0.0,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
             })
         })

@@ -106,11 +106,6 @@ impl Plan {
         }
         u
     }
-
-    /// The image read back: `post` for the post-processing configurations.
-    pub fn output_is_post(&self) -> bool {
-        self.has_post()
-    }
 }
 
 fn attachment(

@@ -200,7 +200,7 @@ impl Target {
 
     /// The image whose contents are the case's picture.
     pub fn output(&self) -> &Image {
-        if self.plan.output_is_post() {
+        if self.plan.has_post() {
             self.post_image()
         } else {
             &self.resolved
