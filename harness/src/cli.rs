@@ -73,6 +73,19 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Speed against accuracy: each fixture's error against a ground truth
+    /// (4x resolution, highest MSAA) over MSAA × render scale × texture
+    /// filtering, with GPU time; writes results and report.html.
+    Accuracy {
+        /// A suite (default fixtures/default.toml) and/or filters.
+        args: Vec<String>,
+        #[arg(long, default_value_t = 5)]
+        repeat: u32,
+        #[arg(long)]
+        device: Option<String>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -217,6 +230,12 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             out,
         } => bench(suite, repeat, device, out),
+        Command::Accuracy {
+            args,
+            repeat,
+            device,
+            out,
+        } => accuracy(&args, repeat, device, out),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -659,4 +678,39 @@ fn bench(
     );
     println!("{table}");
     Ok(results.exit_code(false))
+}
+
+fn accuracy(
+    args: &[String],
+    repeat: u32,
+    device: Option<String>,
+    out: Option<PathBuf>,
+) -> CliResult {
+    let start = Instant::now();
+    let (suite_path, filters) = split_args(args);
+    let suite = Suite::load(&suite_path)?;
+    let filter = Filter::new(&filters, &[] as &[String], false)?;
+    let cases = suite.select(&filter, None);
+    let device = device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    // Timing: validation off.
+    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::Off)?;
+    let out = out.unwrap_or_else(|| {
+        root_of(&suite_path)
+            .join("results")
+            .join(format!("accuracy-{}", crate::runner::default_run_name()))
+    });
+    std::fs::create_dir_all(&out)?;
+    let (cases, points) = crate::accuracy::measure(&mut renderer, &suite, &cases, repeat)?;
+    let header = crate::accuracy::header(&renderer, &suite);
+    let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
+    crate::results::write_all(&out, &results)?;
+    crate::report_cmd::write_report(&out, &results, &[], false)?;
+    let table = crate::accuracy::table(&points);
+    crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
+    println!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
+    println!("{table}");
+    println!("results in {}", out.display());
+    Ok(exit::SUCCESS)
 }

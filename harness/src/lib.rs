@@ -2,6 +2,7 @@
 //!
 //! The library does the work; `main.rs` only parses the command line.
 
+pub mod accuracy;
 pub mod bench;
 pub mod bless;
 pub mod cli;

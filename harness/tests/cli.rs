@@ -249,6 +249,43 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
 }
 
 #[test]
+fn accuracy_scores_every_knob_against_the_ground_truth() {
+    let out = tmp("accuracy");
+    let o = vkgate(&[
+        "accuracy",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--repeat",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases = cases(&out);
+    // MSAA levels of the device that the suite sweeps (1 and 4 on lavapipe) x 3 scales x 3 filters.
+    assert!(
+        cases.len() % 9 == 0 && !cases.is_empty(),
+        "{} cases",
+        cases.len()
+    );
+    let err = |name: &str| {
+        let c = cases
+            .iter()
+            .find(|c| field(c, "name").ends_with(name))
+            .unwrap_or_else(|| panic!("no {name}"));
+        c["metrics"]["ground_truth_flip_mean"].as_f64().unwrap()
+    };
+    assert!(cases.iter().all(|c| c["metrics"]["ground_truth_flip_mean"]
+        .as_f64()
+        .is_some_and(f64::is_finite)));
+    // Trilinear filtering at full scale is what the ground truth approximates:
+    // it must beat nearest sampling, and full scale must beat half scale.
+    assert!(err("msaa-1/scale-1/filter-mipmapped") < err("msaa-1/scale-1/filter-nearest"));
+    assert!(err("msaa-1/scale-1/filter-mipmapped") < err("msaa-1/scale-0.5/filter-mipmapped"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && !html.contains("No ground-truth error measured"));
+}
+
+#[test]
 fn manifest_errors_exit_2_naming_the_file_and_problem() {
     let dir = tmp("manifests");
     let bad = [

@@ -22,6 +22,48 @@ pub(crate) struct GpuScene {
     pub material_sets: Vec<vk::DescriptorSet>,
     pub mesh: ChunkedMesh,
     pub bounds: Aabb,
+    /// Per material: its sampler, texture index and mip count, kept to build
+    /// the descriptor sets of a texture-filtering override.
+    materials: Vec<(SamplerDesc, usize, f32)>,
+    /// Descriptor sets per texture override (accuracy measurements).
+    variants: HashMap<TextureOverride, Variant>,
+}
+
+/// Replaces every material's filtering (wrap modes stay as the file asks),
+/// with a LOD bias: what the speed-against-accuracy measurement varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TextureOverride {
+    pub filter: TextureFilter,
+    /// Mip LOD bias in thousandths (a ground truth rendered at 4x the size
+    /// samples with +2000 to keep the same texture level of detail).
+    pub lod_bias_milli: i32,
+}
+
+/// Texture filtering knob of the accuracy measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TextureFilter {
+    /// Nearest texel, level 0 only.
+    Nearest,
+    /// Bilinear, level 0 only.
+    Linear,
+    /// Trilinear through the CPU-built mip chain.
+    Mipmapped,
+}
+
+impl TextureFilter {
+    pub fn name(self) -> &'static str {
+        match self {
+            TextureFilter::Nearest => "nearest",
+            TextureFilter::Linear => "linear",
+            TextureFilter::Mipmapped => "mipmapped",
+        }
+    }
+}
+
+struct Variant {
+    pool: vk::DescriptorPool,
+    sets: Vec<vk::DescriptorSet>,
+    samplers: Vec<vk::Sampler>,
 }
 
 /// What an upload needs from the renderer: a command buffer to record into
@@ -57,6 +99,8 @@ impl GpuScene {
             material_sets: vec![],
             mesh,
             bounds: scene.bounds,
+            materials: vec![],
+            variants: HashMap::new(),
         };
         match gpu.fill(up, layouts, scene) {
             Ok(()) => Ok(gpu),
@@ -229,6 +273,94 @@ impl GpuScene {
         self.create_materials(dev, layouts, scene)
     }
 
+    /// The material descriptor sets to draw with: the file's samplers, or a
+    /// texture override's (created on first use, kept with the scene).
+    pub fn sets_for(
+        &mut self,
+        dev: &Device,
+        layouts: &Layouts,
+        ov: Option<TextureOverride>,
+    ) -> Result<&[vk::DescriptorSet]> {
+        let Some(ov) = ov else {
+            return Ok(&self.material_sets);
+        };
+        if !self.variants.contains_key(&ov) {
+            let mut v = Variant {
+                pool: vk::DescriptorPool::null(),
+                sets: vec![],
+                samplers: vec![],
+            };
+            let built = self.build_variant(dev, layouts, ov, &mut v);
+            if let Err(e) = built {
+                destroy_variant(dev, &v);
+                return Err(e);
+            }
+            self.variants.insert(ov, v);
+        }
+        Ok(&self.variants[&ov].sets)
+    }
+
+    /// The sets `sets_for` made (the file's when the override is unknown).
+    pub fn sets(&self, ov: Option<TextureOverride>) -> &[vk::DescriptorSet] {
+        ov.and_then(|o| self.variants.get(&o))
+            .map_or(&self.material_sets, |v| &v.sets)
+    }
+
+    fn build_variant(
+        &self,
+        dev: &Device,
+        layouts: &Layouts,
+        ov: TextureOverride,
+        v: &mut Variant,
+    ) -> Result<()> {
+        let count = self.materials.len().max(1) as u32;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: count,
+        }];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(count)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; destroyed with the scene.
+        v.pool = unsafe { dev.raw.create_descriptor_pool(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorPool"))?;
+        let layouts_v = vec![layouts.material_set; self.materials.len()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(v.pool)
+            .set_layouts(&layouts_v);
+        // SAFETY: the pool was sized for one set per material.
+        v.sets = unsafe { dev.raw.allocate_descriptor_sets(&alloc) }
+            .map_err(vk_err("vkAllocateDescriptorSets"))?;
+        for (i, (desc, texture, levels)) in self.materials.iter().enumerate() {
+            let (filter, mipmap) = match ov.filter {
+                TextureFilter::Nearest => (Filter::Nearest, MipmapMode::None),
+                TextureFilter::Linear => (Filter::Linear, MipmapMode::None),
+                TextureFilter::Mipmapped => (Filter::Linear, MipmapMode::Linear),
+            };
+            let d = SamplerDesc {
+                mag: filter,
+                min: filter,
+                mipmap,
+                ..*desc
+            };
+            let sampler =
+                create_sampler_biased(dev, &d, *levels, ov.lod_bias_milli as f32 / 1000.0)?;
+            v.samplers.push(sampler);
+            let image = [vk::DescriptorImageInfo {
+                sampler,
+                image_view: self.textures[*texture].view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(v.sets[i])
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&image);
+            // SAFETY: the set is not in use yet.
+            unsafe { dev.raw.update_descriptor_sets(&[write], &[]) };
+        }
+        Ok(())
+    }
+
     fn create_materials(&mut self, dev: &Device, layouts: &Layouts, scene: &Scene) -> Result<()> {
         let mut by_desc: HashMap<SamplerDesc, vk::Sampler> = HashMap::new();
         let mut per_material = vec![];
@@ -247,6 +379,7 @@ impl GpuScene {
                 }
             };
             per_material.push(sampler);
+            self.materials.push((m.sampler, m.texture, levels as f32));
         }
         let count = scene.materials.len().max(1) as u32;
         let sizes = [vk::DescriptorPoolSize {
@@ -312,6 +445,9 @@ impl GpuScene {
         for t in &mut self.textures {
             t.destroy(dev);
         }
+        for v in self.variants.values() {
+            destroy_variant(dev, v);
+        }
         // SAFETY: device idle for this scene (the renderer waits first).
         unsafe {
             for &s in &self.samplers {
@@ -356,7 +492,26 @@ fn check_mip_chain(tex: &crate::scene::Texture) -> Result<()> {
     Ok(())
 }
 
+fn destroy_variant(dev: &Device, v: &Variant) {
+    // SAFETY: the GPU is done with the scene; null handles are ignored.
+    unsafe {
+        for &s in &v.samplers {
+            dev.raw.destroy_sampler(s, None);
+        }
+        dev.raw.destroy_descriptor_pool(v.pool, None);
+    }
+}
+
 fn create_sampler(dev: &Device, d: &SamplerDesc, levels: f32) -> Result<vk::Sampler> {
+    create_sampler_biased(dev, d, levels, 0.0)
+}
+
+fn create_sampler_biased(
+    dev: &Device,
+    d: &SamplerDesc,
+    levels: f32,
+    lod_bias: f32,
+) -> Result<vk::Sampler> {
     let filter = |f| match f {
         Filter::Nearest => vk::Filter::NEAREST,
         Filter::Linear => vk::Filter::LINEAR,
@@ -380,6 +535,7 @@ fn create_sampler(dev: &Device, d: &SamplerDesc, levels: f32) -> Result<vk::Samp
         .address_mode_u(wrap(d.wrap_u))
         .address_mode_v(wrap(d.wrap_v))
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .mip_lod_bias(lod_bias)
         .max_lod(max_lod);
     // SAFETY: valid create info; destroyed with the scene.
     unsafe { dev.raw.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))

@@ -26,6 +26,7 @@ pub use camera::Camera;
 pub use caps::{canonical_driver_name, DeviceInfo};
 pub use context::{DeviceChoice, Instance, Validation};
 pub use error::RenderError;
+pub use gpu_scene::{TextureFilter, TextureOverride};
 pub use pass::PassKind;
 pub use record::ThreadSpan;
 #[doc(hidden)]

@@ -56,6 +56,8 @@ pub struct RenderConfig {
     /// that the reference and equivalence checks must catch.
     pub dont_care_poison: Option<[u8; 4]>,
     pub recorder: Recorder,
+    /// Replaces the materials' texture filtering (accuracy measurements).
+    pub texture_override: Option<crate::gpu_scene::TextureOverride>,
     /// A dependency left out on purpose (synchronisation self-tests only).
     #[doc(hidden)]
     pub sync_fault: Option<crate::render_pass::SyncFault>,
@@ -80,6 +82,7 @@ impl RenderConfig {
             dont_care_poison: None,
             sync_fault: None,
             recorder: Recorder::default(),
+            texture_override: None,
             frame_timeout: Duration::from_secs(60),
         }
     }
@@ -530,6 +533,9 @@ impl Renderer {
         let cpu_start = process_cpu_time();
         let slot = self.frame_index % FRAMES_IN_FLIGHT;
         self.frame_index += 1;
+        if let Some(Some(s)) = self.scenes.get_mut(id.0) {
+            s.sets_for(&self.dev, &self.layouts, cfg.texture_override)?;
+        }
         let scene = self
             .scenes
             .get(id.0)
@@ -558,7 +564,7 @@ impl Renderer {
             vertices: scene.vertices.raw,
             indices16: scene.indices16.raw,
             indices32: scene.indices32.raw,
-            material_sets: &scene.material_sets,
+            material_sets: scene.sets(cfg.texture_override),
             chunks: &scene.mesh.chunks,
             instances: &cfg.instances,
             view_projection: cfg

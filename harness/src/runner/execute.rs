@@ -411,7 +411,7 @@ pub fn override_dir(driver: &str) -> PathBuf {
     Path::new("overrides").join(driver)
 }
 
-fn camera(c: &SuiteCamera) -> Camera {
+pub(crate) fn camera(c: &SuiteCamera) -> Camera {
     match *c {
         SuiteCamera::Framed { yaw, pitch, fov } => Camera::Framed {
             yaw_deg: yaw,

@@ -1,0 +1,282 @@
+//! `vkgate accuracy`: speed against accuracy. For each fixture, view and
+//! resolution of a suite, one device-independent ground truth is rendered
+//! (4x the resolution, the device's highest sample count, trilinear
+//! filtering with a +2 LOD bias so the texture level of detail matches the
+//! output's, box-downsampled 4x4 in linear light); then every knob that
+//! changes accuracy — MSAA × render scale × texture filtering — is rendered,
+//! timed (median GPU time of K frames) and scored by its mean FLIP error
+//! against the ground truth. The results feed report.html's scatter and
+//! Pareto front (metric `ground_truth_flip_mean`).
+
+use crate::compare::{self, FlipParams, Method};
+use crate::outcome::{Outcome, Verdict};
+use crate::results::schema::{CaseResult, CaseTimings, Results, RunHeader, Samples};
+use crate::suite::{Case, FixtureSource, Suite};
+use image::RgbaImage;
+use std::collections::BTreeSet;
+use vkgate_renderer::scene::Scene;
+use vkgate_renderer::{RenderConfig, Renderer, TextureFilter, TextureOverride};
+
+pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
+pub const FILTERS: [TextureFilter; 3] = [
+    TextureFilter::Nearest,
+    TextureFilter::Linear,
+    TextureFilter::Mipmapped,
+];
+
+/// One measured point.
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub name: String,
+    pub group: String,
+    pub error: f64,
+    pub gpu_ms: f64,
+}
+
+fn srgb_to_linear(v: u8) -> f32 {
+    let s = v as f32 / 255.0;
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(l: f32) -> u8 {
+    let s = if l <= 0.003_130_8 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
+    (s.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Averages `f`×`f` blocks in linear light (alpha linearly).
+pub fn box_downsample(img: &RgbaImage, f: u32) -> RgbaImage {
+    let (w, h) = (img.width() / f, img.height() / f);
+    let n = (f * f) as f32;
+    RgbaImage::from_fn(w, h, |x, y| {
+        let mut acc = [0f32; 4];
+        for dy in 0..f {
+            for dx in 0..f {
+                let p = img.get_pixel(x * f + dx, y * f + dy).0;
+                for c in 0..3 {
+                    acc[c] += srgb_to_linear(p[c]);
+                }
+                acc[3] += p[3] as f32;
+            }
+        }
+        image::Rgba([
+            linear_to_srgb(acc[0] / n),
+            linear_to_srgb(acc[1] / n),
+            linear_to_srgb(acc[2] / n),
+            (acc[3] / n).round() as u8,
+        ])
+    })
+}
+
+/// Brings a picture rendered at another scale to the output size: an exact
+/// box filter for integer downscales, bilinear (in sRGB) for upscales.
+fn to_size(img: &RgbaImage, w: u32, h: u32) -> RgbaImage {
+    if img.width() == w && img.height() == h {
+        img.clone()
+    } else if img.width() % w == 0 && img.width() > w {
+        box_downsample(img, img.width() / w)
+    } else {
+        image::imageops::resize(img, w, h, image::imageops::FilterType::Triangle)
+    }
+}
+
+/// Points on the Pareto front: no other point is at least as good in both
+/// error and time and better in one.
+pub fn pareto(points: &[Point]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|p| {
+            !points.iter().any(|q| {
+                q.group == p.group
+                    && q.error <= p.error
+                    && q.gpu_ms <= p.gpu_ms
+                    && (q.error < p.error || q.gpu_ms < p.gpu_ms)
+            })
+        })
+        .collect()
+}
+
+/// Measures every (fixture, view, resolution) of `cases`.
+pub fn measure(
+    renderer: &mut Renderer,
+    suite: &Suite,
+    cases: &[&Case],
+    repeat: u32,
+) -> Result<(Vec<CaseResult>, Vec<Point>), String> {
+    let mut seen = BTreeSet::new();
+    let mut results = vec![];
+    let mut points = vec![];
+    let max_samples = *renderer
+        .info()
+        .sample_counts
+        .iter()
+        .filter(|&&s| s <= 8)
+        .max()
+        .unwrap_or(&1);
+    let msaa_levels: BTreeSet<u32> = cases
+        .iter()
+        .map(|c| c.msaa)
+        .filter(|m| renderer.info().supports_samples(*m))
+        .collect();
+    for case in cases {
+        let FixtureSource::Mesh(mesh) = &case.fixture.source else {
+            continue;
+        };
+        let group = format!(
+            "{}/{}/{}x{}",
+            case.fixture.name, case.view.name, case.width, case.height
+        );
+        if !seen.insert(group.clone()) {
+            continue;
+        }
+        let scene = Scene::load(mesh).map_err(|e| e.to_string())?;
+        let id = renderer.load(&scene).map_err(|e| e.to_string())?;
+        let camera = crate::runner::execute::camera(&case.view.camera);
+        let mut truth_cfg = RenderConfig::new(case.width * 4, case.height * 4);
+        truth_cfg.samples = max_samples;
+        truth_cfg.camera = camera;
+        truth_cfg.texture_override = Some(TextureOverride {
+            filter: TextureFilter::Mipmapped,
+            lod_bias_milli: 2000,
+        });
+        let truth = renderer
+            .render(id, &truth_cfg)
+            .map_err(|e| format!("{group}: ground truth: {e}"))?;
+        let truth = box_downsample(truth.picture(), 4);
+        let _ = suite;
+        for &msaa in &msaa_levels {
+            for scale in SCALES {
+                for filter in FILTERS {
+                    let (w, h) = (
+                        ((case.width as f32) * scale) as u32,
+                        ((case.height as f32) * scale) as u32,
+                    );
+                    let mut cfg = RenderConfig::new(w.max(1), h.max(1));
+                    cfg.samples = msaa;
+                    cfg.camera = camera;
+                    cfg.frames = repeat.max(1);
+                    cfg.warmup = 1;
+                    cfg.texture_override = Some(TextureOverride {
+                        filter,
+                        lod_bias_milli: 0,
+                    });
+                    let name =
+                        format!("{group}/msaa-{msaa}/scale-{scale}/filter-{}", filter.name());
+                    let frame = renderer
+                        .render(id, &cfg)
+                        .map_err(|e| format!("{name}: {e}"))?;
+                    let picture = to_size(frame.picture(), case.width, case.height);
+                    let flip = Method::Flip(FlipParams {
+                        max_mean: 1.0,
+                        max_at_percentile: 1.0,
+                        percentile: 0.99,
+                    });
+                    let cmp = compare::compare(&flip, &picture, &truth);
+                    let error = cmp.metrics.get("flip_mean").copied().unwrap_or(f64::NAN);
+                    let gpu: Vec<f64> = frame.timings.iter().filter_map(|t| t.gpu_ms).collect();
+                    let frame_ms: Vec<f64> = frame.timings.iter().map(|t| t.frame_ms).collect();
+                    let gpu_ms = crate::stats::median(&gpu)
+                        .or_else(|| crate::stats::median(&frame_ms))
+                        .unwrap_or(f64::NAN);
+                    let mut r = CaseResult::new(&name, Outcome::Pass, Verdict::Pass);
+                    r.metrics.insert("ground_truth_flip_mean".into(), error);
+                    r.timings = Some(CaseTimings {
+                        gpu_ms: crate::stats::median(&gpu),
+                        samples: Some(Samples {
+                            gpu_ms: gpu,
+                            frame_ms,
+                            record_ms: vec![],
+                        }),
+                        ..CaseTimings::default()
+                    });
+                    results.push(r);
+                    points.push(Point {
+                        name,
+                        group: group.clone(),
+                        error,
+                        gpu_ms,
+                    });
+                }
+            }
+        }
+        renderer.unload(id);
+    }
+    Ok((results, points))
+}
+
+/// The table `vkgate accuracy` prints: per point, time, error, Pareto mark.
+pub fn table(points: &[Point]) -> String {
+    let front = pareto(points);
+    let mut s = String::from(
+        "| case | GPU ms (median) | mean FLIP vs ground truth | Pareto |\n|---|---:|---:|:---:|\n",
+    );
+    for (p, f) in points.iter().zip(front) {
+        s += &format!(
+            "| `{}` | {:.3} | {:.4} | {} |\n",
+            p.name,
+            p.gpu_ms,
+            p.error,
+            if f { "●" } else { "" }
+        );
+    }
+    s
+}
+
+/// A run header for an accuracy run.
+pub fn header(renderer: &Renderer, suite: &Suite) -> RunHeader {
+    let mut h = RunHeader::new();
+    h.vkgate_commit = Some(crate::runner::header::COMMIT.to_string());
+    h.suite = suite.path.display().to_string();
+    h.device = crate::runner::header::device_info(renderer.info());
+    h.host = crate::runner::header::host_info();
+    h.validation.enabled = renderer.validation().is_some();
+    h.validation.layer_version = renderer.validation().map(str::to_string);
+    h
+}
+
+/// Results of an accuracy run, ready for the writers.
+pub fn results(header: RunHeader, cases: Vec<CaseResult>, wall_ms: f64) -> Results {
+    Results::new(header, cases, wall_ms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_downsample_averages_in_linear_light() {
+        let img = RgbaImage::from_fn(2, 2, |x, y| {
+            if (x + y) % 2 == 0 {
+                image::Rgba([0, 0, 0, 255])
+            } else {
+                image::Rgba([255, 255, 255, 255])
+            }
+        });
+        let d = box_downsample(&img, 2);
+        assert_eq!(d.get_pixel(0, 0).0, [188, 188, 188, 255]); // linear 0.5
+    }
+
+    #[test]
+    fn pareto_front_within_each_group() {
+        let p = |n: &str, g: &str, e, t| Point {
+            name: n.into(),
+            group: g.into(),
+            error: e,
+            gpu_ms: t,
+        };
+        let pts = vec![
+            p("a", "x", 0.1, 5.0),
+            p("b", "x", 0.2, 2.0),
+            p("c", "x", 0.3, 6.0),
+            p("d", "y", 0.9, 9.0),
+        ];
+        assert_eq!(pareto(&pts), vec![true, true, false, true]);
+    }
+}
