@@ -139,6 +139,17 @@ pub fn evaluate(
     }
 }
 
+/// Notes on every case a bound names why it was not evaluated.
+pub fn not_evaluated(suite: &Suite, bounds: &[Bound], cases: &mut [CaseResult], why: &str) {
+    for bound in bounds {
+        for r in cases.iter_mut() {
+            if suite.case(&r.name).is_some_and(|c| bound.case.matches(c)) {
+                r.notes.push(format!("timing bound not evaluated: {why}"));
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -424,8 +424,23 @@ impl Runner {
         finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
         let (device_type, gate) = (&self.device.device_type, self.opts.gate_timing);
+        // Timed cases mean something only one at a time and without the
+        // validation layers; otherwise bounds are noted, not evaluated.
+        let untimed = if self.opts.validation != Validation::Off && self.validation_layer.is_some()
+        {
+            Some("the validation layers were on (time with --no-validation)")
+        } else if self.opts.jobs > 1 {
+            Some("cases ran concurrently (time with --jobs 1)")
+        } else {
+            None
+        };
         for bounds in [&self.suite.bounds, &self.device_bounds] {
-            bounds::evaluate(&self.suite, bounds, &mut finished, cores, device_type, gate);
+            match untimed {
+                None => {
+                    bounds::evaluate(&self.suite, bounds, &mut finished, cores, device_type, gate)
+                }
+                Some(why) => bounds::not_evaluated(&self.suite, bounds, &mut finished, why),
+            }
         }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
