@@ -40,7 +40,7 @@ const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_unlit"];
 const MAX_VERTICES: usize = 1 << 26;
 
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| {
+    let bytes = read_regular_file(path).map_err(|e| {
         SceneError::new(
             path,
             SceneErrorKind::Io {

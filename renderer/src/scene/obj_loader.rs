@@ -28,7 +28,7 @@ use std::collections::HashMap;
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| {
+    let bytes = read_regular_file(path).map_err(|e| {
         SceneError::new(
             path,
             SceneErrorKind::Io {

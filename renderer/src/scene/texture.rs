@@ -76,10 +76,19 @@ pub fn load_texture_file(
 /// Reads a file that a mesh names, refusing devices and FIFOs (a texture
 /// path of `/dev/zero` would otherwise read forever).
 pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    if !std::fs::metadata(path)?.is_file() {
+    use std::io::Read;
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
         return Err(std::io::Error::other("not a regular file"));
     }
-    std::fs::read(path)
+    // Read no more than the size the file system reports: pseudo-files such
+    // as /proc/self/pagemap claim to be regular, report 0 bytes and read
+    // almost without end.
+    let mut out = Vec::with_capacity(meta.len().min(1 << 30) as usize);
+    std::fs::File::open(path)?
+        .take(meta.len())
+        .read_to_end(&mut out)?;
+    Ok(out)
 }
 
 /// Decodes PNG or JPEG bytes (format sniffed from the content, not a file
