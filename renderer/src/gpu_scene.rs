@@ -313,6 +313,36 @@ impl GpuScene {
         ov: TextureOverride,
         v: &mut Variant,
     ) -> Result<()> {
+        let (filter, mipmap) = match ov.filter {
+            TextureFilter::Nearest => (Filter::Nearest, MipmapMode::None),
+            TextureFilter::Linear => (Filter::Linear, MipmapMode::None),
+            TextureFilter::Mipmapped => (Filter::Linear, MipmapMode::Linear),
+        };
+        for (desc, _, levels) in &self.materials {
+            let d = SamplerDesc {
+                mag: filter,
+                min: filter,
+                mipmap,
+                ..*desc
+            };
+            let bias = ov.lod_bias_milli as f32 / 1000.0;
+            v.samplers
+                .push(create_sampler_biased(dev, &d, *levels, bias)?);
+        }
+        let samplers = v.samplers.clone();
+        self.write_sets(dev, layouts, &samplers, v)
+    }
+
+    /// A descriptor pool and one set per material, each binding the
+    /// material's texture with `samplers[material]`; shared by the file's
+    /// samplers and every texture override.
+    fn write_sets(
+        &self,
+        dev: &Device,
+        layouts: &Layouts,
+        samplers: &[vk::Sampler],
+        v: &mut Variant,
+    ) -> Result<()> {
         let count = self.materials.len().max(1) as u32;
         let sizes = [vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -331,23 +361,9 @@ impl GpuScene {
         // SAFETY: the pool was sized for one set per material.
         v.sets = unsafe { dev.raw.allocate_descriptor_sets(&alloc) }
             .map_err(vk_err("vkAllocateDescriptorSets"))?;
-        for (i, (desc, texture, levels)) in self.materials.iter().enumerate() {
-            let (filter, mipmap) = match ov.filter {
-                TextureFilter::Nearest => (Filter::Nearest, MipmapMode::None),
-                TextureFilter::Linear => (Filter::Linear, MipmapMode::None),
-                TextureFilter::Mipmapped => (Filter::Linear, MipmapMode::Linear),
-            };
-            let d = SamplerDesc {
-                mag: filter,
-                min: filter,
-                mipmap,
-                ..*desc
-            };
-            let sampler =
-                create_sampler_biased(dev, &d, *levels, ov.lod_bias_milli as f32 / 1000.0)?;
-            v.samplers.push(sampler);
+        for (i, (_, texture, _)) in self.materials.iter().enumerate() {
             let image = [vk::DescriptorImageInfo {
-                sampler,
+                sampler: samplers[i],
                 image_view: self.textures[*texture].view,
                 image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             }];
@@ -362,6 +378,32 @@ impl GpuScene {
     }
 
     fn create_materials(&mut self, dev: &Device, layouts: &Layouts, scene: &Scene) -> Result<()> {
+        if scene.materials.is_empty() {
+            return Err(RenderError::Input(format!(
+                "{}: no materials",
+                scene.source.display()
+            )));
+        }
+        for m in &scene.materials {
+            if m.texture >= self.textures.len() {
+                return Err(RenderError::Input(format!(
+                    "{}: material {} names a missing texture",
+                    scene.source.display(),
+                    m.name
+                )));
+            }
+        }
+        for c in &self.mesh.chunks {
+            if c.material >= scene.materials.len() {
+                return Err(RenderError::Input(format!(
+                    "{}: a draw group names material {} of {}",
+                    scene.source.display(),
+                    c.material,
+                    scene.materials.len()
+                )));
+            }
+        }
+        // The file's samplers, one per distinct description.
         let mut by_desc: HashMap<SamplerDesc, vk::Sampler> = HashMap::new();
         let mut per_material = vec![];
         for m in &scene.materials {
@@ -381,61 +423,16 @@ impl GpuScene {
             per_material.push(sampler);
             self.materials.push((m.sampler, m.texture, levels as f32));
         }
-        let count = scene.materials.len().max(1) as u32;
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: count,
-        }];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(count)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info; destroyed in `destroy`.
-        self.descriptor_pool = unsafe { dev.raw.create_descriptor_pool(&info, None) }
-            .map_err(vk_err("vkCreateDescriptorPool"))?;
-        if scene.materials.is_empty() {
-            return Err(RenderError::Input(format!(
-                "{}: no materials",
-                scene.source.display()
-            )));
-        }
-        let layouts_v = vec![layouts.material_set; scene.materials.len()];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(self.descriptor_pool)
-            .set_layouts(&layouts_v);
-        // SAFETY: the pool was sized for one set per material.
-        self.material_sets = unsafe { dev.raw.allocate_descriptor_sets(&alloc) }
-            .map_err(vk_err("vkAllocateDescriptorSets"))?;
-        for (i, m) in scene.materials.iter().enumerate() {
-            let texture = self.textures.get(m.texture).ok_or_else(|| {
-                RenderError::Input(format!(
-                    "{}: material {} names a missing texture",
-                    scene.source.display(),
-                    m.name
-                ))
-            })?;
-            let image = [vk::DescriptorImageInfo {
-                sampler: per_material[i],
-                image_view: texture.view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let write = vk::WriteDescriptorSet::default()
-                .dst_set(self.material_sets[i])
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&image);
-            // SAFETY: the set is not in use yet.
-            unsafe { dev.raw.update_descriptor_sets(&[write], &[]) };
-        }
-        for c in &self.mesh.chunks {
-            if c.material >= scene.materials.len() {
-                return Err(RenderError::Input(format!(
-                    "{}: a draw group names material {} of {}",
-                    scene.source.display(),
-                    c.material,
-                    scene.materials.len()
-                )));
-            }
-        }
-        Ok(())
+        let mut v = Variant {
+            pool: vk::DescriptorPool::null(),
+            sets: vec![],
+            samplers: vec![],
+        };
+        let written = self.write_sets(dev, layouts, &per_material, &mut v);
+        // The samplers stay in `self.samplers`; the pool is freed in `destroy`.
+        self.descriptor_pool = v.pool;
+        self.material_sets = v.sets;
+        written
     }
 
     pub fn destroy(&mut self, dev: &Device) {
