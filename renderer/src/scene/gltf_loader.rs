@@ -24,7 +24,9 @@
 //! are used, since they index without checking.
 
 use super::gltf_refs::{check_document, element_size};
-use super::texture::{apply_factor, decode_texture, read_regular_file, solid_texture};
+use super::texture::{
+    apply_factor, decode_texture, read_mesh_file, read_regular_file, solid_texture,
+};
 use super::*;
 use gltf::json::validation::Checked;
 use gltf::mesh::Mode;
@@ -40,15 +42,7 @@ const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_unlit"];
 const MAX_VERTICES: usize = 1 << 26;
 
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = read_regular_file(path).map_err(|e| {
-        SceneError::new(
-            path,
-            SceneErrorKind::Io {
-                what: "file".into(),
-                error: e.to_string(),
-            },
-        )
-    })?;
+    let bytes = read_mesh_file(path)?;
     if bytes.is_empty() {
         return Err(SceneError::invalid(path, "file is empty"));
     }

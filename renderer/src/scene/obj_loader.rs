@@ -21,22 +21,14 @@
 //! A `mtllib` that cannot be read or parsed is an error, not a silent white
 //! mesh: a gate must not bless a picture of the wrong material.
 
-use super::texture::{load_texture_file, read_regular_file, solid_texture};
+use super::texture::{load_texture_file, read_mesh_file, read_regular_file, solid_texture};
 use super::*;
 use std::cell::RefCell;
 use std::collections::HashMap;
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = read_regular_file(path).map_err(|e| {
-        SceneError::new(
-            path,
-            SceneErrorKind::Io {
-                what: "file".into(),
-                error: e.to_string(),
-            },
-        )
-    })?;
+    let bytes = read_mesh_file(path)?;
     let text = text_of(&bytes).map_err(|p| SceneError::invalid(path, p))?;
     let text = strip_polylines(&text);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();

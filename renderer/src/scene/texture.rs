@@ -75,6 +75,19 @@ pub fn load_texture_file(
 
 /// Reads a file that a mesh names, refusing devices and FIFOs (a texture
 /// path of `/dev/zero` would otherwise read forever).
+/// Reads the mesh file itself, as a scene error naming it.
+pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
+    read_regular_file(path).map_err(|e| {
+        super::SceneError::new(
+            path,
+            super::SceneErrorKind::Io {
+                what: "file".into(),
+                error: e.to_string(),
+            },
+        )
+    })
+}
+
 pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let meta = std::fs::metadata(path)?;
