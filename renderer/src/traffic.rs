@@ -187,6 +187,30 @@ pub fn attachment_traffic(
         image_bytes,
         note,
     };
+    // `baseline` and `load` resolve with vkCmdResolveImage after the pass:
+    // it reads every sample back and writes the single-sample image.
+    let separate_resolve = || {
+        [
+            row(
+                "msaa-colour",
+                "vkCmdResolveImage",
+                colour_ms,
+                0,
+                false,
+                colour_ms,
+                "the resolve after the pass reads every sample back",
+            ),
+            row(
+                "resolve",
+                "vkCmdResolveImage",
+                0,
+                colour_ss,
+                false,
+                colour_ss,
+                "the resolve after the pass writes the single-sample image",
+            ),
+        ]
+    };
     // The colour attachment drawn into: the MSAA image, or at s == 1 the
     // single-sample image itself.
     let drawn = if msaa { "msaa-colour" } else { "colour" };
@@ -214,24 +238,7 @@ pub fn attachment_traffic(
                 "CLEAR / STORE",
             ));
             if msaa {
-                rows.push(row(
-                    "msaa-colour",
-                    "vkCmdResolveImage",
-                    colour_ms,
-                    0,
-                    false,
-                    colour_ms,
-                    "the resolve after the pass reads every sample back",
-                ));
-                rows.push(row(
-                    "resolve",
-                    "vkCmdResolveImage",
-                    0,
-                    colour_ss,
-                    false,
-                    colour_ss,
-                    "the resolve after the pass writes the single-sample image",
-                ));
+                rows.extend(separate_resolve());
             }
         }
         PassKind::Load => {
@@ -263,24 +270,7 @@ pub fn attachment_traffic(
                 "CLEAR / DONT_CARE",
             ));
             if msaa {
-                rows.push(row(
-                    "msaa-colour",
-                    "vkCmdResolveImage",
-                    colour_ms,
-                    0,
-                    false,
-                    colour_ms,
-                    "the resolve after the pass reads every sample back",
-                ));
-                rows.push(row(
-                    "resolve",
-                    "vkCmdResolveImage",
-                    0,
-                    colour_ss,
-                    false,
-                    colour_ss,
-                    "the resolve after the pass writes the single-sample image",
-                ));
+                rows.extend(separate_resolve());
             }
         }
         PassKind::Tiled | PassKind::Dynamic | PassKind::DontCare => {
