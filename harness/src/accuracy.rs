@@ -15,7 +15,7 @@ use crate::suite::{Case, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::BTreeSet;
 use vkgate_renderer::scene::Scene;
-use vkgate_renderer::{RenderConfig, Renderer, TextureFilter, TextureOverride};
+use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
 
 pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
 pub const FILTERS: [TextureFilter; 3] = [
@@ -138,10 +138,15 @@ pub fn measure(
         }
         let scene = Scene::load(mesh).map_err(|e| e.to_string())?;
         let id = renderer.load(&scene).map_err(|e| e.to_string())?;
-        let camera = crate::runner::execute::camera(&case.view.camera);
-        let mut truth_cfg = RenderConfig::new(case.width * 4, case.height * 4);
+        // The case as the run draws it; accuracy varies only its size,
+        // sample count and texture filtering, on one thread and `tiled`.
+        let mut base =
+            crate::runner::render_config::render_config(case, &scene.bounds, 1, case.timeout);
+        base.threads = 1;
+        base.pass = vkgate_renderer::PassKind::Tiled;
+        let mut truth_cfg = base.clone();
+        (truth_cfg.width, truth_cfg.height) = (case.width * 4, case.height * 4);
         truth_cfg.samples = max_samples;
-        truth_cfg.camera = camera;
         truth_cfg.texture_override = Some(TextureOverride {
             filter: TextureFilter::Mipmapped,
             lod_bias_milli: 2000,
@@ -158,9 +163,9 @@ pub fn measure(
                         ((case.width as f32) * scale) as u32,
                         ((case.height as f32) * scale) as u32,
                     );
-                    let mut cfg = RenderConfig::new(w.max(1), h.max(1));
+                    let mut cfg = base.clone();
+                    (cfg.width, cfg.height) = (w.max(1), h.max(1));
                     cfg.samples = msaa;
-                    cfg.camera = camera;
                     cfg.frames = repeat.max(1);
                     cfg.warmup = 1;
                     cfg.texture_override = Some(TextureOverride {

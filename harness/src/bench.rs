@@ -1,4 +1,4 @@
-//! `vkgate bench`: the seed's Table 2 on the draw-heavy fixture — recording
+//! `vkgate bench`: Table 2 of the paper vkgate started from (render time at 1–4 recording threads) on the draw-heavy fixture — recording
 //! and frame time against thread count, with speedup, parallel efficiency
 //! and the Karp–Flatt serial fraction — printed last.
 
@@ -38,12 +38,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
         .iter()
         .filter_map(|r| {
             let t = r.timings.as_ref()?;
-            let threads = r
-                .name
-                .split('/')
-                .find_map(|p| p.strip_prefix("threads-"))?
-                .parse()
-                .ok()?;
+            let threads = r.key.as_ref()?.threads;
             let slowest = t
                 .threads
                 .iter()
@@ -68,7 +63,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
     rows
 }
 
-/// Table 2 as markdown, with the seed's numbers beside ours.
+/// Table 2 as markdown, with the paper's numbers beside ours.
 pub fn table(rows: &[Row], cores: usize) -> String {
     let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
     let mut s = String::from(

@@ -1,5 +1,4 @@
-//! `vkgate bless`, `report` and `merge`: commands that work on finished run
-//! folders rather than on a device.
+//! `vkgate bless`: turns a finished run's canonical pictures into references.
 
 use crate::compare;
 use crate::results::{self, schema::Results};
@@ -29,7 +28,7 @@ pub fn bless(
         },
     )
     .map_err(|e| e.to_string())?;
-    let root = crate::cli::root_of(&suite_path);
+    let root = crate::suite::root_of(&suite_path);
     let mut references =
         references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
     if let Some(reason) = override_reason {
@@ -206,52 +205,4 @@ fn provenance(results: &Results, case: &str) -> String {
         "validation": h.validation.layer_version,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
-}
-
-/// Rebuilds a run's summary, JUnit and failures files (from the journal
-/// when results.json is missing); with base runs, compares timings.
-pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32, String> {
-    let (results, warnings) =
-        results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
-    for w in &warnings.warnings {
-        eprintln!("vkgate: warning: {w}");
-    }
-    let mut base_runs = vec![];
-    for b in bases {
-        base_runs.push(results::load_results(b).map_err(|e| e.to_string())?);
-    }
-    results::write_all(dir, &results).map_err(|e| e.to_string())?;
-    let code = crate::report_cmd::write_report(dir, &results, &base_runs, allow_mismatch)?;
-    println!(
-        "rebuilt {} ({} cases{})",
-        dir.display(),
-        results.cases.len(),
-        if results.partial {
-            ", from the journal"
-        } else {
-            ""
-        }
-    );
-    Ok(code.max(results.exit_code(results.header.flaky_is_failure)))
-}
-
-/// Merges shard folders into one.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
-    let mut runs = vec![];
-    for d in dirs {
-        runs.push((
-            d.display().to_string(),
-            results::load_results(d).map_err(|e| e.to_string())?,
-        ));
-    }
-    let merged = results::merge::merge_labelled(runs).map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    results::write_all(out, &merged).map_err(|e| e.to_string())?;
-    println!(
-        "merged {} runs ({} cases) into {}",
-        dirs.len(),
-        merged.cases.len(),
-        out.display()
-    );
-    Ok(merged.exit_code(merged.header.flaky_is_failure))
 }

@@ -1,4 +1,4 @@
-//! The command line (SPEC.md "Command line"). Parsing lives here; the work
+//! The command line (README, "Commands"). Parsing lives here; the work
 //! lives in the library modules. Every error that reaches the user names the
 //! file and the problem, and exits with status 2.
 
@@ -61,7 +61,7 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Reproduces the seed's Table 2 on the draw-heavy fixture (threads
+    /// Reproduces Table 2 of the paper vkgate started from (render time per recording thread count) on the draw-heavy fixture (threads
     /// capped at the machine's cores), validation off, one case at a time.
     Bench {
         /// The bench suite (default fixtures/bench.toml).
@@ -106,6 +106,10 @@ pub struct SelectArgs {
     /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
     #[arg(long)]
     pub device: Option<String>,
+    /// Accept a selection that matches no case (by default an error, so
+    /// that a mistyped filter cannot pass a gate by running nothing).
+    #[arg(long)]
+    pub allow_empty: bool,
 }
 
 #[derive(Args, Debug)]
@@ -191,6 +195,9 @@ pub struct WorkerArgs {
     pub out: PathBuf,
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
+    /// `--timeout` of the run, in milliseconds: the frame wait's limit.
+    #[arg(long)]
+    pub timeout_ms: Option<u64>,
 }
 
 /// A usage or input error: printed as one line, exit status 2.
@@ -222,8 +229,8 @@ pub fn main_with(cli: Cli) -> i32 {
             dir,
             bases,
             allow_mismatch,
-        } => crate::bless::report(&dir, &bases, allow_mismatch).map_err(UsageError),
-        Command::Merge { dirs, out } => crate::bless::merge(&dirs, &out).map_err(UsageError),
+        } => crate::run_folder::report(&dir, &bases, allow_mismatch).map_err(UsageError),
+        Command::Merge { dirs, out } => crate::run_folder::merge(&dirs, &out).map_err(UsageError),
         Command::Bench {
             suite,
             repeat,
@@ -256,6 +263,7 @@ impl RunArgs {
                 skip: vec![],
                 shard: None,
                 device: None,
+                allow_empty: false,
             },
             out: None,
             repeat: 1,
@@ -272,15 +280,43 @@ impl RunArgs {
     }
 }
 
-/// The repository root a suite belongs to: the parent of its `fixtures/`
-/// folder, else the current directory.
-pub fn root_of(suite: &Path) -> PathBuf {
-    let abs = std::path::absolute(suite).unwrap_or_else(|_| suite.to_path_buf());
-    abs.parent()
-        .filter(|d| d.file_name().is_some_and(|n| n == "fixtures"))
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| std::env::current_dir().unwrap_or_default())
+/// An empty selection is an error unless asked for: a gate that runs
+/// nothing must not pass. An empty shard is not an error (shards of a small
+/// suite can be empty), but it is said.
+fn check_selection(
+    selected: usize,
+    suite: &Path,
+    filters: &[String],
+    shard: Option<Shard>,
+    allow_empty: bool,
+) -> Result<(), UsageError> {
+    if selected > 0 {
+        return Ok(());
+    }
+    if let Some(s) = shard {
+        eprintln!(
+            "vkgate: shard {s} of {} holds no case{}",
+            suite.display(),
+            if filters.is_empty() {
+                String::new()
+            } else {
+                format!(" matching {}", filters.join(" "))
+            }
+        );
+        return Ok(());
+    }
+    if allow_empty {
+        return Ok(());
+    }
+    let what = if filters.is_empty() {
+        "the suite has no case".to_string()
+    } else {
+        format!("no case matches {}", filters.join(" "))
+    };
+    Err(UsageError(format!(
+        "{}: {what} (--allow-empty accepts an empty selection)",
+        suite.display()
+    )))
 }
 
 /// Splits positionals into the suite (a `.toml` path) and filters.
@@ -356,9 +392,11 @@ fn list(a: &SelectArgs) -> CliResult {
     let suite = Suite::load_with(&suite_path, LoadOptions { check_meshes: true })?;
     let filter = Filter::new(&filters, &a.skip, a.exact)?;
     let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    let cases = suite.select(&filter, shard);
+    check_selection(cases.len(), &suite_path, &filters, shard, a.allow_empty)?;
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    for case in suite.select(&filter, shard) {
+    for case in cases {
         // A closed pipe (`vkgate list | head`) ends the listing quietly.
         if writeln!(out, "{}", case.name).is_err() {
             break;
@@ -369,7 +407,7 @@ fn list(a: &SelectArgs) -> CliResult {
 
 pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
     let (suite, filters) = split_args(&a.select.args);
-    let root = root_of(&suite);
+    let root = crate::suite::root_of(&suite);
     let exe = std::env::current_exe()?;
     let mut o = RunOptions::new(&root, exe);
     o.suite = suite;
@@ -426,6 +464,13 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
 fn run(a: RunArgs) -> CliResult {
     let opts = run_options(&a)?;
     let runner = Runner::prepare(opts)?;
+    check_selection(
+        runner.selected().len(),
+        &runner.opts.suite,
+        &runner.opts.filters,
+        runner.opts.shard,
+        a.select.allow_empty,
+    )?;
     let flag = runner.interrupt_flag();
     let _ = ctrlc::set_handler(move || {
         eprintln!("\nvkgate: interrupted; finishing the cases in flight and writing results");
@@ -497,6 +542,7 @@ fn worker(a: WorkerArgs) -> i32 {
             references: a.references,
             out: a.out,
             repeat: a.repeat,
+            timeout: a.timeout_ms.map(std::time::Duration::from_millis),
         },
     })
 }
@@ -511,7 +557,22 @@ fn render(a: &RenderArgs) -> CliResult {
         .device
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
-    let (mesh, mut cfg) = match (&a.case, &a.mesh) {
+    let frames = a.repeat.max(1);
+    let recorder = match a.recorder.as_str() {
+        "pool" => vkgate_renderer::Recorder::Pool,
+        "scoped" => vkgate_renderer::Recorder::Scoped,
+        other => {
+            return Err(UsageError(format!(
+                "--recorder {other}: expected pool or scoped"
+            )))
+        }
+    };
+    // What to draw: a suite case exactly as the run draws it, or any mesh.
+    enum What {
+        Case(Box<crate::suite::Case>, runner::render_config::SceneSpec),
+        Mesh(vkgate_renderer::RenderConfig),
+    }
+    let (mesh_label, what) = match (&a.case, &a.mesh) {
         (Some(name), None) => {
             let suite_path = a
                 .suite
@@ -521,37 +582,17 @@ fn render(a: &RenderArgs) -> CliResult {
             let case = suite.case(name).ok_or_else(|| {
                 UsageError(format!("{}: no case named {name}", suite_path.display()))
             })?;
-            let mesh = case
-                .fixture
-                .source
-                .mesh()
-                .map(Path::to_path_buf)
-                .ok_or_else(|| UsageError(format!("{name}: fixture draws no mesh")))?;
-            let mut cfg = vkgate_renderer::RenderConfig::new(case.width, case.height);
-            cfg.threads = case.threads as usize;
-            cfg.samples = case.msaa;
-            cfg.pass = case.pass;
-            cfg.camera = match case.view.camera {
-                crate::suite::Camera::Framed { yaw, pitch, fov } => {
-                    vkgate_renderer::Camera::Framed {
-                        yaw_deg: yaw,
-                        pitch_deg: pitch,
-                        fov_deg: fov,
-                    }
-                }
-                crate::suite::Camera::LookAt {
-                    eye,
-                    target,
-                    up,
-                    fov,
-                } => vkgate_renderer::Camera::LookAt {
-                    eye: eye.into(),
-                    target: target.into(),
-                    up: up.into(),
-                    fov_deg: fov,
-                },
-            };
-            (mesh, cfg)
+            if case.fixture.source.fault() == Some(crate::suite::FaultKind::Crash) {
+                return Err(UsageError(format!(
+                    "{name}: this fault case aborts its process on purpose and draws no picture"
+                )));
+            }
+            let spec = runner::render_config::SceneSpec::of(&case.fixture.source);
+            let label = spec.mesh.as_ref().map_or_else(
+                || "<built-in triangle>".to_string(),
+                |p| p.display().to_string(),
+            );
+            (label, What::Case(Box::new(case.clone()), spec))
         }
         (None, Some(mesh)) => {
             let size: Resolution = a
@@ -562,7 +603,20 @@ fn render(a: &RenderArgs) -> CliResult {
             cfg.threads = a.threads;
             cfg.samples = a.msaa;
             cfg.pass = a.pass.parse::<PassKind>()?;
-            (mesh.clone(), cfg)
+            cfg.frames = frames;
+            cfg.warmup = u32::from(frames > 1);
+            if ![1, 2, 4, 8].contains(&cfg.samples) {
+                return Err(UsageError(format!(
+                    "--msaa {}: expected 1, 2, 4 or 8",
+                    cfg.samples
+                )));
+            }
+            if cfg.threads == 0 {
+                return Err(UsageError(
+                    "--threads 0: at least one thread records".into(),
+                ));
+            }
+            (mesh.display().to_string(), What::Mesh(cfg))
         }
         _ => {
             return Err(UsageError(
@@ -570,41 +624,40 @@ fn render(a: &RenderArgs) -> CliResult {
             ))
         }
     };
-    if ![1, 2, 4, 8].contains(&cfg.samples) {
-        return Err(UsageError(format!(
-            "--msaa {}: expected 1, 2, 4 or 8",
-            cfg.samples
-        )));
-    }
-    if cfg.threads == 0 {
-        return Err(UsageError(
-            "--threads 0: at least one thread records".into(),
-        ));
-    }
-    cfg.frames = a.repeat.max(1);
-    cfg.warmup = u32::from(cfg.frames > 1);
-    cfg.recorder = match a.recorder.as_str() {
-        "pool" => vkgate_renderer::Recorder::Pool,
-        "scoped" => vkgate_renderer::Recorder::Scoped,
-        other => {
-            return Err(UsageError(format!(
-                "--recorder {other}: expected pool or scoped"
-            )))
-        }
-    };
     let t0 = Instant::now();
-    let scene = vkgate_renderer::scene::Scene::load(&mesh)?;
+    let (scene, per_chunk) = match &what {
+        What::Case(_, spec) => {
+            let scene = spec.load().map_err(UsageError)?;
+            let per = spec.per_chunk(&scene);
+            (scene, per)
+        }
+        What::Mesh(_) => (
+            vkgate_renderer::scene::Scene::load(Path::new(&mesh_label))?,
+            vkgate_renderer::chunk::CHUNK_TRIANGLES,
+        ),
+    };
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut renderer = vkgate_renderer::Renderer::new(&device, validation)?;
+    let mut cfg = match &what {
+        What::Case(case, _) => {
+            runner::render_config::render_config(case, &scene.bounds, frames, case.timeout)
+        }
+        What::Mesh(cfg) => cfg.clone(),
+    };
+    cfg.recorder = recorder;
     renderer.check_supported(&cfg)?;
-    let id = renderer.load(&scene)?;
+    let id = renderer.load_chunked(&scene, per_chunk)?;
+    if let What::Case(case, _) = &what {
+        if let Some(f) = runner::render_config::injected_fault(case) {
+            renderer.inject(f);
+        }
+    }
     let frame = renderer.render(id, &cfg)?;
     let errors = renderer.take_validation_errors();
     crate::compare::save_png(&a.out, frame.picture())?;
-    let t = crate::render_report::median_timings(&frame.timings);
+    let t = crate::render_timings::median_timings(&frame.timings);
     println!(
-        "{} ({} triangles, {} draws) on {} ({} {})",
-        mesh.display(),
+        "{mesh_label} ({} triangles, {} draws) on {} ({} {})",
         scene.triangle_count(),
         renderer.chunk_count(id),
         renderer.info().name,
@@ -613,7 +666,7 @@ fn render(a: &RenderArgs) -> CliResult {
     );
     println!(
         "{}",
-        crate::render_report::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
+        crate::render_timings::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
     );
     for note in &frame.notes {
         println!("note: {note}");
@@ -697,7 +750,7 @@ fn accuracy(
     // Timing: validation off.
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::Off)?;
     let out = out.unwrap_or_else(|| {
-        root_of(&suite_path)
+        crate::suite::root_of(&suite_path)
             .join("results")
             .join(format!("accuracy-{}", crate::runner::default_run_name()))
     });
@@ -706,7 +759,7 @@ fn accuracy(
     let header = crate::accuracy::header(&renderer, &suite);
     let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::results::write_all(&out, &results)?;
-    crate::report_cmd::write_report(&out, &results, &[], false)?;
+    crate::run_folder::write_report(&out, &results, &[], false)?;
     let table = crate::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     println!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));

@@ -1,4 +1,4 @@
-//! Exit statuses of `vkgate`, defined in one place (SPEC.md "Command line").
+//! Exit statuses of `vkgate`, defined in one place (README, "Outcomes, verdicts and exit status").
 
 /// Every case passed or matched its expectation.
 pub const SUCCESS: i32 = 0;

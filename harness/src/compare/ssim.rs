@@ -6,7 +6,7 @@
 //! channels' mean SSIM. Why this one:
 //!
 //! - grey SSIM (`gray_similarity_structure` on luma, ~41 ms at 1920x1080 by
-//!   ANCHORS.md) is blind to a change of hue at equal luma, the kind of bug a
+//!   measured on a 2-core Debian 12 machine) is blind to a change of hue at equal luma, the kind of bug a
 //!   wrong swizzle or colour conversion produces;
 //! - `rgb_hybrid_compare` (SSIM on luma plus RMS on chroma) looks like the
 //!   cheap fix but is just as blind in practice: it combines the chroma
@@ -17,7 +17,7 @@
 //!   whose alpha is 0 somewhere (a cleared background) would be judged
 //!   perfect there whatever its colour.
 //!
-//! The price is three SSIM passes (~130–150 ms at 1920x1080, ANCHORS.md),
+//! The price is three SSIM passes (~130–150 ms at 1920x1080, measured on a 2-core Debian 12 machine),
 //! still an order of magnitude below FLIP. Alpha is not compared: SSIM
 //! judges what a person sees; `exact` and `threshold` check alpha.
 //!

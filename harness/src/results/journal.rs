@@ -4,7 +4,13 @@
 //! {"header":{"schema_version":1,...}}
 //! {"case":{"name":"mask/front/...","outcome":"pass",...}}
 //! {"case":{...}}
+//! {"verdict":{"name":"mask/front/...","outcome":"fail",...}}
 //! ```
+//!
+//! A `case` record is an attempt as its worker answered; a `verdict` record,
+//! written once every case has finished, is what the parent's checks
+//! (equivalence groups, timing bounds, the expectations) made of it.
+//! Replaying both gives results.json.
 //!
 //! Each line is written whole with one write, then flushed and
 //! `sync_data()`'d before [`Journal::append`] returns, so a run that is
@@ -13,7 +19,7 @@
 //! with a warning. Anything else that does not parse is an error that names
 //! the file and the line.
 
-use super::schema::{CaseResult, RunHeader};
+use super::schema::{CaseResult, RunHeader, VerdictRecord};
 use super::{
     sync_dir, ResultsError, FAILURES_FILE, JOURNAL_FILE, JUNIT_FILE, RESULTS_FILE, SUMMARY_FILE,
 };
@@ -40,6 +46,7 @@ const FINAL_FILES: [&str; 5] = [
 enum Line {
     Header(RunHeader),
     Case(CaseResult),
+    Verdict(VerdictRecord),
 }
 
 /// The borrowed form, so that appending does not clone the case.
@@ -48,6 +55,7 @@ enum Line {
 enum LineRef<'a> {
     Header(&'a RunHeader),
     Case(&'a CaseResult),
+    Verdict(&'a VerdictRecord),
 }
 
 /// An open journal. `append` takes `&self`, so worker threads may share one.
@@ -89,6 +97,11 @@ impl Journal {
     /// Appends a finished case; it is on disk when this returns.
     pub fn append(&self, case: &CaseResult) -> Result<(), ResultsError> {
         self.write_line(&LineRef::Case(case))
+    }
+
+    /// Appends the parent's judgement of a case appended earlier.
+    pub fn append_verdict(&self, verdict: &VerdictRecord) -> Result<(), ResultsError> {
+        self.write_line(&LineRef::Verdict(verdict))
     }
 
     pub fn path(&self) -> &Path {
@@ -244,11 +257,17 @@ fn parse_journal(
                     line: n,
                 })
             }
-            (Line::Case(_), None) => {
+            (Line::Case(_) | Line::Verdict(_), None) => {
                 return Err(ResultsError::MissingHeader {
                     path: path.to_owned(),
                     detail: format!("line {n} is a case"),
                 })
+            }
+            (Line::Verdict(v), Some(_)) => {
+                // The parent's judgement of a case journaled earlier.
+                if let Some(&i) = index.get(&v.name) {
+                    v.apply(&mut cases[i]);
+                }
             }
             (Line::Case(case), Some(_)) => {
                 seen_on.entry(case.name.clone()).or_default().push(n);
@@ -283,7 +302,9 @@ fn parse_journal(
 /// Whether `raw` is a whole JSON object that is neither a header nor a case.
 fn is_unknown_record(raw: &[u8]) -> bool {
     match serde_json::from_slice::<serde_json::Map<String, serde_json::Value>>(raw) {
-        Ok(map) => !map.contains_key("header") && !map.contains_key("case"),
+        Ok(map) => {
+            !map.contains_key("header") && !map.contains_key("case") && !map.contains_key("verdict")
+        }
         Err(_) => false,
     }
 }

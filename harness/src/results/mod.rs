@@ -2,7 +2,7 @@
 //! ([`journal`], `results.jsonl`), the final `results.json`, the writers of
 //! `junit.xml`, `summary.md` and `failures.csv`, and the merge of shards.
 //!
-//! Files in a run folder (SPEC.md "Command line"):
+//! Files in a run folder (README, "A run folder"):
 //!
 //! | file | written | by |
 //! |---|---|---|
@@ -236,11 +236,13 @@ pub fn load_results_with_warnings(dir: &Path) -> Result<(Results, JournalWarning
     let path = dir.join(RESULTS_FILE);
     match fs::read(&path) {
         Ok(bytes) => {
-            let results = serde_json::from_slice(&bytes).map_err(|source| ResultsError::Parse {
-                line: source.line().max(1),
-                path,
-                source,
-            })?;
+            let mut results: Results =
+                serde_json::from_slice(&bytes).map_err(|source| ResultsError::Parse {
+                    line: source.line().max(1),
+                    path,
+                    source,
+                })?;
+            upgrade_legacy_keys(&mut results.cases);
             Ok((results, JournalWarnings::default()))
         }
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
@@ -250,11 +252,19 @@ pub fn load_results_with_warnings(dir: &Path) -> Result<(Results, JournalWarning
                     dir: dir.to_owned(),
                 });
             }
-            let (header, cases, warnings) = read_journal(&journal)?;
+            let (header, mut cases, warnings) = read_journal(&journal)?;
+            upgrade_legacy_keys(&mut cases);
             let mut results = Results::new(header, cases, 0.0);
             results.partial = true;
             Ok((results, warnings))
         }
         Err(e) => Err(ResultsError::io("read", &path, e)),
+    }
+}
+
+/// Schema-1 results carry no [`CaseKey`]: recover it from the case names.
+fn upgrade_legacy_keys(cases: &mut [CaseResult]) {
+    for c in cases.iter_mut().filter(|c| c.key.is_none()) {
+        c.key = CaseKey::from_legacy_name(&c.name);
     }
 }

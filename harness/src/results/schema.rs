@@ -20,7 +20,11 @@ use std::collections::BTreeMap;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 /// Version of the on-disk schema, written in every run header.
-pub const SCHEMA_VERSION: u32 = 1;
+///
+/// - 1: the first schema.
+/// - 2: every case carries its structured [`CaseKey`] (additive: version-1
+///   files still read, their keys recovered from the names on load).
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Everything known about a run before its first case: what ran, where, how.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -152,6 +156,10 @@ pub struct ExpectationsInfo {
 pub struct CaseResult {
     /// `fixture/view/WxH/threads-N/msaa-M/pass-P`.
     pub name: String,
+    /// The axes of the case, so that readers never take the name apart.
+    /// `None` only for results that are not suite cases (accuracy points).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub key: Option<CaseKey>,
     /// The first run's outcome: what the expectations judged.
     pub outcome: Outcome,
     pub verdict: Verdict,
@@ -198,6 +206,7 @@ impl CaseResult {
     pub fn new(name: impl Into<String>, outcome: Outcome, verdict: Verdict) -> Self {
         CaseResult {
             name: name.into(),
+            key: None,
             outcome,
             verdict,
             expected: None,
@@ -214,14 +223,14 @@ impl CaseResult {
         }
     }
 
-    /// The first component of the name: the fixture.
+    /// The fixture (the whole name for a result that is not a suite case).
     pub fn fixture(&self) -> &str {
-        self.name.split('/').next().unwrap_or(&self.name)
+        self.key.as_ref().map_or(&self.name, |k| &k.fixture)
     }
 
-    /// The render-pass configuration, from the `pass-P` component of the name.
+    /// The render-pass configuration.
     pub fn pass_config(&self) -> Option<&str> {
-        self.name.split('/').find_map(|c| c.strip_prefix("pass-"))
+        self.key.as_ref().map(|k| k.pass.as_str())
     }
 
     /// What was expected, as a word: the listed outcome, `flaky` for a known
@@ -232,6 +241,66 @@ impl CaseResult {
             (_, Some(o)) => o.name(),
             (_, None) => "pass",
         }
+    }
+}
+
+/// The axes of a case: one point of fixture × view × size × threads × MSAA
+/// × pass configuration.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct CaseKey {
+    /// May hold slashes (`fault/wrong-image`).
+    pub fixture: String,
+    pub view: String,
+    /// Width and height in pixels.
+    pub size: [u32; 2],
+    pub threads: u32,
+    pub msaa: u32,
+    /// The configuration's name (`tiled`, `two-pass`, …).
+    pub pass: String,
+}
+
+impl CaseKey {
+    pub fn new(
+        fixture: impl Into<String>,
+        view: impl Into<String>,
+        size: [u32; 2],
+        threads: u32,
+        msaa: u32,
+        pass: impl Into<String>,
+    ) -> CaseKey {
+        CaseKey {
+            fixture: fixture.into(),
+            view: view.into(),
+            size,
+            threads,
+            msaa,
+            pass: pass.into(),
+        }
+    }
+
+    /// Recovers the key of a case name written by a schema-1 run: the only
+    /// place a name is taken apart. `None` when `name` is not a case name.
+    pub fn from_legacy_name(name: &str) -> Option<CaseKey> {
+        let mut parts = name.rsplitn(6, '/');
+        let pass = parts.next()?.strip_prefix("pass-")?;
+        let msaa = parts.next()?.strip_prefix("msaa-")?.parse().ok()?;
+        let threads = parts.next()?.strip_prefix("threads-")?.parse().ok()?;
+        let (w, h) = parts.next()?.split_once('x')?;
+        let size = [w.parse().ok()?, h.parse().ok()?];
+        let view = parts.next()?;
+        let fixture = parts.next()?;
+        (!fixture.is_empty() && !view.is_empty())
+            .then(|| CaseKey::new(fixture, view, size, threads, msaa, pass))
+    }
+
+    /// The key without its thread count and pass: the cases that must draw
+    /// one picture (within the plain or the post-processed family).
+    pub fn picture_group(&self) -> String {
+        format!(
+            "{}/{}/{}x{}/msaa-{}",
+            self.fixture, self.view, self.size[0], self.size[1], self.msaa
+        )
     }
 }
 
@@ -255,6 +324,10 @@ impl AttachmentBytes {
 #[serde(default)]
 #[non_exhaustive]
 pub struct CaseImages {
+    /// The case's picture, kept for every case that drew one, so that the
+    /// parent (and `merge`) can compare equivalence groups across workers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub picture: Option<String>,
     pub actual: Option<String>,
     pub reference: Option<String>,
     pub diff: Option<String>,
@@ -287,7 +360,10 @@ impl Equivalence {
 #[serde(default)]
 #[non_exhaustive]
 pub struct CaseTimings {
-    pub upload_ms: f64,
+    /// The scene's upload, on the case that loaded it; `None` when the
+    /// scene came from the worker's cache (its upload was another case's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub upload_ms: Option<f64>,
     /// Wall time of all recording, secondaries and primary.
     pub record_ms: f64,
     pub primary_record_ms: f64,
@@ -560,6 +636,55 @@ mod float_map {
     }
 }
 
+/// What the parent's checks may change in a case, journaled after them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct VerdictRecord {
+    pub name: String,
+    pub outcome: Outcome,
+    pub verdict: Verdict,
+    #[serde(default)]
+    pub expected: Option<Outcome>,
+    #[serde(default)]
+    pub attempts: Vec<Outcome>,
+    #[serde(default)]
+    pub message: String,
+    #[serde(default)]
+    pub notes: Vec<String>,
+    #[serde(default)]
+    pub equivalence: Option<Equivalence>,
+    #[serde(default)]
+    pub images: CaseImages,
+}
+
+impl VerdictRecord {
+    pub fn of(c: &CaseResult) -> VerdictRecord {
+        VerdictRecord {
+            name: c.name.clone(),
+            outcome: c.outcome,
+            verdict: c.verdict,
+            expected: c.expected,
+            attempts: c.attempts.clone(),
+            message: c.message.clone(),
+            notes: c.notes.clone(),
+            equivalence: c.equivalence.clone(),
+            images: c.images.clone(),
+        }
+    }
+
+    /// Applies the record to the attempt it judges.
+    pub fn apply(self, c: &mut CaseResult) {
+        c.outcome = self.outcome;
+        c.verdict = self.verdict;
+        c.expected = self.expected;
+        c.attempts = self.attempts;
+        c.message = self.message;
+        c.notes = self.notes;
+        c.equivalence = self.equivalence;
+        c.images = self.images;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -648,12 +773,30 @@ mod tests {
 
     #[test]
     fn name_components() {
-        let c = CaseResult::new(
-            "mask/front/1024x1024/threads-4/msaa-4/pass-tiled",
-            Outcome::Pass,
-            Verdict::Pass,
+        let name = "fault/wrong-image/front/1024x768/threads-4/msaa-8/pass-two-pass";
+        let mut c = CaseResult::new(name, Outcome::Pass, Verdict::Pass);
+        assert_eq!(c.fixture(), name, "no key: the whole name");
+        c.key = CaseKey::from_legacy_name(name);
+        assert_eq!(
+            c.key,
+            Some(CaseKey::new(
+                "fault/wrong-image",
+                "front",
+                [1024, 768],
+                4,
+                8,
+                "two-pass"
+            ))
         );
-        assert_eq!(c.fixture(), "mask");
-        assert_eq!(c.pass_config(), Some("tiled"));
+        assert_eq!(c.fixture(), "fault/wrong-image");
+        assert_eq!(c.pass_config(), Some("two-pass"));
+        for not_a_case in [
+            "a",
+            "box/front/1x1",
+            "m/v/axb/threads-1/msaa-1/pass-x",
+            "/v/1x1/threads-1/msaa-1/pass-x",
+        ] {
+            assert_eq!(CaseKey::from_legacy_name(not_a_case), None, "{not_a_case}");
+        }
     }
 }

@@ -78,6 +78,7 @@ fn header() -> RunHeader {
 
 fn case(name: &str, outcome: Outcome, verdict: Verdict, message: &str) -> CaseResult {
     let mut c = CaseResult::new(name, outcome, verdict);
+    c.key = CaseKey::from_legacy_name(name);
     c.message = message.into();
     c.duration_ms = 250.0;
     c
@@ -86,7 +87,7 @@ fn case(name: &str, outcome: Outcome, verdict: Verdict, message: &str) -> CaseRe
 fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult {
     c.attachment_bytes = Some(AttachmentBytes::new(loaded, stored));
     c.timings = Some(CaseTimings {
-        upload_ms: 1.5,
+        upload_ms: Some(1.5),
         record_ms: 2.0,
         primary_record_ms: 0.25,
         threads: vec![ThreadSpan::new("4242", "0x5581a0", 0, 8, 0.0, 1.75)],
@@ -121,6 +122,7 @@ fn sample() -> Results {
     fail.metrics.insert("flip_mean".into(), 0.0312);
     fail.attempts = vec![Outcome::Fail, Outcome::Fail];
     fail.images = CaseImages {
+        picture: None,
         actual: Some("images/mask_front_256x256_threads-4_msaa-4_pass-tiled.actual.png".into()),
         reference: Some("images/mask_front_256x256_threads-4_msaa-4_pass-tiled.ref.png".into()),
         diff: Some("images/mask_front_256x256_threads-4_msaa-4_pass-tiled.diff.png".into()),
@@ -688,6 +690,7 @@ fn case_result() -> impl Strategy<Value = CaseResult> {
                 eq,
             )| {
                 let mut c = CaseResult::new(name, o, v);
+                c.key = CaseKey::from_legacy_name(&c.name);
                 c.expected = expected;
                 c.message = message;
                 c.attempts = attempts;

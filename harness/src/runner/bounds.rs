@@ -4,7 +4,7 @@
 //! hold here (too few cores, another device class) are not evaluated. On
 //! shared machines they are reported; with `gate` they fail their case.
 
-use crate::outcome::{Outcome, Verdict};
+use crate::outcome::Outcome;
 use crate::results::schema::CaseResult;
 use crate::stats::{self, BoundVerdict, Measured};
 use crate::suite::{Bound, DeviceClass, Limit, Metric, Suite};
@@ -129,10 +129,10 @@ pub fn evaluate(
                     ""
                 }
             ));
+            // The verdict is left to the expectations (`verdict::rejudge`).
             if gated && r.outcome == Outcome::Pass {
                 r.outcome = Outcome::Fail;
                 r.attempts = vec![Outcome::Fail];
-                r.verdict = Verdict::Regression;
                 r.message = format!("timing: {}", check.message);
             }
         }
@@ -173,7 +173,7 @@ min_cores = 4
 "#;
 
     fn case(name: &str, record: &[f64]) -> CaseResult {
-        let mut r = CaseResult::new(name, Outcome::Pass, Verdict::Pass);
+        let mut r = CaseResult::new(name, Outcome::Pass, crate::outcome::Verdict::Pass);
         r.timings = Some(CaseTimings {
             samples: Some(Samples {
                 record_ms: record.to_vec(),
@@ -212,7 +212,8 @@ min_cores = 4
         );
         let gated = run(&slow, 16, true);
         assert_eq!(gated[1].outcome, Outcome::Fail);
-        assert_eq!(gated[1].verdict, Verdict::Regression);
+        // The verdict is the expectations' to give (`verdict::rejudge`).
+        assert_eq!(gated[1].attempts, vec![Outcome::Fail]);
         assert!(
             gated[1].message.starts_with("timing: "),
             "{}",

@@ -2,18 +2,17 @@
 //! validation and determinism, compare with the reference and with the
 //! configurations that must draw the same picture, write artifacts.
 
+use super::render_config::{self, SceneSpec};
 use crate::compare::{self, Comparison};
 use crate::outcome::{Outcome, Verdict};
-use crate::results::schema::{
-    AttachmentBytes, CaseResult, CaseTimings, Equivalence, Samples, ThreadSpan,
-};
-use crate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Suite};
+use crate::results::schema::{AttachmentBytes, CaseResult, CaseTimings, Samples, ThreadSpan};
+use crate::suite::{Case, FaultKind, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
-use vkgate_renderer::{Camera, InjectedFault, RenderConfig, RenderError, Renderer, SceneId};
+use std::time::{Duration, Instant};
+use vkgate_renderer::scene::Aabb;
+use vkgate_renderer::{RenderError, Renderer, SceneId};
 
 /// Where a worker reads references and writes artifacts, and how it renders.
 #[derive(Clone, Debug)]
@@ -22,14 +21,15 @@ pub struct ExecOptions {
     pub out: PathBuf,
     /// Timed frames per case (`--repeat K`); pictures must agree.
     pub repeat: u32,
+    /// `--timeout`: the host's wait for a frame, overriding the manifest.
+    pub timeout: Option<Duration>,
 }
 
 /// A worker's state across cases: the renderer, loaded scenes, and the
 /// pictures that later configurations of the same group must equal.
 pub struct Executor {
     pub renderer: Renderer,
-    scenes: HashMap<(PathBuf, u32), Result<(SceneId, Aabb), String>>,
-    anchors: HashMap<String, (String, RgbaImage)>,
+    scenes: HashMap<SceneSpec, Result<(SceneId, Aabb), String>>,
     opts: ExecOptions,
 }
 
@@ -45,7 +45,6 @@ impl Executor {
         Executor {
             renderer,
             scenes: HashMap::new(),
-            anchors: HashMap::new(),
             opts,
         }
     }
@@ -105,32 +104,12 @@ impl Executor {
             }
             _ => {}
         }
-        let (scene, bounds) = self.scene(&case.fixture.source)?;
-        // Injected at the ash call boundary once the scene is on the GPU, so
-        // that the frame's own submit and wait meet the fault.
-        match fault {
-            Some(FaultKind::Hang) => self.renderer.inject(InjectedFault::WaitForever),
-            Some(FaultKind::DeviceLost) => self.renderer.inject(InjectedFault::DeviceLostOnSubmit),
-            _ => {}
+        let (scene, bounds, fresh) = self.scene(&case.fixture.source)?;
+        if let Some(f) = render_config::injected_fault(case) {
+            self.renderer.inject(f);
         }
-        let mut cfg = RenderConfig::new(case.width, case.height);
-        cfg.threads = case.threads as usize;
-        cfg.samples = case.msaa;
-        cfg.pass = case.pass;
-        cfg.camera = camera(&case.view.camera);
-        if fault == Some(FaultKind::WrongImage) {
-            // A deliberately wrong picture: the camera turned by 30 degrees.
-            if let Camera::Framed { yaw_deg, .. } = &mut cfg.camera {
-                *yaw_deg += 30.0;
-            }
-        }
-        if let FixtureSource::Grid(grid) = &case.fixture.source {
-            cfg.instances = grid_instances(grid, &bounds);
-            cfg.bounds = Some(grid_bounds(&cfg.instances, &bounds));
-        }
-        cfg.frames = self.opts.repeat.max(1);
-        cfg.warmup = u32::from(cfg.frames > 1);
-        cfg.frame_timeout = case.timeout;
+        let timeout = self.opts.timeout.unwrap_or(case.timeout);
+        let cfg = render_config::render_config(case, &bounds, self.opts.repeat, timeout);
         let t0 = Instant::now();
         let frame = self.renderer.render(scene, &cfg).map_err(render_failure)?;
         let render_ms = ms(t0);
@@ -149,11 +128,26 @@ impl Executor {
             4,
         );
         result.attachment_bytes = Some(AttachmentBytes::new(traffic.loaded(), traffic.stored()));
-        result.timings = Some(timings(&frame, self.renderer.upload_ms));
+        // The upload belongs to this case only when its scene was loaded for it;
+        // a cached scene's upload time is another case's.
+        let upload_ms = fresh.then_some(self.renderer.upload_ms);
+        result.timings = Some(timings(&frame, upload_ms));
         result.metrics.insert("render_ms".into(), render_ms);
 
         let picture = frame.picture().clone();
         result.picture_digest = Some(digest(&picture));
+        // Every picture is kept for the parent's equivalence check.
+        let kept = self
+            .opts
+            .out
+            .join("pictures")
+            .join(format!("{}.png", case.name));
+        if let Some(dir) = kept.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        if compare::save_png(&kept, &picture).is_ok() {
+            result.images.picture = Some(rel(&self.opts.out, &kept));
+        }
         let unstable = frame
             .pictures
             .iter()
@@ -187,7 +181,7 @@ impl Executor {
 
     /// Reference comparison, then the equivalence check.
     fn check(
-        &mut self,
+        &self,
         suite: &Suite,
         case: &Case,
         picture: &RgbaImage,
@@ -240,28 +234,8 @@ impl Executor {
         }
         result.message = cmp.message;
 
-        // Configurations that must draw the same picture, bit for bit.
-        let key = equivalence_key(case);
-        match self.anchors.get(&key) {
-            None => {
-                self.anchors
-                    .insert(key, (case.name.clone(), picture.clone()));
-            }
-            Some((against, anchor)) => {
-                let differing = compare::differing_pixels(picture, anchor);
-                result.equivalence =
-                    Some(Equivalence::new(against.clone(), differing, differing == 0));
-                if differing > 0 {
-                    let diff = compare::diff_heatmap(picture, anchor);
-                    let anchor = anchor.clone();
-                    let against = against.clone();
-                    self.write_artifacts(case, result, picture, Some(&anchor), Some(&diff));
-                    return Err(Failure::fail(format!(
-                        "equivalence: {differing} pixels differ from {against}, which must draw the same picture"
-                    )));
-                }
-            }
-        }
+        // Configurations that must draw the same picture are compared in the
+        // parent, across workers and shards (`verdict::check_equivalence`).
         Ok(())
     }
 
@@ -288,40 +262,22 @@ impl Executor {
         result.images.diff = diff.and_then(|d| save("diff.png", d));
     }
 
-    fn scene(&mut self, source: &FixtureSource) -> Result<(SceneId, Aabb), Failure> {
-        let (path, per_chunk) = match source {
-            FixtureSource::Mesh(p) => (p.clone(), vkgate_renderer::chunk::CHUNK_TRIANGLES as u32),
-            FixtureSource::Grid(g) => (g.mesh.clone(), 0),
-            FixtureSource::Fault { mesh, .. } => (
-                mesh.clone().unwrap_or_default(),
-                vkgate_renderer::chunk::CHUNK_TRIANGLES as u32,
-            ),
-        };
-        let draws = match source {
-            FixtureSource::Grid(g) => g.draws_per_instance.max(1),
-            _ => 0,
-        };
-        let key = (path.clone(), draws);
-        if !self.scenes.contains_key(&key) {
-            let loaded = if path.as_os_str().is_empty() {
-                Ok(builtin_scene())
-            } else {
-                Scene::load(&path).map_err(|e| e.to_string())
-            };
-            let uploaded = loaded.and_then(|scene| {
-                let per = if draws > 0 {
-                    scene.triangle_count().div_ceil(draws as usize).max(1)
-                } else {
-                    per_chunk as usize
-                };
+    /// The case's scene, uploaded once per worker; `true` when it was
+    /// loaded for this call rather than taken from the cache.
+    fn scene(&mut self, source: &FixtureSource) -> Result<(SceneId, Aabb, bool), Failure> {
+        let spec = SceneSpec::of(source);
+        let fresh = !self.scenes.contains_key(&spec);
+        if fresh {
+            let uploaded = spec.load().and_then(|scene| {
                 self.renderer
-                    .load_chunked(&scene, per)
+                    .load_chunked(&scene, spec.per_chunk(&scene))
                     .map(|id| (id, scene.bounds))
                     .map_err(|e| e.to_string())
             });
-            self.scenes.insert(key.clone(), uploaded);
+            self.scenes.insert(spec.clone(), uploaded);
         }
-        self.scenes[&key].clone().map_err(Failure::fail)
+        let (id, bounds) = self.scenes[&spec].clone().map_err(Failure::fail)?;
+        Ok((id, bounds, fresh))
     }
 }
 
@@ -367,15 +323,16 @@ fn render_failure(e: RenderError) -> Failure {
     }
 }
 
-/// Cases whose pictures must be identical: same everything but the pass,
-/// within the plain or the post-processed family.
-pub fn equivalence_key(case: &Case) -> String {
+/// Cases dispatched together to one worker, so that it loads their scene
+/// once: same everything but the pass, within the plain or the
+/// post-processed family.
+pub fn dispatch_key(case: &Case) -> String {
     let family = if case.pass.is_post() { "post" } else { "plain" };
-    let stem = case
-        .name
-        .rsplit_once("/pass-")
-        .map_or(case.name.as_str(), |(s, _)| s);
-    format!("{stem}#{family}")
+    format!(
+        "{}/threads-{}#{family}",
+        case.key().picture_group(),
+        case.threads
+    )
 }
 
 /// The reference a case compares with. A fault fixture that draws a mesh
@@ -411,61 +368,7 @@ pub fn override_dir(driver: &str) -> PathBuf {
     Path::new("overrides").join(driver)
 }
 
-pub(crate) fn camera(c: &SuiteCamera) -> Camera {
-    match *c {
-        SuiteCamera::Framed { yaw, pitch, fov } => Camera::Framed {
-            yaw_deg: yaw,
-            pitch_deg: pitch,
-            fov_deg: fov,
-        },
-        SuiteCamera::LookAt {
-            eye,
-            target,
-            up,
-            fov,
-        } => Camera::LookAt {
-            eye: eye.into(),
-            target: target.into(),
-            up: up.into(),
-            fov_deg: fov,
-        },
-    }
-}
-
-/// Model matrices of a grid fixture: rows × columns in the XZ plane around
-/// the mesh's own position, `spacing` × its largest extent apart.
-pub fn grid_instances(grid: &crate::suite::Grid, bounds: &Aabb) -> Vec<glam::Mat4> {
-    let ext = (0..3)
-        .map(|i| bounds.max[i] - bounds.min[i])
-        .fold(0.0f32, f32::max)
-        .max(1e-6);
-    let step = ext * grid.spacing;
-    let (cols, rows) = (grid.columns as f32, grid.rows as f32);
-    let mut out = Vec::with_capacity(grid.instances() as usize);
-    for r in 0..grid.rows {
-        for c in 0..grid.columns {
-            let x = (c as f32 - (cols - 1.0) * 0.5) * step;
-            let z = (r as f32 - (rows - 1.0) * 0.5) * step;
-            out.push(glam::Mat4::from_translation(glam::Vec3::new(x, 0.0, z)));
-        }
-    }
-    out
-}
-
-/// The bounds of all instances (translations of the mesh's bounds).
-fn grid_bounds(instances: &[glam::Mat4], mesh: &Aabb) -> Aabb {
-    let mut out = *mesh;
-    for m in instances {
-        let t = m.w_axis;
-        for i in 0..3 {
-            out.min[i] = out.min[i].min(mesh.min[i] + t[i]);
-            out.max[i] = out.max[i].max(mesh.max[i] + t[i]);
-        }
-    }
-    out
-}
-
-fn timings(frame: &vkgate_renderer::Frame, upload_ms: f64) -> CaseTimings {
+fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTimings {
     let last = frame.timings.last().cloned().unwrap_or_default();
     let threads = last
         .threads
@@ -536,35 +439,4 @@ fn rel(base: &Path, path: &Path) -> String {
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
-}
-
-/// A one-triangle scene for fault fixtures that name no mesh.
-fn builtin_scene() -> Scene {
-    let v = |x: f32, y: f32| Vertex {
-        pos: [x, y, 0.0],
-        uv: [x * 0.5 + 0.5, y * 0.5 + 0.5],
-    };
-    Scene {
-        source: PathBuf::from("<built-in triangle>"),
-        groups: vec![DrawGroup {
-            material: 0,
-            vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(0.0, 1.0)],
-            indices: vec![0, 1, 2],
-        }],
-        materials: vec![Material {
-            name: "white".into(),
-            texture: 0,
-            sampler: SamplerDesc::DEFAULT,
-        }],
-        textures: vec![Texture {
-            name: "white".into(),
-            width: 1,
-            height: 1,
-            mips: vec![vec![255; 4]],
-        }],
-        bounds: Aabb {
-            min: [-1.0, -1.0, 0.0],
-            max: [1.0, 1.0, 0.0],
-        },
-    }
 }

@@ -8,6 +8,8 @@ pub mod execute;
 pub mod header;
 pub mod process;
 pub mod protocol;
+pub mod render_config;
+pub mod verdict;
 pub mod worker;
 
 use crate::expectations::Expectations;
@@ -201,6 +203,14 @@ impl Runner {
         self.opts.timeout.unwrap_or(case.timeout)
     }
 
+    /// The parent's kill timer: the case's timeout plus a grace, so that a
+    /// worker whose own frame wait gives up first reports the timeout (and
+    /// the GPU state) itself; the kill is for a worker that cannot.
+    fn kill_after(&self, case: &Case) -> Duration {
+        let t = self.timeout(case);
+        t + (t / 4).clamp(Duration::from_secs(1), Duration::from_secs(5))
+    }
+
     fn worker_command(&self) -> WorkerCommand {
         let v = match self.opts.validation {
             Validation::Off => "off",
@@ -222,6 +232,12 @@ impl Runner {
             "--repeat".into(),
             self.opts.repeat.to_string().into(),
         ];
+        let mut args = args;
+        if let Some(t) = self.opts.timeout {
+            // The worker's own frame wait must give up before the parent's
+            // kill timer, so that a hang is reported rather than killed.
+            args.extend(["--timeout-ms".into(), t.as_millis().to_string().into()]);
+        }
         WorkerCommand {
             exe: self.opts.worker_exe.clone(),
             args,
@@ -235,6 +251,7 @@ impl Runner {
         let start = Instant::now();
         if let Some(why) = self.skip_reason(case) {
             let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
+            r.key = Some(case.key());
             r.message = why;
             return r;
         }
@@ -255,6 +272,7 @@ impl Runner {
         first.expected = self.expectations.expected_failure(&case.name);
         first.attempts = attempts;
         first.duration_ms = start.elapsed().as_secs_f64() * 1e3;
+        first.key = Some(case.key());
         first
     }
 
@@ -274,7 +292,7 @@ impl Runner {
         };
         match s {
             Slot::InProcess(exec) => exec.run(&self.suite, case, attempt).0,
-            Slot::Process(w) => match w.run(&case.name, attempt, self.timeout(case)) {
+            Slot::Process(w) => match w.run(&case.name, attempt, self.kill_after(case)) {
                 Answer::Done(r) => {
                     if matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
                         *slot = None; // the worker exits after losing its device
@@ -292,7 +310,7 @@ impl Runner {
                     let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
                     r.message = format!(
                         "no result within {:?}; the worker was killed",
-                        self.timeout(case)
+                        self.kill_after(case)
                     );
                     r
                 }
@@ -323,6 +341,7 @@ impl Runner {
             references: self.opts.references.clone(),
             out: self.opts.out.clone(),
             repeat: self.opts.repeat,
+            timeout: self.opts.timeout,
         }
     }
 
@@ -350,12 +369,12 @@ impl Runner {
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
         let total = cases.len();
-        // Dispatch whole equivalence groups so that a worker keeps the
-        // picture every configuration of the group is checked against.
+        // Dispatch the passes of one picture together so that a worker
+        // loads their scene once.
         let mut groups: Vec<Vec<&Case>> = vec![];
         let mut keys: Vec<String> = vec![];
         for c in &cases {
-            let key = execute::equivalence_key(c);
+            let key = execute::dispatch_key(c);
             match keys.iter().position(|k| *k == key) {
                 Some(i) => groups[i].push(c),
                 None => {
@@ -434,6 +453,9 @@ impl Runner {
         } else {
             None
         };
+        // The attempts as journaled, before the checks that need them all.
+        let attempts = finished.clone();
+        verdict::check_equivalence(&mut finished, &self.opts.out);
         for bounds in [&self.suite.bounds, &self.device_bounds] {
             match untimed {
                 None => {
@@ -442,12 +464,28 @@ impl Runner {
                 Some(why) => bounds::not_evaluated(&self.suite, bounds, &mut finished, why),
             }
         }
+        // The verdicts of the cases these checks changed, through the
+        // expectations, journaled after the attempts they judge.
+        let changed = verdict::rejudge(&attempts, &mut finished, &|c| {
+            (
+                self.expectations.verdict(&c.name, &c.attempts),
+                self.expectations.expected_failure(&c.name),
+            )
+        });
+        for &i in &changed {
+            if let Err(e) = journal.append_verdict(&verdict::VerdictRecord::of(&finished[i])) {
+                eprintln!(
+                    "vkgate: cannot journal the verdict of {}: {e}",
+                    finished[i].name
+                );
+            }
+        }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));
         results.partial = self.interrupted.load(Ordering::SeqCst);
         results::write_all(&self.opts.out, &results)?;
-        crate::report_cmd::write_report(&self.opts.out, &results, &[], false)
+        crate::run_folder::write_report(&self.opts.out, &results, &[], false)
             .map_err(RunError::Worker)?;
         Ok(results)
     }

@@ -142,6 +142,18 @@ impl Case {
     pub fn is_canonical(&self) -> bool {
         self.threads == 1 && self.pass == self.pass.canonical()
     }
+
+    /// The case's axes as the results record them.
+    pub fn key(&self) -> crate::results::CaseKey {
+        crate::results::CaseKey::new(
+            self.fixture.name.as_str(),
+            self.view.name.as_str(),
+            [self.width, self.height],
+            self.threads,
+            self.msaa,
+            self.pass.to_string(),
+        )
+    }
 }
 
 /// The stable name of a case.
@@ -762,4 +774,15 @@ fn name_problem(name: &str, segments: bool) -> Option<&'static str> {
         return Some("use only ASCII letters, digits, '-' and '_'");
     }
     None
+}
+
+/// The repository root a suite belongs to: the parent of its `fixtures/`
+/// folder, else the current directory.
+pub fn root_of(suite: &Path) -> PathBuf {
+    let abs = std::path::absolute(suite).unwrap_or_else(|_| suite.to_path_buf());
+    abs.parent()
+        .filter(|d| d.file_name().is_some_and(|n| n == "fixtures"))
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| std::env::current_dir().unwrap_or_default())
 }

@@ -241,7 +241,7 @@ impl<'de, T: AxisValue + Deserialize<'de>> Deserialize<'de> for Axis<T> {
 }
 
 /// `passes`: a list of pass names, or `"all"` for every configuration in
-/// SPEC.md's order.
+/// The README's order.
 #[derive(Clone, Debug)]
 pub(super) struct Passes(pub Vec<PassKind>);
 

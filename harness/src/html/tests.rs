@@ -112,6 +112,7 @@ fn sample_run() -> Results {
     evil.metrics.insert("flip_mean".into(), 0.5);
     evil.metrics.insert("psnr".into(), f64::INFINITY);
     evil.images = CaseImages {
+        picture: None,
         actual: Some("images/evil.actual.png".into()),
         reference: Some("images/evil.ref.png".into()),
         diff: Some("images/evil.diff.png".into()),

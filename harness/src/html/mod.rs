@@ -19,13 +19,12 @@
 //! Everything is sorted, so the same results give the same bytes.
 
 pub mod charts;
-pub mod compare;
 pub mod names;
 
 #[cfg(test)]
 mod tests;
 
-pub use compare::{
+pub use crate::timing_compare::{
     compare_with_bases, comparison_markdown, metric_samples, CaseDelta, CompareOptions, Comparison,
     HeaderMismatch, NotComparable,
 };
@@ -34,8 +33,8 @@ pub use names::CaseName;
 use crate::outcome::Verdict;
 use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
+use crate::timing_compare::{change, num3};
 use charts::{Line, Point, Span};
-use compare::{change, num3};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
@@ -121,7 +120,7 @@ fn median_of(values: impl Iterator<Item = f64>) -> Option<f64> {
     stats::median(&v)
 }
 
-/// The order of the pass configurations (SPEC.md), unknown ones after.
+/// The order of the pass configurations (the README's table), unknown ones after.
 fn pass_rank(p: &str) -> usize {
     const ORDER: [&str; 7] = [
         "baseline",
@@ -284,7 +283,7 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
     )?;
     writeln!(
         out,
-        "<p>As the seed paper's Table 1. Per resolution: FPS is 1000 / the median over the cases \
+        "<p>As Table 1 of the paper vkgate started from (average FPS per platform). Per resolution: FPS is 1000 / the median over the cases \
          of each case's median frame time (and of its GPU time, where timestamps exist); CPU \
          usage is the median process CPU time over wall time while rendering (1.00 = one core \
          busy).</p>"
@@ -357,7 +356,7 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
     )?;
     writeln!(
         out,
-        "<p>As the seed paper's Table 2: for each configuration run at several thread counts, \
+        "<p>As Table 2 of the paper vkgate started from (render time at 1–4 recording threads): for each configuration run at several thread counts, \
          the median record time (all secondaries and the primary) and frame time; speedup \
          t<sub>1</sub>/t<sub>n</sub>, parallel efficiency speedup/n, and the Karp–Flatt serial \
          fraction (1/S − 1/n)/(1 − 1/n), all from record time.</p>"

@@ -1,0 +1,143 @@
+//! Commands on finished run folders: `vkgate report` (rebuild the files,
+//! compare with base runs) and `vkgate merge` (shards into one folder), and
+//! the writer of report.html that `run` and `accuracy` share.
+
+use crate::html::{self, ReportOptions};
+use crate::results::{self, schema::Results};
+use crate::timing_compare::{self, CompareOptions};
+use std::path::{Path, PathBuf};
+
+/// Writes `DIR/report.html`; with bases, compares timings. Returns 1 when a
+/// timing regressed beyond its margin, or an error (exit 2) when the runs'
+/// headers differ and mismatches are not allowed.
+pub fn write_report(
+    dir: &Path,
+    run: &Results,
+    bases: &[Results],
+    allow_mismatch: bool,
+) -> Result<i32, String> {
+    let compare = CompareOptions {
+        allow_mismatch,
+        ..CompareOptions::default()
+    };
+    let mut code = crate::exit::SUCCESS;
+    if !bases.is_empty() {
+        let cmp =
+            timing_compare::compare_with_bases(run, bases, &compare).map_err(|e| e.to_string())?;
+        let md = timing_compare::comparison_markdown(&cmp);
+        println!("{md}");
+        let summary = dir.join(results::SUMMARY_FILE);
+        let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
+        text.push('\n');
+        text.push_str(&md);
+        results::write_atomic(&summary, text.as_bytes()).map_err(|e| e.to_string())?;
+        if cmp.is_regression() {
+            code = crate::exit::REGRESSION;
+        }
+    }
+    let opts = ReportOptions {
+        compare,
+        ..ReportOptions::default()
+    };
+    let html = html::render_html(run, bases, &opts);
+    results::write_atomic(&dir.join("report.html"), html.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(code)
+}
+
+/// Rebuilds a run's summary, JUnit and failures files (from the journal
+/// when results.json is missing); with base runs, compares timings.
+pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32, String> {
+    let (results, warnings) =
+        results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
+    for w in &warnings.warnings {
+        eprintln!("vkgate: warning: {w}");
+    }
+    let mut base_runs = vec![];
+    for b in bases {
+        base_runs.push(results::load_results(b).map_err(|e| e.to_string())?);
+    }
+    results::write_all(dir, &results).map_err(|e| e.to_string())?;
+    let code = write_report(dir, &results, &base_runs, allow_mismatch)?;
+    println!(
+        "rebuilt {} ({} cases{})",
+        dir.display(),
+        results.cases.len(),
+        if results.partial {
+            ", from the journal"
+        } else {
+            ""
+        }
+    );
+    Ok(code.max(results.exit_code(results.header.flaky_is_failure)))
+}
+
+/// The folders of a run folder that hold pictures: every case's picture,
+/// the canonical pictures bless takes, and failure artifacts.
+const IMAGE_DIRS: [&str; 3] = ["pictures", "actual", "artifacts"];
+
+/// Merges shard folders into one: their results, their pictures, and the
+/// equivalence groups that span shards, checked again on the merged cases.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
+    let mut runs = vec![];
+    for d in dirs {
+        runs.push((
+            d.display().to_string(),
+            results::load_results(d).map_err(|e| e.to_string())?,
+        ));
+    }
+    let mut merged = results::merge::merge_labelled(runs).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    for d in dirs {
+        for sub in IMAGE_DIRS {
+            copy_tree(&d.join(sub), &out.join(sub))?;
+        }
+    }
+    // Each shard compared only its own members; a group split between
+    // shards is compared here.
+    let before = merged.cases.clone();
+    crate::runner::verdict::check_equivalence(&mut merged.cases, out);
+    crate::runner::verdict::rejudge(
+        &before,
+        &mut merged.cases,
+        &crate::runner::verdict::judge_by_recorded,
+    );
+    results::write_all(out, &merged).map_err(|e| e.to_string())?;
+    write_report(out, &merged, &[], false)?;
+    println!(
+        "merged {} runs ({} cases) into {}",
+        dirs.len(),
+        merged.cases.len(),
+        out.display()
+    );
+    Ok(merged.exit_code(merged.header.flaky_is_failure))
+}
+
+/// Copies the regular files under `from` into `to` (a missing `from` is
+/// nothing to copy); symbolic links and other special files are left out.
+fn copy_tree(from: &Path, to: &Path) -> Result<(), String> {
+    let entries = match std::fs::read_dir(from) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(format!("{}: {e}", from.display())),
+    };
+    std::fs::create_dir_all(to).map_err(|e| format!("{}: {e}", to.display()))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| format!("{}: {e}", from.display()))?;
+        let kind = entry
+            .file_type()
+            .map_err(|e| format!("{}: {e}", entry.path().display()))?;
+        let dest = to.join(entry.file_name());
+        if kind.is_dir() {
+            copy_tree(&entry.path(), &dest)?;
+        } else if kind.is_file() {
+            std::fs::copy(entry.path(), &dest).map_err(|e| {
+                format!(
+                    "cannot copy {} to {}: {e}",
+                    entry.path().display(),
+                    dest.display()
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
