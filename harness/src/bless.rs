@@ -126,7 +126,7 @@ Why this device family's legitimate differences exceed the tolerance:
     }
     if !refused.is_empty() {
         for r in &refused {
-            eprintln!("vkgate: bless refused: {r}");
+            crate::errln!("vkgate: bless refused: {r}");
         }
         return Err(format!(
             "{} reference file(s) cannot be blessed; nothing written",
@@ -170,7 +170,7 @@ Why this device family's legitimate differences exceed the tolerance:
                 "new".to_string()
             }
         };
-        println!("{}: {status} (from {canonical})", rel.display());
+        crate::outln!("{}: {status} (from {canonical})", rel.display());
         if dry_run {
             continue;
         }
@@ -182,7 +182,7 @@ Why this device family's legitimate differences exceed the tolerance:
         results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
             .map_err(|e| e.to_string())?;
     }
-    println!(
+    crate::outln!(
         "{}{new} new, {changed} changed, {same} unchanged reference(s) in {}; {unsupported} skipped on this device",
         if dry_run { "dry run: " } else { "" },
         references.display()

@@ -248,7 +248,7 @@ pub fn main_with(cli: Cli) -> i32 {
     match result {
         Ok(code) => code,
         Err(UsageError(msg)) => {
-            eprintln!("vkgate: {msg}");
+            crate::errln!("vkgate: {msg}");
             exit::USAGE
         }
     }
@@ -294,7 +294,7 @@ fn check_selection(
         return Ok(());
     }
     if let Some(s) = shard {
-        eprintln!(
+        crate::errln!(
             "vkgate: shard {s} of {} holds no case{}",
             suite.display(),
             if filters.is_empty() {
@@ -340,11 +340,11 @@ fn devices(json: bool) -> CliResult {
     let instance = Instance::new(Validation::Off)?;
     let list: Vec<_> = instance.devices().cloned().collect();
     if json {
-        println!("{}", serde_json::to_string_pretty(&list)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&list)?);
         return Ok(exit::SUCCESS);
     }
     if list.is_empty() {
-        println!("no Vulkan devices found (install mesa-vulkan-drivers for lavapipe)");
+        crate::outln!("no Vulkan devices found (install mesa-vulkan-drivers for lavapipe)");
     }
     let default = instance.choose(&DeviceChoice::Default).ok();
     for d in &list {
@@ -353,24 +353,29 @@ fn devices(json: bool) -> CliResult {
         } else {
             ""
         };
-        println!("{}: {}{mark}", d.index, d.name);
-        println!(
+        crate::outln!("{}: {}{mark}", d.index, d.name);
+        crate::outln!(
             "   driver       {} {} ({}; {})",
-            d.driver, d.driver_version, d.driver_id, d.driver_info
+            d.driver,
+            d.driver_version,
+            d.driver_id,
+            d.driver_info
         );
-        println!(
+        crate::outln!(
             "   api          {}  type {}  uuid {}",
-            d.api_version, d.device_type, d.uuid
+            d.api_version,
+            d.device_type,
+            d.uuid
         );
-        println!("   msaa         {:?}", d.sample_counts);
-        println!("   lazy memory  {}", yes(d.lazily_allocated_memory));
-        println!(
+        crate::outln!("   msaa         {:?}", d.sample_counts);
+        crate::outln!("   lazy memory  {}", yes(d.lazily_allocated_memory));
+        crate::outln!(
             "   timestamps   {} (validBits {}, period {} ns)",
             yes(d.timestamp_valid_bits > 0),
             d.timestamp_valid_bits,
             d.timestamp_period_ns
         );
-        println!(
+        crate::outln!(
             "   dynamic rendering {}  portability subset {}",
             yes(d.dynamic_rendering),
             yes(d.portability_subset)
@@ -473,11 +478,11 @@ fn run(a: RunArgs) -> CliResult {
     )?;
     let flag = runner.interrupt_flag();
     let _ = ctrlc::set_handler(move || {
-        eprintln!("\nvkgate: interrupted; finishing the cases in flight and writing results");
+        crate::errln!("\nvkgate: interrupted; finishing the cases in flight and writing results");
         flag.store(true, std::sync::atomic::Ordering::SeqCst);
     });
     let total = runner.selected().len();
-    eprintln!(
+    crate::errln!(
         "vkgate: {} cases on {} ({} {}), validation {}, into {}",
         total,
         runner.device.name,
@@ -491,7 +496,7 @@ fn run(a: RunArgs) -> CliResult {
         runner.opts.out.display()
     );
     if !runner.expectations.is_present() {
-        eprintln!(
+        crate::errln!(
             "vkgate: no expectations for device {} (running against none)",
             runner.device.driver
         );
@@ -503,7 +508,7 @@ fn run(a: RunArgs) -> CliResult {
     let harness = results
         .harness_ms
         .map_or(0.0, |h| 100.0 * h / results.wall_ms.max(1e-9));
-    eprintln!(
+    crate::errln!(
         "vkgate: {} cases in {:.1} s (harness {:.1} % of wall time): {}",
         counts.total,
         results.wall_ms / 1e3,
@@ -518,10 +523,10 @@ fn run(a: RunArgs) -> CliResult {
     );
     if runner.opts.filters.is_empty() && runner.opts.shard.is_none() && !results.partial {
         for entry in runner.expectations.unused_entries() {
-            eprintln!("vkgate: warning: expectation matched no case: {entry}");
+            crate::errln!("vkgate: warning: expectation matched no case: {entry}");
         }
     }
-    eprintln!("vkgate: results in {}", runner.opts.out.display());
+    crate::errln!("vkgate: results in {}", runner.opts.out.display());
     if results.partial {
         return Ok(130);
     }
@@ -656,7 +661,7 @@ fn render(a: &RenderArgs) -> CliResult {
     let errors = renderer.take_validation_errors();
     crate::compare::save_png(&a.out, frame.picture())?;
     let t = crate::render_timings::median_timings(&frame.timings);
-    println!(
+    crate::outln!(
         "{mesh_label} ({} triangles, {} draws) on {} ({} {})",
         scene.triangle_count(),
         renderer.chunk_count(id),
@@ -664,17 +669,17 @@ fn render(a: &RenderArgs) -> CliResult {
         renderer.info().driver,
         renderer.info().driver_version
     );
-    println!(
+    crate::outln!(
         "{}",
         crate::render_timings::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
     );
     for note in &frame.notes {
-        println!("note: {note}");
+        crate::outln!("note: {note}");
     }
-    println!("wrote {}", a.out.display());
+    crate::outln!("wrote {}", a.out.display());
     if !errors.is_empty() {
         for e in &errors {
-            eprintln!("validation: {e}");
+            crate::errln!("validation: {e}");
         }
         return Ok(exit::REGRESSION);
     }
@@ -707,7 +712,7 @@ fn bench(
         .map(|c| c.name.clone())
         .collect();
     if !over.is_empty() {
-        eprintln!(
+        crate::errln!(
             "vkgate: {} case(s) need more threads than the {cores} cores here: left out",
             over.len()
         );
@@ -720,7 +725,7 @@ fn bench(
     progress.finish();
     let table = crate::bench::table(&crate::bench::table_rows(&results), cores);
     crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;
-    println!(
+    crate::outln!(
         "{} on {} ({} {}), {} timed frames per case, results in {}",
         runner.opts.suite.display(),
         runner.device.name,
@@ -729,7 +734,7 @@ fn bench(
         runner.opts.repeat,
         runner.opts.out.display()
     );
-    println!("{table}");
+    crate::outln!("{table}");
     Ok(results.exit_code(false))
 }
 
@@ -762,8 +767,8 @@ fn accuracy(
     crate::run_folder::write_report(&out, &results, &[], false)?;
     let table = crate::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
-    println!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
-    println!("{table}");
-    println!("results in {}", out.display());
+    crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
+    crate::outln!("{table}");
+    crate::outln!("results in {}", out.display());
     Ok(exit::SUCCESS)
 }

@@ -2,6 +2,25 @@
 //!
 //! The library does the work; `main.rs` only parses the command line.
 
+/// `println!` that a closed pipe cannot turn into a panic: `vkgate … | head`
+/// ends quietly, with the run's results complete.
+#[macro_export]
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `eprintln!` that a closed pipe cannot turn into a panic.
+#[macro_export]
+macro_rules! errln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 pub mod accuracy;
 pub mod bench;
 pub mod bless;

@@ -37,7 +37,7 @@ impl Progress {
             }
             None => {
                 if notable || done % 50 == 0 || done == total {
-                    eprintln!("{line}");
+                    crate::errln!("{line}");
                 }
             }
         }

@@ -25,7 +25,7 @@ pub fn write_report(
         let cmp =
             timing_compare::compare_with_bases(run, bases, &compare).map_err(|e| e.to_string())?;
         let md = timing_compare::comparison_markdown(&cmp);
-        println!("{md}");
+        crate::outln!("{md}");
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');
@@ -50,7 +50,7 @@ pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32
     let (results, warnings) =
         results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
     for w in &warnings.warnings {
-        eprintln!("vkgate: warning: {w}");
+        crate::errln!("vkgate: warning: {w}");
     }
     let mut base_runs = vec![];
     for b in bases {
@@ -58,7 +58,7 @@ pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32
     }
     results::write_all(dir, &results).map_err(|e| e.to_string())?;
     let code = write_report(dir, &results, &base_runs, allow_mismatch)?;
-    println!(
+    crate::outln!(
         "rebuilt {} ({} cases{})",
         dir.display(),
         results.cases.len(),
@@ -103,7 +103,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
     );
     results::write_all(out, &merged).map_err(|e| e.to_string())?;
     write_report(out, &merged, &[], false)?;
-    println!(
+    crate::outln!(
         "merged {} runs ({} cases) into {}",
         dirs.len(),
         merged.cases.len(),

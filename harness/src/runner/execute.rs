@@ -94,7 +94,7 @@ impl Executor {
         let fault = case.fixture.source.fault();
         match fault {
             Some(FaultKind::Crash) => {
-                eprintln!("vkgate: fault/crash: aborting the worker on purpose");
+                crate::errln!("vkgate: fault/crash: aborting the worker on purpose");
                 std::process::abort();
             }
             Some(FaultKind::Flaky) if attempt == 0 => {

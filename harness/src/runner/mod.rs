@@ -427,7 +427,7 @@ impl Runner {
             drop(tx);
             for r in rx {
                 if let Err(e) = journal.append(&r) {
-                    eprintln!("vkgate: cannot journal {}: {e}", r.name);
+                    crate::errln!("vkgate: cannot journal {}: {e}", r.name);
                 }
                 work_ms += case_work_ms(&r);
                 on_case(&r, finished.len() + 1, total);
@@ -474,7 +474,7 @@ impl Runner {
         });
         for &i in &changed {
             if let Err(e) = journal.append_verdict(&verdict::VerdictRecord::of(&finished[i])) {
-                eprintln!(
+                crate::errln!(
                     "vkgate: cannot journal the verdict of {}: {e}",
                     finished[i].name
                 );

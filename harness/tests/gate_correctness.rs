@@ -1,0 +1,333 @@
+//! The gate's own correctness, end to end on the default device (lavapipe
+//! in CI): each test guards one way a verdict went wrong before (a filter
+//! that matched nothing passed; bounds bypassed the expectations; the
+//! journal and results.json disagreed; `render CASE` drew another picture
+//! than the run; a cached scene's upload was charged to the next case;
+//! equivalence groups split between shards were never compared; a closed
+//! pipe panicked).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("gate-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn vkgate(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("run vkgate")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn results(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+    serde_json::from_str(&text).expect("results.json parses")
+}
+
+fn case<'a>(r: &'a Value, name: &str) -> &'a Value {
+    r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap_or_else(|| panic!("no case {name}"))
+}
+
+/// A one-fixture suite of the box at 64x64 (its references are blessed
+/// under `box/`), with extra manifest text appended.
+fn box_suite(dir: &Path, extra: &str) -> PathBuf {
+    let mesh = root().join("fixtures/box/glTF/BoxTextured.gltf");
+    let text = format!(
+        r#"description = "gate-correctness test suite"
+[defaults]
+timeout = "20s"
+threads = [1, 2]
+msaa = [1]
+passes = ["tiled", "baseline"]
+resolutions = ["256x256"]
+compare = {{ method = "threshold", channel = 3, max_failing_pixels = 16, allow_shift = true, max_shifted_fraction = 0.02 }}
+
+[[fixture]]
+name = "box"
+mesh = "{}"
+[[fixture.view]]
+name = "front"
+framed = {{ yaw = 30.0, pitch = 25.0 }}
+{extra}"#,
+        mesh.display()
+    );
+    let path = dir.join("suite.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_selection_that_matches_nothing_is_an_error_not_a_pass() {
+    for cmd in ["list", "run"] {
+        let out = tmp(&format!("empty-{cmd}"));
+        let o = match cmd {
+            "run" => vkgate(&[cmd, "nosuchthing", "--out", out.to_str().unwrap()]),
+            _ => vkgate(&[cmd, "nosuchthing"]),
+        };
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("no case matches nosuchthing"),
+            "{cmd}: {}",
+            stderr(&o)
+        );
+        assert!(!out.join("results.json").exists(), "{cmd} wrote results");
+    }
+    let o = vkgate(&["list", "nosuchthing", "--allow-empty"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // An empty shard is not an error, but it is said.
+    let o = vkgate(&[
+        "list",
+        "fixtures/faults.toml",
+        "--exact",
+        "box/front/128x128/threads-1/msaa-1/pass-tiled",
+        "--shard",
+        "count:2/2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds no case"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_gated_bound_goes_through_the_expectations_and_the_journal_replays_to_results_json() {
+    let dir = tmp("bounds");
+    // A bound no frame can meet: 1 microsecond.
+    let suite = box_suite(
+        &dir,
+        r#"
+[[bound]]
+metric = "frame"
+case = { threads = 2 }
+at_most = "1us"
+reason = "impossible on purpose: the gate must fail it"
+"#,
+    );
+    let slow = "box/front/256x256/threads-2/msaa-1/pass-tiled";
+    let expectations = dir.join("expectations");
+    std::fs::create_dir_all(expectations.join("lavapipe")).unwrap();
+    std::fs::write(
+        expectations.join("lavapipe/fails.csv"),
+        "# the impossible bound of this test\nbox/front/256x256/threads-2/.*,fail\n",
+    )
+    .unwrap();
+    let out = dir.join("run");
+    let o = vkgate(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-validation",
+        "--gate-timing",
+        "--repeat",
+        "3",
+        "--device",
+        "lavapipe",
+        "--expectations",
+        expectations.to_str().unwrap(),
+    ]);
+    let r = results(&out);
+    let c = case(&r, slow);
+    assert_eq!(c["outcome"], "fail", "{c}");
+    assert!(
+        c["message"].as_str().unwrap().starts_with("timing: "),
+        "{c}"
+    );
+    // fails.csv lists it: the bound's failure is expected, not a regression.
+    assert_eq!(c["verdict"], "expected-fail", "{c}");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    // results.jsonl replays to exactly results.json.
+    let from_json = vkgate::results::load_results(&out).unwrap();
+    let (_, replayed, warnings) =
+        vkgate::results::read_journal(&out.join("results.jsonl")).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(replayed, from_json.cases);
+}
+
+#[test]
+fn render_case_draws_the_runs_picture_for_a_case_of_every_suite() {
+    for (suite, name) in [
+        (
+            "fixtures/default.toml",
+            "mask/front/256x256/threads-2/msaa-4/pass-two-pass",
+        ),
+        (
+            "fixtures/faults.toml",
+            "fault/wrong-image/front/128x128/threads-2/msaa-1/pass-tiled",
+        ),
+        (
+            "fixtures/bench.toml",
+            "grid/top/512x512/threads-2/msaa-1/pass-tiled",
+        ),
+    ] {
+        let out = tmp(&format!("render-{}", name.split('/').next().unwrap()));
+        let run = out.join("run");
+        let o = vkgate(&[
+            "run",
+            suite,
+            "--exact",
+            name,
+            "--out",
+            run.to_str().unwrap(),
+            "--no-validation",
+        ]);
+        assert!(
+            matches!(o.status.code(), Some(0 | 1)),
+            "{name}: {}",
+            stderr(&o)
+        );
+        let png = out.join("render.png");
+        let o = vkgate(&[
+            "render",
+            name,
+            "--suite",
+            suite,
+            "--out",
+            png.to_str().unwrap(),
+            "--no-validation",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        let ran = image::open(run.join("pictures").join(format!("{name}.png")))
+            .unwrap()
+            .to_rgba8();
+        let rendered = image::open(&png).unwrap().to_rgba8();
+        assert!(ran == rendered, "{name}: render CASE drew another picture");
+    }
+}
+
+#[test]
+fn upload_time_belongs_only_to_the_case_that_loaded_the_scene() {
+    let dir = tmp("upload");
+    let suite = box_suite(&dir, "");
+    let out = dir.join("run");
+    let o = vkgate(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-validation",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r = results(&out);
+    let uploads: Vec<bool> = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["timings"]["upload_ms"].is_number())
+        .collect();
+    // One worker, one scene: only the first case uploaded it.
+    assert_eq!(uploads, [true, false, false, false], "{r}");
+}
+
+/// Shards of one run, one of whose pictures is replaced afterwards by a
+/// different one (as a driver that drew differently on one worker would
+/// leave it): each shard alone is consistent, the merge is not.
+#[test]
+fn merge_compares_equivalence_groups_split_between_shards() {
+    let dir = tmp("merge");
+    let suite = box_suite(&dir, "");
+    let mut shards = vec![];
+    for i in 1..=2 {
+        let out = dir.join(format!("shard{i}"));
+        let o = vkgate(&[
+            "run",
+            suite.to_str().unwrap(),
+            "--shard",
+            &format!("count:{i}/2"),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-validation",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        shards.push(out);
+    }
+    // threads-2/baseline is in shard 2 (round robin), its anchor
+    // threads-1/tiled in shard 1.
+    let victim = "box/front/256x256/threads-2/msaa-1/pass-baseline";
+    let path = shards[1].join("results.json");
+    let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let cases = r["cases"].as_array_mut().unwrap();
+    let c = cases
+        .iter_mut()
+        .find(|c| c["name"] == victim)
+        .expect("victim in shard 2");
+    let png = shards[1].join(c["images"]["picture"].as_str().unwrap());
+    let mut img = image::open(&png).unwrap().to_rgba8();
+    for x in 0..10 {
+        img.put_pixel(x, 0, image::Rgba([255, 0, 255, 255]));
+    }
+    img.save(&png).unwrap();
+    c["picture_digest"] = Value::from("0000000000000000-256x256");
+    std::fs::write(&path, serde_json::to_string(&r).unwrap()).unwrap();
+
+    let merged = dir.join("merged");
+    let o = vkgate(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r = results(&merged);
+    let c = case(&r, victim);
+    assert_eq!(c["outcome"], "fail");
+    assert_eq!(c["verdict"], "regression");
+    assert_eq!(c["equivalence"]["differing_pixels"], 10, "{c}");
+    assert!(merged.join(c["images"]["diff"].as_str().unwrap()).is_file());
+    assert!(merged.join("report.html").is_file());
+}
+
+#[test]
+fn a_closed_pipe_ends_list_run_and_report_quietly() {
+    let dir = tmp("pipe");
+    let suite = box_suite(&dir, "");
+    let out = dir.join("run");
+    for args in [
+        vec!["list", suite.to_str().unwrap()],
+        vec![
+            "run",
+            suite.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-validation",
+        ],
+        vec!["report", out.to_str().unwrap(), out.to_str().unwrap()],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+            .current_dir(root())
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader went away, as `| head` does
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            matches!(o.status.code(), Some(0 | 1)),
+            "{args:?}: {:?} {}",
+            o.status,
+            stderr(&o)
+        );
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+    assert!(out.join("results.json").is_file());
+}
