@@ -1,7 +1,7 @@
 //! The one translation of a suite case into what the renderer is asked to
 //! do: which scene (file and draw split), which configuration, which
-//! injected fault. `vkgate run`'s workers, `vkgate render CASE`, `accuracy`
-//! and `calibrate` all go through here, so that rendering a case by hand
+//! injected fault. `vkgate run`'s workers, `vkgate render CASE` and `accuracy`
+//! all go through here, so that rendering a case by hand
 //! draws the run's picture bit for bit.
 
 use crate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Grid};
