@@ -528,7 +528,7 @@ fn run(a: RunArgs) -> CliResult {
     }
     crate::errln!("vkgate: results in {}", runner.opts.out.display());
     if results.partial {
-        return Ok(130);
+        return Ok(exit::INTERRUPTED);
     }
     Ok(results.exit_code(runner.opts.flaky_is_failure))
 }

@@ -6,3 +6,12 @@ pub const SUCCESS: i32 = 0;
 pub const REGRESSION: i32 = 1;
 /// A usage or input error (bad manifest, bad mesh, unsupported configuration).
 pub const USAGE: i32 = 2;
+/// The run was interrupted (SIGINT): results of the finished cases written,
+/// marked partial.
+pub const INTERRUPTED: i32 = 130;
+/// A worker that cannot go on: its device was lost or a frame wait timed
+/// out, so the GPU may still use what it holds. It reports the case first,
+/// then exits with this status, and the parent starts a fresh one.
+pub const WORKER_DEVICE_GONE: i32 = 3;
+/// A worker that could not start (suite, device) or got a bad request.
+pub const WORKER_FATAL: i32 = USAGE;

@@ -331,3 +331,39 @@ fn a_closed_pipe_ends_list_run_and_report_quietly() {
     }
     assert!(out.join("results.json").is_file());
 }
+
+/// A results.json of schema 1 (the faults suite as main wrote it before
+/// case keys; kept in tests/data): `report` and `merge` still read it, and
+/// every case gets its key back from its name.
+#[test]
+fn report_and_merge_read_a_schema_1_run() {
+    let dir = tmp("schema1");
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::copy(
+        root().join("harness/tests/data/schema1-run/results.json"),
+        run.join("results.json"),
+    )
+    .unwrap();
+    let loaded = vkgate::results::load_results(&run).unwrap();
+    assert_eq!(loaded.header.schema_version, 1);
+    assert!(loaded.cases.iter().all(|c| c.key.is_some()));
+    let wrong = loaded
+        .cases
+        .iter()
+        .find(|c| c.name.starts_with("fault/wrong-image/"))
+        .unwrap();
+    assert_eq!(wrong.fixture(), "fault/wrong-image");
+    // The faults are regressions: exit 1, never a read error (2).
+    let o = vkgate(&["report", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let merged = dir.join("merged");
+    let o = vkgate(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        run.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(results(&merged)["cases"].as_array().unwrap().len(), 12);
+}

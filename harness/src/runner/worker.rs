@@ -32,14 +32,14 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         Ok(s) => s,
         Err(e) => {
             send(&Reply::Fatal(e.to_string()));
-            return 2;
+            return crate::exit::WORKER_FATAL;
         }
     };
     let renderer = match Renderer::new(&args.device, args.validation) {
         Ok(r) => r,
         Err(e) => {
             send(&Reply::Fatal(format!("cannot create the device: {e}")));
-            return 2;
+            return crate::exit::WORKER_FATAL;
         }
     };
     send(&Reply::Ready {
@@ -54,18 +54,34 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
             Ok(r) => r,
             Err(e) => {
                 send(&Reply::Fatal(format!("bad request {line:?}: {e}")));
-                return 2;
+                return crate::exit::WORKER_FATAL;
             }
         };
         let Some(case) = suite.case(&req.case) else {
             send(&Reply::Fatal(format!("no case named {}", req.case)));
-            return 2;
+            return crate::exit::WORKER_FATAL;
         };
         let (result, after) = exec.run(&suite, case, req.attempt);
         send(&Reply::Result(Box::new(result)));
         if let After::Exit = after {
-            return 3;
+            // The device is lost or a frame wait timed out: the GPU may still
+            // use what the renderer holds, so nothing is destroyed (no Drop,
+            // no atexit handler of the driver): the reply is out, leave now.
+            exit_now(crate::exit::WORKER_DEVICE_GONE);
         }
     }
     0
+}
+
+/// Ends the process at once, without destructors or atexit handlers.
+fn exit_now(code: i32) -> ! {
+    let _ = std::io::stdout().flush();
+    #[cfg(unix)]
+    // SAFETY: _exit takes any status and never returns; skipping every
+    // destructor is the point (see the caller).
+    unsafe {
+        libc::_exit(code)
+    }
+    #[cfg(not(unix))]
+    std::process::exit(code)
 }
