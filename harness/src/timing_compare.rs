@@ -11,6 +11,10 @@ use thiserror::Error;
 /// The timing metrics compared, in the order they are listed.
 pub const METRICS: [&str; 3] = ["gpu_ms", "frame_ms", "record_ms"];
 
+/// Base runs needed before a timing is gated: the spread of their medians
+/// is the run-to-run noise that a within-run interval cannot see.
+pub const MIN_BASE_RUNS: usize = 3;
+
 /// How to compare.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompareOptions {
@@ -282,6 +286,21 @@ pub fn compare_with_bases(
                         stats::MIN_SAMPLES,
                         cur.len(),
                         most_base
+                    ),
+                });
+                continue;
+            }
+            if usable.len() < MIN_BASE_RUNS {
+                // One base run says nothing about how much a run's median
+                // moves from run to run; a within-run interval alone turned
+                // back-to-back identical runs into "regressed" (+62.8 %).
+                not_comparable.push(NotComparable {
+                    name: name.clone(),
+                    metric,
+                    reason: format!(
+                        "noise too large to gate: the run-to-run noise needs at least \
+                         {MIN_BASE_RUNS} base runs with samples, have {}",
+                        usable.len()
                     ),
                 });
                 continue;

@@ -235,7 +235,11 @@ fn html_with_bases_shows_moved_cases() {
     s.gpu_ms = noisy(6.0, 0.01, 5, 99);
     let mut other = base.clone();
     other.header.device.driver_version = "25.0.0".into();
-    let html = render_html(&run, &[base, other], &ReportOptions::default());
+    let html = render_html(
+        &run,
+        &[base.clone(), base, other],
+        &ReportOptions::default(),
+    );
     parse(&html);
     assert!(html.contains("differs in device.driver_version"));
     assert!(html.contains("slower (regression)"));
@@ -289,15 +293,19 @@ fn one_case(name: &str, gpu: Vec<f64>) -> Results {
 
 #[test]
 fn clear_slowdown_is_slower_and_regressed() {
-    let base = one_case(
-        "m/f/8x8/threads-1/msaa-1/pass-tiled",
-        noisy(10.0, 0.02, 20, 1),
-    );
+    let bases: Vec<Results> = [1, 11, 12]
+        .map(|seed| {
+            one_case(
+                "m/f/8x8/threads-1/msaa-1/pass-tiled",
+                noisy(10.0, 0.02, 20, seed),
+            )
+        })
+        .into();
     let run = one_case(
         "m/f/8x8/threads-1/msaa-1/pass-tiled",
         noisy(20.0, 0.02, 20, 2),
     );
-    let c = compare_with_bases(&run, &[base], &CompareOptions::default()).unwrap();
+    let c = compare_with_bases(&run, &bases, &CompareOptions::default()).unwrap();
     assert_eq!(c.deltas.len(), 1);
     let d = &c.deltas[0];
     assert_eq!(d.metric, "gpu_ms");
@@ -313,7 +321,8 @@ fn identical_samples_are_unchanged() {
     let s = noisy(10.0, 0.05, 20, 3);
     let base = one_case("m/f/8x8/threads-1/msaa-1/pass-tiled", s.clone());
     let run = one_case("m/f/8x8/threads-1/msaa-1/pass-tiled", s);
-    let c = compare_with_bases(&run, &[base], &CompareOptions::default()).unwrap();
+    let bases = [base.clone(), base.clone(), base];
+    let c = compare_with_bases(&run, &bases, &CompareOptions::default()).unwrap();
     assert_eq!(c.deltas.len(), 1);
     assert_eq!(c.deltas[0].moved, Moved::Unchanged);
     assert!(c.moved().is_empty());
@@ -430,6 +439,33 @@ fn comparison_markdown_snapshot() {
         allow_mismatch: true,
         ..CompareOptions::default()
     };
-    let c = compare_with_bases(&run, &[base], &opts).unwrap();
+    let c = compare_with_bases(&run, &[base.clone(), base.clone(), base], &opts).unwrap();
     insta::assert_snapshot!("comparison_markdown", comparison_markdown(&c));
+}
+
+/// The false alarm of back-to-back identical runs: each run's samples are
+/// tight, but its median moves by 10 % from run to run. Against one base
+/// run that shift looked like a regression; now it cannot be gated, and
+/// against base runs that show the shift it is noise.
+#[test]
+fn a_run_to_run_shift_is_not_a_regression() {
+    let name = "m/f/8x8/threads-1/msaa-1/pass-tiled";
+    let run = one_case(name, noisy(11.0, 0.01, 20, 21));
+    let one = [one_case(name, noisy(10.0, 0.01, 20, 22))];
+    let c = compare_with_bases(&run, &one, &CompareOptions::default()).unwrap();
+    assert!(c.deltas.is_empty(), "{:?}", c.deltas);
+    assert!(!c.is_regression());
+    assert!(
+        c.not_comparable[0]
+            .reason
+            .starts_with("noise too large to gate"),
+        "{:?}",
+        c.not_comparable
+    );
+    let spread: Vec<Results> = [(10.0, 23), (11.5, 24), (10.4, 25)]
+        .map(|(m, seed)| one_case(name, noisy(m, 0.01, 20, seed)))
+        .into();
+    let c = compare_with_bases(&run, &spread, &CompareOptions::default()).unwrap();
+    assert_eq!(c.deltas[0].moved, Moved::Unchanged, "{:?}", c.deltas[0]);
+    assert!(!c.is_regression());
 }
