@@ -8,6 +8,7 @@
 pub mod camera;
 mod caps;
 pub mod chunk;
+mod commands;
 mod context;
 mod error;
 mod gpu_scene;

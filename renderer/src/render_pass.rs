@@ -140,6 +140,28 @@ pub(crate) struct PassObjects {
     pub poison: vk::RenderPass,
 }
 
+/// A plan's render-pass objects and the pipelines made for them.
+pub(crate) struct PassSet {
+    pub objects: PassObjects,
+    pub mesh: vk::Pipeline,
+    /// `dont-care`'s full-screen clear-colour draw.
+    pub background: vk::Pipeline,
+    /// The post effect (`two-pass`, `subpass`).
+    pub post: vk::Pipeline,
+}
+
+impl PassSet {
+    pub fn destroy(&self, dev: &Device) {
+        // SAFETY: no command buffer using these is in flight; null handles are ignored.
+        unsafe {
+            for p in [self.mesh, self.background, self.post] {
+                dev.raw.destroy_pipeline(p, None);
+            }
+        }
+        self.objects.destroy(dev);
+    }
+}
+
 /// Attachment order in the main pass: [colour (msaa or resolved), depth,
 /// resolved (when msaa), post (subpass only)].
 pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjects> {

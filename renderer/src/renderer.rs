@@ -5,17 +5,16 @@
 
 use crate::camera::Camera;
 use crate::chunk::thread_ranges;
+use crate::commands::{self, QUERIES};
 use crate::context::{Device, DeviceChoice, Instance, Validation};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
-use crate::memory::colour_barrier;
 use crate::pass::PassKind;
 use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
-    begin_secondary, record_parallel, set_viewport, DrawContext, Inheritance, ThreadSpan, Worker,
-    FRAMES_IN_FLIGHT,
+    record_parallel, DrawContext, Inheritance, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
 };
-use crate::render_pass::{create_render_passes, PassObjects, Plan, COLOUR_FORMAT, DEPTH_FORMAT};
+use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT, DEPTH_FORMAT};
 use crate::scene::Scene;
 use crate::target::Target;
 use crate::DeviceInfo;
@@ -174,13 +173,6 @@ pub enum InjectedFault {
     WaitForever,
 }
 
-struct PassSet {
-    objects: PassObjects,
-    mesh: vk::Pipeline,
-    background: vk::Pipeline,
-    post: vk::Pipeline,
-}
-
 struct Slot {
     pool: vk::CommandPool,
     primary: vk::CommandBuffer,
@@ -205,8 +197,6 @@ pub struct Renderer {
     fault: InjectedFault,
     pub upload_ms: f64,
 }
-
-const QUERIES: u32 = 6;
 
 impl Renderer {
     /// Creates the instance and device named by `choice`.
@@ -516,7 +506,7 @@ impl Renderer {
             Ok(())
         })();
         if let Err(e) = result {
-            destroy_pass_set(&self.dev, &set);
+            set.destroy(&self.dev);
             return Err(e);
         }
         self.passes.insert(plan, set);
@@ -598,7 +588,9 @@ impl Renderer {
             .map_err(vk_err("vkResetCommandPool"))?;
         let background = cfg.pass == PassKind::DontCare && !target.plan.poisoned;
         if background {
-            self.record_background(
+            commands::background(
+                dev,
+                &self.layouts,
                 background_cb,
                 &inheritance,
                 extent,
@@ -611,8 +603,17 @@ impl Renderer {
             secondaries.push(background_cb);
         }
         secondaries.extend(self.workers[..cfg.threads].iter().map(|w| w.buffer(slot)));
-        self.record_primary(primary, cfg, target, passes, &secondaries)?;
-        self.record_readback(readback_cb, target)?;
+        let inputs = commands::Primary {
+            dev: &self.dev,
+            layouts: &self.layouts,
+            target,
+            passes,
+            queries: self.queries,
+            clear: cfg.clear,
+            poison: cfg.dont_care_poison,
+        };
+        commands::primary(&inputs, primary, &secondaries)?;
+        commands::readback(dev, readback_cb, target)?;
         timings.primary_ms = primary_start.elapsed().as_secs_f64() * 1e3;
 
         let submit_start = Instant::now();
@@ -645,452 +646,6 @@ impl Renderer {
                 Some(b.saturating_sub(a).as_secs_f64() * 1e3 / timings.frame_ms.max(1e-9));
         }
         Ok((picture, timings))
-    }
-
-    fn record_background(
-        &self,
-        cb: vk::CommandBuffer,
-        inheritance: &Inheritance,
-        extent: vk::Extent2D,
-        pipeline: vk::Pipeline,
-        clear: [u8; 4],
-    ) -> Result<()> {
-        let dev = &self.dev.raw;
-        begin_secondary(dev, cb, inheritance)?;
-        let colour = srgb_to_linear(clear);
-        // SAFETY: `cb` is recording on this thread; handles are alive.
-        unsafe {
-            set_viewport(dev, cb, extent);
-            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            dev.cmd_push_constants(
-                cb,
-                self.layouts.background,
-                vk::ShaderStageFlags::VERTEX,
-                0,
-                &1.0f32.to_ne_bytes(),
-            );
-            dev.cmd_push_constants(
-                cb,
-                self.layouts.background,
-                vk::ShaderStageFlags::FRAGMENT,
-                16,
-                &f32s_bytes(&colour),
-            );
-            dev.cmd_draw(cb, 3, 1, 0, 0);
-            dev.end_command_buffer(cb)
-                .map_err(vk_err("vkEndCommandBuffer"))
-        }
-    }
-
-    fn record_primary(
-        &self,
-        cb: vk::CommandBuffer,
-        cfg: &RenderConfig,
-        t: &Target,
-        passes: &PassSet,
-        secondaries: &[vk::CommandBuffer],
-    ) -> Result<()> {
-        let dev = &self.dev.raw;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        let clear = srgb_to_linear(cfg.clear);
-        let colour_clear = vk::ClearValue {
-            color: vk::ClearColorValue { float32: clear },
-        };
-        let depth_clear = vk::ClearValue {
-            depth_stencil: vk::ClearDepthStencilValue {
-                depth: 1.0,
-                stencil: 0,
-            },
-        };
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: vk::Extent2D {
-                width: t.width,
-                height: t.height,
-            },
-        };
-        let q = self.queries;
-        let ts = |i: u32, stage| {
-            if q != vk::QueryPool::null() {
-                // SAFETY: `cb` is recording; the query was reset this frame.
-                unsafe { dev.cmd_write_timestamp(cb, stage, q, i) };
-            }
-        };
-        let colour_image = t.msaa.as_ref().unwrap_or(&t.resolved);
-        // SAFETY: `cb` belongs to the current slot, whose previous submission
-        // finished; every handle is alive until this frame's readback value.
-        unsafe {
-            dev.begin_command_buffer(cb, &begin)
-                .map_err(vk_err("vkBeginCommandBuffer"))?;
-            // The previous frame (same images) and the scene upload finished
-            // before this frame starts: one global barrier orders them, since
-            // the layers' sync checks do not model timeline semaphores.
-            let all = vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
-                .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE);
-            dev.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::ALL_COMMANDS,
-                vk::PipelineStageFlags::ALL_COMMANDS,
-                vk::DependencyFlags::empty(),
-                &[all],
-                &[],
-                &[],
-            );
-            if q != vk::QueryPool::null() {
-                dev.cmd_reset_query_pool(cb, q, 0, QUERIES);
-            }
-            ts(0, vk::PipelineStageFlags::TOP_OF_PIPE);
-            if cfg.pass == PassKind::Load {
-                // `load`: clear through memory outside the pass, then LOAD.
-                let to_dst = colour_barrier(colour_image.raw, 1)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                    .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
-                dev.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_dst],
-                );
-                let range = [crate::memory::range(vk::ImageAspectFlags::COLOR, 1)];
-                dev.cmd_clear_color_image(
-                    cb,
-                    colour_image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &vk::ClearColorValue { float32: clear },
-                    &range,
-                );
-            }
-            if let (true, Some(poison)) = (t.plan.poisoned, cfg.dont_care_poison) {
-                let clears = [vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: srgb_to_linear(poison),
-                    },
-                }];
-                let info = vk::RenderPassBeginInfo::default()
-                    .render_pass(passes.objects.poison)
-                    .framebuffer(t.poison_framebuffer)
-                    .render_area(area)
-                    .clear_values(&clears);
-                dev.cmd_begin_render_pass(cb, &info, vk::SubpassContents::INLINE);
-                dev.cmd_end_render_pass(cb);
-            }
-            ts(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            if cfg.pass == PassKind::Dynamic {
-                self.record_dynamic(cb, t, secondaries, colour_clear, depth_clear, area);
-            } else {
-                let mut clears = vec![colour_clear, depth_clear];
-                if t.msaa.is_some() && !t.plan.resolves_outside() {
-                    clears.push(colour_clear);
-                }
-                if cfg.pass == PassKind::Subpass {
-                    clears.push(colour_clear);
-                }
-                let info = vk::RenderPassBeginInfo::default()
-                    .render_pass(passes.objects.main)
-                    .framebuffer(t.framebuffer)
-                    .render_area(area)
-                    .clear_values(&clears);
-                dev.cmd_begin_render_pass(
-                    cb,
-                    &info,
-                    vk::SubpassContents::SECONDARY_COMMAND_BUFFERS,
-                );
-                dev.cmd_execute_commands(cb, secondaries);
-                if cfg.pass == PassKind::Subpass {
-                    dev.cmd_next_subpass(cb, vk::SubpassContents::INLINE);
-                    self.draw_post(cb, passes.post, self.layouts.post_input, t);
-                }
-                dev.cmd_end_render_pass(cb);
-            }
-            ts(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            if t.plan.resolves_outside() {
-                let to_dst = colour_barrier(t.resolved.raw, 1)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                    .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
-                dev.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_dst],
-                );
-                let layers = vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                };
-                let region = vk::ImageResolve {
-                    src_subresource: layers,
-                    src_offset: vk::Offset3D::default(),
-                    dst_subresource: layers,
-                    dst_offset: vk::Offset3D::default(),
-                    extent: vk::Extent3D {
-                        width: t.width,
-                        height: t.height,
-                        depth: 1,
-                    },
-                };
-                let msaa = t.msaa.as_ref().map_or(t.resolved.raw, |m| m.raw);
-                dev.cmd_resolve_image(
-                    cb,
-                    msaa,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    t.resolved.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
-                let to_src = colour_barrier(t.resolved.raw, 1)
-                    .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                    .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
-                dev.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_src],
-                );
-            }
-            ts(3, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            if cfg.pass == PassKind::TwoPass {
-                let clears = [colour_clear];
-                let info = vk::RenderPassBeginInfo::default()
-                    .render_pass(passes.objects.post)
-                    .framebuffer(t.post_framebuffer)
-                    .render_area(area)
-                    .clear_values(&clears);
-                dev.cmd_begin_render_pass(cb, &info, vk::SubpassContents::INLINE);
-                self.draw_post(cb, passes.post, self.layouts.post_fetch, t);
-                dev.cmd_end_render_pass(cb);
-            }
-            ts(4, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            ts(5, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            dev.end_command_buffer(cb)
-                .map_err(vk_err("vkEndCommandBuffer"))
-        }
-    }
-
-    /// `dynamic`: `tiled` through vkCmdBeginRendering, with the layout
-    /// transitions a render pass would have made.
-    /// SAFETY: `cb` must be recording outside any render pass.
-    unsafe fn record_dynamic(
-        &self,
-        cb: vk::CommandBuffer,
-        t: &Target,
-        secondaries: &[vk::CommandBuffer],
-        colour_clear: vk::ClearValue,
-        depth_clear: vk::ClearValue,
-        area: vk::Rect2D,
-    ) {
-        let dev = &self.dev.raw;
-        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let depth_layout = vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
-        let mut before = vec![];
-        for img in t.msaa.iter().chain([&t.resolved]) {
-            before.push(
-                colour_barrier(img.raw, 1)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(attach)
-                    .src_access_mask(vk::AccessFlags::empty())
-                    .dst_access_mask(
-                        vk::AccessFlags::COLOR_ATTACHMENT_READ
-                            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    ),
-            );
-        }
-        before.push(
-            colour_barrier(t.depth.raw, 1)
-                .subresource_range(crate::memory::range(vk::ImageAspectFlags::DEPTH, 1))
-                .old_layout(vk::ImageLayout::UNDEFINED)
-                .new_layout(depth_layout)
-                .dst_access_mask(
-                    vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                ),
-        );
-        // SAFETY: per the function's contract.
-        unsafe {
-            dev.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::TRANSFER
-                    | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-                    | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-                    | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &before,
-            );
-        }
-        let mut colour = vk::RenderingAttachmentInfo::default()
-            .image_layout(attach)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .clear_value(colour_clear);
-        colour = match &t.msaa {
-            Some(m) => colour
-                .image_view(m.view)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(t.resolved.view)
-                .resolve_image_layout(attach),
-            None => colour
-                .image_view(t.resolved.view)
-                .store_op(vk::AttachmentStoreOp::STORE),
-        };
-        let colours = [colour];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(t.depth.view)
-            .image_layout(depth_layout)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(depth_clear);
-        let info = vk::RenderingInfo::default()
-            .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
-            .render_area(area)
-            .layer_count(1)
-            .color_attachments(&colours)
-            .depth_attachment(&depth);
-        let after = colour_barrier(t.resolved.raw, 1)
-            .old_layout(attach)
-            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
-        // SAFETY: per the function's contract; the attachments are in the
-        // layouts the rendering info names.
-        unsafe {
-            match &self.dev.dynamic_rendering_khr {
-                Some(khr) => khr.cmd_begin_rendering(cb, &info),
-                None => dev.cmd_begin_rendering(cb, &info),
-            }
-            dev.cmd_execute_commands(cb, secondaries);
-            match &self.dev.dynamic_rendering_khr {
-                Some(khr) => khr.cmd_end_rendering(cb),
-                None => dev.cmd_end_rendering(cb),
-            }
-            dev.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[after],
-            );
-        }
-    }
-
-    /// The full-screen post effect (inline, inside the current subpass).
-    /// SAFETY: `cb` must be recording inside a subpass compatible with `pipeline`.
-    unsafe fn draw_post(
-        &self,
-        cb: vk::CommandBuffer,
-        pipeline: vk::Pipeline,
-        layout: vk::PipelineLayout,
-        t: &Target,
-    ) {
-        let dev = &self.dev.raw;
-        let size = [t.width as f32, t.height as f32, 0.0, 0.0];
-        // SAFETY: per the function's contract.
-        unsafe {
-            set_viewport(
-                dev,
-                cb,
-                vk::Extent2D {
-                    width: t.width,
-                    height: t.height,
-                },
-            );
-            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            dev.cmd_bind_descriptor_sets(
-                cb,
-                vk::PipelineBindPoint::GRAPHICS,
-                layout,
-                0,
-                &[t.post_set],
-                &[],
-            );
-            dev.cmd_push_constants(
-                cb,
-                layout,
-                vk::ShaderStageFlags::VERTEX,
-                0,
-                &0.0f32.to_ne_bytes(),
-            );
-            dev.cmd_push_constants(
-                cb,
-                layout,
-                vk::ShaderStageFlags::FRAGMENT,
-                16,
-                &f32s_bytes(&size),
-            );
-            dev.cmd_draw(cb, 3, 1, 0, 0);
-        }
-    }
-
-    fn record_readback(&self, cb: vk::CommandBuffer, t: &Target) -> Result<()> {
-        let dev = &self.dev.raw;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        let region = vk::BufferImageCopy::default()
-            .buffer_row_length(t.width)
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: t.width,
-                height: t.height,
-                depth: 1,
-            });
-        let to_host = vk::BufferMemoryBarrier::default()
-            .buffer(t.readback.raw)
-            .size(vk::WHOLE_SIZE)
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::HOST_READ)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED);
-        // SAFETY: `cb` belongs to the current slot; the image is in
-        // TRANSFER_SRC_OPTIMAL after the render submission (its final layout
-        // or last barrier), which this submission waits for.
-        unsafe {
-            dev.begin_command_buffer(cb, &begin)
-                .map_err(vk_err("vkBeginCommandBuffer"))?;
-            dev.cmd_copy_image_to_buffer(
-                cb,
-                t.output().raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                t.readback.raw,
-                &[region],
-            );
-            dev.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[to_host],
-                &[],
-            );
-            dev.end_command_buffer(cb)
-                .map_err(vk_err("vkEndCommandBuffer"))
-        }
     }
 
     /// Submits `cb` waiting for timeline value `wait`; returns the value it
@@ -1210,16 +765,6 @@ impl Uploader for Renderer {
     }
 }
 
-fn destroy_pass_set(dev: &Device, set: &PassSet) {
-    // SAFETY: no command buffer using these is in flight; null handles are ignored.
-    unsafe {
-        for p in [set.mesh, set.background, set.post] {
-            dev.raw.destroy_pipeline(p, None);
-        }
-    }
-    set.objects.destroy(dev);
-}
-
 impl Drop for Renderer {
     fn drop(&mut self) {
         // SAFETY: teardown waits for the device, then destroys children in
@@ -1231,7 +776,7 @@ impl Drop for Renderer {
             s.destroy(&self.dev);
         }
         for set in self.passes.values() {
-            destroy_pass_set(&self.dev, set);
+            set.destroy(&self.dev);
         }
         for w in &self.workers {
             w.destroy(&self.dev.raw);
@@ -1246,25 +791,4 @@ impl Drop for Renderer {
         }
         self.layouts.destroy(&self.dev);
     }
-}
-
-/// The linear value an sRGB attachment encodes back to `c`'s bytes.
-fn srgb_to_linear(c: [u8; 4]) -> [f32; 4] {
-    let f = |v: u8| {
-        let s = v as f32 / 255.0;
-        if s <= 0.04045 {
-            s / 12.92
-        } else {
-            ((s + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    [f(c[0]), f(c[1]), f(c[2]), c[3] as f32 / 255.0]
-}
-
-fn f32s_bytes(v: &[f32; 4]) -> [u8; 16] {
-    let mut out = [0u8; 16];
-    for (d, x) in out.chunks_exact_mut(4).zip(v) {
-        d.copy_from_slice(&x.to_ne_bytes());
-    }
-    out
 }
