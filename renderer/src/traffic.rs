@@ -26,7 +26,7 @@
 //! | pass | colour | depth | resolve / post |
 //! |---|---|---|---|
 //! | `baseline` | CLEAR/STORE | CLEAR/STORE | `vkCmdResolveImage` after the pass |
-//! | `load` | `vkCmdClearColorImage`, then LOAD/STORE | CLEAR/DONT_CARE | as baseline |
+//! | `load` | `vkCmdClearColorImage`, then LOAD/STORE | CLEAR/DONT_CARE, transient | as baseline |
 //! | `tiled`, `dynamic` | CLEAR/DONT_CARE, transient | CLEAR/DONT_CARE, transient | resolve attachment DONT_CARE/STORE |
 //! | `dont-care` | DONT_CARE/DONT_CARE, transient | CLEAR/DONT_CARE, transient | as tiled |
 //! | `two-pass` | pass 1 as tiled | | pass 2 fetches the resolved image, writes `post-colour` DONT_CARE/STORE |
@@ -265,9 +265,9 @@ pub fn attachment_traffic(
                 "pass",
                 0,
                 0,
-                false,
+                true,
                 depth,
-                "CLEAR / DONT_CARE",
+                "CLEAR / DONT_CARE, transient",
             ));
             if msaa {
                 rows.extend(separate_resolve());
@@ -513,6 +513,8 @@ mod tests {
         assert_eq!(row(&l, "msaa-colour", "pass").loaded, 33_177_600);
         assert_eq!(row(&l, "msaa-colour", "pass").stored, 33_177_600);
         assert_eq!(row(&l, "depth", "pass").total(), 0);
+        // The renderer creates load's depth TRANSIENT (only baseline stores it).
+        assert!(row(&l, "depth", "pass").transient);
         // loaded: 33_177_600 * 2 = 66_355_200
         assert_eq!(l.loaded(), 66_355_200);
         // stored: 33_177_600 * 2 + 8_294_400 = 74_649_600
@@ -606,6 +608,11 @@ mod tests {
         let sp = t(PassKind::Subpass, 4);
         assert_eq!(sp.resident_bytes(false), 33_177_600 * 2 + 8_294_400 * 2);
         assert_eq!(sp.resident_bytes(true), 8_294_400);
+        // load, 4x: msaa 33_177_600 + depth 33_177_600 + resolve 8_294_400;
+        // with lazy memory the transient depth needs none: 41_472_000.
+        let l = t(PassKind::Load, 4);
+        assert_eq!(l.resident_bytes(false), 74_649_600);
+        assert_eq!(l.resident_bytes(true), 41_472_000);
     }
 
     #[test]
