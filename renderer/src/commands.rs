@@ -15,7 +15,7 @@ use crate::memory::colour_barrier;
 use crate::pass::PassKind;
 use crate::pipeline::Layouts;
 use crate::record::{begin_secondary, set_viewport, Inheritance};
-use crate::render_pass::PassSet;
+use crate::render_pass::{PassId, PassSet, Plan, Role};
 use crate::target::Target;
 use ash::vk;
 
@@ -80,6 +80,20 @@ pub(crate) struct Primary<'a> {
 pub(crate) struct Clears {
     pub colour: vk::ClearValue,
     pub depth: vk::ClearValue,
+}
+
+impl Clears {
+    /// The clear values of a pass, one per attachment in attachment order
+    /// (a DONT_CARE or LOAD attachment's value is ignored but still given).
+    pub fn of(&self, plan: &Plan, pass: PassId) -> Vec<vk::ClearValue> {
+        plan.attachments_of(pass)
+            .iter()
+            .map(|a| match a.role {
+                Role::Depth => self.depth,
+                Role::Colour | Role::Resolve | Role::Post => self.colour,
+            })
+            .collect()
+    }
 }
 
 /// Records the frame's primary: the global barrier, `load`'s clear, the
@@ -216,11 +230,15 @@ pub(crate) unsafe fn poison_pre_pass(
     area: vk::Rect2D,
     poison: [u8; 4],
 ) {
-    let clears = [vk::ClearValue {
-        color: vk::ClearColorValue {
-            float32: srgb_to_linear(poison),
+    let clears = Clears {
+        colour: vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: srgb_to_linear(poison),
+            },
         },
-    }];
+        depth: vk::ClearValue::default(),
+    }
+    .of(&t.plan, PassId::Poison);
     let info = vk::RenderPassBeginInfo::default()
         .render_pass(passes.objects.poison)
         .framebuffer(t.poison_framebuffer)
@@ -255,13 +273,7 @@ pub(crate) unsafe fn pass(
         return;
     }
     let raw = &dev.raw;
-    let mut values = vec![clears.colour, clears.depth];
-    if t.msaa.is_some() && !t.plan.resolves_outside() {
-        values.push(clears.colour);
-    }
-    if t.plan.kind == PassKind::Subpass {
-        values.push(clears.colour);
-    }
+    let values = clears.of(&t.plan, PassId::Main);
     let info = vk::RenderPassBeginInfo::default()
         .render_pass(passes.objects.main)
         .framebuffer(t.framebuffer)
@@ -332,28 +344,28 @@ unsafe fn dynamic_pass(
             &before,
         );
     }
-    let mut colour = vk::RenderingAttachmentInfo::default()
-        .image_layout(attach)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .clear_value(clears.colour);
-    colour = match &t.msaa {
-        Some(m) => colour
-            .image_view(m.view)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-            .resolve_image_view(t.resolved.view)
-            .resolve_image_layout(attach),
-        None => colour
-            .image_view(t.resolved.view)
-            .store_op(vk::AttachmentStoreOp::STORE),
+    // The load/store ops of the main pass's attachments, as a render pass
+    // would have them.
+    let specs = t.plan.attachments_of(PassId::Main);
+    let spec = |role| specs.iter().find(|a| a.role == role);
+    let rendering = |role: Role, layout, clear| {
+        let a = spec(role);
+        vk::RenderingAttachmentInfo::default()
+            .image_view(t.image(role).view)
+            .image_layout(layout)
+            .load_op(a.map_or(vk::AttachmentLoadOp::DONT_CARE, |a| a.load))
+            .store_op(a.map_or(vk::AttachmentStoreOp::DONT_CARE, |a| a.store))
+            .clear_value(clear)
     };
+    let mut colour = rendering(Role::Colour, attach, clears.colour);
+    if spec(Role::Resolve).is_some() {
+        colour = colour
+            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+            .resolve_image_view(t.image(Role::Resolve).view)
+            .resolve_image_layout(attach);
+    }
     let colours = [colour];
-    let depth = vk::RenderingAttachmentInfo::default()
-        .image_view(t.depth.view)
-        .image_layout(depth_layout)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .clear_value(clears.depth);
+    let depth = rendering(Role::Depth, depth_layout, clears.depth);
     let info = vk::RenderingInfo::default()
         .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
         .render_area(area)
@@ -465,7 +477,7 @@ pub(crate) unsafe fn post_pass(
     clears: Clears,
     area: vk::Rect2D,
 ) {
-    let values = [clears.colour];
+    let values = clears.of(&t.plan, PassId::Post);
     let info = vk::RenderPassBeginInfo::default()
         .render_pass(passes.objects.post)
         .framebuffer(t.post_framebuffer)

@@ -108,28 +108,237 @@ impl Plan {
     }
 }
 
-fn attachment(
-    format: vk::Format,
-    samples: u32,
-    load: vk::AttachmentLoadOp,
-    store: vk::AttachmentStoreOp,
-    initial: vk::ImageLayout,
-    final_layout: vk::ImageLayout,
-) -> vk::AttachmentDescription {
-    vk::AttachmentDescription::default()
-        .format(format)
-        .samples(vk::SampleCountFlags::from_raw(samples))
-        .load_op(load)
-        .store_op(store)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(initial)
-        .final_layout(final_layout)
-}
-
 use vk::AttachmentLoadOp as L;
 use vk::AttachmentStoreOp as S;
 use vk::ImageLayout as Lay;
+
+/// What an attachment holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Role {
+    /// The colour drawn into: the MSAA image, or at one sample the
+    /// single-sample picture itself.
+    Colour,
+    Depth,
+    /// The single-sample image an MSAA colour resolves into in the subpass.
+    Resolve,
+    /// The post effect's output (`two-pass`, `subpass`).
+    Post,
+}
+
+/// The render pass an attachment belongs to, in frame order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PassId {
+    /// The poisoned `dont-care` variant's pre-pass.
+    Poison,
+    /// The pass that draws the scene (with `subpass`'s post effect in
+    /// subpass 1); `dynamic` begins the same attachments dynamically.
+    Main,
+    /// `two-pass`'s second pass.
+    Post,
+}
+
+/// One attachment of one of a plan's passes: the single description that
+/// render-pass creation, the framebuffers' view order, the clear values,
+/// dynamic rendering's load/store ops and the traffic model all read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct AttachmentSpec {
+    pub pass: PassId,
+    /// The subpass that writes it.
+    pub subpass: u32,
+    pub role: Role,
+    pub samples: u32,
+    pub format: vk::Format,
+    pub load: L,
+    pub store: S,
+    pub initial: Lay,
+    pub final_layout: Lay,
+    /// The image is created with TRANSIENT_ATTACHMENT usage.
+    pub transient: bool,
+}
+
+impl AttachmentSpec {
+    pub fn description(&self) -> vk::AttachmentDescription {
+        vk::AttachmentDescription::default()
+            .format(self.format)
+            .samples(vk::SampleCountFlags::from_raw(self.samples))
+            .load_op(self.load)
+            .store_op(self.store)
+            .stencil_load_op(L::DONT_CARE)
+            .stencil_store_op(S::DONT_CARE)
+            .initial_layout(self.initial)
+            .final_layout(self.final_layout)
+    }
+}
+
+impl Plan {
+    /// Every attachment of every pass of the plan, pass by pass in frame
+    /// order and, within a pass, in attachment order. The main pass's order
+    /// is [colour (MSAA or the picture), depth, resolve (MSAA resolved in the
+    /// subpass), post (`subpass` only)].
+    pub fn attachments(&self) -> Vec<AttachmentSpec> {
+        let s = self.samples;
+        let store = |keep: bool| if keep { S::STORE } else { S::DONT_CARE };
+        let spec = |pass,
+                    subpass,
+                    role,
+                    samples,
+                    format,
+                    load,
+                    store,
+                    initial,
+                    final_layout,
+                    transient| {
+            AttachmentSpec {
+                pass,
+                subpass,
+                role,
+                samples,
+                format,
+                load,
+                store,
+                initial,
+                final_layout,
+                transient,
+            }
+        };
+        let colour_load = match self.kind {
+            PassKind::Load => L::LOAD,
+            PassKind::DontCare => L::DONT_CARE,
+            _ => L::CLEAR,
+        };
+        // `load` clears the colour image with vkCmdClearColorImage first.
+        let colour_initial = if self.kind == PassKind::Load {
+            Lay::TRANSFER_DST_OPTIMAL
+        } else {
+            Lay::UNDEFINED
+        };
+        // Final layout of the single-sample picture: read back, sampled by
+        // the post pass, or read as an input attachment.
+        let resolved_final = match self.kind {
+            PassKind::TwoPass | PassKind::Subpass => Lay::SHADER_READ_ONLY_OPTIMAL,
+            _ => Lay::TRANSFER_SRC_OPTIMAL,
+        };
+        let resolved_store = store(!self.resolved_transient());
+        let mut atts = vec![];
+        if self.poisoned {
+            let transient = if self.has_msaa() {
+                self.msaa_transient()
+            } else {
+                self.resolved_transient()
+            };
+            atts.push(spec(
+                PassId::Poison,
+                0,
+                Role::Colour,
+                s,
+                COLOUR_FORMAT,
+                L::CLEAR,
+                S::STORE,
+                Lay::UNDEFINED,
+                Lay::COLOR_ATTACHMENT_OPTIMAL,
+                transient,
+            ));
+        }
+        let main = |role, samples, format, load, store, initial, final_layout, transient| {
+            spec(
+                PassId::Main,
+                0,
+                role,
+                samples,
+                format,
+                load,
+                store,
+                initial,
+                final_layout,
+                transient,
+            )
+        };
+        if self.has_msaa() {
+            let final_layout = if self.resolves_outside() {
+                Lay::TRANSFER_SRC_OPTIMAL
+            } else {
+                Lay::COLOR_ATTACHMENT_OPTIMAL
+            };
+            atts.push(main(
+                Role::Colour,
+                s,
+                COLOUR_FORMAT,
+                colour_load,
+                store(!self.msaa_transient()),
+                colour_initial,
+                final_layout,
+                self.msaa_transient(),
+            ));
+        } else {
+            atts.push(main(
+                Role::Colour,
+                1,
+                COLOUR_FORMAT,
+                colour_load,
+                resolved_store,
+                colour_initial,
+                resolved_final,
+                self.resolved_transient(),
+            ));
+        }
+        atts.push(main(
+            Role::Depth,
+            s,
+            DEPTH_FORMAT,
+            L::CLEAR,
+            store(!self.depth_transient()),
+            Lay::UNDEFINED,
+            Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+            self.depth_transient(),
+        ));
+        if self.has_msaa() && !self.resolves_outside() {
+            atts.push(main(
+                Role::Resolve,
+                1,
+                COLOUR_FORMAT,
+                L::DONT_CARE,
+                resolved_store,
+                Lay::UNDEFINED,
+                resolved_final,
+                self.resolved_transient(),
+            ));
+        }
+        // The post effect overwrites every pixel: DONT_CARE load.
+        let post = |pass, subpass| {
+            spec(
+                pass,
+                subpass,
+                Role::Post,
+                1,
+                COLOUR_FORMAT,
+                L::DONT_CARE,
+                S::STORE,
+                Lay::UNDEFINED,
+                Lay::TRANSFER_SRC_OPTIMAL,
+                false,
+            )
+        };
+        match self.kind {
+            PassKind::Subpass => atts.push(post(PassId::Main, 1)),
+            PassKind::TwoPass => atts.push(post(PassId::Post, 0)),
+            _ => {}
+        }
+        atts
+    }
+
+    /// The attachments of one pass, in attachment order.
+    pub fn attachments_of(&self, pass: PassId) -> Vec<AttachmentSpec> {
+        self.attachments()
+            .into_iter()
+            .filter(|a| a.pass == pass)
+            .collect()
+    }
+}
+
+/// The index of the attachment of `role` in a pass's list.
+fn index_of(atts: &[AttachmentSpec], role: Role) -> Option<u32> {
+    atts.iter().position(|a| a.role == role).map(|i| i as u32)
+}
 
 /// Render-pass objects of a plan: the main pass, and for `two-pass` the post
 /// pass. `dynamic` has none.
@@ -162,8 +371,8 @@ impl PassSet {
     }
 }
 
-/// Attachment order in the main pass: [colour (msaa or resolved), depth,
-/// resolved (when msaa), post (subpass only)].
+/// The render passes of a plan, their attachments as `Plan::attachments`
+/// describes them.
 pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjects> {
     if plan.kind == PassKind::Dynamic {
         return Ok(PassObjects {
@@ -172,105 +381,20 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
             poison: vk::RenderPass::null(),
         });
     }
-    let s = plan.samples;
-    let colour_load = match plan.kind {
-        PassKind::Load => L::LOAD,
-        PassKind::DontCare => L::DONT_CARE,
-        _ => L::CLEAR,
-    };
-    let colour_initial = if plan.kind == PassKind::Load {
-        Lay::TRANSFER_DST_OPTIMAL
-    } else {
-        Lay::UNDEFINED
-    };
-    let stores_colour = !plan.msaa_transient();
-    // Final layout of the single-sample picture: read back, sampled by the
-    // post pass, or read as an input attachment.
-    let resolved_final = match plan.kind {
-        PassKind::TwoPass => Lay::SHADER_READ_ONLY_OPTIMAL,
-        PassKind::Subpass => Lay::SHADER_READ_ONLY_OPTIMAL,
-        _ => Lay::TRANSFER_SRC_OPTIMAL,
-    };
-    let resolved_store = if plan.resolved_transient() {
-        S::DONT_CARE
-    } else {
-        S::STORE
-    };
-    let mut atts = vec![];
-    if plan.has_msaa() {
-        let store = if stores_colour {
-            S::STORE
-        } else {
-            S::DONT_CARE
-        };
-        let final_l = if plan.resolves_outside() {
-            Lay::TRANSFER_SRC_OPTIMAL
-        } else {
-            Lay::COLOR_ATTACHMENT_OPTIMAL
-        };
-        atts.push(attachment(
-            COLOUR_FORMAT,
-            s,
-            colour_load,
-            store,
-            colour_initial,
-            final_l,
-        ));
-    } else {
-        atts.push(attachment(
-            COLOUR_FORMAT,
-            1,
-            colour_load,
-            resolved_store,
-            colour_initial,
-            resolved_final,
-        ));
-    }
-    let depth_store = if plan.depth_transient() {
-        S::DONT_CARE
-    } else {
-        S::STORE
-    };
-    atts.push(attachment(
-        DEPTH_FORMAT,
-        s,
-        L::CLEAR,
-        depth_store,
-        Lay::UNDEFINED,
-        Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-    ));
-    let resolved_index = if plan.has_msaa() && !plan.resolves_outside() {
-        atts.push(attachment(
-            COLOUR_FORMAT,
-            1,
-            L::DONT_CARE,
-            resolved_store,
-            Lay::UNDEFINED,
-            resolved_final,
-        ));
-        Some(2)
-    } else {
-        None
-    };
-    let picture_index = resolved_index.unwrap_or(0);
-    let post_index = atts.len() as u32;
-    if plan.kind == PassKind::Subpass {
-        atts.push(attachment(
-            COLOUR_FORMAT,
-            1,
-            L::DONT_CARE,
-            S::STORE,
-            Lay::UNDEFINED,
-            Lay::TRANSFER_SRC_OPTIMAL,
-        ));
-    }
+    let specs = plan.attachments_of(PassId::Main);
+    let atts: Vec<_> = specs.iter().map(AttachmentSpec::description).collect();
+    let colour_index = index_of(&specs, Role::Colour).unwrap_or(0);
+    let depth_index = index_of(&specs, Role::Depth).unwrap_or(1);
+    let resolved_index = index_of(&specs, Role::Resolve);
+    let picture_index = resolved_index.unwrap_or(colour_index);
+    let post_index = index_of(&specs, Role::Post).unwrap_or(specs.len() as u32);
 
     let colour_ref = [vk::AttachmentReference {
-        attachment: 0,
+        attachment: colour_index,
         layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
     }];
     let depth_ref = vk::AttachmentReference {
-        attachment: 1,
+        attachment: depth_index,
         layout: Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
     let resolve_ref = resolved_index.map(|i| {
@@ -374,7 +498,7 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
     let main =
         unsafe { dev.raw.create_render_pass(&info, None) }.map_err(vk_err("vkCreateRenderPass"))?;
     let post = if plan.kind == PassKind::TwoPass {
-        match create_post_pass(dev) {
+        match create_post_pass(dev, plan) {
             Ok(p) => p,
             Err(e) => {
                 // SAFETY: unused.
@@ -386,7 +510,7 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
         vk::RenderPass::null()
     };
     let poison = if plan.poisoned {
-        match create_poison_pass(dev, s) {
+        match create_poison_pass(dev, plan) {
             Ok(p) => p,
             Err(e) => {
                 // SAFETY: unused.
@@ -406,15 +530,12 @@ pub(crate) fn create_render_passes(dev: &Device, plan: Plan) -> Result<PassObjec
 /// The poisoned `dont-care` variant's first pass: clears the colour
 /// attachment to the poison colour and stores it, so that memory holds
 /// something other than the picture when the DONT_CARE load follows.
-fn create_poison_pass(dev: &Device, samples: u32) -> Result<vk::RenderPass> {
-    let atts = [attachment(
-        COLOUR_FORMAT,
-        samples,
-        L::CLEAR,
-        S::STORE,
-        Lay::UNDEFINED,
-        Lay::COLOR_ATTACHMENT_OPTIMAL,
-    )];
+fn create_poison_pass(dev: &Device, plan: Plan) -> Result<vk::RenderPass> {
+    let atts: Vec<_> = plan
+        .attachments_of(PassId::Poison)
+        .iter()
+        .map(AttachmentSpec::description)
+        .collect();
     let colour_ref = [vk::AttachmentReference {
         attachment: 0,
         layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
@@ -441,15 +562,12 @@ fn create_poison_pass(dev: &Device, samples: u32) -> Result<vk::RenderPass> {
 
 /// `two-pass`'s second pass: one single-sample colour attachment that a
 /// full-screen draw overwrites (DONT_CARE load) and stores.
-fn create_post_pass(dev: &Device) -> Result<vk::RenderPass> {
-    let atts = [attachment(
-        COLOUR_FORMAT,
-        1,
-        L::DONT_CARE,
-        S::STORE,
-        Lay::UNDEFINED,
-        Lay::TRANSFER_SRC_OPTIMAL,
-    )];
+fn create_post_pass(dev: &Device, plan: Plan) -> Result<vk::RenderPass> {
+    let atts: Vec<_> = plan
+        .attachments_of(PassId::Post)
+        .iter()
+        .map(AttachmentSpec::description)
+        .collect();
     let colour_ref = [vk::AttachmentReference {
         attachment: 0,
         layout: Lay::COLOR_ATTACHMENT_OPTIMAL,
@@ -490,6 +608,76 @@ impl PassObjects {
             dev.raw.destroy_render_pass(self.main, None);
             dev.raw.destroy_render_pass(self.post, None);
             dev.raw.destroy_render_pass(self.poison, None);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(kind: PassKind, samples: u32, poisoned: bool) -> Plan {
+        Plan {
+            kind,
+            samples,
+            poisoned,
+            sync_fault: None,
+        }
+    }
+
+    #[test]
+    fn attachment_order_per_pass() {
+        for kind in PassKind::ALL {
+            for samples in [1, 2, 4, 8] {
+                let p = plan(kind, samples, false);
+                let roles =
+                    |id| -> Vec<Role> { p.attachments_of(id).iter().map(|a| a.role).collect() };
+                let mut main = vec![Role::Colour, Role::Depth];
+                if p.has_msaa() && !p.resolves_outside() {
+                    main.push(Role::Resolve);
+                }
+                if kind == PassKind::Subpass {
+                    main.push(Role::Post);
+                }
+                assert_eq!(roles(PassId::Main), main, "{kind} x{samples}");
+                let post = if kind == PassKind::TwoPass {
+                    vec![Role::Post]
+                } else {
+                    vec![]
+                };
+                assert_eq!(roles(PassId::Post), post, "{kind} x{samples}");
+                assert!(roles(PassId::Poison).is_empty());
+                let poisoned = plan(kind, samples, true);
+                assert_eq!(
+                    poisoned.attachments_of(PassId::Poison).len(),
+                    1,
+                    "{kind} x{samples}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dynamic_has_tiled_load_store_ops() {
+        for samples in [1, 4] {
+            assert_eq!(
+                plan(PassKind::Dynamic, samples, false).attachments(),
+                plan(PassKind::Tiled, samples, false).attachments()
+            );
+        }
+    }
+
+    #[test]
+    fn transient_attachments_never_store() {
+        for kind in PassKind::ALL {
+            for samples in [1, 4] {
+                for a in plan(kind, samples, false).attachments() {
+                    if a.transient {
+                        assert_eq!(a.store, S::DONT_CARE, "{kind} x{samples} {a:?}");
+                        assert_ne!(a.load, L::LOAD, "{kind} x{samples} {a:?}");
+                    }
+                }
+            }
         }
     }
 }

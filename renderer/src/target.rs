@@ -5,7 +5,7 @@ use crate::context::Device;
 use crate::error::{vk_err, Result};
 use crate::memory::{Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
-use crate::render_pass::{PassObjects, Plan, COLOUR_FORMAT, DEPTH_FORMAT};
+use crate::render_pass::{PassId, PassObjects, Plan, Role, COLOUR_FORMAT, DEPTH_FORMAT};
 use ash::vk;
 
 pub(crate) struct Target {
@@ -117,32 +117,26 @@ impl Target {
         .collect();
         self.has_transient = !transient.is_empty();
         self.lazy = self.has_transient && transient.iter().all(|&l| l);
-        if passes.main != vk::RenderPass::null() {
-            let mut views = vec![
-                self.msaa.as_ref().unwrap_or(&self.resolved).view,
-                self.depth.view,
-            ];
-            if self.msaa.is_some() && !self.plan.resolves_outside() {
-                views.push(self.resolved.view);
+        // Each framebuffer's views in its pass's attachment order.
+        for (pass, id) in [
+            (passes.main, PassId::Main),
+            (passes.poison, PassId::Poison),
+            (passes.post, PassId::Post),
+        ] {
+            if pass == vk::RenderPass::null() {
+                continue;
             }
-            if self.plan.kind == crate::PassKind::Subpass {
-                views.push(self.post_image().view);
+            let views: Vec<_> = plan
+                .attachments_of(id)
+                .iter()
+                .map(|a| self.image(a.role).view)
+                .collect();
+            let fb = framebuffer(dev, pass, &views, self.width, self.height)?;
+            match id {
+                PassId::Main => self.framebuffer = fb,
+                PassId::Poison => self.poison_framebuffer = fb,
+                PassId::Post => self.post_framebuffer = fb,
             }
-            self.framebuffer = framebuffer(dev, passes.main, &views, self.width, self.height)?;
-        }
-        if passes.poison != vk::RenderPass::null() {
-            let view = self.msaa.as_ref().unwrap_or(&self.resolved).view;
-            self.poison_framebuffer =
-                framebuffer(dev, passes.poison, &[view], self.width, self.height)?;
-        }
-        if passes.post != vk::RenderPass::null() {
-            self.post_framebuffer = framebuffer(
-                dev,
-                passes.post,
-                &[self.post_image().view],
-                self.width,
-                self.height,
-            )?;
         }
         if self.plan.has_post() {
             let subpass = self.plan.kind == crate::PassKind::Subpass;
@@ -204,6 +198,16 @@ impl Target {
             self.post_image()
         } else {
             &self.resolved
+        }
+    }
+
+    /// The image behind an attachment of `role`.
+    pub fn image(&self, role: Role) -> &Image {
+        match role {
+            Role::Colour => self.msaa.as_ref().unwrap_or(&self.resolved),
+            Role::Depth => &self.depth,
+            Role::Resolve => &self.resolved,
+            Role::Post => self.post_image(),
         }
     }
 

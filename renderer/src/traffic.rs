@@ -19,6 +19,13 @@
 //! pass (`vkCmdClearColorImage`, `vkCmdResolveImage`) read and write whole
 //! images. An image of `s` samples holds `width * height * s * bytes` bytes.
 //!
+//! The rows are derived from the renderer's own attachment list (the
+//! crate-private `Plan::attachments`, which also creates the render passes,
+//! orders the framebuffer views and clear values, and gives `dynamic` its
+//! load/store ops), so the model describes the attachments the renderer
+//! really creates. Only the steps outside any pass (`load`'s clear, the
+//! separate resolve, `two-pass`'s sampled read) are added here.
+//!
 //! The renderer's attachments per configuration (`s` = samples; at `s == 1`
 //! there is no MSAA image and no resolve, the colour attachment is the
 //! single-sample image itself):
@@ -33,6 +40,8 @@
 //! | `subpass` | subpass 0 as tiled, resolve DONT_CARE store, transient | | subpass 1 reads it as an input attachment, writes `post-colour` STORE |
 
 use crate::pass::PassKind;
+use crate::render_pass::{AttachmentSpec, PassId, Plan, Role};
+use ash::vk;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -171,253 +180,192 @@ pub fn attachment_traffic(
     colour_bytes: u32,
     depth_bytes: u32,
 ) -> Traffic {
-    let s = u64::from(samples.max(1));
+    // The renderer's own attachment list for this configuration: the same
+    // load/store ops, sample counts and transient usage it creates.
+    let plan = Plan {
+        kind: pass,
+        samples: samples.max(1),
+        poisoned: false,
+        sync_fault: None,
+    };
     let px = u64::from(width) * u64::from(height);
-    let colour_ms = px * s * u64::from(colour_bytes); // the (MSAA) colour image
-    let colour_ss = px * u64::from(colour_bytes); // a single-sample colour image
-    let depth = px * s * u64::from(depth_bytes);
-    let msaa = s > 1;
-
-    let row = |name, step, loaded, stored, transient, image_bytes, note| AttachmentTraffic {
-        name,
+    let bytes = |a: &AttachmentSpec| {
+        let per = if a.role == Role::Depth {
+            depth_bytes
+        } else {
+            colour_bytes
+        };
+        px * u64::from(a.samples) * u64::from(per)
+    };
+    let row = |a: &AttachmentSpec, step, loaded, stored, note| AttachmentTraffic {
+        name: image_name(a),
         step,
         loaded,
         stored,
-        transient,
-        image_bytes,
+        transient: a.transient,
+        image_bytes: bytes(a),
         note,
     };
-    // `baseline` and `load` resolve with vkCmdResolveImage after the pass:
-    // it reads every sample back and writes the single-sample image.
-    let separate_resolve = || {
-        [
-            row(
-                "msaa-colour",
-                "vkCmdResolveImage",
-                colour_ms,
-                0,
-                false,
-                colour_ms,
-                "the resolve after the pass reads every sample back",
-            ),
-            row(
-                "resolve",
-                "vkCmdResolveImage",
-                0,
-                colour_ss,
-                false,
-                colour_ss,
-                "the resolve after the pass writes the single-sample image",
-            ),
-        ]
+    let specs = plan.attachments();
+    let main = |role| {
+        specs
+            .iter()
+            .find(|a| a.pass == PassId::Main && a.role == role)
     };
-    // The colour attachment drawn into: the MSAA image, or at s == 1 the
-    // single-sample image itself.
-    let drawn = if msaa { "msaa-colour" } else { "colour" };
+    let colour = main(Role::Colour).expect("every plan draws into a colour attachment");
+    // The single-sample picture the main pass leaves: its resolve
+    // attachment, or the colour attachment itself.
+    let picture = main(Role::Resolve).unwrap_or(colour);
 
     let mut rows = Vec::new();
-    let mut note = "";
-    match pass {
-        PassKind::Baseline => {
+    if pass == PassKind::Load {
+        rows.push(row(
+            colour,
+            "vkCmdClearColorImage",
+            0,
+            bytes(colour),
+            "cleared outside the pass: a full write",
+        ));
+    }
+    for a in specs.iter().filter(|a| a.pass != PassId::Poison) {
+        if a.pass == PassId::Post {
+            // The post pass reads the picture as a sampled image, not as an
+            // attachment.
             rows.push(row(
-                drawn,
-                "pass",
-                0,
-                colour_ms,
-                false,
-                colour_ms,
-                "CLEAR / STORE",
-            ));
-            rows.push(row(
-                "depth",
-                "pass",
-                0,
-                depth,
-                false,
-                depth,
-                "CLEAR / STORE",
-            ));
-            if msaa {
-                rows.extend(separate_resolve());
-            }
-        }
-        PassKind::Load => {
-            rows.push(row(
-                drawn,
-                "vkCmdClearColorImage",
-                0,
-                colour_ms,
-                false,
-                colour_ms,
-                "cleared outside the pass: a full write",
-            ));
-            rows.push(row(
-                drawn,
-                "pass",
-                colour_ms,
-                colour_ms,
-                false,
-                colour_ms,
-                "LOAD / STORE: reads the cleared image back",
-            ));
-            rows.push(row(
-                "depth",
-                "pass",
-                0,
-                0,
-                true,
-                depth,
-                "CLEAR / DONT_CARE, transient",
-            ));
-            if msaa {
-                rows.extend(separate_resolve());
-            }
-        }
-        PassKind::Tiled | PassKind::Dynamic | PassKind::DontCare => {
-            let dont_care = pass == PassKind::DontCare;
-            push_tiled(
-                &mut rows, "pass", dont_care, msaa, colour_ms, colour_ss, depth,
-            );
-            if dont_care {
-                note = "same bytes as tiled: DONT_CARE instead of CLEAR saves the clear, \
-                        not memory traffic (neither load reads memory)";
-            } else if pass == PassKind::Dynamic {
-                note = "tiled through VK_KHR_dynamic_rendering: the same load/store ops";
-            }
-        }
-        PassKind::TwoPass => {
-            push_tiled(
-                &mut rows, "pass 1", false, msaa, colour_ms, colour_ss, depth,
-            );
-            let intermediate = if msaa { "resolve" } else { "colour" };
-            rows.push(row(
-                intermediate,
+                picture,
                 "pass 2",
-                colour_ss,
+                bytes(picture),
                 0,
-                false,
-                colour_ss,
                 "texelFetch of the stored image by the post effect",
             ));
-            rows.push(row(
-                "post-colour",
-                "pass 2",
-                0,
-                colour_ss,
-                false,
-                colour_ss,
-                "DONT_CARE / STORE: the post-processed output",
-            ));
         }
-        PassKind::Subpass => {
-            if msaa {
-                rows.push(row(
-                    "msaa-colour",
-                    "subpass 0",
-                    0,
-                    0,
-                    true,
-                    colour_ms,
-                    "CLEAR / DONT_CARE, transient",
-                ));
-            }
-            rows.push(row(
-                "depth",
-                "subpass 0",
-                0,
-                0,
-                true,
-                depth,
-                "CLEAR / DONT_CARE, transient",
-            ));
-            let (intermediate, how) = if msaa {
-                ("resolve", "resolve attachment of subpass 0, input attachment of subpass 1; DONT_CARE store, transient: never leaves the tile")
-            } else {
-                ("colour", "drawn by subpass 0, input attachment of subpass 1; DONT_CARE store, transient: never leaves the tile")
-            };
-            rows.push(row(intermediate, "subpass 0", 0, 0, true, colour_ss, how));
-            rows.push(row(
-                "post-colour",
-                "subpass 1",
-                0,
-                colour_ss,
-                false,
-                colour_ss,
-                "DONT_CARE / STORE: the post-processed output",
-            ));
-        }
+        let loaded = if a.load == vk::AttachmentLoadOp::LOAD {
+            bytes(a)
+        } else {
+            0
+        };
+        let stored = if a.store == vk::AttachmentStoreOp::STORE {
+            bytes(a)
+        } else {
+            0
+        };
+        rows.push(row(a, step(pass, a), loaded, stored, note(pass, a)));
     }
+    if plan.resolves_outside() {
+        // `baseline` and `load` resolve with vkCmdResolveImage after the
+        // pass: it reads every sample back and writes the single-sample
+        // image (not an attachment of any pass).
+        rows.push(row(
+            colour,
+            "vkCmdResolveImage",
+            bytes(colour),
+            0,
+            "the resolve after the pass reads every sample back",
+        ));
+        let single = px * u64::from(colour_bytes);
+        rows.push(AttachmentTraffic {
+            name: "resolve",
+            step: "vkCmdResolveImage",
+            loaded: 0,
+            stored: single,
+            transient: plan.resolved_transient(),
+            image_bytes: single,
+            note: "the resolve after the pass writes the single-sample image",
+        });
+    }
+    let note = match pass {
+        PassKind::DontCare => {
+            "same bytes as tiled: DONT_CARE instead of CLEAR saves the clear, \
+             not memory traffic (neither load reads memory)"
+        }
+        PassKind::Dynamic => "tiled through VK_KHR_dynamic_rendering: the same load/store ops",
+        _ => "",
+    };
     Traffic {
         pass,
         width,
         height,
-        samples: samples.max(1),
+        samples: plan.samples,
         attachments: rows,
         note,
     }
 }
 
-/// The rows of a `tiled`-style pass (also `dont-care`, `dynamic` and pass 1
-/// of `two-pass`): MSAA colour and depth never leave the tile; only the
-/// single-sample result is stored.
-fn push_tiled(
-    rows: &mut Vec<AttachmentTraffic>,
-    step: &'static str,
-    dont_care: bool,
-    msaa: bool,
-    colour_ms: u64,
-    colour_ss: u64,
-    depth: u64,
-) {
-    let colour_load = if dont_care {
-        "DONT_CARE / DONT_CARE, transient (a background draw covers every pixel)"
-    } else {
-        "CLEAR / DONT_CARE, transient"
-    };
-    if msaa {
-        rows.push(AttachmentTraffic {
-            name: "msaa-colour",
-            step,
-            loaded: 0,
-            stored: 0,
-            transient: true,
-            image_bytes: colour_ms,
-            note: colour_load,
-        });
-    } else {
-        rows.push(AttachmentTraffic {
-            name: "colour",
-            step,
-            loaded: 0,
-            stored: colour_ss,
-            transient: false,
-            image_bytes: colour_ss,
-            note: if dont_care {
-                "DONT_CARE / STORE (a background draw covers every pixel)"
-            } else {
-                "CLEAR / STORE"
-            },
-        });
+/// The image an attachment is, by its row name.
+fn image_name(a: &AttachmentSpec) -> &'static str {
+    match a.role {
+        // At one sample the colour attachment is the single-sample image.
+        Role::Colour if a.samples > 1 => "msaa-colour",
+        Role::Colour => "colour",
+        Role::Depth => "depth",
+        Role::Resolve => "resolve",
+        Role::Post => "post-colour",
     }
-    rows.push(AttachmentTraffic {
-        name: "depth",
-        step,
-        loaded: 0,
-        stored: 0,
-        transient: true,
-        image_bytes: depth,
-        note: "CLEAR / DONT_CARE, transient",
-    });
-    if msaa {
-        rows.push(AttachmentTraffic {
-            name: "resolve",
-            step,
-            loaded: 0,
-            stored: colour_ss,
-            transient: false,
-            image_bytes: colour_ss,
-            note: "resolve attachment in the subpass: DONT_CARE / STORE",
-        });
+}
+
+/// The step (pass or subpass) that loads and stores an attachment.
+fn step(kind: PassKind, a: &AttachmentSpec) -> &'static str {
+    match (kind, a.pass, a.subpass) {
+        (PassKind::TwoPass, PassId::Post, _) => "pass 2",
+        (PassKind::TwoPass, _, _) => "pass 1",
+        (PassKind::Subpass, _, 0) => "subpass 0",
+        (PassKind::Subpass, _, _) => "subpass 1",
+        _ => "pass",
+    }
+}
+
+/// An attachment's load/store ops in words, with what they mean where the
+/// configuration says more.
+fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
+    use vk::AttachmentLoadOp as L;
+    use vk::AttachmentStoreOp as S;
+    // `subpass`: the image subpass 1 reads as an input attachment.
+    let input = kind == PassKind::Subpass
+        && a.subpass == 0
+        && (a.role == Role::Resolve || (a.role == Role::Colour && a.samples == 1));
+    match (a.role, a.load, a.store, a.transient) {
+        (Role::Post, L::DONT_CARE, S::STORE, false) => {
+            "DONT_CARE / STORE: the post-processed output"
+        }
+        (Role::Colour, L::LOAD, S::STORE, false) => "LOAD / STORE: reads the cleared image back",
+        (Role::Colour, L::DONT_CARE, S::DONT_CARE, true) => {
+            "DONT_CARE / DONT_CARE, transient (a background draw covers every pixel)"
+        }
+        (Role::Colour, L::DONT_CARE, S::STORE, false) => {
+            "DONT_CARE / STORE (a background draw covers every pixel)"
+        }
+        (Role::Resolve, L::DONT_CARE, S::STORE, false) => {
+            "resolve attachment in the subpass: DONT_CARE / STORE"
+        }
+        (Role::Resolve, _, S::DONT_CARE, true) if input => {
+            "resolve attachment of subpass 0, input attachment of subpass 1; \
+             DONT_CARE store, transient: never leaves the tile"
+        }
+        (Role::Colour, _, S::DONT_CARE, true) if input => {
+            "drawn by subpass 0, input attachment of subpass 1; \
+             DONT_CARE store, transient: never leaves the tile"
+        }
+        (_, load, store, transient) => ops(load, store, transient),
+    }
+}
+
+fn ops(load: vk::AttachmentLoadOp, store: vk::AttachmentStoreOp, transient: bool) -> &'static str {
+    use vk::AttachmentLoadOp as L;
+    use vk::AttachmentStoreOp as S;
+    match (load, store, transient) {
+        (L::CLEAR, S::STORE, false) => "CLEAR / STORE",
+        (L::CLEAR, S::STORE, true) => "CLEAR / STORE, transient",
+        (L::CLEAR, S::DONT_CARE, false) => "CLEAR / DONT_CARE",
+        (L::CLEAR, S::DONT_CARE, true) => "CLEAR / DONT_CARE, transient",
+        (L::LOAD, S::STORE, false) => "LOAD / STORE",
+        (L::LOAD, S::STORE, true) => "LOAD / STORE, transient",
+        (L::LOAD, S::DONT_CARE, false) => "LOAD / DONT_CARE",
+        (L::LOAD, S::DONT_CARE, true) => "LOAD / DONT_CARE, transient",
+        (L::DONT_CARE, S::STORE, false) => "DONT_CARE / STORE",
+        (L::DONT_CARE, S::STORE, true) => "DONT_CARE / STORE, transient",
+        (L::DONT_CARE, S::DONT_CARE, false) => "DONT_CARE / DONT_CARE",
+        (L::DONT_CARE, S::DONT_CARE, true) => "DONT_CARE / DONT_CARE, transient",
+        _ => "other load/store ops",
     }
 }
 
