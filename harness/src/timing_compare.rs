@@ -393,10 +393,13 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
         out,
         "{} against {} base run{}: {} case{} compared, {} metric{} moved beyond noise, \
          {} slower than the gate allows (ratio > {}).",
-        if regressions.is_empty() {
-            "**OK**"
-        } else {
+        if !regressions.is_empty() {
             "**REGRESSED**"
+        } else if compared.is_empty() && !c.not_comparable.is_empty() {
+            // Nothing could be judged: saying OK would be a guess.
+            "**NOT GATED**"
+        } else {
+            "**OK**"
         },
         c.bases,
         if c.bases == 1 { "" } else { "s" },
