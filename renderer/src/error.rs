@@ -22,9 +22,16 @@ pub enum RenderError {
     /// No device matched the requested choice.
     #[error("{0}")]
     NoDevice(String),
-    /// Bad input to the renderer (e.g. a scene too large for the device).
+    /// Bad input to the renderer (e.g. a scene too large for the device):
+    /// the case's fault.
     #[error("{0}")]
     Input(String),
+    /// A fault of vkgate itself, not of the case's input: a recording thread
+    /// that panicked, could not start or is gone, malformed embedded SPIR-V,
+    /// an unmapped buffer, a readback of the wrong size, a scene id that is
+    /// not loaded.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// Any other Vulkan failure.
     #[error("{call} failed: {result:?}")]
     Vulkan {
@@ -61,6 +68,12 @@ impl RenderError {
 
     pub fn is_device_lost(&self) -> bool {
         matches!(self, RenderError::DeviceLost(_))
+    }
+
+    /// Whether this is vkgate's own fault rather than the input's or the
+    /// device's.
+    pub fn is_internal(&self) -> bool {
+        matches!(self, RenderError::Internal(_))
     }
 }
 

@@ -119,7 +119,7 @@ impl Buffer {
     pub fn write(&self, dev: &Device, offset: u64, data: &[u8]) -> Result<()> {
         let ptr = self
             .mapped
-            .ok_or_else(|| RenderError::Input("buffer is not mapped".into()))?;
+            .ok_or_else(|| RenderError::Internal("buffer is not mapped".into()))?;
         assert!(
             offset + data.len() as u64 <= self.size,
             "write past the end of a buffer"
@@ -148,7 +148,7 @@ impl Buffer {
     pub fn read(&self, dev: &Device, len: usize) -> Result<Vec<u8>> {
         let ptr = self
             .mapped
-            .ok_or_else(|| RenderError::Input("buffer is not mapped".into()))?;
+            .ok_or_else(|| RenderError::Internal("buffer is not mapped".into()))?;
         assert!(len as u64 <= self.size, "read past the end of a buffer");
         if !self.coherent {
             let range = vk::MappedMemoryRange::default()

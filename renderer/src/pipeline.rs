@@ -253,7 +253,7 @@ pub(crate) fn create_pipeline(
 
 fn shader_module(dev: &Device, spirv: &[u8]) -> Result<vk::ShaderModule> {
     let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| {
-        crate::error::RenderError::Input(format!("embedded SPIR-V is malformed: {e}"))
+        crate::error::RenderError::Internal(format!("embedded SPIR-V is malformed: {e}"))
     })?;
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: valid SPIR-V words; the module is destroyed by the caller.

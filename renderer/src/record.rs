@@ -146,7 +146,7 @@ pub(crate) fn record_parallel(
             .into_iter()
             .map(|h| {
                 h.join().unwrap_or_else(|_| {
-                    Err(RenderError::Input("a recording thread panicked".into()))
+                    Err(RenderError::Internal("a recording thread panicked".into()))
                 })
             })
             .collect()

@@ -44,7 +44,9 @@ impl RecordPool {
                         job();
                     }
                 })
-                .map_err(|e| RenderError::Input(format!("cannot start a recording thread: {e}")))?;
+                .map_err(|e| {
+                    RenderError::Internal(format!("cannot start a recording thread: {e}"))
+                })?;
             self.threads.push(PoolThread {
                 jobs: Some(tx),
                 handle: Some(handle),
@@ -58,7 +60,9 @@ impl RecordPool {
                 let r = catch_unwind(AssertUnwindSafe(|| {
                     record_range(dev, worker, slot, range, ctx, epoch)
                 }))
-                .unwrap_or_else(|_| Err(RenderError::Input("a recording thread panicked".into())));
+                .unwrap_or_else(|_| {
+                    Err(RenderError::Internal("a recording thread panicked".into()))
+                });
                 let _ = done.send((i, r));
             });
             // SAFETY: the job borrows `dev`, `worker` and `ctx`, which outlive
@@ -85,7 +89,7 @@ impl RecordPool {
         spans
             .into_iter()
             .map(|s| {
-                s.unwrap_or_else(|| Err(RenderError::Input("a recording thread is gone".into())))
+                s.unwrap_or_else(|| Err(RenderError::Internal("a recording thread is gone".into())))
             })
             .collect()
     }

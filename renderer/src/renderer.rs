@@ -530,7 +530,7 @@ impl Renderer {
             .scenes
             .get(id.0)
             .and_then(Option::as_ref)
-            .ok_or_else(|| RenderError::Input("scene not loaded".into()))?;
+            .ok_or_else(|| RenderError::Internal("scene not loaded".into()))?;
         let passes = &self.passes[&target.plan];
         let extent = vk::Extent2D {
             width: cfg.width,
@@ -637,7 +637,7 @@ impl Renderer {
             .readback
             .read(&self.dev, (cfg.width * cfg.height * 4) as usize)?;
         let picture = RgbaImage::from_raw(cfg.width, cfg.height, bytes)
-            .ok_or_else(|| RenderError::Input("readback size mismatch".into()))?;
+            .ok_or_else(|| RenderError::Internal("readback size mismatch".into()))?;
         timings.readback_ms = rb_start.elapsed().as_secs_f64() * 1e3;
         self.read_timestamps(cfg, target, &mut timings)?;
         timings.frame_ms = epoch.elapsed().as_secs_f64() * 1e3;
