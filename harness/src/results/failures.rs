@@ -10,6 +10,9 @@ use super::schema::Results;
 use crate::outcome::Verdict;
 use std::fmt::Write;
 
+/// How the message of a case that hit an internal error of vkgate starts.
+pub const INTERNAL_ERROR: &str = "internal error";
+
 /// Renders `failures.csv`.
 pub fn render(results: &Results) -> String {
     let h = &results.header;
@@ -28,8 +31,14 @@ pub fn render(results: &Results) -> String {
     );
     let mut failed: Vec<(&str, &str)> = Vec::new();
     let mut flaky: Vec<(&str, &str)> = Vec::new();
+    let mut internal: Vec<&str> = Vec::new();
     for c in &results.cases {
         if !c.outcome.is_failure() {
+            continue;
+        }
+        if c.message.starts_with(INTERNAL_ERROR) {
+            // vkgate's own bug, not the driver's: never an expectation.
+            internal.push(c.name.as_str());
             continue;
         }
         let target = match c.verdict {
@@ -40,6 +49,12 @@ pub fn render(results: &Results) -> String {
     }
     failed.sort_unstable();
     flaky.sort_unstable();
+    for name in &internal {
+        let _ = writeln!(
+            out,
+            "# {name}: an internal error of vkgate, not the driver's; report it, do not list it"
+        );
+    }
     for (name, outcome) in failed {
         let _ = writeln!(out, "{name},{outcome}");
     }
@@ -50,4 +65,38 @@ pub fn render(results: &Results) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod internal_tests {
+    use super::*;
+    use crate::outcome::Outcome;
+    use crate::results::schema::{CaseResult, RunHeader};
+
+    #[test]
+    fn an_internal_error_is_never_suggested_for_fails_csv() {
+        let mut internal = CaseResult::new(
+            "a/v/1x1/threads-1/msaa-1/pass-tiled",
+            Outcome::Crash,
+            Verdict::Regression,
+        );
+        internal.message = format!("{INTERNAL_ERROR}: a recording thread panicked");
+        let crash = CaseResult::new(
+            "b/v/1x1/threads-1/msaa-1/pass-tiled",
+            Outcome::Crash,
+            Verdict::Regression,
+        );
+        let csv = render(&Results::new(
+            RunHeader::default(),
+            vec![internal, crash],
+            1.0,
+        ));
+        let lines: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+        assert_eq!(
+            lines,
+            ["b/v/1x1/threads-1/msaa-1/pass-tiled,crash"],
+            "{csv}"
+        );
+        assert!(csv.contains("# a/v/1x1/threads-1/msaa-1/pass-tiled: an internal error"));
+    }
 }

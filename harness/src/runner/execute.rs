@@ -315,6 +315,14 @@ fn render_failure(e: RenderError) -> Failure {
             message,
             exit: true,
         },
+        // vkgate's own fault (a recording thread panicked, a readback of the
+        // wrong size): a crash of the gate, never an ordinary fail that could
+        // be pasted into fails.csv.
+        RenderError::Internal(_) => Failure {
+            outcome: Outcome::Crash,
+            message: format!("{}: {message}", crate::results::failures::INTERNAL_ERROR),
+            exit: false,
+        },
         _ => Failure {
             outcome: Outcome::Fail,
             message,
