@@ -4,6 +4,7 @@ use crate::caps::{self, DeviceInfo};
 use crate::error::{vk_err, RenderError, Result};
 use ash::{ext, khr, vk};
 use std::ffi::{c_void, CStr};
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -352,6 +353,17 @@ pub struct Device {
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     /// Present when dynamic rendering comes from the KHR extension, not core.
     pub(crate) dynamic_rendering_khr: Option<khr::dynamic_rendering::Device>,
+    /// Why the device is wedged, if it is (see [`Wedged`]).
+    wedged: AtomicU8,
+}
+
+/// Why a device is wedged: a host wait on its work timed out, or it was
+/// lost. Work submitted to it may never finish, so nothing it may still use
+/// is destroyed any more (and neither is the device): it is leaked instead.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Wedged {
+    TimedOut = 1,
+    Lost = 2,
 }
 
 impl Device {
@@ -422,7 +434,27 @@ impl Device {
             info,
             memory,
             dynamic_rendering_khr,
+            wedged: AtomicU8::new(0),
         })
+    }
+
+    /// Marks the device wedged (the first cause is kept).
+    pub(crate) fn mark_wedged(&self, why: Wedged) {
+        let _ = self
+            .wedged
+            .compare_exchange(0, why as u8, Ordering::SeqCst, Ordering::SeqCst);
+    }
+
+    pub(crate) fn wedged(&self) -> Option<Wedged> {
+        match self.wedged.load(Ordering::SeqCst) {
+            0 => None,
+            1 => Some(Wedged::TimedOut),
+            _ => Some(Wedged::Lost),
+        }
+    }
+
+    pub(crate) fn is_wedged(&self) -> bool {
+        self.wedged().is_some()
     }
 
     pub fn info(&self) -> &DeviceInfo {
@@ -437,8 +469,18 @@ impl Device {
 
 impl Drop for Device {
     fn drop(&mut self) {
+        if self.is_wedged() {
+            // Submitted work may never finish: waiting for idle could hang,
+            // and destroying the device (or its instance, which this Arc
+            // would free) under pending work is undefined. Leak both; the
+            // children were leaked by their owner for the same reason.
+            std::mem::forget(Arc::clone(&self.instance));
+            return;
+        }
         // SAFETY: owners of device children (Renderer) drop before the Device
-        // and wait for idle; nothing else uses the device now.
+        // and, unless the device is wedged (handled above), have waited
+        // (bounded) for every submission they made, so this wait returns at
+        // once; nothing else uses the device now.
         unsafe {
             let _ = self.raw.device_wait_idle();
             self.raw.destroy_device(None);

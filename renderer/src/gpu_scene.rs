@@ -105,7 +105,10 @@ impl GpuScene {
         match gpu.fill(up, layouts, scene) {
             Ok(()) => Ok(gpu),
             Err(e) => {
-                gpu.destroy(up.device());
+                // Only what the GPU cannot be using any more (see `fill`).
+                if !up.device().is_wedged() {
+                    gpu.destroy(up.device());
+                }
                 Err(e)
             }
         }
@@ -266,8 +269,12 @@ impl GpuScene {
             }
         });
         let dev = up.device();
-        for mut buf in staging {
-            buf.destroy(dev);
+        // After a timed-out or lost upload the copies may still read the
+        // staging buffers: leak them.
+        if !dev.is_wedged() {
+            for mut buf in staging {
+                buf.destroy(dev);
+            }
         }
         result?;
         self.create_materials(dev, layouts, scene)

@@ -6,7 +6,7 @@
 use crate::camera::Camera;
 use crate::chunk::thread_ranges;
 use crate::commands::{self, QUERIES};
-use crate::context::{Device, DeviceChoice, Instance, Validation};
+use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
 use crate::pass::PassKind;
@@ -169,8 +169,15 @@ pub enum InjectedFault {
     None,
     /// The next render's `vkQueueSubmit` reports `VK_ERROR_DEVICE_LOST`.
     DeviceLostOnSubmit,
-    /// The next render waits on a timeline value that is never signalled.
+    /// The next render waits on a timeline value that is never signalled:
+    /// a host wait, with the GPU idle.
     WaitForever,
+    /// The next render's `vkQueueSubmit` makes the GPU wait (a wait
+    /// semaphore of the submission) on a timeline value that is never
+    /// signalled, so the queue is really blocked. The host's wait on the
+    /// frame then runs into `RenderConfig::frame_timeout` and the render
+    /// fails with `RenderError::Timeout`; the renderer is wedged after it.
+    GpuHang,
 }
 
 struct Slot {
@@ -195,8 +202,15 @@ pub struct Renderer {
     queries: vk::QueryPool,
     frame_index: usize,
     fault: InjectedFault,
+    /// The timeline semaphore that `InjectedFault::GpuHang` makes the GPU
+    /// wait on and that nothing signals (created on first use).
+    hang: vk::Semaphore,
     pub upload_ms: f64,
 }
+
+/// How long teardown waits for the last submission before giving up and
+/// leaking what the GPU may still use.
+const TEARDOWN_TIMEOUT: Duration = Duration::from_secs(5);
 
 impl Renderer {
     /// Creates the instance and device named by `choice`.
@@ -221,6 +235,7 @@ impl Renderer {
             queries: vk::QueryPool::null(),
             frame_index: 0,
             fault: InjectedFault::None,
+            hang: vk::Semaphore::null(),
             upload_ms: 0.0,
         };
         let mut type_info = vk::SemaphoreTypeCreateInfo::default()
@@ -317,6 +332,55 @@ impl Renderer {
         self.fault = fault;
     }
 
+    /// Whether a wait on the GPU timed out or the device was lost. Work
+    /// submitted before may never finish, so a wedged renderer destroys
+    /// nothing the GPU may still use (it leaks it, in teardown as well:
+    /// dropping it does not wait) and refuses further work with the error
+    /// that wedged it.
+    pub fn is_wedged(&self) -> bool {
+        self.dev.is_wedged()
+    }
+
+    /// The timeline values reached and submitted, for tests that check that
+    /// the GPU really is (or is not) blocked.
+    #[doc(hidden)]
+    pub fn timeline_progress(&self) -> Result<(u64, u64)> {
+        // SAFETY: the semaphore is alive.
+        let reached = unsafe { self.dev.raw.get_semaphore_counter_value(self.timeline) }
+            .map_err(vk_err("vkGetSemaphoreCounterValue"))?;
+        Ok((reached, self.value))
+    }
+
+    /// The validation log, which outlives the renderer: tests read what
+    /// teardown raised through it.
+    #[doc(hidden)]
+    pub fn validation_log(&self) -> Arc<crate::context::ValidationLog> {
+        Arc::clone(&self.dev.instance.log)
+    }
+
+    /// Marks the renderer wedged when `e` says the GPU may still be busy
+    /// with what it was given (a timed-out wait or a lost device).
+    fn wedge_on(&self, e: &RenderError) {
+        match e {
+            RenderError::Timeout(_) => self.dev.mark_wedged(Wedged::TimedOut),
+            RenderError::DeviceLost(_) => self.dev.mark_wedged(Wedged::Lost),
+            _ => {}
+        }
+    }
+
+    /// The error a wedged renderer refuses new work with.
+    fn refuse_if_wedged(&self) -> Result<()> {
+        match self.dev.wedged() {
+            None => Ok(()),
+            Some(Wedged::TimedOut) => Err(RenderError::Timeout(
+                "an earlier submission, which never finished (the renderer is wedged)",
+            )),
+            Some(Wedged::Lost) => Err(RenderError::DeviceLost(
+                "an earlier submission (the renderer is wedged)",
+            )),
+        }
+    }
+
     /// Uploads a scene; it stays loaded until `unload` or drop.
     pub fn load(&mut self, scene: &Scene) -> Result<SceneId> {
         self.load_chunked(scene, crate::chunk::CHUNK_TRIANGLES)
@@ -325,19 +389,24 @@ impl Renderer {
     /// As `load`, with at most `per_chunk` triangles per draw (a draw-heavy
     /// fixture fixes its draw count this way, whatever the mesh's size).
     pub fn load_chunked(&mut self, scene: &Scene, per_chunk: usize) -> Result<SceneId> {
+        self.refuse_if_wedged()?;
         let start = Instant::now();
         let layouts = std::mem::replace(&mut self.layouts, Layouts::null());
         let result = GpuScene::upload(self, &layouts, scene, per_chunk);
         self.layouts = layouts;
         self.upload_ms = start.elapsed().as_secs_f64() * 1e3;
+        if let Err(e) = &result {
+            self.wedge_on(e);
+        }
         self.scenes.push(Some(result?));
         Ok(SceneId(self.scenes.len() - 1))
     }
 
     pub fn unload(&mut self, id: SceneId) {
         if let Some(mut s) = self.scenes.get_mut(id.0).and_then(Option::take) {
-            // Destroying while the GPU may still read it would be worse than a leak.
-            if self.wait_idle_timeline().is_ok() {
+            // Destroying while the GPU may still read it would be worse than a
+            // leak: a wedged renderer (or a wait that times out now) leaks it.
+            if !self.is_wedged() && self.wait_idle_timeline().is_ok() {
                 s.destroy(&self.dev);
             }
         }
@@ -371,6 +440,7 @@ impl Renderer {
 
     /// Renders `cfg` and reads back each timed frame's picture.
     pub fn render(&mut self, id: SceneId, cfg: &RenderConfig) -> Result<Frame> {
+        self.refuse_if_wedged()?;
         self.check_supported(cfg)?;
         let poisoned = cfg.pass == PassKind::DontCare && cfg.dont_care_poison.is_some();
         let plan = Plan {
@@ -417,9 +487,18 @@ impl Renderer {
             }
             Ok(())
         })();
-        // The target may be destroyed only once the GPU is done with it.
-        let waited = self.wait_idle_timeline();
-        if waited.is_ok() || !matches!(result, Err(RenderError::DeviceLost(_))) {
+        if let Err(e) = &result {
+            self.wedge_on(e);
+        }
+        // The target may be destroyed only once the GPU is done with it. After
+        // a timed-out wait or a lost device it may never be: leak it (and do
+        // not wait again, which would only time out once more).
+        let waited = if self.is_wedged() {
+            Ok(())
+        } else {
+            self.wait_idle_timeline()
+        };
+        if !self.is_wedged() {
             target.destroy(&self.dev);
         }
         result.and(waited).map(|()| frame)
@@ -438,11 +517,15 @@ impl Renderer {
             .values(&values);
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the semaphore is alive.
-        match unsafe { self.dev.raw.wait_semaphores(&info, nanos) } {
+        let result = match unsafe { self.dev.raw.wait_semaphores(&info, nanos) } {
             Ok(()) => Ok(()),
             Err(vk::Result::TIMEOUT) => Err(RenderError::Timeout(what)),
             Err(e) => Err(RenderError::vk("vkWaitSemaphores", e)),
+        };
+        if let Err(e) = &result {
+            self.wedge_on(e);
         }
+        result
     }
 
     fn ensure_pass(&mut self, plan: Plan) -> Result<()> {
@@ -659,22 +742,32 @@ impl Renderer {
                 vk::Result::ERROR_DEVICE_LOST,
             ));
         }
+        let mut wait_sems = vec![self.timeline];
+        let mut waits = vec![wait];
+        let mut stages = vec![vk::PipelineStageFlags::ALL_COMMANDS];
+        if what == "render" && self.fault == InjectedFault::GpuHang {
+            self.fault = InjectedFault::None;
+            // The GPU waits, before any of the frame's commands, on value 1
+            // of a semaphore that nothing ever signals.
+            wait_sems.push(self.hang_semaphore()?);
+            waits.push(1);
+            stages.push(vk::PipelineStageFlags::ALL_COMMANDS);
+        }
         let sems = [self.timeline];
-        let (waits, signals) = ([wait], [signal]);
-        let stages = [vk::PipelineStageFlags::ALL_COMMANDS];
+        let signals = [signal];
         let mut timeline = vk::TimelineSemaphoreSubmitInfo::default()
             .wait_semaphore_values(&waits)
             .signal_semaphore_values(&signals);
         let cbs = [cb];
         let info = vk::SubmitInfo::default()
-            .wait_semaphores(&sems)
+            .wait_semaphores(&wait_sems)
             .wait_dst_stage_mask(&stages)
             .command_buffers(&cbs)
             .signal_semaphores(&sems)
             .push_next(&mut timeline);
         // SAFETY: the queue is used from this thread only; `cb` is fully
-        // recorded; the semaphore is alive.
-        unsafe {
+        // recorded; the semaphores are alive.
+        let submitted = unsafe {
             self.dev
                 .raw
                 .queue_submit(self.dev.queue, &[info], vk::Fence::null())
@@ -688,9 +781,27 @@ impl Renderer {
                 },
                 e,
             )
-        })?;
+        });
+        if let Err(e) = &submitted {
+            self.wedge_on(e);
+        }
+        submitted?;
         self.value = signal;
         Ok(signal)
+    }
+
+    /// The never-signalled semaphore of `InjectedFault::GpuHang`.
+    fn hang_semaphore(&mut self) -> Result<vk::Semaphore> {
+        if self.hang == vk::Semaphore::null() {
+            let mut type_info = vk::SemaphoreTypeCreateInfo::default()
+                .semaphore_type(vk::SemaphoreType::TIMELINE)
+                .initial_value(0);
+            let info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
+            // SAFETY: valid create info; destroyed in Drop (leaked when wedged).
+            self.hang = unsafe { self.dev.raw.create_semaphore(&info, None) }
+                .map_err(vk_err("vkCreateSemaphore"))?;
+        }
+        Ok(self.hang)
     }
 
     fn read_timestamps(
@@ -767,11 +878,24 @@ impl Uploader for Renderer {
 
 impl Drop for Renderer {
     fn drop(&mut self) {
-        // SAFETY: teardown waits for the device, then destroys children in
-        // reverse creation order; the Device itself goes last (field drop).
-        unsafe {
-            let _ = self.dev.raw.device_wait_idle();
+        // A bounded wait for the last submission, never an unbounded
+        // vkDeviceWaitIdle: if it times out (or the renderer is wedged
+        // already) the GPU may still use any of the objects below, so they
+        // are leaked, and so is the Device (its Drop sees the mark).
+        if !self.is_wedged()
+            && self
+                .wait_value(self.value, TEARDOWN_TIMEOUT, "teardown")
+                .is_err()
+        {
+            self.dev.mark_wedged(Wedged::TimedOut);
         }
+        if self.is_wedged() {
+            return;
+        }
+        // Every submission has finished (the last timeline value, which each
+        // submission's chain of waits leads to, is reached): destroy the
+        // children in reverse creation order; the Device goes last (field
+        // drop).
         for s in self.scenes.iter_mut().flatten() {
             s.destroy(&self.dev);
         }
@@ -781,13 +905,14 @@ impl Drop for Renderer {
         for w in &self.workers {
             w.destroy(&self.dev.raw);
         }
-        // SAFETY: as above.
+        // SAFETY: every submission finished (above); null handles are ignored.
         unsafe {
             for s in &self.slots {
                 self.dev.raw.destroy_command_pool(s.pool, None);
             }
             self.dev.raw.destroy_query_pool(self.queries, None);
             self.dev.raw.destroy_semaphore(self.timeline, None);
+            self.dev.raw.destroy_semaphore(self.hang, None);
         }
         self.layouts.destroy(&self.dev);
     }

@@ -217,8 +217,9 @@ impl Target {
 
     pub fn destroy(&mut self, dev: &Device) {
         // SAFETY: the GPU is done with the target (the renderer waits on the
-        // frame's last timeline value before dropping it); null handles are
-        // ignored.
+        // frame's last timeline value before destroying it, and leaks it
+        // instead when that wait fails or the device is lost); null handles
+        // are ignored.
         unsafe {
             dev.raw.destroy_framebuffer(self.framebuffer, None);
             dev.raw.destroy_framebuffer(self.post_framebuffer, None);
