@@ -103,6 +103,16 @@ pub fn thread_ranges(chunks: usize, threads: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// Whether draw item `index` is redrawn by the `slow-gpu` fault at
+/// `fraction` P in (0, 1]: exactly those whose `index * P` crosses an
+/// integer on the way to `(index + 1) * P`, so that `floor(n * P)` of any
+/// first `n` items are, spread evenly over the mesh (every item at P = 1,
+/// every second at 0.5), the same whatever the thread count.
+pub(crate) fn slow_gpu_redraws(index: usize, fraction: f32) -> bool {
+    let p = f64::from(fraction);
+    ((index as f64 + 1.0) * p).floor() > (index as f64 * p).floor()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -217,5 +227,27 @@ mod tests {
             }
             prop_assert_eq!(tri, scene.triangle_count());
         }
+    }
+
+    #[test]
+    fn slow_gpu_redraws_a_spread_fraction() {
+        let picked = |n: usize, p: f32| -> Vec<usize> {
+            (0..n).filter(|&i| slow_gpu_redraws(i, p)).collect()
+        };
+        assert_eq!(picked(8, 1.0), (0..8).collect::<Vec<_>>());
+        assert_eq!(picked(8, 0.5), vec![1, 3, 5, 7]);
+        assert_eq!(picked(9, 0.25), vec![3, 7]);
+        for (n, p) in [(200, 0.3f32), (17, 0.5), (1000, 0.01), (5, 0.999)] {
+            let count = picked(n, p).len();
+            let expected = (n as f64 * f64::from(p)).floor() as usize;
+            assert!(
+                count.abs_diff(expected) <= 1,
+                "n={n} p={p}: {count} redrawn, expected {expected}"
+            );
+        }
+        // Spread: no gap between redrawn items is longer than 1/P + 1.
+        let p = 0.1f32;
+        let v = picked(500, p);
+        assert!(v.windows(2).all(|w| w[1] - w[0] <= 11), "{v:?}");
     }
 }

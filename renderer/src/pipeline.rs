@@ -103,6 +103,10 @@ impl Layouts {
 pub(crate) enum PipelineKind {
     /// The textured mesh, depth-tested.
     Mesh,
+    /// The mesh again with LESS_OR_EQUAL (the `slow-gpu` redraws): a redrawn
+    /// fragment wins exactly where the first draw of it did, with the same
+    /// colour, so the picture does not change but the work is done.
+    MeshRedraw,
     /// Full-screen clear-colour triangle, no depth test (`dont-care`).
     Background,
     /// Full-screen post effect reading a sampled image (`two-pass`).
@@ -131,7 +135,9 @@ pub(crate) fn create_pipeline(
     target: PipelineTarget,
 ) -> Result<vk::Pipeline> {
     let (vert, frag, layout) = match kind {
-        PipelineKind::Mesh => (spirv::MESH_VERT, spirv::MESH_FRAG, layouts.mesh),
+        PipelineKind::Mesh | PipelineKind::MeshRedraw => {
+            (spirv::MESH_VERT, spirv::MESH_FRAG, layouts.mesh)
+        }
         PipelineKind::Background => (
             spirv::FULLSCREEN_VERT,
             spirv::BACKGROUND_FRAG,
@@ -181,7 +187,7 @@ pub(crate) fn create_pipeline(
             .format(vk::Format::R32G32_SFLOAT)
             .offset(12),
     ];
-    let mesh = kind == PipelineKind::Mesh;
+    let mesh = matches!(kind, PipelineKind::Mesh | PipelineKind::MeshRedraw);
     let vertex_input = if mesh {
         vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
@@ -205,7 +211,11 @@ pub(crate) fn create_pipeline(
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(mesh)
         .depth_write_enable(mesh)
-        .depth_compare_op(vk::CompareOp::LESS);
+        .depth_compare_op(if kind == PipelineKind::MeshRedraw {
+            vk::CompareOp::LESS_OR_EQUAL
+        } else {
+            vk::CompareOp::LESS
+        });
     let blend_att = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);

@@ -4,7 +4,7 @@
 //! contiguous range of draws inside the render pass. Nothing is shared
 //! between the threads but read-only handles: no lock, no shared pool.
 
-use crate::chunk::{Chunk, IndexWidth};
+use crate::chunk::{slow_gpu_redraws, Chunk, IndexWidth};
 use crate::error::{vk_err, RenderError, Result};
 use crate::pipeline::MVP_BYTES;
 use ash::vk;
@@ -102,6 +102,18 @@ pub(crate) struct DrawContext<'a> {
     pub view_projection: Mat4,
     pub extent: vk::Extent2D,
     pub inheritance: Inheritance,
+    /// `slow-gpu`: after its own draws, each thread redraws those of its
+    /// range that the fraction selects.
+    pub redraw: Option<Redraw>,
+}
+
+/// The `slow-gpu` redraws of a frame.
+#[derive(Clone, Copy)]
+pub(crate) struct Redraw {
+    /// The mesh pipeline with LESS_OR_EQUAL (same layout as the mesh's).
+    pub pipeline: vk::Pipeline,
+    /// P in (0, 1]: see `chunk::slow_gpu_redraws`.
+    pub fraction: f32,
 }
 
 impl DrawContext<'_> {
@@ -178,49 +190,19 @@ pub(crate) fn record_range(
         set_viewport(dev, cb, ctx.extent);
         dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
         dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
-        let mut bound_material = usize::MAX;
-        let mut bound_width = None;
-        let n = ctx.chunks.len().max(1);
-        for item in range {
-            let chunk = &ctx.chunks[item % n];
-            let model = ctx
-                .instances
-                .get(item / n)
-                .copied()
-                .unwrap_or(Mat4::IDENTITY);
-            if chunk.material != bound_material {
-                dev.cmd_bind_descriptor_sets(
-                    cb,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    ctx.layout,
-                    0,
-                    &[ctx.material_sets[chunk.material]],
-                    &[],
-                );
-                bound_material = chunk.material;
+        let mut bound = Bound {
+            material: usize::MAX,
+            width: None,
+        };
+        for item in range.clone() {
+            draw_item(dev, cb, ctx, item, &mut bound);
+        }
+        if let Some(redraw) = ctx.redraw {
+            // Same layout: the bound material set and index buffer stay valid.
+            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, redraw.pipeline);
+            for item in range.filter(|&i| slow_gpu_redraws(i, redraw.fraction)) {
+                draw_item(dev, cb, ctx, item, &mut bound);
             }
-            if bound_width != Some(chunk.width) {
-                match chunk.width {
-                    IndexWidth::U16 => {
-                        dev.cmd_bind_index_buffer(cb, ctx.indices16, 0, vk::IndexType::UINT16)
-                    }
-                    IndexWidth::U32 => {
-                        dev.cmd_bind_index_buffer(cb, ctx.indices32, 0, vk::IndexType::UINT32)
-                    }
-                }
-                bound_width = Some(chunk.width);
-            }
-            let mvp = ctx.view_projection * model;
-            let bytes: [u8; MVP_BYTES as usize] = bytemuck_mat4(&mvp);
-            dev.cmd_push_constants(cb, ctx.layout, vk::ShaderStageFlags::VERTEX, 0, &bytes);
-            dev.cmd_draw_indexed(
-                cb,
-                chunk.index_count,
-                1,
-                chunk.first_index,
-                chunk.vertex_offset,
-                0,
-            );
         }
         dev.end_command_buffer(cb)
             .map_err(vk_err("vkEndCommandBuffer"))?;
@@ -236,6 +218,69 @@ pub(crate) fn record_range(
         end_ms: ms(end),
         reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
     })
+}
+
+/// What a secondary has bound so far.
+struct Bound {
+    material: usize,
+    width: Option<IndexWidth>,
+}
+
+/// Records draw item `item` (chunk `item % chunks` of instance
+/// `item / chunks`), binding its material and index buffer where they change.
+/// SAFETY: `cb` must be recording inside the render pass (or dynamic
+/// rendering) with a mesh pipeline of `ctx.layout` and the vertex buffer
+/// bound; every handle in `ctx` alive.
+unsafe fn draw_item(
+    dev: &ash::Device,
+    cb: vk::CommandBuffer,
+    ctx: &DrawContext<'_>,
+    item: usize,
+    bound: &mut Bound,
+) {
+    let n = ctx.chunks.len().max(1);
+    let chunk = &ctx.chunks[item % n];
+    let model = ctx
+        .instances
+        .get(item / n)
+        .copied()
+        .unwrap_or(Mat4::IDENTITY);
+    // SAFETY: per the function's contract.
+    unsafe {
+        if chunk.material != bound.material {
+            dev.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::GRAPHICS,
+                ctx.layout,
+                0,
+                &[ctx.material_sets[chunk.material]],
+                &[],
+            );
+            bound.material = chunk.material;
+        }
+        if bound.width != Some(chunk.width) {
+            match chunk.width {
+                IndexWidth::U16 => {
+                    dev.cmd_bind_index_buffer(cb, ctx.indices16, 0, vk::IndexType::UINT16)
+                }
+                IndexWidth::U32 => {
+                    dev.cmd_bind_index_buffer(cb, ctx.indices32, 0, vk::IndexType::UINT32)
+                }
+            }
+            bound.width = Some(chunk.width);
+        }
+        let mvp = ctx.view_projection * model;
+        let bytes: [u8; MVP_BYTES as usize] = bytemuck_mat4(&mvp);
+        dev.cmd_push_constants(cb, ctx.layout, vk::ShaderStageFlags::VERTEX, 0, &bytes);
+        dev.cmd_draw_indexed(
+            cb,
+            chunk.index_count,
+            1,
+            chunk.first_index,
+            chunk.vertex_offset,
+            0,
+        );
+    }
 }
 
 /// Begins a secondary that continues the render pass (or dynamic rendering).

@@ -353,6 +353,8 @@ pub(crate) struct PassObjects {
 pub(crate) struct PassSet {
     pub objects: PassObjects,
     pub mesh: vk::Pipeline,
+    /// The `slow-gpu` redraws' mesh pipeline (made on first use).
+    pub redraw: vk::Pipeline,
     /// `dont-care`'s full-screen clear-colour draw.
     pub background: vk::Pipeline,
     /// The post effect (`two-pass`, `subpass`).
@@ -363,7 +365,7 @@ impl PassSet {
     pub fn destroy(&self, dev: &Device) {
         // SAFETY: no command buffer using these is in flight; null handles are ignored.
         unsafe {
-            for p in [self.mesh, self.background, self.post] {
+            for p in [self.mesh, self.redraw, self.background, self.post] {
                 dev.raw.destroy_pipeline(p, None);
             }
         }

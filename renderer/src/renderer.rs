@@ -12,7 +12,7 @@ use crate::gpu_scene::{GpuScene, Uploader};
 use crate::pass::PassKind;
 use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
-    record_parallel, DrawContext, Inheritance, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
+    record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
 };
 use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT, DEPTH_FORMAT};
 use crate::scene::Scene;
@@ -62,6 +62,16 @@ pub struct RenderConfig {
     pub sync_fault: Option<crate::render_pass::SyncFault>,
     /// How long the host waits for one frame before giving up.
     pub frame_timeout: Duration,
+    /// The `slow-gpu` fault, for calibrating the timing gate: a fraction P
+    /// in (0, 1] of the draws (every one whose index × P crosses an integer,
+    /// spread over the mesh) is drawn a second time, after each recording
+    /// thread's own draws, with a mesh pipeline whose depth test is
+    /// LESS_OR_EQUAL (depth write on, colour writes on). The redrawn
+    /// fragments win exactly where the first draw won, with the same depth
+    /// and colour, so the picture is bit-identical (wherever no two
+    /// fragments of a sample have exactly equal depth) while the GPU does
+    /// the work again. `None`: no redraws.
+    pub slow_gpu: Option<f32>,
 }
 
 impl RenderConfig {
@@ -83,6 +93,7 @@ impl RenderConfig {
             recorder: Recorder::default(),
             texture_override: None,
             frame_timeout: Duration::from_secs(60),
+            slow_gpu: None,
         }
     }
 }
@@ -435,6 +446,14 @@ impl Renderer {
                 "size, threads and frames must be at least 1".into(),
             ));
         }
+        if let Some(p) = cfg.slow_gpu {
+            // Also refuses NaN.
+            if !(p > 0.0 && p <= 1.0) {
+                return Err(RenderError::Input(format!(
+                    "slow-gpu fraction {p} is not in (0, 1]"
+                )));
+            }
+        }
         Ok(())
     }
 
@@ -450,6 +469,9 @@ impl Renderer {
             sync_fault: cfg.sync_fault,
         };
         self.ensure_pass(plan)?;
+        if cfg.slow_gpu.is_some() {
+            self.ensure_redraw(plan)?;
+        }
         while self.workers.len() < cfg.threads {
             let w = Worker::new(&self.dev.raw, self.dev.queue_family)?;
             self.workers.push(w);
@@ -476,6 +498,15 @@ impl Renderer {
                     "lazily allocated memory not available: transient attachments use device-local memory".into(),
                 );
             }
+        }
+        if let Some(p) = cfg.slow_gpu {
+            let draws = self.chunk_count(id) * cfg.instances.len().max(1);
+            let redrawn = (0..draws)
+                .filter(|&i| crate::chunk::slow_gpu_redraws(i, p))
+                .count();
+            frame.notes.push(format!(
+                "slow-gpu {p}: {redrawn} of {draws} draws redrawn with LESS_OR_EQUAL"
+            ));
         }
         let result = (|| {
             for i in 0..cfg.warmup + cfg.frames {
@@ -536,6 +567,7 @@ impl Renderer {
         let mut set = PassSet {
             objects,
             mesh: vk::Pipeline::null(),
+            redraw: vk::Pipeline::null(),
             background: vk::Pipeline::null(),
             post: vk::Pipeline::null(),
         };
@@ -596,6 +628,35 @@ impl Renderer {
         Ok(())
     }
 
+    /// The `slow-gpu` redraw pipeline of an existing pass set.
+    fn ensure_redraw(&mut self, plan: Plan) -> Result<()> {
+        let set = &self.passes[&plan];
+        if set.redraw != vk::Pipeline::null() {
+            return Ok(());
+        }
+        let target = match plan.kind {
+            PassKind::Dynamic => PipelineTarget::Dynamic {
+                colour: COLOUR_FORMAT,
+                depth: DEPTH_FORMAT,
+            },
+            _ => PipelineTarget::RenderPass {
+                pass: set.objects.main,
+                subpass: 0,
+            },
+        };
+        let redraw = create_pipeline(
+            &self.dev,
+            &self.layouts,
+            PipelineKind::MeshRedraw,
+            plan.samples,
+            target,
+        )?;
+        if let Some(set) = self.passes.get_mut(&plan) {
+            set.redraw = redraw;
+        }
+        Ok(())
+    }
+
     fn frame(
         &mut self,
         id: SceneId,
@@ -645,6 +706,10 @@ impl Renderer {
                 .view_projection(&scene.bounds, cfg.width, cfg.height),
             extent,
             inheritance,
+            redraw: cfg.slow_gpu.map(|fraction| Redraw {
+                pipeline: passes.redraw,
+                fraction,
+            }),
         };
         let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
         let mut timings = FrameTimings::default();
