@@ -86,6 +86,29 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// How often the timing gate is wrong: interleaved rounds of a plain
+    /// run (A), another plain run (B) and a run with an injected slowdown
+    /// (S); each B and S run is compared with all A runs, as
+    /// `report NEW BASE…` would. Prints false-alarm and detection rates.
+    CalibrateTiming {
+        /// A suite (default fixtures/default.toml) and/or filters.
+        args: Vec<String>,
+        /// Rounds of A, B, S (at least 3: the gate needs 3 base runs).
+        #[arg(long, default_value_t = 5)]
+        runs: u32,
+        /// Timed frames per case in every run.
+        #[arg(long, default_value_t = 5)]
+        repeat: u32,
+        /// The slowdown the S runs inject.
+        #[arg(long, default_value = "slow-gpu=25%")]
+        inject: String,
+        /// Device: index, canonical driver name or name substring.
+        #[arg(long)]
+        device: Option<String>,
+        /// Folder for the runs and `timing-gate.md`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -149,6 +172,11 @@ pub struct RunArgs {
     /// hardware); by default bounds are only reported.
     #[arg(long)]
     pub gate_timing: bool,
+    /// Inject a fault into every case (repeatable): `slow-gpu=P%` redraws a
+    /// fraction P of the draws (same picture, more GPU work);
+    /// `drop-secondary` leaves out the last recording thread's secondary.
+    #[arg(long, value_name = "KIND")]
+    pub inject: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -179,6 +207,9 @@ pub struct RenderArgs {
     /// Recording threads: `pool` (persistent) or `scoped` (spawned per frame).
     #[arg(long, default_value = "pool")]
     pub recorder: String,
+    /// Inject a fault (repeatable), as `run --inject`.
+    #[arg(long, value_name = "KIND")]
+    pub inject: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -198,6 +229,8 @@ pub struct WorkerArgs {
     /// `--timeout` of the run, in milliseconds: the frame wait's limit.
     #[arg(long)]
     pub timeout_ms: Option<u64>,
+    #[arg(long)]
+    pub inject: Vec<String>,
 }
 
 /// A usage or input error: printed as one line, exit status 2.
@@ -243,6 +276,14 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             out,
         } => accuracy(&args, repeat, device, out),
+        Command::CalibrateTiming {
+            args,
+            runs,
+            repeat,
+            inject,
+            device,
+            out,
+        } => calibrate_timing(args, runs, repeat, &inject, device, out),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -276,6 +317,7 @@ impl RunArgs {
             no_validation: false,
             no_isolation: false,
             gate_timing: false,
+            inject: vec![],
         }
     }
 }
@@ -317,6 +359,16 @@ fn check_selection(
         "{}: {what} (--allow-empty accepts an empty selection)",
         suite.display()
     )))
+}
+
+fn parse_injections(given: &[String]) -> Result<Vec<runner::inject::Injection>, UsageError> {
+    given
+        .iter()
+        .map(|i| {
+            i.parse()
+                .map_err(|e: runner::inject::InjectionError| UsageError(e.to_string()))
+        })
+        .collect()
 }
 
 /// Splits positionals into the suite (a `.toml` path) and filters.
@@ -463,6 +515,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
     }
     o.isolation = !a.no_isolation;
     o.gate_timing = a.gate_timing;
+    o.inject = parse_injections(&a.inject)?;
     Ok(o)
 }
 
@@ -548,6 +601,7 @@ fn worker(a: WorkerArgs) -> i32 {
             out: a.out,
             repeat: a.repeat,
             timeout: a.timeout_ms.map(std::time::Duration::from_millis),
+            inject: a.inject.iter().filter_map(|i| i.parse().ok()).collect(),
         },
     })
 }
@@ -572,6 +626,7 @@ fn render(a: &RenderArgs) -> CliResult {
             )))
         }
     };
+    let injections = parse_injections(&a.inject)?;
     // What to draw: a suite case exactly as the run draws it, or any mesh.
     enum What {
         Case(Box<crate::suite::Case>, runner::render_config::SceneSpec),
@@ -650,6 +705,9 @@ fn render(a: &RenderArgs) -> CliResult {
         What::Mesh(cfg) => cfg.clone(),
     };
     cfg.recorder = recorder;
+    for i in &injections {
+        i.apply(&mut cfg);
+    }
     renderer.check_supported(&cfg)?;
     let id = renderer.load_chunked(&scene, per_chunk)?;
     if let What::Case(case, _) = &what {
@@ -736,6 +794,79 @@ fn bench(
     );
     crate::outln!("{table}");
     Ok(results.exit_code(false))
+}
+
+fn calibrate_timing(
+    args: Vec<String>,
+    runs: u32,
+    repeat: u32,
+    inject: &str,
+    device: Option<String>,
+    out: Option<PathBuf>,
+) -> CliResult {
+    if runs < crate::timing_compare::MIN_BASE_RUNS as u32 {
+        return Err(UsageError(format!(
+            "--runs {runs}: the gate needs at least {} base runs",
+            crate::timing_compare::MIN_BASE_RUNS
+        )));
+    }
+    let injection: runner::inject::Injection = inject.parse()?;
+    let root_out = out.unwrap_or_else(|| {
+        PathBuf::from("results").join(format!("timing-gate-{}", runner::default_run_name()))
+    });
+    let (mut a_runs, mut b_runs, mut s_runs) = (vec![], vec![], vec![]);
+    let mut device_line = String::new();
+    for round in 1..=runs {
+        for (label, slowed) in [("A", false), ("B", false), ("S", true)] {
+            let mut a = RunArgs::default_args();
+            a.select.args = args.clone();
+            a.select.device = device.clone();
+            a.out = Some(root_out.join(format!("{label}{round}")));
+            a.repeat = repeat.max(crate::stats::MIN_SAMPLES as u32);
+            a.reruns = 0;
+            a.no_validation = true; // timings mean something only without the layers
+            let mut opts = run_options(&a)?;
+            if slowed {
+                opts.inject = vec![injection];
+            }
+            let runner = Runner::prepare(opts)?;
+            check_selection(
+                runner.selected().len(),
+                &runner.opts.suite,
+                &runner.opts.filters,
+                None,
+                false,
+            )?;
+            device_line = format!(
+                "{} ({} {})",
+                runner.device.name, runner.device.driver, runner.device.driver_version
+            );
+            crate::errln!(
+                "vkgate: round {round}/{runs}: {label} ({} cases)",
+                runner.selected().len()
+            );
+            let results = runner.run_all(&mut |_, _, _| {})?;
+            match label {
+                "A" => a_runs.push(results),
+                "B" => b_runs.push(results),
+                _ => s_runs.push(results),
+            }
+        }
+    }
+    let opts = crate::timing_compare::CompareOptions::default();
+    let cal =
+        crate::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts).map_err(UsageError)?;
+    let table = crate::timing_gate::table(&cal, &injection.to_string(), opts.max_slowdown);
+    let text = format!(
+        "# Timing gate calibration on {device_line}\n\nvkgate {} ({}), `--repeat {repeat}`, validation off, {} cores.\n\n{table}",
+        env!("CARGO_PKG_VERSION"),
+        runner::header::COMMIT,
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+    );
+    crate::results::write_atomic(&root_out.join("timing-gate.md"), text.as_bytes())?;
+    crate::outln!("{text}");
+    crate::outln!("runs in {}", root_out.display());
+    Ok(exit::SUCCESS)
 }
 
 fn accuracy(

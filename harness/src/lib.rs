@@ -38,3 +38,4 @@ pub mod runner;
 pub mod stats;
 pub mod suite;
 pub mod timing_compare;
+pub mod timing_gate;

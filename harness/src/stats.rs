@@ -529,6 +529,23 @@ pub struct RunDelta {
 
 /// The standard normal quantile (Acklam's rational approximation, relative
 /// error below 1.2e-9), for turning a confidence into a z factor.
+/// The `p` quantile of Student's t with `dof` degrees of freedom, by the
+/// Cornish-Fisher expansion around the normal quantile (Abramowitz & Stegun
+/// 26.7.5): within 0.3 % of the exact value for 3+ degrees of freedom at
+/// the quantiles used here. Infinite dof is the normal quantile.
+fn student_t_quantile(p: f64, dof: f64) -> f64 {
+    let z = normal_quantile(p);
+    if !dof.is_finite() {
+        return z;
+    }
+    let (z2, n) = (z * z, dof.max(1.0));
+    let g1 = (z2 + 1.0) * z / 4.0;
+    let g2 = ((5.0 * z2 + 16.0) * z2 + 3.0) * z / 96.0;
+    let g3 = (((3.0 * z2 + 19.0) * z2 + 17.0) * z2 - 15.0) * z / 384.0;
+    let g4 = ((((79.0 * z2 + 776.0) * z2 + 1482.0) * z2 - 1920.0) * z2 - 945.0) * z / 92160.0;
+    z + g1 / n + g2 / (n * n) + g3 / (n * n * n) + g4 / (n * n * n * n)
+}
+
 fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969_683_028_665_376e1,
@@ -589,8 +606,9 @@ fn normal_quantile(p: f64) -> f64 {
 ///    their medians. A run's median also moves from run to run by this much
 ///    (thermal state, clocks, other tenants), which no within-run bootstrap
 ///    can see. The interval is widened in log space: each half-width `w`
-///    becomes `sqrt(w² + (z·cv_b·sqrt(1 + 1/m))²)`, `z` the normal quantile
-///    of the confidence and `m` the number of base runs (the current run
+///    becomes `sqrt(w² + (t·cv_b·sqrt(1 + 1/m))²)`, `t` Student's quantile
+///    of the confidence with `m - 1` degrees of freedom and `m` the number
+///    of base runs (the current run
 ///    is one draw; the base is an average of `m`). This counts within-run
 ///    noise twice (it is part of `cv_b` too), which errs towards
 ///    `Unchanged`: the right side for a gate.
@@ -639,8 +657,11 @@ pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Optio
     };
     if let Some(cv_b) = between_run_noise {
         if ratio > 0.0 && lo > 0.0 && hi.is_finite() {
-            let z = normal_quantile(0.5 + DEFAULT_CONFIDENCE / 2.0);
+            // The spread is estimated from only m medians: Student's t with
+            // m - 1 degrees of freedom, not the normal quantile, bounds the
+            // next run's median (a prediction interval).
             let m = base_medians.len() as f64;
+            let z = student_t_quantile(0.5 + DEFAULT_CONFIDENCE / 2.0, m - 1.0);
             let b = z * cv_b.abs() * (1.0 + 1.0 / m).sqrt();
             let w_lo = (ratio / lo).ln().max(0.0);
             let w_hi = (hi / ratio).ln().max(0.0);
@@ -989,6 +1010,17 @@ mod tests {
         assert!(many.lo < one.lo && many.hi > one.hi);
         assert!(compare_runs(&[], &refs, 0.05).is_none());
         assert!(compare_runs(&cur, &[], 0.05).is_none());
+    }
+
+    #[test]
+    fn student_t_quantile_values() {
+        // Exact two-sided 95 % values: 3.182 (3 dof), 2.776 (4), 2.571 (5),
+        // 2.228 (10), 2.042 (30).
+        for (dof, exact) in [(3.0, 3.182), (4.0, 2.776), (5.0, 2.571), (10.0, 2.228), (30.0, 2.042)] {
+            let t = student_t_quantile(0.975, dof);
+            assert!((t - exact).abs() / exact < 0.003, "{dof}: {t} vs {exact}");
+        }
+        assert!(close(student_t_quantile(0.975, f64::INFINITY), 1.959_963_985, 1e-8));
     }
 
     #[test]

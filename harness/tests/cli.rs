@@ -54,13 +54,13 @@ fn fault_suite_classifies_every_fault_and_passes_ordinary_cases() {
         String::from_utf8_lossy(&o.stderr)
     );
     let cases = cases(&out);
-    assert_eq!(cases.len(), 12);
+    assert_eq!(cases.len(), 14);
     for c in &cases {
         let name = field(c, "name");
         let (outcome, verdict) = (field(c, "outcome"), field(c, "verdict"));
         let want = if name.starts_with("fault/crash/") {
             ("crash", "regression")
-        } else if name.starts_with("fault/hang/") {
+        } else if name.starts_with("fault/hang/") || name.starts_with("fault/gpu-hang/") {
             ("timeout", "regression")
         } else if name.starts_with("fault/flaky/") {
             ("fail", "flake")

@@ -367,3 +367,142 @@ fn report_and_merge_read_a_schema_1_run() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert_eq!(results(&merged)["cases"].as_array().unwrap().len(), 12);
 }
+
+/// The mask (196 draws) with a comparison so loose that only the
+/// equivalence check can fail a case.
+fn loose_mask_suite(dir: &Path) -> PathBuf {
+    let mesh = root().join("fixtures/mask/mask.gltf");
+    let text = format!(
+        r#"description = "equivalence test suite"
+[defaults]
+timeout = "30s"
+threads = [1, 2]
+msaa = [1]
+passes = ["tiled", "baseline"]
+resolutions = ["256x256"]
+# Every pixel within tolerance: the reference cannot fail a case here.
+compare = {{ method = "threshold", channel = 255, max_failing_pixels = 0 }}
+
+[[fixture]]
+name = "mask"
+mesh = "{}"
+[[fixture.view]]
+name = "front"
+framed = {{ yaw = 0.0, pitch = 10.0 }}
+"#,
+        mesh.display()
+    );
+    let path = dir.join("suite.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_dropped_secondary_fails_equivalence_across_thread_counts_and_the_journal_replays() {
+    let dir = tmp("dropped");
+    let suite = loose_mask_suite(&dir);
+    let out = dir.join("run");
+    let o = vkgate(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--inject",
+        "drop-secondary",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r = results(&out);
+    for c in r["cases"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        if name.contains("/threads-1/") {
+            assert_eq!(c["outcome"], "pass", "{c}");
+            continue;
+        }
+        // One thread draws right; the second thread's draws are missing.
+        assert_eq!(c["outcome"], "fail", "{c}");
+        assert_eq!(c["verdict"], "regression", "{c}");
+        let msg = c["message"].as_str().unwrap();
+        assert!(
+            msg.starts_with("equivalence: ")
+                && msg.contains("mask/front/256x256/threads-1/msaa-1/pass-tiled"),
+            "{msg}"
+        );
+        assert!(
+            c["equivalence"]["differing_pixels"].as_u64().unwrap() > 100,
+            "{c}"
+        );
+        assert!(out.join(c["images"]["diff"].as_str().unwrap()).is_file());
+    }
+    let from_json = vkgate::results::load_results(&out).unwrap();
+    let (_, replayed, _) = vkgate::results::read_journal(&out.join("results.jsonl")).unwrap();
+    assert_eq!(replayed, from_json.cases);
+}
+
+#[test]
+fn a_gpu_hang_is_reported_by_the_worker_within_the_timeout_a_host_hang_is_killed() {
+    let out = tmp("hangs");
+    let start = std::time::Instant::now();
+    let o = vkgate(&[
+        "run",
+        "fixtures/faults.toml",
+        "re:^fault/(gpu-)?hang/.*threads-1/",
+        "--timeout",
+        "1s",
+        "--reruns",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r = results(&out);
+    let gpu = case(
+        &r,
+        "fault/gpu-hang/front/128x128/threads-1/msaa-1/pass-tiled",
+    );
+    assert_eq!(gpu["outcome"], "timeout", "{gpu}");
+    // The worker's own frame wait gave up: --timeout reached it.
+    assert!(
+        gpu["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("timed out waiting for"),
+        "{gpu}"
+    );
+    let host = case(&r, "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled");
+    assert_eq!(host["outcome"], "timeout", "{host}");
+    assert!(
+        host["message"]
+            .as_str()
+            .unwrap()
+            .contains("the worker was killed"),
+        "{host}"
+    );
+    // 1 s each plus the kill grace and worker start-ups, not the manifest's 3 s.
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(20),
+        "{:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn an_unknown_injection_is_a_usage_error_naming_it() {
+    for cmd in [
+        vec!["run", "--inject", "fast-gpu=3%"],
+        vec![
+            "render",
+            "--mesh",
+            "fixtures/box/glTF/BoxTextured.gltf",
+            "--out",
+            "/dev/null",
+            "--inject",
+            "fast-gpu=3%",
+        ],
+    ] {
+        let o = vkgate(&cmd);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("--inject fast-gpu=3%: unknown kind"), "{err}");
+    }
+}

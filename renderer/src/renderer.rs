@@ -72,6 +72,11 @@ pub struct RenderConfig {
     /// fragments of a sample have exactly equal depth) while the GPU does
     /// the work again. `None`: no redraws.
     pub slow_gpu: Option<f32>,
+    /// A deliberately wrong variant: the last recording thread's secondary
+    /// is recorded but not executed, so its range of draws is missing. Only
+    /// with more than one thread (at one thread nothing would be drawn), so
+    /// that the equivalence check across thread counts must catch it.
+    pub drop_last_secondary: bool,
 }
 
 impl RenderConfig {
@@ -94,6 +99,7 @@ impl RenderConfig {
             texture_override: None,
             frame_timeout: Duration::from_secs(60),
             slow_gpu: None,
+            drop_last_secondary: false,
         }
     }
 }
@@ -751,6 +757,9 @@ impl Renderer {
             secondaries.push(background_cb);
         }
         secondaries.extend(self.workers[..cfg.threads].iter().map(|w| w.buffer(slot)));
+        if cfg.drop_last_secondary && cfg.threads > 1 {
+            secondaries.pop();
+        }
         let inputs = commands::Primary {
             dev: &self.dev,
             layouts: &self.layouts,

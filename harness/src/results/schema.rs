@@ -57,6 +57,9 @@ pub struct RunHeader {
     /// `LP_NUM_THREADS`, `MESA_*`, …), as the caller collected them.
     pub environment: BTreeMap<String, String>,
     pub expectations: ExpectationsInfo,
+    /// Faults injected into every case (`--inject`), e.g. `slow-gpu=25%`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub injected: Vec<String>,
 }
 
 impl RunHeader {

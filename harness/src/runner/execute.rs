@@ -23,6 +23,8 @@ pub struct ExecOptions {
     pub repeat: u32,
     /// `--timeout`: the host's wait for a frame, overriding the manifest.
     pub timeout: Option<Duration>,
+    /// Faults injected into every case (`--inject`).
+    pub inject: Vec<super::inject::Injection>,
 }
 
 /// A worker's state across cases: the renderer, loaded scenes, and the
@@ -109,7 +111,10 @@ impl Executor {
             self.renderer.inject(f);
         }
         let timeout = self.opts.timeout.unwrap_or(case.timeout);
-        let cfg = render_config::render_config(case, &bounds, self.opts.repeat, timeout);
+        let mut cfg = render_config::render_config(case, &bounds, self.opts.repeat, timeout);
+        for i in &self.opts.inject {
+            i.apply(&mut cfg);
+        }
         let t0 = Instant::now();
         let frame = self.renderer.render(scene, &cfg).map_err(render_failure)?;
         let render_ms = ms(t0);
@@ -320,7 +325,8 @@ fn render_failure(e: RenderError) -> Failure {
         // be pasted into fails.csv.
         RenderError::Internal(_) => Failure {
             outcome: Outcome::Crash,
-            message: format!("{}: {message}", crate::results::failures::INTERNAL_ERROR),
+            // The renderer's message already starts with "internal error".
+            message,
             exit: false,
         },
         _ => Failure {

@@ -6,6 +6,7 @@
 pub mod bounds;
 pub mod execute;
 pub mod header;
+pub mod inject;
 pub mod process;
 pub mod protocol;
 pub mod render_config;
@@ -55,6 +56,8 @@ pub struct RunOptions {
     /// Fail cases whose timing bound is exceeded (dedicated hardware);
     /// otherwise bounds are reported only (shared CI machines).
     pub gate_timing: bool,
+    /// Faults injected into every case (`--inject`).
+    pub inject: Vec<inject::Injection>,
 }
 
 impl RunOptions {
@@ -79,6 +82,7 @@ impl RunOptions {
             isolation: true,
             worker_exe,
             gate_timing: false,
+            inject: vec![],
         }
     }
 }
@@ -233,6 +237,9 @@ impl Runner {
             self.opts.repeat.to_string().into(),
         ];
         let mut args = args;
+        for i in &self.opts.inject {
+            args.extend(["--inject".into(), i.to_string().into()]);
+        }
         if let Some(t) = self.opts.timeout {
             // The worker's own frame wait must give up before the parent's
             // kill timer, so that a hang is reported rather than killed.
@@ -342,6 +349,7 @@ impl Runner {
             out: self.opts.out.clone(),
             repeat: self.opts.repeat,
             timeout: self.opts.timeout,
+            inject: self.opts.inject.clone(),
         }
     }
 

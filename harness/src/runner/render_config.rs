@@ -92,6 +92,7 @@ pub fn render_config(
 pub fn injected_fault(case: &Case) -> Option<InjectedFault> {
     match case.fixture.source.fault()? {
         FaultKind::Hang => Some(InjectedFault::WaitForever),
+        FaultKind::GpuHang => Some(InjectedFault::GpuHang),
         FaultKind::DeviceLost => Some(InjectedFault::DeviceLostOnSubmit),
         _ => None,
     }

@@ -78,8 +78,13 @@ impl<'de> Deserialize<'de> for Resolution {
 pub enum FaultKind {
     /// The worker process aborts while rendering.
     Crash,
-    /// The worker never finishes; the case's timeout must fire.
+    /// A host wait on a value nobody signals (the GPU idle): only the
+    /// parent's kill timer can end it.
     Hang,
+    /// The GPU queue itself is blocked (the submit waits on a timeline value
+    /// that is never signalled): the worker's frame wait must give up,
+    /// report the timeout, and leave without destroying what the GPU holds.
+    GpuHang,
     /// Fails on the first attempt, passes on reruns.
     Flaky,
     /// The renderer reports `VK_ERROR_DEVICE_LOST`.
@@ -89,9 +94,10 @@ pub enum FaultKind {
 }
 
 impl FaultKind {
-    pub const ALL: [FaultKind; 5] = [
+    pub const ALL: [FaultKind; 6] = [
         FaultKind::Crash,
         FaultKind::Hang,
+        FaultKind::GpuHang,
         FaultKind::Flaky,
         FaultKind::DeviceLost,
         FaultKind::WrongImage,
@@ -101,6 +107,7 @@ impl FaultKind {
         match self {
             FaultKind::Crash => "crash",
             FaultKind::Hang => "hang",
+            FaultKind::GpuHang => "gpu-hang",
             FaultKind::Flaky => "flaky",
             FaultKind::DeviceLost => "device-lost",
             FaultKind::WrongImage => "wrong-image",
