@@ -525,10 +525,44 @@ pub struct RunDelta {
     /// The coefficient of variation of the base runs' medians, when there
     /// are at least two base runs: how much a rerun moves by itself.
     pub between_run_noise: Option<f64>,
+    /// The half-width, in log space, that the run-to-run noise adds to the
+    /// interval (`exp` of it minus 1 is the smallest change it lets through).
+    pub noise_half_width: Option<f64>,
 }
 
-/// The standard normal quantile (Acklam's rational approximation, relative
-/// error below 1.2e-9), for turning a confidence into a z factor.
+/// Run-to-run noise measured over many cases of the same runs: the standard
+/// deviation of log medians, pooled, and its degrees of freedom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PooledNoise {
+    pub sd_log: f64,
+    pub dof: f64,
+}
+
+impl PooledNoise {
+    /// Pools the spread of each case's base-run medians (cases with fewer
+    /// than 2 positive medians are left out): `sum(dof_i * var_i) / sum(dof_i)`.
+    pub fn of<'a>(cases: impl IntoIterator<Item = &'a [f64]>) -> Option<PooledNoise> {
+        let (mut ss, mut dof) = (0.0, 0.0);
+        for medians in cases {
+            let logs: Vec<f64> = medians
+                .iter()
+                .filter(|m| **m > 0.0)
+                .map(|m| m.ln())
+                .collect();
+            if logs.len() < 2 {
+                continue;
+            }
+            let mean = logs.iter().sum::<f64>() / logs.len() as f64;
+            ss += logs.iter().map(|l| (l - mean).powi(2)).sum::<f64>();
+            dof += (logs.len() - 1) as f64;
+        }
+        (dof > 0.0).then(|| PooledNoise {
+            sd_log: (ss / dof).sqrt(),
+            dof,
+        })
+    }
+}
+
 /// The `p` quantile of Student's t with `dof` degrees of freedom, by the
 /// Cornish-Fisher expansion around the normal quantile (Abramowitz & Stegun
 /// 26.7.5): within 0.3 % of the exact value for 3+ degrees of freedom at
@@ -546,6 +580,8 @@ fn student_t_quantile(p: f64, dof: f64) -> f64 {
     z + g1 / n + g2 / (n * n) + g3 / (n * n * n) + g4 / (n * n * n * n)
 }
 
+/// The standard normal quantile (Acklam's rational approximation, relative
+/// error below 1.2e-9), for turning a confidence into a z factor.
 fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969_683_028_665_376e1,
@@ -618,6 +654,21 @@ fn normal_quantile(p: f64) -> f64 {
 /// `None` when `current` is empty, no base run has samples, or the base
 /// median is zero. Base runs without samples are ignored.
 pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Option<RunDelta> {
+    compare_runs_pooled(current, bases, min_effect, None)
+}
+
+/// [`compare_runs`], with the run-to-run noise also measured over the other
+/// cases of the same runs (`pooled`). The noise used is the larger of the
+/// case's own spread and the pooled one, with the pooled degrees of
+/// freedom: many cases estimate the spread far better than one case's few
+/// runs (a smaller t factor), and a case noisier than the rest still gets
+/// its own, larger spread.
+pub fn compare_runs_pooled(
+    current: &[f64],
+    bases: &[&[f64]],
+    min_effect: f64,
+    pooled: Option<PooledNoise>,
+) -> Option<RunDelta> {
     let cur = sorted(current);
     let bases: Vec<Vec<f64>> = bases
         .iter()
@@ -655,14 +706,20 @@ pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Optio
     } else {
         None
     };
+    let mut noise_half_width = None;
     if let Some(cv_b) = between_run_noise {
         if ratio > 0.0 && lo > 0.0 && hi.is_finite() {
-            // The spread is estimated from only m medians: Student's t with
-            // m - 1 degrees of freedom, not the normal quantile, bounds the
-            // next run's median (a prediction interval).
+            // The spread is estimated from few medians: Student's t, not the
+            // normal quantile, bounds the next run's median (a prediction
+            // interval), with m - 1 degrees of freedom for one case alone.
             let m = base_medians.len() as f64;
-            let z = student_t_quantile(0.5 + DEFAULT_CONFIDENCE / 2.0, m - 1.0);
-            let b = z * cv_b.abs() * (1.0 + 1.0 / m).sqrt();
+            let (sd, dof) = match pooled {
+                Some(p) => (p.sd_log.max(cv_b.abs()), p.dof.max(m - 1.0)),
+                None => (cv_b.abs(), m - 1.0),
+            };
+            let z = student_t_quantile(0.5 + DEFAULT_CONFIDENCE / 2.0, dof);
+            let b = z * sd * (1.0 + 1.0 / m).sqrt();
+            noise_half_width = Some(b);
             let w_lo = (ratio / lo).ln().max(0.0);
             let w_hi = (hi / ratio).ln().max(0.0);
             lo = ratio * (-(w_lo * w_lo + b * b).sqrt()).exp();
@@ -684,6 +741,7 @@ pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Optio
         hi,
         moved,
         between_run_noise,
+        noise_half_width,
     })
 }
 
@@ -1013,14 +1071,37 @@ mod tests {
     }
 
     #[test]
+    fn pooled_noise_weights_cases_by_their_degrees_of_freedom() {
+        let e = std::f64::consts::E;
+        // Case 1: logs 0, 0.2 (var 0.02, 1 dof); case 2: logs 0, 0, 0.3 (var
+        // 0.03, 2 dof); pooled (0.02 + 0.06) / 3.
+        let c1 = [1.0, e.powf(0.2)];
+        let c2 = [1.0, 1.0, e.powf(0.3)];
+        let p = PooledNoise::of([&c1[..], &c2[..], &[5.0][..], &[][..]]).unwrap();
+        assert!(close(p.dof, 3.0, 1e-12));
+        assert!(close(p.sd_log, (0.08f64 / 3.0).sqrt(), 1e-12), "{p:?}");
+        assert_eq!(PooledNoise::of([&[1.0][..]]), None);
+    }
+
+    #[test]
     fn student_t_quantile_values() {
         // Exact two-sided 95 % values: 3.182 (3 dof), 2.776 (4), 2.571 (5),
         // 2.228 (10), 2.042 (30).
-        for (dof, exact) in [(3.0, 3.182), (4.0, 2.776), (5.0, 2.571), (10.0, 2.228), (30.0, 2.042)] {
+        for (dof, exact) in [
+            (3.0, 3.182),
+            (4.0, 2.776),
+            (5.0, 2.571),
+            (10.0, 2.228),
+            (30.0, 2.042),
+        ] {
             let t = student_t_quantile(0.975, dof);
             assert!((t - exact).abs() / exact < 0.003, "{dof}: {t} vs {exact}");
         }
-        assert!(close(student_t_quantile(0.975, f64::INFINITY), 1.959_963_985, 1e-8));
+        assert!(close(
+            student_t_quantile(0.975, f64::INFINITY),
+            1.959_963_985,
+            1e-8
+        ));
     }
 
     #[test]

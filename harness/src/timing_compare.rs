@@ -15,6 +15,10 @@ pub const METRICS: [&str; 3] = ["gpu_ms", "frame_ms", "record_ms"];
 /// is the run-to-run noise that a within-run interval cannot see.
 pub const MIN_BASE_RUNS: usize = 3;
 
+/// A timing whose run-to-run noise hides any slowdown below this (+50 %)
+/// is not called unchanged: the gate says it cannot gate it.
+pub const NOISE_LIMIT: f64 = 0.5;
+
 /// How to compare.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompareOptions {
@@ -251,6 +255,29 @@ pub fn compare_with_bases(
     let run_cases = index(run);
     let base_cases: Vec<BTreeMap<String, CaseResult>> = bases.iter().map(index).collect();
 
+    // The run-to-run noise of each metric, pooled over every case that has
+    // enough base runs: the same runs' medians move together far more often
+    // than one case's few runs can show.
+    let pooled: BTreeMap<&str, stats::PooledNoise> = METRICS
+        .iter()
+        .filter_map(|&metric| {
+            let medians: Vec<Vec<f64>> = run_cases
+                .keys()
+                .map(|name| {
+                    base_cases
+                        .iter()
+                        .filter_map(|m| m.get(name))
+                        .map(|c| metric_samples(c, metric))
+                        .filter(|s| s.len() >= stats::MIN_SAMPLES)
+                        .filter_map(|s| stats::median(&s))
+                        .collect::<Vec<f64>>()
+                })
+                .filter(|m| m.len() >= MIN_BASE_RUNS)
+                .collect();
+            stats::PooledNoise::of(medians.iter().map(Vec::as_slice)).map(|p| (metric, p))
+        })
+        .collect();
+
     let mut deltas = Vec::new();
     let mut not_comparable = Vec::new();
     let mut only_in_run = Vec::new();
@@ -305,7 +332,32 @@ pub fn compare_with_bases(
                 });
                 continue;
             }
-            match stats::compare_runs(&cur, &usable, opts.min_effect) {
+            match stats::compare_runs_pooled(
+                &cur,
+                &usable,
+                opts.min_effect,
+                pooled.get(metric).copied(),
+            ) {
+                Some(d)
+                    if d.moved == Moved::Unchanged
+                        && d.noise_half_width
+                            .is_some_and(|b| b.exp() - 1.0 > NOISE_LIMIT) =>
+                {
+                    // "Unchanged" would claim what the noise cannot show.
+                    let b = d.noise_half_width.unwrap_or_default();
+                    not_comparable.push(NotComparable {
+                        name: name.clone(),
+                        metric,
+                        reason: format!(
+                            "noise too large to gate: the base runs' medians spread by {:.0} % \
+                             (coefficient of variation), so a slowdown under {:.0} % cannot be told \
+                             from a rerun; ratio {:.3}",
+                            d.between_run_noise.unwrap_or_default() * 100.0,
+                            (b.exp() - 1.0) * 100.0,
+                            d.ratio
+                        ),
+                    });
+                }
                 Some(d) => deltas.push(CaseDelta {
                     name: name.clone(),
                     metric,

@@ -466,6 +466,25 @@ fn a_run_to_run_shift_is_not_a_regression() {
         .map(|(m, seed)| one_case(name, noisy(m, 0.01, 20, seed)))
         .into();
     let c = compare_with_bases(&run, &spread, &CompareOptions::default()).unwrap();
-    assert_eq!(c.deltas[0].moved, Moved::Unchanged, "{:?}", c.deltas[0]);
     assert!(!c.is_regression());
+    assert!(c.moved().is_empty(), "{:?}", c.deltas);
+}
+
+/// Bases whose medians spread so far that no slowdown under 50 % could be
+/// seen: the gate says so instead of calling the case unchanged.
+#[test]
+fn noise_that_hides_any_slowdown_is_not_called_unchanged() {
+    let name = "m/f/8x8/threads-1/msaa-1/pass-tiled";
+    let run = one_case(name, noisy(10.0, 0.01, 20, 31));
+    let wild: Vec<Results> = [(6.0, 32), (10.0, 33), (16.0, 34)]
+        .map(|(m, seed)| one_case(name, noisy(m, 0.01, 20, seed)))
+        .into();
+    let c = compare_with_bases(&run, &wild, &CompareOptions::default()).unwrap();
+    assert!(c.deltas.is_empty(), "{:?}", c.deltas);
+    let reason = &c.not_comparable[0].reason;
+    assert!(
+        reason.starts_with("noise too large to gate: the base runs' medians spread by"),
+        "{reason}"
+    );
+    assert!(comparison_markdown(&c).contains("**NOT GATED**"));
 }
