@@ -110,9 +110,9 @@ Why this device family's legitimate differences exceed the tolerance:
             .collect();
         if !disagree.is_empty() {
             refused.push(format!(
-                "{}: {} case(s) drew a different picture than {canonical}: {}",
+                "{}: {} drew a different picture than {canonical}: {}",
                 rel.display(),
-                disagree.len(),
+                crate::count(disagree.len(), "case"),
                 disagree
                     .iter()
                     .take(3)
@@ -129,8 +129,8 @@ Why this device family's legitimate differences exceed the tolerance:
             crate::errln!("vkgate: bless refused: {r}");
         }
         return Err(format!(
-            "{} reference file(s) cannot be blessed; nothing written",
-            refused.len()
+            "{} cannot be blessed; nothing written",
+            crate::count(refused.len(), "reference file")
         ));
     }
     let (mut new, mut changed, mut same) = (0, 0, 0);

@@ -233,17 +233,60 @@ pub struct WorkerArgs {
     pub inject: Vec<String>,
 }
 
-/// A usage or input error: printed as one line, exit status 2.
+/// Why a command could not do its work: printed as one line (with the
+/// chain of causes the error carries), with the exit status it names.
 #[derive(Debug)]
-pub struct UsageError(pub String);
+pub struct CommandError {
+    message: String,
+    code: i32,
+}
 
-impl<E: std::fmt::Display> From<E> for UsageError {
-    fn from(e: E) -> Self {
-        UsageError(e.to_string())
+impl CommandError {
+    /// A usage or input error: exit status 2.
+    pub fn usage(message: impl Into<String>) -> CommandError {
+        CommandError {
+            message: message.into(),
+            code: exit::USAGE,
+        }
+    }
+
+    /// The exit status the error ends the command with.
+    pub fn exit_code(&self) -> i32 {
+        self.code
     }
 }
 
-type CliResult = Result<i32, UsageError>;
+impl std::fmt::Display for CommandError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// Any error: its message, then each cause it names that the message does
+/// not already hold ("caused by: …"), as input errors are (exit status 2).
+impl<E: std::error::Error> From<E> for CommandError {
+    fn from(e: E) -> Self {
+        let mut message = e.to_string();
+        let mut source = e.source();
+        while let Some(cause) = source {
+            let text = cause.to_string();
+            if !message.contains(&text) {
+                message.push_str(": caused by: ");
+                message.push_str(&text);
+            }
+            source = cause.source();
+        }
+        CommandError::usage(message)
+    }
+}
+
+/// `UsageError(text)`: the usage error of a message (exit status 2).
+#[allow(non_snake_case)]
+fn UsageError(message: impl Into<String>) -> CommandError {
+    CommandError::usage(message)
+}
+
+type CliResult = Result<i32, CommandError>;
 
 pub fn main_with(cli: Cli) -> i32 {
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
@@ -288,9 +331,9 @@ pub fn main_with(cli: Cli) -> i32 {
     };
     match result {
         Ok(code) => code,
-        Err(UsageError(msg)) => {
-            crate::errln!("vkgate: {msg}");
-            exit::USAGE
+        Err(e) => {
+            crate::errln!("vkgate: {e}");
+            e.exit_code()
         }
     }
 }
@@ -331,7 +374,7 @@ fn check_selection(
     filters: &[String],
     shard: Option<Shard>,
     allow_empty: bool,
-) -> Result<(), UsageError> {
+) -> Result<(), CommandError> {
     if selected > 0 {
         return Ok(());
     }
@@ -361,7 +404,7 @@ fn check_selection(
     )))
 }
 
-fn parse_injections(given: &[String]) -> Result<Vec<runner::inject::Injection>, UsageError> {
+fn parse_injections(given: &[String]) -> Result<Vec<runner::inject::Injection>, CommandError> {
     given
         .iter()
         .map(|i| {
@@ -462,7 +505,7 @@ fn list(a: &SelectArgs) -> CliResult {
     Ok(exit::SUCCESS)
 }
 
-pub fn run_options(a: &RunArgs) -> Result<RunOptions, UsageError> {
+pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     let (suite, filters) = split_args(&a.select.args);
     let root = crate::suite::root_of(&suite);
     let exe = std::env::current_exe()?;
@@ -536,8 +579,8 @@ fn run(a: RunArgs) -> CliResult {
     });
     let total = runner.selected().len();
     crate::errln!(
-        "vkgate: {} cases on {} ({} {}), validation {}, into {}",
-        total,
+        "vkgate: {} on {} ({} {}), validation {}, into {}",
+        crate::count(total, "case"),
         runner.device.name,
         runner.device.driver,
         runner.device.driver_version,
@@ -562,8 +605,8 @@ fn run(a: RunArgs) -> CliResult {
         .harness_ms
         .map_or(0.0, |h| 100.0 * h / results.wall_ms.max(1e-9));
     crate::errln!(
-        "vkgate: {} cases in {:.1} s (harness {:.1} % of wall time): {}",
-        counts.total,
+        "vkgate: {} in {:.1} s (harness {:.1} % of wall time): {}",
+        crate::count(counts.total, "case"),
         results.wall_ms / 1e3,
         harness,
         crate::results::VERDICTS
@@ -672,15 +715,13 @@ fn render(a: &RenderArgs) -> CliResult {
                 )));
             }
             if cfg.threads == 0 {
-                return Err(UsageError(
-                    "--threads 0: at least one thread records".into(),
-                ));
+                return Err(UsageError("--threads 0: at least one thread records"));
             }
             (mesh.display().to_string(), What::Mesh(cfg))
         }
         _ => {
             return Err(UsageError(
-                "render needs a CASE name or --mesh FILE (not both)".into(),
+                "render needs a CASE name or --mesh FILE (not both)",
             ))
         }
     };
@@ -891,15 +932,49 @@ fn accuracy(
             .join(format!("accuracy-{}", crate::runner::default_run_name()))
     });
     std::fs::create_dir_all(&out)?;
-    let (cases, points) = crate::accuracy::measure(&mut renderer, &suite, &cases, repeat)?;
+    let (cases, points) =
+        crate::accuracy::measure(&mut renderer, &suite, &cases, repeat).map_err(UsageError)?;
     let header = crate::accuracy::header(&renderer, &suite);
     let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::results::write_all(&out, &results)?;
-    crate::run_folder::write_report(&out, &results, &[], false)?;
+    crate::run_folder::write_report(&out, &results, &[], false).map_err(UsageError)?;
     let table = crate::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
     crate::outln!("{table}");
     crate::outln!("results in {}", out.display());
     Ok(exit::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("failed to write /out/results.json.tmp")]
+    struct Outer(#[source] std::io::Error);
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("cannot finish the run: {0}")]
+    struct Wrapping(#[source] Outer);
+
+    #[test]
+    fn a_command_error_names_its_causes_once() {
+        let full = std::io::Error::from_raw_os_error(28); // ENOSPC
+        let e = CommandError::from(Wrapping(Outer(full)));
+        assert_eq!(e.exit_code(), exit::USAGE);
+        let text = e.to_string();
+        // The outer message already holds the middle one; the OS error is new.
+        assert_eq!(
+            text.matches("failed to write /out/results.json.tmp")
+                .count(),
+            1,
+            "{text}"
+        );
+        assert!(
+            text.ends_with(": caused by: No space left on device (os error 28)"),
+            "{text}"
+        );
+        assert_eq!(UsageError("plain").to_string(), "plain");
+    }
 }

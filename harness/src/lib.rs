@@ -21,6 +21,15 @@ macro_rules! errln {
     }};
 }
 
+/// `n` and the noun, singular or plural as `n` asks: `1 case`, `3 cases`.
+pub fn count(n: usize, singular: &str) -> String {
+    if n == 1 {
+        format!("1 {singular}")
+    } else {
+        format!("{n} {singular}s")
+    }
+}
+
 pub mod accuracy;
 pub mod bench;
 pub mod bless;

@@ -59,9 +59,9 @@ pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32
     results::write_all(dir, &results).map_err(|e| e.to_string())?;
     let code = write_report(dir, &results, &base_runs, allow_mismatch)?;
     crate::outln!(
-        "rebuilt {} ({} cases{})",
+        "rebuilt {} ({}{})",
         dir.display(),
-        results.cases.len(),
+        crate::count(results.cases.len(), "case"),
         if results.partial {
             ", from the journal"
         } else {
@@ -104,9 +104,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
     results::write_all(out, &merged).map_err(|e| e.to_string())?;
     write_report(out, &merged, &[], false)?;
     crate::outln!(
-        "merged {} runs ({} cases) into {}",
-        dirs.len(),
-        merged.cases.len(),
+        "merged {} ({}) into {}",
+        crate::count(dirs.len(), "run"),
+        crate::count(merged.cases.len(), "case"),
         out.display()
     );
     Ok(merged.exit_code(merged.header.flaky_is_failure))

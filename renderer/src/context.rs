@@ -28,6 +28,17 @@ pub enum DeviceChoice {
     Name(String),
 }
 
+/// As the user would type it: `default`, an index, or a name.
+impl std::fmt::Display for DeviceChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DeviceChoice::Default => f.write_str("default"),
+            DeviceChoice::Index(i) => write!(f, "index {i}"),
+            DeviceChoice::Name(n) => write!(f, "`{n}`"),
+        }
+    }
+}
+
 impl DeviceChoice {
     pub fn parse(s: &str) -> DeviceChoice {
         match s.trim() {
@@ -227,7 +238,7 @@ impl Instance {
             }
         };
         found.ok_or_else(|| {
-            RenderError::NoDevice(format!("no device matches {choice:?}; devices: {}", list()))
+            RenderError::NoDevice(format!("no device matches {choice}; devices: {}", list()))
         })
     }
 

@@ -54,8 +54,12 @@ fn applies(b: &Bound, cores: u32, device_type: &str) -> Result<(), String> {
         };
         if !class.is_some_and(|c| b.device_class.contains(&c)) {
             return Err(format!(
-                "applies to {:?} devices, this one is {device_type}",
+                "applies to {} devices, this one is {device_type}",
                 b.device_class
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(" or ")
             ));
         }
     }

@@ -76,8 +76,8 @@ impl Executor {
             result.outcome = Outcome::Fail;
             let shown: Vec<_> = errors.iter().take(3).cloned().collect();
             result.message = format!(
-                "validation: {} error(s): {}",
-                errors.len(),
+                "validation: {}: {}",
+                crate::count(errors.len(), "error"),
                 shown.join(" | ")
             );
         }

@@ -272,6 +272,18 @@ pub enum DeviceClass {
     Cpu,
 }
 
+impl DeviceClass {
+    /// The manifest's word for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceClass::Discrete => "discrete",
+            DeviceClass::Integrated => "integrated",
+            DeviceClass::Virtual => "virtual",
+            DeviceClass::Cpu => "cpu",
+        }
+    }
+}
+
 /// A subset of case axes; unset axes match anything. In a bound's `of`, the
 /// set axes replace the measured case's to name its baseline case.
 #[derive(Clone, Debug, Default, PartialEq)]
