@@ -1,6 +1,6 @@
 #version 450
 // The textured-mesh vertex shader: position + UV in, the model-view-projection
-// matrix from push constants (the seed's per-draw transform).
+// matrix from push constants (the per-draw transform).
 layout(push_constant) uniform Push { mat4 mvp; } pc;
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec2 in_uv;

@@ -3,7 +3,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// One render-pass configuration of SPEC.md's table.
+/// One render-pass configuration of the README's table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum PassKind {
     /// CLEAR/STORE colour and depth, `vkCmdResolveImage` after the pass.

@@ -1,4 +1,5 @@
-//! Parallel recording of secondary command buffers, as in the seed: each
+//! Parallel recording of secondary command buffers, as in the multi-threaded
+//! viewer vkgate started from (README, "What vkgate is"): each
 //! worker thread owns its command pools (one per frame in flight, reset each
 //! frame, never freed) and records one secondary command buffer for its
 //! contiguous range of draws inside the render pass. Nothing is shared

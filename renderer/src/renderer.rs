@@ -134,7 +134,7 @@ pub struct FrameTimings {
     /// clear, pass, resolve, post (those the configuration has).
     pub gpu_segments: Vec<(String, f64)>,
     /// Process CPU time over wall time during the frame (1.0 = one core
-    /// busy): the seed's "total CPU usage". `None` where not measurable.
+    /// busy): the "total CPU usage" of the paper's Table 1. `None` where not measurable.
     pub cpu_utilisation: Option<f64>,
 }
 

@@ -1,11 +1,11 @@
 //! The attachment-traffic model: the bytes each render-pass configuration
 //! makes its attachments load from and store to memory per frame.
 //!
-//! SPEC.md asks the report to put, beside the measured time of each
+//! The report puts, beside the measured time of each
 //! configuration, what its load/store operations *cost in memory traffic*.
-//! On a tile-based GPU that is the figure that matters (ANCHORS.md: LOAD
-//! instead of CLEAR adds ~600 MiB/s of reads at 1080p60; a separate
-//! `vkCmdResolveImage` adds ~5 GB/s), yet no desktop driver or lavapipe can
+//! On a tile-based GPU that is the figure that matters (Khronos
+//! Vulkan-Samples measured on Mali at 1080p60: LOAD instead of CLEAR adds
+//! ~600 MiB/s of reads; a separate `vkCmdResolveImage` adds ~5 GB/s), yet no desktop driver or lavapipe can
 //! measure it. So it is computed, purely, from what the configuration
 //! determines: load/store ops, sample count, format size, resolution,
 //! transient usage and the resolve path.

@@ -298,7 +298,7 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
         // Names without a resolution last.
         let mut by_res: BTreeMap<(bool, String), Vec<&CaseResult>> = BTreeMap::new();
         for c in &r.cases {
-            let res = CaseName::parse(&c.name).res;
+            let res = CaseName::of(c).res;
             by_res.entry((res.is_empty(), res)).or_default().push(c);
         }
         if by_res.is_empty() {
@@ -363,7 +363,7 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
     )?;
     let mut groups: BTreeMap<String, BTreeMap<u32, &CaseResult>> = BTreeMap::new();
     for c in &run.cases {
-        let n = CaseName::parse(&c.name);
+        let n = CaseName::of(c);
         if let Some(t) = n.threads {
             groups
                 .entry(n.without_threads())
@@ -555,7 +555,7 @@ fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fm
         let mut by_fixture: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
         for c in &r.cases {
             by_fixture
-                .entry(CaseName::parse(&c.name).fixture)
+                .entry(CaseName::of(c).fixture)
                 .or_default()
                 .push(c);
         }
@@ -578,7 +578,7 @@ fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fm
                     continue;
                 }
                 which.insert(w);
-                let parsed = CaseName::parse(&c.name);
+                let parsed = CaseName::of(c);
                 let mut label = parsed.knob_label();
                 if let Some(t) = parsed.threads {
                     label.push_str(&format!(" threads-{t}"));
@@ -682,7 +682,7 @@ fn write_passes(out: &mut String, run: &Results) -> std::fmt::Result {
     )?;
     let mut groups: BTreeMap<String, BTreeMap<String, Vec<&CaseResult>>> = BTreeMap::new();
     for c in &run.cases {
-        let n = CaseName::parse(&c.name);
+        let n = CaseName::of(c);
         if let Some(p) = &n.pass {
             groups
                 .entry(n.without_threads_and_pass())

@@ -1,4 +1,6 @@
-//! Case names taken apart: `fixture/view/WxH/threads-N/msaa-M/pass-P`, read
+//! The parts of a result's name for the report's grouping: from the case's
+//! key for suite cases, and for other results (accuracy points) the name
+//! taken apart: `fixture/view/WxH/threads-N/msaa-M/pass-P`, read
 //! from the right so that a fixture holding a slash (`fault/crash`) stays
 //! whole, and leniently: a name that does not follow the pattern still gives
 //! a fixture (the whole name) and no knobs, never an error.
@@ -31,7 +33,28 @@ fn is_resolution(s: &str) -> bool {
 }
 
 impl CaseName {
-    /// Parses a case name; never fails.
+    /// The parts of a result's name: from its [`CaseKey`] for a suite case
+    /// (nothing is parsed), else, for results that are not suite cases
+    /// (accuracy points such as `mask/front/256x256/msaa-4/scale-0.5`), by
+    /// taking the name apart leniently.
+    ///
+    /// [`CaseKey`]: crate::results::schema::CaseKey
+    pub fn of(c: &crate::results::schema::CaseResult) -> CaseName {
+        match &c.key {
+            Some(k) => CaseName {
+                fixture: k.fixture.clone(),
+                view: k.view.clone(),
+                res: format!("{}x{}", k.size[0], k.size[1]),
+                threads: Some(k.threads),
+                msaa: Some(k.msaa),
+                pass: Some(k.pass.clone()),
+                other_knobs: vec![],
+            },
+            None => CaseName::parse(&c.name),
+        }
+    }
+
+    /// Parses a result name; never fails.
     pub fn parse(name: &str) -> CaseName {
         let parts: Vec<&str> = name.split('/').collect();
         let mut out = CaseName::default();

@@ -1,8 +1,8 @@
 //! Scene loading errors: which file, and what is wrong with it.
 //!
 //! Display is `"<file>: <problem>"` with the problem a lowercase fragment, so
-//! that the harness can print it as is (SPEC "Bad input": name the file and
-//! what is wrong with it).
+//! that the harness can print it as is (CONTRIBUTING, "Errors are data": name
+//! the file and what is wrong with it).
 
 use std::path::{Path, PathBuf};
 
