@@ -9,7 +9,9 @@
 #   ci/setup-debian.sh --check    only say what is missing (exit 1 if any)
 set -euo pipefail
 
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools)
+# chromium-common carries SwiftShader (/usr/lib/chromium/vk_swiftshader_icd.json),
+# the second Vulkan implementation the tests judge against lavapipe's envelopes.
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools chromium-common)
 # Build essentials only if cargo would need them (a linker, pkg-config).
 command -v cc >/dev/null 2>&1 || packages+=(build-essential)
 command -v pkg-config >/dev/null 2>&1 || packages+=(pkg-config)

@@ -3,6 +3,15 @@
 layout(set = 0, binding = 0) uniform sampler2D base_colour;
 layout(location = 0) in vec2 in_uv;
 layout(location = 0) out vec4 out_colour;
+// xy: an offset of the texture coordinate in texels of the level sampled,
+// for the envelopes of legal sub-texel differences (zero when drawing a case);
+// z: non-zero flips V (an injected fault).
+layout(push_constant) uniform Push { layout(offset = 64) vec4 texel_offset; } pc;
 void main() {
-    out_colour = vec4(texture(base_colour, in_uv).rgb, 1.0);
+    vec2 uv = pc.texel_offset.z != 0.0 ? vec2(in_uv.x, 1.0 - in_uv.y) : in_uv;
+    if (pc.texel_offset.xy != vec2(0.0)) {
+        float level = floor(max(textureQueryLod(base_colour, in_uv).x, 0.0));
+        uv += pc.texel_offset.xy * exp2(level) / vec2(textureSize(base_colour, 0));
+    }
+    out_colour = vec4(texture(base_colour, uv).rgb, 1.0);
 }

@@ -178,6 +178,14 @@ Why this device family's legitimate differences exceed the tolerance:
             std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
         }
         compare::save_png(&dest, &actual).map_err(|e| e.to_string())?;
+        if compare::envelope::sidecar_path(&dest).is_file() {
+            // Its bounds were drawn around the old picture: runs now fail
+            // the cases that share it as "stale envelope" until rebuilt.
+            crate::outln!(
+                "{}: its envelope is now stale: rebuild it with `vkgate envelope`",
+                rel.display()
+            );
+        }
         let sidecar = provenance(&results, &canonical);
         results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
             .map_err(|e| e.to_string())?;

@@ -109,6 +109,22 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Builds the envelope (per-pixel bounds under every legal variation:
+    /// sub-pixel position, sub-texel coordinate, level of detail) beside
+    /// each reference, on the device that blessed the references.
+    Envelope {
+        /// A suite (default fixtures/default.toml) and/or filters.
+        args: Vec<String>,
+        /// Where the references are (default: the suite's reference-images/).
+        #[arg(long)]
+        references: Option<PathBuf>,
+        /// Device: index, canonical driver name or name substring.
+        #[arg(long)]
+        device: Option<String>,
+        /// Say what would be written without writing.
+        #[arg(long)]
+        dry_run: bool,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -172,9 +188,9 @@ pub struct RunArgs {
     /// hardware); by default bounds are only reported.
     #[arg(long)]
     pub gate_timing: bool,
-    /// Inject a fault into every case (repeatable): `slow-gpu=P%` redraws a
-    /// fraction P of the draws (same picture, more GPU work);
-    /// `drop-secondary` leaves out the last recording thread's secondary.
+    /// Inject a fault into every case (repeatable): slow-gpu=P%,
+    /// drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip,
+    /// drop-draw, clear-off=N, block, swap-rb (README, "Injected faults").
     #[arg(long, value_name = "KIND")]
     pub inject: Vec<String>,
 }
@@ -327,6 +343,12 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             out,
         } => calibrate_timing(args, runs, repeat, &inject, device, out),
+        Command::Envelope {
+            args,
+            references,
+            device,
+            dry_run,
+        } => envelope(&args, references, device, dry_run),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -756,7 +778,12 @@ fn render(a: &RenderArgs) -> CliResult {
             renderer.inject(f);
         }
     }
-    let frame = renderer.render(id, &cfg)?;
+    let mut frame = renderer.render(id, &cfg)?;
+    for i in &injections {
+        for p in &mut frame.pictures {
+            i.after_readback(p);
+        }
+    }
     let errors = renderer.take_validation_errors();
     crate::compare::save_png(&a.out, frame.picture())?;
     let t = crate::render_timings::median_timings(&frame.timings);
@@ -835,6 +862,56 @@ fn bench(
     );
     crate::outln!("{table}");
     Ok(results.exit_code(false))
+}
+
+fn envelope(
+    args: &[String],
+    references: Option<PathBuf>,
+    device: Option<String>,
+    dry_run: bool,
+) -> CliResult {
+    let (suite_path, filters) = split_args(args);
+    let suite = Suite::load(&suite_path)?;
+    let filter = Filter::new(&filters, &[] as &[String], false)?;
+    let cases = suite.select(&filter, None);
+    check_selection(cases.len(), &suite_path, &filters, None, false)?;
+    let references =
+        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
+    let device = device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
+    let built = crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
+        .map_err(UsageError)?;
+    let mut refused = 0;
+    for (rel, b) in &built {
+        match b {
+            crate::envelope_build::Built::Written { widened_pixels } => crate::outln!(
+                "{}: envelope of {} variations, {} widened",
+                rel.display(),
+                crate::envelope_build::variations().len(),
+                crate::count(*widened_pixels as usize, "pixel")
+            ),
+            crate::envelope_build::Built::Refused(why) => {
+                refused += 1;
+                crate::errln!("vkgate: envelope refused: {why}");
+            }
+        }
+    }
+    crate::outln!(
+        "{}{} in {} on {} ({} {})",
+        if dry_run { "dry run: " } else { "" },
+        crate::count(built.len() - refused, "envelope"),
+        references.display(),
+        renderer.info().name,
+        renderer.info().driver,
+        renderer.info().driver_version
+    );
+    Ok(if refused > 0 {
+        exit::REGRESSION
+    } else {
+        exit::SUCCESS
+    })
 }
 
 fn calibrate_timing(

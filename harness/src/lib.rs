@@ -35,6 +35,7 @@ pub mod bench;
 pub mod bless;
 pub mod cli;
 pub mod compare;
+pub mod envelope_build;
 pub mod exit;
 pub mod expectations;
 pub mod html;

@@ -181,9 +181,36 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
     );
 }
 
+/// The default suite compared by threshold (overrides are for suites that
+/// compare against a picture; an envelope is built only on the canonical
+/// device), with absolute mesh paths so that it can live in a temporary
+/// folder.
+fn threshold_suite(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("fixtures/default.toml")).unwrap();
+    let fixtures = root().join("fixtures");
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("compare = ") {
+                "compare = { method = \"threshold\", channel = 3, max_failing_pixels = 16 }"
+                    .to_string()
+            } else if let Some(rest) = l.strip_prefix("mesh = \"") {
+                format!("mesh = \"{}/{rest}", fixtures.display())
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.join("threshold.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn an_override_folder_takes_precedence_for_its_device_family() {
     let refs = tmp("override-refs");
+    let suite = threshold_suite(&refs);
     copy_dir(&root().join("reference-images"), &refs);
     let file = refs.join("box/front/256x256/msaa-1.png");
     let mut img = image::open(&file).unwrap().to_rgba8();
@@ -197,6 +224,7 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
     let filter = "box/front/256x256/threads-1/msaa-1/pass-tiled";
     let args = [
         "run",
+        suite.to_str().unwrap(),
         filter,
         "--exact",
         "--references",
@@ -227,6 +255,7 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
     let again = tmp("override-again");
     let args = [
         "run",
+        suite.to_str().unwrap(),
         filter,
         "--exact",
         "--references",

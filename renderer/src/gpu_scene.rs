@@ -48,6 +48,9 @@ pub enum TextureFilter {
     Linear,
     /// Trilinear through the CPU-built mip chain.
     Mipmapped,
+    /// The file's own filters: only the LOD bias changes (the envelope's
+    /// sweep of the level-of-detail freedom the specification allows).
+    AsFile,
 }
 
 impl TextureFilter {
@@ -56,6 +59,7 @@ impl TextureFilter {
             TextureFilter::Nearest => "nearest",
             TextureFilter::Linear => "linear",
             TextureFilter::Mipmapped => "mipmapped",
+            TextureFilter::AsFile => "as-file",
         }
     }
 }
@@ -320,17 +324,21 @@ impl GpuScene {
         ov: TextureOverride,
         v: &mut Variant,
     ) -> Result<()> {
-        let (filter, mipmap) = match ov.filter {
-            TextureFilter::Nearest => (Filter::Nearest, MipmapMode::None),
-            TextureFilter::Linear => (Filter::Linear, MipmapMode::None),
-            TextureFilter::Mipmapped => (Filter::Linear, MipmapMode::Linear),
+        let filters = match ov.filter {
+            TextureFilter::Nearest => Some((Filter::Nearest, MipmapMode::None)),
+            TextureFilter::Linear => Some((Filter::Linear, MipmapMode::None)),
+            TextureFilter::Mipmapped => Some((Filter::Linear, MipmapMode::Linear)),
+            TextureFilter::AsFile => None,
         };
         for (desc, _, levels) in &self.materials {
-            let d = SamplerDesc {
-                mag: filter,
-                min: filter,
-                mipmap,
-                ..*desc
+            let d = match filters {
+                Some((filter, mipmap)) => SamplerDesc {
+                    mag: filter,
+                    min: filter,
+                    mipmap,
+                    ..*desc
+                },
+                None => *desc,
             };
             let bias = ov.lod_bias_milli as f32 / 1000.0;
             v.samplers

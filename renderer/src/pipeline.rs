@@ -18,6 +18,8 @@ pub(crate) mod spirv {
 
 /// Size of the mesh push constants: one column-major mat4.
 pub(crate) const MVP_BYTES: u32 = 64;
+/// The mesh fragment shader's texel offset (a vec4), after the MVP.
+pub(crate) const TEXEL_OFFSET_BYTES: u32 = 16;
 
 /// Layouts shared by every pipeline of a device.
 pub(crate) struct Layouts {
@@ -60,9 +62,17 @@ impl Layouts {
         let material_set = set_layout(dev, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)?;
         let post_fetch_set = set_layout(dev, vk::DescriptorType::COMBINED_IMAGE_SAMPLER)?;
         let post_input_set = set_layout(dev, vk::DescriptorType::INPUT_ATTACHMENT)?;
-        let mvp = [vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::VERTEX)
-            .size(MVP_BYTES)];
+        // The mesh: its transform for the vertex stage, and a texel offset
+        // for the fragment stage after it (envelope variations; zero in a case).
+        let mvp = [
+            vk::PushConstantRange::default()
+                .stage_flags(vk::ShaderStageFlags::VERTEX)
+                .size(MVP_BYTES),
+            vk::PushConstantRange::default()
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+                .offset(MVP_BYTES)
+                .size(TEXEL_OFFSET_BYTES),
+        ];
         // Full-screen draws: depth for the vertex stage at 0, a vec4 for the
         // fragment stage at 16.
         let fullscreen = [

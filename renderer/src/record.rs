@@ -106,6 +106,11 @@ pub(crate) struct DrawContext<'a> {
     /// `slow-gpu`: after its own draws, each thread redraws those of its
     /// range that the fraction selects.
     pub redraw: Option<Redraw>,
+    /// The mesh fragment shader's texel offset (zero when drawing a case).
+    pub texel_offset: [f32; 2],
+    /// Injected faults: V flipped in the fragment shader; one draw left out.
+    pub flip_v: bool,
+    pub dropped_draw: Option<usize>,
 }
 
 /// The `slow-gpu` redraws of a frame.
@@ -191,11 +196,26 @@ pub(crate) fn record_range(
         set_viewport(dev, cb, ctx.extent);
         dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
         dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
+        // Push constants are not inherited: every secondary sets the
+        // fragment range once (the MVP is pushed per draw).
+        let mut offset = [0u8; crate::pipeline::TEXEL_OFFSET_BYTES as usize];
+        let flip = if ctx.flip_v { 1.0 } else { 0.0 };
+        let words = [ctx.texel_offset[0], ctx.texel_offset[1], flip, 0.0];
+        for (d, x) in offset.chunks_exact_mut(4).zip(words) {
+            d.copy_from_slice(&x.to_ne_bytes());
+        }
+        dev.cmd_push_constants(
+            cb,
+            ctx.layout,
+            vk::ShaderStageFlags::FRAGMENT,
+            MVP_BYTES,
+            &offset,
+        );
         let mut bound = Bound {
             material: usize::MAX,
             width: None,
         };
-        for item in range.clone() {
+        for item in range.clone().filter(|i| Some(*i) != ctx.dropped_draw) {
             draw_item(dev, cb, ctx, item, &mut bound);
         }
         if let Some(redraw) = ctx.redraw {

@@ -77,6 +77,17 @@ pub struct RenderConfig {
     /// with more than one thread (at one thread nothing would be drawn), so
     /// that the equivalence check across thread counts must catch it.
     pub drop_last_secondary: bool,
+    /// Envelope variations of the blessing device (legal freedoms, never a
+    /// case's own setting): the whole picture shifted by this many pixels
+    /// (sub-pixel vertex precision, sample positions)...
+    pub subpixel_jitter: [f32; 2],
+    /// ...and every texture coordinate moved by this many texels of the
+    /// level sampled (sub-texel precision).
+    pub texel_offset: [f32; 2],
+    /// Injected fault: texture V flipped in the fragment shader.
+    pub flip_v: bool,
+    /// Injected fault: the draw in the middle of the draw order is left out.
+    pub drop_middle_draw: bool,
 }
 
 impl RenderConfig {
@@ -100,6 +111,10 @@ impl RenderConfig {
             frame_timeout: Duration::from_secs(60),
             slow_gpu: None,
             drop_last_secondary: false,
+            subpixel_jitter: [0.0, 0.0],
+            texel_offset: [0.0, 0.0],
+            flip_v: false,
+            drop_middle_draw: false,
         }
     }
 }
@@ -698,7 +713,7 @@ impl Renderer {
                 framebuffer: target.framebuffer,
             },
         };
-        let ctx = DrawContext {
+        let mut ctx = DrawContext {
             pipeline: passes.mesh,
             layout: self.layouts.mesh,
             vertices: scene.vertices.raw,
@@ -707,9 +722,13 @@ impl Renderer {
             material_sets: scene.sets(cfg.texture_override),
             chunks: &scene.mesh.chunks,
             instances: &cfg.instances,
-            view_projection: cfg
-                .camera
-                .view_projection(&scene.bounds, cfg.width, cfg.height),
+            view_projection: jitter(cfg)
+                * cfg
+                    .camera
+                    .view_projection(&scene.bounds, cfg.width, cfg.height),
+            texel_offset: cfg.texel_offset,
+            flip_v: cfg.flip_v,
+            dropped_draw: None,
             extent,
             inheritance,
             redraw: cfg.slow_gpu.map(|fraction| Redraw {
@@ -717,6 +736,9 @@ impl Renderer {
                 fraction,
             }),
         };
+        if cfg.drop_middle_draw {
+            ctx.dropped_draw = Some(ctx.draw_count() / 2);
+        }
         let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
         let mut timings = FrameTimings::default();
         let rec_start = Instant::now();
@@ -990,4 +1012,18 @@ impl Drop for Renderer {
         }
         self.layouts.destroy(&self.dev);
     }
+}
+
+/// The clip-space translation that shifts the picture by
+/// `cfg.subpixel_jitter` pixels (identity when there is none).
+fn jitter(cfg: &RenderConfig) -> Mat4 {
+    let [x, y] = cfg.subpixel_jitter;
+    if x == 0.0 && y == 0.0 {
+        return Mat4::IDENTITY;
+    }
+    Mat4::from_translation(glam::Vec3::new(
+        2.0 * x / cfg.width as f32,
+        2.0 * y / cfg.height as f32,
+        0.0,
+    ))
 }

@@ -18,6 +18,9 @@ pub enum Method {
     Ssim(SsimParams),
     /// NVIDIA FLIP (nv-flip): mean and percentile limits.
     Flip(FlipParams),
+    /// Inside the per-pixel bounds of the blessing device's legal
+    /// variations, widened by a constant (`compare::envelope`).
+    Envelope(super::envelope::EnvelopeParams),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -26,6 +26,7 @@
 //! - any method, sizes differ: `actual_width`, `actual_height`,
 //!   `reference_width`, `reference_height`.
 
+pub mod envelope;
 mod exact;
 mod flip;
 mod heat;
@@ -76,6 +77,14 @@ pub fn compare(method: &Method, actual: &RgbaImage, reference: &RgbaImage) -> Co
         Method::Threshold(params) => threshold::compare(params, actual, reference),
         Method::Ssim(params) => ssim::compare(params, actual, reference),
         Method::Flip(params) => flip::compare(params, actual, reference),
+        // The caller loads the envelope beside the reference and calls
+        // `envelope::compare`; without it nothing can pass.
+        Method::Envelope(_) => Comparison {
+            passed: false,
+            message: "envelope: no envelope was loaded for this reference".into(),
+            metrics: BTreeMap::new(),
+            diff: RgbaImage::new(actual.width(), actual.height()),
+        },
     }
 }
 
@@ -106,6 +115,7 @@ fn method_name(method: &Method) -> &'static str {
         Method::Threshold(_) => "threshold",
         Method::Ssim(_) => "ssim",
         Method::Flip(_) => "flip",
+        Method::Envelope(_) => "envelope",
     }
 }
 

@@ -118,6 +118,12 @@ impl Executor {
         let t0 = Instant::now();
         let frame = self.renderer.render(scene, &cfg).map_err(render_failure)?;
         let render_ms = ms(t0);
+        let mut frame = frame;
+        for i in &self.opts.inject {
+            for p in &mut frame.pictures {
+                i.after_readback(p);
+            }
+        }
         result.notes = frame.notes.clone();
         if frame.timings.iter().all(|t| t.gpu_ms.is_none()) {
             result
@@ -229,7 +235,26 @@ impl Executor {
                 return Err(Failure::fail(format!("bad reference: {e}")));
             }
         };
-        let cmp: Comparison = compare::compare(&case.compare, picture, &reference);
+        let cmp: Comparison = match &*case.compare {
+            compare::Method::Envelope(params) => {
+                // A missing or broken envelope fails the case, naming the
+                // file, as a missing reference does: never a silent pass.
+                match compare::envelope::Envelope::load(
+                    &reference_path,
+                    &digest(&reference),
+                    case.width,
+                    case.height,
+                ) {
+                    Ok(env) => compare::envelope::compare(params, picture, &env),
+                    Err(e) => {
+                        let diff = compare::diff_heatmap(picture, &reference);
+                        self.write_artifacts(case, result, picture, Some(&reference), Some(&diff));
+                        return Err(Failure::fail(e.to_string()));
+                    }
+                }
+            }
+            method => compare::compare(method, picture, &reference),
+        };
         for (k, v) in &cmp.metrics {
             result.metrics.insert(k.clone(), *v);
         }

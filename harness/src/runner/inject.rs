@@ -20,7 +20,30 @@ pub enum Injection {
     /// draws is missing. One thread draws correctly: only the comparison
     /// across thread counts (equivalence) or the reference can see it.
     DropSecondary,
+    /// `viewport-shift=PX`: the whole picture moved right by PX pixels
+    /// (1 or 0.5: beyond the sub-pixel freedom).
+    ViewportShift { pixels: f32 },
+    /// `lod-bias=L`: every texture sampled L levels off (outside the legal
+    /// half level, e.g. 2).
+    LodBias { levels: f32 },
+    /// `nearest`: nearest-texel filtering of level 0 instead of the file's.
+    Nearest,
+    /// `v-flip`: the texture's V coordinate flipped.
+    VFlip,
+    /// `drop-draw`: the draw in the middle of the draw order left out.
+    DropDraw,
+    /// `clear-off=N`: the clear colour's red, green and blue N levels off.
+    ClearOff { levels: u8 },
+    /// `block`: a 4x4 block of inverted pixels in the picture's centre,
+    /// after readback.
+    Block,
+    /// `swap-rb`: red and blue swapped after readback.
+    SwapRb,
 }
+
+/// Every kind, as `--inject` takes it (for help texts and catalogues).
+pub const KINDS: &str =
+    "slow-gpu=P%, drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip, drop-draw, clear-off=N, block, swap-rb";
 
 /// An `--inject` argument that does not parse.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -51,9 +74,39 @@ impl FromStr for Injection {
                 }
                 Ok(Injection::SlowGpu { fraction })
             }
-            "drop-secondary" if value.is_empty() => Ok(Injection::DropSecondary),
-            "drop-secondary" => Err(err("drop-secondary takes no value")),
-            _ => Err(err("unknown kind; known: slow-gpu=P%, drop-secondary")),
+            "viewport-shift" => {
+                let px = value.strip_suffix("px").unwrap_or(value);
+                match px.trim().parse::<f32>() {
+                    Ok(p) if p.is_finite() && p != 0.0 && p.abs() <= 64.0 => {
+                        Ok(Injection::ViewportShift { pixels: p })
+                    }
+                    _ => Err(err("expected viewport-shift=PX with PX a non-zero number of pixels up to 64, e.g. viewport-shift=0.5px")),
+                }
+            }
+            "lod-bias" => match value.trim().parse::<f32>() {
+                Ok(l) if l.is_finite() && l != 0.0 && l.abs() <= 8.0 => {
+                    Ok(Injection::LodBias { levels: l })
+                }
+                _ => Err(err(
+                    "expected lod-bias=L with L a non-zero number of levels up to 8",
+                )),
+            },
+            "clear-off" => match value.trim().parse::<u8>() {
+                Ok(n) if n > 0 => Ok(Injection::ClearOff { levels: n }),
+                _ => Err(err("expected clear-off=N with N in 1..=255")),
+            },
+            "drop-secondary" | "nearest" | "v-flip" | "drop-draw" | "block" | "swap-rb"
+                if !value.is_empty() || s.contains('=') =>
+            {
+                Err(err(&format!("{kind} takes no value")))
+            }
+            "drop-secondary" => Ok(Injection::DropSecondary),
+            "nearest" => Ok(Injection::Nearest),
+            "v-flip" => Ok(Injection::VFlip),
+            "drop-draw" => Ok(Injection::DropDraw),
+            "block" => Ok(Injection::Block),
+            "swap-rb" => Ok(Injection::SwapRb),
+            _ => Err(err(&format!("unknown kind; known: {KINDS}"))),
         }
     }
 }
@@ -63,6 +116,14 @@ impl fmt::Display for Injection {
         match self {
             Injection::SlowGpu { fraction } => write!(f, "slow-gpu={}%", fraction * 100.0),
             Injection::DropSecondary => f.write_str("drop-secondary"),
+            Injection::ViewportShift { pixels } => write!(f, "viewport-shift={pixels}px"),
+            Injection::LodBias { levels } => write!(f, "lod-bias={levels}"),
+            Injection::Nearest => f.write_str("nearest"),
+            Injection::VFlip => f.write_str("v-flip"),
+            Injection::DropDraw => f.write_str("drop-draw"),
+            Injection::ClearOff { levels } => write!(f, "clear-off={levels}"),
+            Injection::Block => f.write_str("block"),
+            Injection::SwapRb => f.write_str("swap-rb"),
         }
     }
 }
@@ -73,6 +134,54 @@ impl Injection {
         match *self {
             Injection::SlowGpu { fraction } => cfg.slow_gpu = Some(fraction),
             Injection::DropSecondary => cfg.drop_last_secondary = true,
+            Injection::ViewportShift { pixels } => cfg.subpixel_jitter[0] += pixels,
+            Injection::LodBias { levels } => {
+                cfg.texture_override = Some(vkgate_renderer::TextureOverride {
+                    filter: vkgate_renderer::TextureFilter::AsFile,
+                    lod_bias_milli: (levels * 1000.0).round() as i32,
+                })
+            }
+            Injection::Nearest => {
+                cfg.texture_override = Some(vkgate_renderer::TextureOverride {
+                    filter: vkgate_renderer::TextureFilter::Nearest,
+                    lod_bias_milli: 0,
+                })
+            }
+            Injection::VFlip => cfg.flip_v = true,
+            Injection::DropDraw => cfg.drop_middle_draw = true,
+            Injection::ClearOff { levels } => {
+                for c in &mut cfg.clear[..3] {
+                    *c = if *c >= 128 {
+                        *c - levels.min(*c)
+                    } else {
+                        c.saturating_add(levels)
+                    };
+                }
+            }
+            Injection::Block | Injection::SwapRb => {}
+        }
+    }
+
+    /// Applies a fault that strikes after readback to a picture.
+    pub fn after_readback(&self, picture: &mut image::RgbaImage) {
+        match self {
+            Injection::Block => {
+                let (cx, cy) = (picture.width() / 2, picture.height() / 2);
+                for y in cy.saturating_sub(2)..(cy + 2).min(picture.height()) {
+                    for x in cx.saturating_sub(2)..(cx + 2).min(picture.width()) {
+                        let p = picture.get_pixel_mut(x, y);
+                        for c in &mut p.0[..3] {
+                            *c = 255 - *c;
+                        }
+                    }
+                }
+            }
+            Injection::SwapRb => {
+                for p in picture.pixels_mut() {
+                    p.0.swap(0, 2);
+                }
+            }
+            _ => {}
         }
     }
 }

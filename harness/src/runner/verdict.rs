@@ -33,6 +33,28 @@ fn is_canonical(c: &CaseResult) -> bool {
     })
 }
 
+/// The way a configuration's picture reaches memory, where two ways may
+/// legally differ in the last bit: float-to-UNORM (and sRGB) conversion
+/// "should" round to nearest but need not (Vulkan, "Fixed-Point Data
+/// Conversions"), and a multisample resolve is implementation-dependent
+/// (a subpass resolve and `vkCmdResolveImage` are two implementations).
+/// Measured: SwiftShader 5.0.0's `subpass` (input attachment) and
+/// `two-pass` (sampled) pictures differ by one step at ~0.5 % of pixels.
+/// Members on the same path as their anchor must match bit for bit;
+/// thread counts always share the path.
+fn path_of(key: &crate::results::schema::CaseKey) -> &'static str {
+    match key.pass.as_str() {
+        "two-pass" => "sampled post",
+        "subpass" => "input-attachment post",
+        "baseline" | "load" if key.msaa > 1 => "resolve command",
+        _ if key.msaa > 1 => "subpass resolve",
+        _ => "direct",
+    }
+}
+
+/// Largest per-channel difference allowed between two paths.
+const CROSS_PATH_STEPS: u8 = 1;
+
 /// Compares the picture digest of every member of an equivalence group with
 /// its anchor (the canonical member, else the first that drew a picture),
 /// whichever worker or shard drew it. A member that passed but drew another
@@ -59,6 +81,7 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
             cases[anchor].picture_digest.clone(),
         );
         let anchor_picture = cases[anchor].images.picture.clone();
+        let anchor_key = cases[anchor].key.clone();
         for &i in members {
             if i == anchor {
                 continue;
@@ -68,13 +91,28 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
                 c.equivalence = Some(Equivalence::new(&anchor_name, 0, true));
                 continue;
             }
+            let steps = match (&c.key, &anchor_key) {
+                (Some(k), Some(a)) if path_of(k) != path_of(a) => CROSS_PATH_STEPS,
+                _ => 0,
+            };
             let pictures = (c.images.picture.as_deref(), anchor_picture.as_deref());
             let compared = match pictures {
-                (Some(mine), Some(theirs)) => load_pair(out, mine, theirs)
-                    .map(|(a, b)| (compare::differing_pixels(&a, &b), a, b)),
+                (Some(mine), Some(theirs)) => {
+                    load_pair(out, mine, theirs).map(|(a, b)| (pixels_beyond(&a, &b, steps), a, b))
+                }
                 _ => Err("its pictures were not kept".to_string()),
             };
             let differing = compared.as_ref().map_or(0, |(n, _, _)| *n);
+            if compared.is_ok() && differing == 0 {
+                // Other bits, within what the two paths may legally differ.
+                c.equivalence = Some(Equivalence::new(&anchor_name, 0, true));
+                c.notes.push(format!(
+                    "equivalence: within {steps} step of {anchor_name} (another way to memory: {} against {})",
+                    c.key.as_ref().map_or("?", path_of),
+                    anchor_key.as_ref().map_or("?", path_of)
+                ));
+                continue;
+            }
             c.equivalence = Some(Equivalence::new(&anchor_name, differing, false));
             if c.outcome != Outcome::Pass {
                 continue; // it already failed for its own reason
@@ -84,8 +122,13 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
             c.message = match &compared {
                 Ok((n, a, b)) => {
                     write_artifacts(out, c, a, b);
+                    let beyond = if steps == 0 {
+                        String::new()
+                    } else {
+                        format!(" by more than {steps} step")
+                    };
                     format!(
-                        "equivalence: {n} pixels differ from {anchor_name}, which must draw the same picture"
+                        "equivalence: {n} pixels differ{beyond} from {anchor_name}, which must draw the same picture"
                     )
                 }
                 Err(why) => format!(
@@ -94,6 +137,18 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
             };
         }
     }
+}
+
+/// Pixels where any channel differs by more than `steps`.
+fn pixels_beyond(a: &image::RgbaImage, b: &image::RgbaImage, steps: u8) -> u64 {
+    if a.dimensions() != b.dimensions() {
+        return compare::differing_pixels(a, b);
+    }
+    a.as_raw()
+        .chunks_exact(4)
+        .zip(b.as_raw().chunks_exact(4))
+        .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > steps))
+        .count() as u64
 }
 
 fn load_pair(

@@ -1,0 +1,41 @@
+#!/bin/bash
+# On the lent NVIDIA host: the default suite (envelope compare, the lavapipe
+# references, no overrides) and every injected fault, then the timing-gate
+# calibration. Results under $OUT.
+set -uo pipefail
+for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
+export XDG_RUNTIME_DIR=/tmp
+B=.gl/bin/vkgate
+$B devices >/dev/null 2>&1 || export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+{ lscpu | grep -E '^(CPU\(s\)|Thread|Core|Socket|Model name)'; nvidia-smi -L; $B devices; } > "$OUT/host.txt" 2>&1
+rm -rf reference-images/overrides
+for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw clear-off=8 block swap-rb drop-secondary; do
+  inj=(); [ "$kind" != none ] && inj=(--inject "$kind")
+  $B run --device nvidia --no-validation --reruns 0 "${inj[@]}" --out "/tmp/cal-$kind" > /dev/null 2>&1
+  python3 - "$kind" >> "$OUT/faults.txt" <<'PY'
+import json, sys, collections
+k = sys.argv[1]; r = json.load(open(f"/tmp/cal-{k}/results.json"))
+per = collections.defaultdict(lambda: [0, 0]); msgs = collections.Counter()
+for c in r["cases"]:
+    if c["outcome"] == "skip": continue
+    key = (c["key"]["fixture"], c["key"]["msaa"]); per[key][1] += 1
+    if c["outcome"] != "pass":
+        per[key][0] += 1; msgs[c["message"][:70]] += 1
+print(k, " ".join(f"{f}/msaa-{m}:{a}/{b}" for (f, m), (a, b) in sorted(per.items())))
+if k == "none":
+    for m, n in msgs.most_common(8): print("   ", n, m)
+    worst = {}
+    for c in r["cases"]:
+        m = c.get("metrics", {})
+        if "envelope_failing_pixels" in m:
+            key = (c["key"]["fixture"], c["key"]["msaa"])
+            v = (m["envelope_failing_pixels"], m["envelope_shifted_pixels"], m["envelope_max_excess"])
+            worst[key] = tuple(max(a, b) for a, b in zip(worst.get(key, (0, 0, 0)), v))
+    print("    worst legal (failing, shifted, excess):", worst)
+PY
+done
+for p in 10% 25%; do
+  $B calibrate-timing 're:^mask/.*/threads-1/' --device nvidia --runs 5 --repeat 5 \
+     --inject "slow-gpu=$p" --out "/tmp/tg-${p%\%}" > "$OUT/tg-${p%\%}.log" 2>&1
+  cp "/tmp/tg-${p%\%}/timing-gate.md" "$OUT/tg-${p%\%}.md"
+done

@@ -1,0 +1,336 @@
+//! `envelope`: the picture must lie, pixel by pixel, inside the bounds that
+//! the blessing device drew under every legal variation of the render
+//! (sub-pixel position, sub-texel coordinate, level of detail; see
+//! `crate::envelope_build`), widened by a stated constant.
+//!
+//! # Semantics
+//!
+//! Beside each reference `msaa-N.png` lie `msaa-N.lo.png` and
+//! `msaa-N.hi.png`: per pixel and channel, the smallest and the largest
+//! value any variation drew. A pixel position is *inside* when every channel
+//! of the actual pixel lies in `[lo - slack, hi + slack]`.
+//!
+//! With `allow_shift`, a position that is not inside may still pass as
+//! *shifted* when the actual pixel lies inside the bounds of one of its
+//! eight neighbours: a silhouette that moved by a pixel, which rasterisation
+//! rules allow beyond the sub-pixel sweep. At most `max_shifted_fraction` of
+//! all pixels may pass that way, and at most `max_failing_pixels` may fail.
+//!
+//! The bounds are only ever built from the canonical device's own renders,
+//! never from another device's pictures.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+
+use super::{Comparison, ImageFileError};
+use serde::{Deserialize, Serialize};
+
+/// The tolerance of an envelope comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeParams {
+    /// How far beyond the bounds a channel may lie (0..=255).
+    pub slack: u8,
+    /// Positions allowed to fail even after the 1-pixel shift.
+    #[serde(default)]
+    pub max_failing_pixels: u64,
+    /// The largest excess beyond the widened bounds any failing position may
+    /// have: a few grossly wrong pixels fail even within the count. Default
+    /// 255 (no limit).
+    #[serde(default = "default_max_excess")]
+    pub max_excess: u8,
+    /// Whether a position may pass inside a neighbour's bounds. Default true.
+    #[serde(default = "default_true")]
+    pub allow_shift: bool,
+    /// Largest fraction (0..=1) of all pixels that may pass only through the
+    /// shift. Default 0.02.
+    #[serde(default = "default_max_shifted_fraction")]
+    pub max_shifted_fraction: f64,
+}
+
+fn default_max_excess() -> u8 {
+    u8::MAX
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_max_shifted_fraction() -> f64 {
+    0.02
+}
+
+/// Per-pixel bounds of a reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Envelope {
+    pub lo: RgbaImage,
+    pub hi: RgbaImage,
+}
+
+/// `msaa-4.png` → `msaa-4.lo.png`.
+pub fn lo_path(reference: &Path) -> PathBuf {
+    reference.with_extension("lo.png")
+}
+
+/// `msaa-4.png` → `msaa-4.envelope.json`: how the bounds were made, and the
+/// digest of the reference they belong to.
+pub fn sidecar_path(reference: &Path) -> PathBuf {
+    reference.with_extension("envelope.json")
+}
+
+/// `msaa-4.png` → `msaa-4.hi.png`.
+pub fn hi_path(reference: &Path) -> PathBuf {
+    reference.with_extension("hi.png")
+}
+
+/// Why an envelope cannot be used; names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvelopeError {
+    #[error("no envelope {}: build it with `vkgate envelope` on the canonical device", .0.display())]
+    Missing(PathBuf),
+    #[error("bad envelope: {0}")]
+    Bad(#[from] ImageFileError),
+    #[error("bad envelope {}: {} pixel channels have lo above hi", .path.display(), .count)]
+    Inverted { path: PathBuf, count: u64 },
+    #[error("bad envelope {}: {}", .0.display(), .1)]
+    Sidecar(PathBuf, String),
+    #[error("stale envelope {}: it was built for another picture than the reference {}; rebuild it with `vkgate envelope` on the canonical device", .sidecar.display(), .reference.display())]
+    Stale {
+        sidecar: PathBuf,
+        reference: PathBuf,
+    },
+}
+
+impl Envelope {
+    /// Reads the bounds beside `reference`, checking their size, their
+    /// order, and that they were built for this reference (its digest, as
+    /// the sidecar records it).
+    pub fn load(
+        reference: &Path,
+        reference_digest: &str,
+        width: u32,
+        height: u32,
+    ) -> Result<Envelope, EnvelopeError> {
+        let sidecar = sidecar_path(reference);
+        let text = match std::fs::read_to_string(&sidecar) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(EnvelopeError::Missing(sidecar))
+            }
+            Err(e) => return Err(EnvelopeError::Sidecar(sidecar, e.to_string())),
+        };
+        let meta: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| EnvelopeError::Sidecar(sidecar.clone(), e.to_string()))?;
+        let Some(built_for) = meta["reference_digest"].as_str() else {
+            return Err(EnvelopeError::Sidecar(
+                sidecar,
+                "no reference_digest".into(),
+            ));
+        };
+        if built_for != reference_digest {
+            return Err(EnvelopeError::Stale {
+                sidecar,
+                reference: reference.to_owned(),
+            });
+        }
+        let read = |p: PathBuf| match super::load_reference(&p, width, height) {
+            Ok(img) => Ok(img),
+            Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(p)),
+            Err(e) => Err(EnvelopeError::Bad(e)),
+        };
+        let lo = read(lo_path(reference))?;
+        let hi = read(hi_path(reference))?;
+        let inverted = lo
+            .as_raw()
+            .iter()
+            .zip(hi.as_raw())
+            .filter(|(l, h)| l > h)
+            .count() as u64;
+        if inverted > 0 {
+            return Err(EnvelopeError::Inverted {
+                path: lo_path(reference),
+                count: inverted,
+            });
+        }
+        Ok(Envelope { lo, hi })
+    }
+
+    /// The bounds of a set of pictures of one size (at least one).
+    pub fn of<'a>(pictures: impl IntoIterator<Item = &'a RgbaImage>) -> Option<Envelope> {
+        let mut it = pictures.into_iter();
+        let first = it.next()?;
+        let (mut lo, mut hi) = (first.clone(), first.clone());
+        for p in it {
+            if p.dimensions() != first.dimensions() {
+                return None;
+            }
+            for ((l, h), v) in lo.iter_mut().zip(hi.iter_mut()).zip(p.as_raw()) {
+                *l = (*l).min(*v);
+                *h = (*h).max(*v);
+            }
+        }
+        Some(Envelope { lo, hi })
+    }
+
+    /// How far `px` lies outside the bounds at `i` (0 inside), the largest
+    /// channel excess beyond `slack`.
+    fn excess(&self, i: usize, px: &[u8], slack: u8) -> u8 {
+        let (lo, hi) = (
+            &self.lo.as_raw()[i * 4..i * 4 + 4],
+            &self.hi.as_raw()[i * 4..i * 4 + 4],
+        );
+        (0..4)
+            .map(|c| {
+                let below = lo[c].saturating_sub(slack).saturating_sub(px[c]);
+                let above = px[c].saturating_sub(hi[c].saturating_add(slack));
+                below.max(above)
+            })
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Compares `actual` with the envelope (sizes checked here).
+pub fn compare(params: &EnvelopeParams, actual: &RgbaImage, env: &Envelope) -> Comparison {
+    let (w, h) = env.lo.dimensions();
+    if actual.dimensions() != (w, h) || env.hi.dimensions() != (w, h) {
+        let (aw, ah) = actual.dimensions();
+        return Comparison {
+            passed: false,
+            message: format!(
+                "envelope: size mismatch: the actual picture is {aw}x{ah}, the envelope {w}x{h}"
+            ),
+            metrics: BTreeMap::new(),
+            diff: RgbaImage::new(aw, ah),
+        };
+    }
+    let (wu, hu) = (w as usize, h as usize);
+    let raw = actual.as_raw();
+    let mut diff = RgbaImage::from_pixel(w, h, image::Rgba([0, 0, 0, 255]));
+    let (mut failing, mut shifted, mut worst) = (0u64, 0u64, 0u8);
+    let mut worst_at = (0, 0);
+    for y in 0..hu {
+        for x in 0..wu {
+            let i = y * wu + x;
+            let px = &raw[i * 4..i * 4 + 4];
+            let e = env.excess(i, px, params.slack);
+            if e == 0 {
+                continue;
+            }
+            let near = params.allow_shift
+                && (y.saturating_sub(1)..(y + 2).min(hu)).any(|ny| {
+                    (x.saturating_sub(1)..(x + 2).min(wu)).any(|nx| {
+                        (nx, ny) != (x, y) && env.excess(ny * wu + nx, px, params.slack) == 0
+                    })
+                });
+            if near {
+                shifted += 1;
+                diff.put_pixel(x as u32, y as u32, image::Rgba([0, 96, 255, 255]));
+                continue;
+            }
+            failing += 1;
+            if e > worst {
+                worst = e;
+                worst_at = (x, y);
+            }
+            let v = 128u8.saturating_add(e / 2);
+            diff.put_pixel(x as u32, y as u32, image::Rgba([v, 0, v / 2, 255]));
+        }
+    }
+    let total = (wu * hu) as f64;
+    let max_shifted = (params.max_shifted_fraction * total).floor() as u64;
+    let passed = failing <= params.max_failing_pixels
+        && shifted <= max_shifted
+        && worst <= params.max_excess;
+    let metrics = BTreeMap::from([
+        ("envelope_failing_pixels".to_owned(), failing as f64),
+        ("envelope_shifted_pixels".to_owned(), shifted as f64),
+        ("envelope_max_excess".to_owned(), f64::from(worst)),
+    ]);
+    let message = if passed {
+        format!(
+            "envelope: {failing} pixels outside the envelope (limit {}), {shifted} inside a neighbour's",
+            params.max_failing_pixels
+        )
+    } else {
+        format!(
+            "envelope: {failing} pixels outside the envelope widened by {} (limit {}), the worst by {worst} (limit {}) at ({}, {}); {shifted} inside only a neighbour's (limit {max_shifted})",
+            params.slack, params.max_failing_pixels, params.max_excess, worst_at.0, worst_at.1
+        )
+    };
+    Comparison {
+        passed,
+        message,
+        metrics,
+        diff,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solid(w: u32, h: u32, c: [u8; 4]) -> RgbaImage {
+        RgbaImage::from_pixel(w, h, image::Rgba(c))
+    }
+
+    fn params(slack: u8, max_failing: u64) -> EnvelopeParams {
+        EnvelopeParams {
+            slack,
+            max_failing_pixels: max_failing,
+            max_excess: u8::MAX,
+            allow_shift: true,
+            max_shifted_fraction: 0.02,
+        }
+    }
+
+    #[test]
+    fn inside_the_bounds_passes_outside_fails_by_the_excess() {
+        let env = Envelope::of([
+            &solid(8, 8, [10, 10, 10, 255]),
+            &solid(8, 8, [20, 30, 10, 255]),
+        ])
+        .unwrap();
+        assert_eq!(env.lo.get_pixel(0, 0).0, [10, 10, 10, 255]);
+        assert_eq!(env.hi.get_pixel(0, 0).0, [20, 30, 10, 255]);
+        assert!(compare(&params(0, 0), &solid(8, 8, [15, 25, 10, 255]), &env).passed);
+        let mut a = solid(8, 8, [15, 25, 10, 255]);
+        a.put_pixel(3, 3, image::Rgba([15, 25, 40, 255]));
+        let c = compare(&params(2, 0), &a, &env);
+        assert!(!c.passed, "{}", c.message);
+        assert_eq!(c.metrics["envelope_failing_pixels"], 1.0);
+        assert_eq!(c.metrics["envelope_max_excess"], 28.0); // 40 - (10 + 2)
+        assert!(compare(&params(30, 0), &a, &env).passed);
+        assert!(compare(&params(0, 1), &a, &env).passed);
+        // One pixel, but far out: the excess limit fails it.
+        let mut p = params(0, 1);
+        p.max_excess = 16;
+        assert!(!compare(&p, &a, &env).passed);
+    }
+
+    #[test]
+    fn a_silhouette_moved_by_a_pixel_passes_through_the_shift() {
+        // Reference: left half dark, right half light; actual: the edge one
+        // column to the right.
+        let mut r = solid(16, 16, [200, 200, 200, 255]);
+        let mut a = r.clone();
+        for y in 0..16 {
+            for x in 0..8 {
+                r.put_pixel(x, y, image::Rgba([0, 0, 0, 255]));
+            }
+            for x in 0..9 {
+                a.put_pixel(x, y, image::Rgba([0, 0, 0, 255]));
+            }
+        }
+        let env = Envelope::of([&r]).unwrap();
+        let mut p = params(0, 0);
+        p.max_shifted_fraction = 0.1;
+        let c = compare(&p, &a, &env);
+        assert!(c.passed, "{}", c.message);
+        assert_eq!(c.metrics["envelope_shifted_pixels"], 16.0);
+        p.allow_shift = false;
+        assert!(!compare(&p, &a, &env).passed);
+    }
+}

@@ -1,0 +1,207 @@
+//! The envelope comparison end to end: every injected fault that can change
+//! a picture is caught and the undisturbed run passes, on lavapipe and, where
+//! installed, on SwiftShader (a second implementation, judged against the
+//! lavapipe envelopes); a missing, broken or stale envelope fails its case
+//! naming the file, never passes silently.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SWIFTSHADER_ICD: &str = "/usr/lib/chromium/vk_swiftshader_icd.json";
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("envelope-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn vkgate(args: &[&str], icd: Option<&str>) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_vkgate"));
+    c.current_dir(root()).args(args);
+    if let Some(icd) = icd {
+        c.env("VK_DRIVER_FILES", icd);
+    }
+    c.output().expect("run vkgate")
+}
+
+fn cases(dir: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+    let v: Value = serde_json::from_str(&text).unwrap();
+    v["cases"].as_array().cloned().unwrap_or_default()
+}
+
+/// One case per fixture and MSAA level the device has, tiled, one thread;
+/// `drop-secondary` needs two threads and a mesh of many draws.
+const FILTER: &str =
+    "re:^(mask|box|box-glb)/front/256x256/threads-1/msaa-[14]/pass-(tiled|two-pass)$";
+
+/// Every picture fault of the catalogue, with the fixtures it cannot
+/// change (README, "Injected faults").
+const FAULTS: [(&str, &[&str]); 9] = [
+    ("viewport-shift=1px", &[]),
+    ("viewport-shift=0.5px", &[]),
+    ("lod-bias=2", &[]),
+    ("nearest", &[]),
+    ("v-flip", &[]),
+    ("drop-draw", &[]),
+    ("clear-off=8", &[]),
+    ("block", &[]),
+    ("swap-rb", &[]),
+];
+
+fn devices() -> Vec<(&'static str, Option<&'static str>)> {
+    let mut d = vec![("lavapipe", None)];
+    if Path::new(SWIFTSHADER_ICD).is_file() {
+        d.push(("swiftshader", Some(SWIFTSHADER_ICD)));
+    } else {
+        eprintln!("envelope: SwiftShader not installed ({SWIFTSHADER_ICD}); lavapipe only");
+    }
+    d
+}
+
+#[test]
+fn every_visible_fault_is_caught_and_a_plain_run_passes_on_every_implementation() {
+    for (device, icd) in devices() {
+        let out = tmp(&format!("{device}-plain"));
+        let o = vkgate(&["run", FILTER, "--out", out.to_str().unwrap()], icd);
+        let ran: Vec<Value> = cases(&out)
+            .into_iter()
+            .filter(|c| c["outcome"] != "skip")
+            .collect();
+        assert!(ran.len() >= 12, "{device}: {} cases ran", ran.len());
+        for c in &ran {
+            assert_eq!(
+                c["outcome"], "pass",
+                "{device}: legal variation failed: {c}"
+            );
+        }
+        assert_eq!(o.status.code(), Some(0), "{device}");
+        for (fault, invisible_in) in FAULTS {
+            let out = tmp(&format!("{device}-{fault}"));
+            vkgate(
+                &[
+                    "run",
+                    FILTER,
+                    "--reruns",
+                    "0",
+                    "--inject",
+                    fault,
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+                icd,
+            );
+            for c in cases(&out).iter().filter(|c| c["outcome"] != "skip") {
+                let fixture = c["key"]["fixture"].as_str().unwrap();
+                if invisible_in.contains(&fixture) {
+                    continue;
+                }
+                assert_eq!(
+                    c["outcome"], "fail",
+                    "{device}: {fault} went undetected in {}",
+                    c["name"]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_dropped_secondary_is_caught_where_it_can_change_the_picture() {
+    let out = tmp("drop-secondary");
+    vkgate(
+        &[
+            "run",
+            "re:^mask/front/256x256/threads-[12]/msaa-1/pass-tiled$",
+            "--no-validation",
+            "--reruns",
+            "0",
+            "--inject",
+            "drop-secondary",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    let c = cases(&out);
+    let outcome = |t: u32| {
+        c.iter()
+            .find(|c| c["key"]["threads"] == t)
+            .map(|c| c["outcome"].as_str().unwrap().to_string())
+    };
+    // One thread has nothing to drop; two threads miss half the mask.
+    assert_eq!(outcome(1).as_deref(), Some("pass"));
+    assert_eq!(outcome(2).as_deref(), Some("fail"));
+}
+
+/// What is broken, how, and what the failure must say.
+type Breakage = (&'static str, fn(&Path), &'static str);
+
+#[test]
+fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
+    let case = "box/front/256x256/threads-1/msaa-1/pass-tiled";
+    let dir = "box/front/256x256";
+    let breakages: [Breakage; 3] = [
+        (
+            "missing",
+            |d| std::fs::remove_file(d.join("msaa-1.lo.png")).unwrap(),
+            "no envelope",
+        ),
+        (
+            "broken",
+            |d| std::fs::write(d.join("msaa-1.hi.png"), b"\x89PNG not really").unwrap(),
+            "bad envelope",
+        ),
+        (
+            "stale",
+            |d| {
+                let f = d.join("msaa-1.envelope.json");
+                let t = std::fs::read_to_string(&f).unwrap();
+                let t = t.replace("\"reference_digest\": \"", "\"reference_digest\": \"0");
+                std::fs::write(f, t).unwrap();
+            },
+            "stale envelope",
+        ),
+    ];
+    for (what, breakage, said) in breakages {
+        let refs = tmp(&format!("refs-{what}"));
+        copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
+        breakage(&refs.join(dir));
+        let out = tmp(&format!("run-{what}"));
+        let o = vkgate(
+            &[
+                "run",
+                "--exact",
+                case,
+                "--references",
+                refs.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(o.status.code(), Some(1), "{what}");
+        let c = &cases(&out)[0];
+        let message = c["message"].as_str().unwrap();
+        assert_eq!(c["outcome"], "fail", "{what}: {c}");
+        assert!(message.contains(said), "{what}: {message}");
+        assert!(
+            message.contains(&refs.join(dir).display().to_string()),
+            "{what}: {message}"
+        );
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
