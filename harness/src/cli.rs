@@ -124,6 +124,14 @@ pub enum Command {
         /// Say what would be written without writing.
         #[arg(long)]
         dry_run: bool,
+        /// MSAA levels to derive, without pictures, from the levels the
+        /// device has (default: the suite's levels the device lacks).
+        #[arg(long, value_delimiter = ',')]
+        derive: Vec<u32>,
+        /// The levels derived ones come from (default: the suite's levels
+        /// the device has).
+        #[arg(long, value_delimiter = ',')]
+        from: Vec<u32>,
     },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
@@ -348,7 +356,9 @@ pub fn main_with(cli: Cli) -> i32 {
             references,
             device,
             dry_run,
-        } => envelope(&args, references, device, dry_run),
+            derive,
+            from,
+        } => envelope(&args, references, device, dry_run, &derive, &from),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -869,6 +879,8 @@ fn envelope(
     references: Option<PathBuf>,
     device: Option<String>,
     dry_run: bool,
+    derive: &[u32],
+    from: &[u32],
 ) -> CliResult {
     let (suite_path, filters) = split_args(args);
     let suite = Suite::load(&suite_path)?;
@@ -881,8 +893,43 @@ fn envelope(
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
-    let built = crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
-        .map_err(UsageError)?;
+    let mut built = if derive.is_empty() {
+        crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
+            .map_err(UsageError)?
+    } else {
+        Default::default()
+    };
+    // Levels the device lacks are derived from those it has.
+    let levels: std::collections::BTreeSet<u32> = cases.iter().map(|c| c.msaa).collect();
+    let has = |m: &u32| renderer.info().supports_samples(*m);
+    let targets: Vec<u32> = if derive.is_empty() {
+        levels.iter().copied().filter(|m| !has(m)).collect()
+    } else {
+        derive.to_vec()
+    };
+    let sources: Vec<u32> = if from.is_empty() {
+        levels
+            .iter()
+            .copied()
+            .filter(|m| has(m) && !targets.contains(m))
+            .collect()
+    } else {
+        from.to_vec()
+    };
+    if !targets.is_empty() && !sources.is_empty() {
+        built.extend(
+            crate::envelope_build::derive(
+                &mut renderer,
+                &suite,
+                &cases,
+                &references,
+                &targets,
+                &sources,
+                dry_run,
+            )
+            .map_err(UsageError)?,
+        );
+    }
     let mut refused = 0;
     for (rel, b) in &built {
         match b {
@@ -891,6 +938,11 @@ fn envelope(
                 rel.display(),
                 crate::envelope_build::variations().len(),
                 crate::count(*widened_pixels as usize, "pixel")
+            ),
+            crate::envelope_build::Built::Derived { silhouette_pixels } => crate::outln!(
+                "{}: derived envelope, {} on silhouettes",
+                rel.display(),
+                crate::count(*silhouette_pixels as usize, "pixel")
             ),
             crate::envelope_build::Built::Refused(why) => {
                 refused += 1;

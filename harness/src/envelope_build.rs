@@ -100,6 +100,7 @@ pub fn apply(cfg: &RenderConfig, v: Variation) -> RenderConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Built {
     Written { widened_pixels: u64 },
+    Derived { silhouette_pixels: u64 },
     Refused(String),
 }
 
@@ -242,6 +243,169 @@ fn blessed_elsewhere(reference: &Path, driver: &str, version: &str) -> Option<St
     None
 }
 
+/// Which sub-pixels of a 4x-resolution coverage picture (one flat colour
+/// per draw, the clear colour where nothing is drawn) show one draw only:
+/// a pixel is interior when its 4x4 block and the sub-pixel ring around it
+/// show one colour; else it is on a silhouette (or where two draws meet).
+pub fn interior_pixels(coverage: &image::RgbaImage, width: u32, height: u32) -> Vec<bool> {
+    let (cw, ch) = coverage.dimensions();
+    let mut out = vec![false; (width * height) as usize];
+    for y in 0..height {
+        for x in 0..width {
+            let (x0, y0) = ((4 * x).saturating_sub(1), (4 * y).saturating_sub(1));
+            let (x1, y1) = ((4 * x + 5).min(cw), (4 * y + 5).min(ch));
+            let first = coverage.get_pixel(x0, y0);
+            out[(y * width + x) as usize] =
+                (y0..y1).all(|sy| (x0..x1).all(|sx| coverage.get_pixel(sx, sy) == first));
+        }
+    }
+    out
+}
+
+/// The bounds of an MSAA level the blessing device lacks, from the envelopes
+/// of levels it has. Interior pixels (one draw covers every sample) resolve
+/// to their one shaded colour: the union of the sources' bounds there.
+/// Silhouette pixels resolve to some blend of what meets there: the
+/// per-channel hull of the sources' bounds over the 3x3 neighbourhood.
+pub fn derive_bounds(sources: &[Envelope], interior: &[bool]) -> Option<Envelope> {
+    let first = sources.first()?;
+    let (w, h) = first.lo.dimensions();
+    let union = Envelope::of(sources.iter().flat_map(|e| [&e.lo, &e.hi]))?;
+    let mut out = union.clone();
+    for y in 0..h {
+        for x in 0..w {
+            if interior[(y * w + x) as usize] {
+                continue;
+            }
+            let (mut lo, mut hi) = ([255u8; 4], [0u8; 4]);
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let (l, u) = (union.lo.get_pixel(nx, ny).0, union.hi.get_pixel(nx, ny).0);
+                    for c in 0..4 {
+                        lo[c] = lo[c].min(l[c]);
+                        hi[c] = hi[c].max(u[c]);
+                    }
+                }
+            }
+            out.lo.put_pixel(x, y, image::Rgba(lo));
+            out.hi.put_pixel(x, y, image::Rgba(hi));
+        }
+    }
+    Some(out)
+}
+
+/// Derives the envelope of every `targets` MSAA level of the canonical
+/// cases from the envelopes of the `sources` levels beside the references,
+/// writing `msaa-N.lo.png`, `msaa-N.hi.png` and a sidecar that names the
+/// source references and their digests (no reference picture).
+pub fn derive(
+    renderer: &mut Renderer,
+    suite: &Suite,
+    cases: &[&Case],
+    references: &Path,
+    targets: &[u32],
+    sources: &[u32],
+    dry_run: bool,
+) -> Result<BTreeMap<PathBuf, Built>, String> {
+    let mut out = BTreeMap::new();
+    let mut scenes: BTreeMap<String, (vkgate_renderer::SceneId, vkgate_renderer::scene::Aabb)> =
+        BTreeMap::new();
+    for case in cases {
+        if !case.is_canonical()
+            || case.fixture.source.fault().is_some()
+            || !targets.contains(&case.msaa)
+        {
+            continue;
+        }
+        let rel = crate::runner::execute::reference_path(suite, case);
+        if out.contains_key(&rel) {
+            continue;
+        }
+        let target = references.join(&rel);
+        let mut envs = vec![];
+        let mut digests = serde_json::Map::new();
+        let mut refused = None;
+        for &s in sources {
+            let mut src = (*case).clone();
+            src.msaa = s;
+            let path = references.join(crate::runner::execute::reference_path(suite, &src));
+            let loaded = load_png(&path).map_err(|e| e.to_string()).and_then(|img| {
+                let d = crate::runner::execute::digest(&img);
+                Envelope::load(&path, &d, case.width, case.height)
+                    .map(|e| (e, d))
+                    .map_err(|e| e.to_string())
+            });
+            match loaded {
+                Ok((e, d)) => {
+                    envs.push(e);
+                    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+                    digests.insert(name.unwrap_or_default(), d.into());
+                }
+                Err(why) => refused = Some(why),
+            }
+        }
+        if let Some(why) = refused {
+            out.insert(rel, Built::Refused(why));
+            continue;
+        }
+        // The coverage pass: which draw covers each of 4x4 sub-pixels.
+        let spec = SceneSpec::of(&case.fixture.source);
+        let key = format!("{spec:?}");
+        if !scenes.contains_key(&key) {
+            let scene = spec.load()?;
+            let id = renderer
+                .load_chunked(&scene, spec.per_chunk(&scene))
+                .map_err(|e| e.to_string())?;
+            scenes.insert(key.clone(), (id, scene.bounds));
+        }
+        let (id, bounds) = scenes[&key];
+        let mut cfg = render_config(case, &bounds, 1, case.timeout);
+        (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
+        cfg.samples = 1;
+        cfg.pass = vkgate_renderer::PassKind::Tiled;
+        cfg.draw_ids = true;
+        let coverage = renderer
+            .render(id, &cfg)
+            .map_err(|e| format!("{}: coverage pass: {e}", case.name))?;
+        let interior = interior_pixels(coverage.picture(), case.width, case.height);
+        let Some(env) = derive_bounds(&envs, &interior) else {
+            out.insert(rel, Built::Refused("no source envelope".into()));
+            continue;
+        };
+        let silhouette = interior.iter().filter(|i| !**i).count() as u64;
+        if !dry_run {
+            compare::save_png(&lo_path(&target), &env.lo)
+                .and_then(|()| compare::save_png(&hi_path(&target), &env.hi))
+                .map_err(|e| e.to_string())?;
+            let meta = serde_json::json!({
+                "derived": true,
+                "sources": digests,
+                "case": case.name,
+                "rule": "interior pixels (one draw over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels: their hull over the 3x3 neighbourhood",
+                "silhouette_pixels": silhouette,
+                "device": renderer.info().name,
+                "driver": renderer.info().driver,
+                "driver_version": renderer.info().driver_version,
+                "vkgate_commit": crate::runner::header::COMMIT,
+            });
+            let text = serde_json::to_string_pretty(&meta).unwrap_or_default() + "\n";
+            crate::results::write_atomic(&sidecar_path(&target), text.as_bytes())
+                .map_err(|e| e.to_string())?;
+        }
+        out.insert(
+            rel,
+            Built::Derived {
+                silhouette_pixels: silhouette,
+            },
+        );
+    }
+    let errors = renderer.take_validation_errors();
+    if !errors.is_empty() {
+        return Err(format!("validation: {}", errors.join(" | ")));
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -256,5 +420,41 @@ mod tests {
             .iter()
             .all(|x| x.jitter.iter().chain(&x.texel).all(|d| d.abs() <= 0.125)));
         assert!(v.iter().all(|x| x.lod_milli.abs() <= 500));
+    }
+
+    #[test]
+    fn interior_pixels_are_those_one_draw_covers_with_a_ring() {
+        // 4x coverage of a 4x4 picture: draw A on the left 8 columns, B right.
+        let mut cov = image::RgbaImage::from_pixel(16, 16, image::Rgba([1, 1, 1, 255]));
+        for y in 0..16 {
+            for x in 8..16 {
+                cov.put_pixel(x, y, image::Rgba([2, 2, 2, 255]));
+            }
+        }
+        let interior = interior_pixels(&cov, 4, 4);
+        // Columns 1 and 2 touch the seam (through the ring), 0 and 3 do not.
+        for y in 0..4 {
+            assert_eq!(&interior[y * 4..y * 4 + 4], &[true, false, false, true]);
+        }
+    }
+
+    #[test]
+    fn silhouettes_take_the_hull_of_their_neighbourhood() {
+        let mut a = image::RgbaImage::from_pixel(3, 1, image::Rgba([0, 0, 0, 255]));
+        a.put_pixel(2, 0, image::Rgba([200, 100, 50, 255]));
+        let env = Envelope::of([&a]).unwrap();
+        let d = derive_bounds(&[env], &[true, false, true]).unwrap();
+        assert_eq!(
+            d.lo.get_pixel(0, 0).0,
+            [0, 0, 0, 255],
+            "interior keeps its bounds"
+        );
+        assert_eq!(
+            d.hi.get_pixel(1, 0).0,
+            [200, 100, 50, 255],
+            "the silhouette spans both"
+        );
+        assert_eq!(d.lo.get_pixel(1, 0).0, [0, 0, 0, 255]);
+        assert_eq!(d.hi.get_pixel(2, 0).0, [200, 100, 50, 255]);
     }
 }

@@ -205,3 +205,61 @@ fn copy_dir(from: &Path, to: &Path) {
         std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
     }
 }
+
+/// The rule that derives MSAA levels the blessing device lacks, checked
+/// where it can be: derive MSAA 4 from MSAA 1 alone (leaving the real MSAA 4
+/// references out), then judge real MSAA 4 pictures of lavapipe and
+/// SwiftShader with it. They must pass; a fault must still fail.
+#[test]
+fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
+    let refs = tmp("derived-refs");
+    let dir = "box/front/256x256";
+    copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
+    let o = vkgate(
+        &[
+            "envelope",
+            "re:^box/",
+            "--derive",
+            "4",
+            "--from",
+            "1",
+            "--references",
+            refs.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for f in ["msaa-4.png", "msaa-4-post.png"] {
+        std::fs::remove_file(refs.join(dir).join(f)).unwrap();
+    }
+    let filter = "re:^box/front/256x256/threads-1/msaa-4/";
+    for (device, icd) in devices() {
+        for inject in [None, Some("viewport-shift=0.5px")] {
+            let out = tmp(&format!("derived-{device}-{}", inject.unwrap_or("plain")));
+            let mut args = vec![
+                "run",
+                filter,
+                "--references",
+                refs.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            if let Some(i) = inject {
+                args.extend(["--inject", i, "--reruns", "0"]);
+            }
+            vkgate(&args, icd);
+            let c = cases(&out);
+            assert_eq!(c.len(), 7, "{device}");
+            let want = if inject.is_some() { "fail" } else { "pass" };
+            for c in &c {
+                assert_eq!(c["outcome"], want, "{device} {inject:?}: {c}");
+                assert!(c["notes"].to_string().contains("derived envelope"), "{c}");
+            }
+        }
+    }
+}

@@ -111,6 +111,8 @@ pub(crate) struct DrawContext<'a> {
     /// Injected faults: V flipped in the fragment shader; one draw left out.
     pub flip_v: bool,
     pub dropped_draw: Option<usize>,
+    /// The coverage pass: each draw in the flat colour of its index + 1.
+    pub draw_ids: bool,
 }
 
 /// The `slow-gpu` redraws of a frame.
@@ -199,11 +201,12 @@ pub(crate) fn record_range(
         // Push constants are not inherited: every secondary sets the
         // fragment range once (the MVP is pushed per draw).
         let mut offset = [0u8; crate::pipeline::TEXEL_OFFSET_BYTES as usize];
-        let flip = if ctx.flip_v { 1.0 } else { 0.0 };
-        let words = [ctx.texel_offset[0], ctx.texel_offset[1], flip, 0.0];
+        let flip: f32 = if ctx.flip_v { 1.0 } else { 0.0 };
+        let words = [ctx.texel_offset[0], ctx.texel_offset[1], flip];
         for (d, x) in offset.chunks_exact_mut(4).zip(words) {
             d.copy_from_slice(&x.to_ne_bytes());
         }
+        // draw_id (the last word) stays 0: textured drawing.
         dev.cmd_push_constants(
             cb,
             ctx.layout,
@@ -289,6 +292,16 @@ unsafe fn draw_item(
                 }
             }
             bound.width = Some(chunk.width);
+        }
+        if ctx.draw_ids {
+            let id = u32::try_from(item + 1).unwrap_or(u32::MAX);
+            dev.cmd_push_constants(
+                cb,
+                ctx.layout,
+                vk::ShaderStageFlags::FRAGMENT,
+                MVP_BYTES + 12,
+                &id.to_ne_bytes(),
+            );
         }
         let mvp = ctx.view_projection * model;
         let bytes: [u8; MVP_BYTES as usize] = bytemuck_mat4(&mvp);

@@ -88,6 +88,9 @@ pub struct RenderConfig {
     pub flip_v: bool,
     /// Injected fault: the draw in the middle of the draw order is left out.
     pub drop_middle_draw: bool,
+    /// The coverage pass of derived MSAA envelopes: every draw in a flat
+    /// colour of its index instead of its texture.
+    pub draw_ids: bool,
 }
 
 impl RenderConfig {
@@ -115,6 +118,7 @@ impl RenderConfig {
             texel_offset: [0.0, 0.0],
             flip_v: false,
             drop_middle_draw: false,
+            draw_ids: false,
         }
     }
 }
@@ -729,6 +733,7 @@ impl Renderer {
             texel_offset: cfg.texel_offset,
             flip_v: cfg.flip_v,
             dropped_draw: None,
+            draw_ids: cfg.draw_ids,
             extent,
             inheritance,
             redraw: cfg.slow_gpu.map(|fraction| Redraw {

@@ -157,6 +157,48 @@ impl Envelope {
         Ok(Envelope { lo, hi })
     }
 
+    /// Reads a derived envelope (an MSAA level the blessing device lacks):
+    /// its sidecar names the references it was derived from, with their
+    /// digests, which must still match the files beside it.
+    pub fn load_derived(
+        reference: &Path,
+        width: u32,
+        height: u32,
+    ) -> Result<Envelope, EnvelopeError> {
+        let sidecar = sidecar_path(reference);
+        let bad = |why: String| EnvelopeError::Sidecar(sidecar.clone(), why);
+        let text = std::fs::read_to_string(&sidecar).map_err(|e| bad(e.to_string()))?;
+        let meta: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        if meta["derived"] != serde_json::Value::Bool(true) {
+            return Err(bad(
+                "not a derived envelope, and its reference picture is missing".into(),
+            ));
+        }
+        let sources = meta["sources"]
+            .as_object()
+            .ok_or_else(|| bad("no sources".into()))?;
+        for (file, digest) in sources {
+            let source = reference.with_file_name(file);
+            let img = super::load_png(&source)?;
+            if Some(crate::runner::execute::digest(&img).as_str()) != digest.as_str() {
+                return Err(EnvelopeError::Stale {
+                    sidecar: sidecar.clone(),
+                    reference: source,
+                });
+            }
+        }
+        let read = |p: PathBuf| match super::load_reference(&p, width, height) {
+            Ok(img) => Ok(img),
+            Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(p)),
+            Err(e) => Err(EnvelopeError::Bad(e)),
+        };
+        Ok(Envelope {
+            lo: read(lo_path(reference))?,
+            hi: read(hi_path(reference))?,
+        })
+    }
+
     /// The bounds of a set of pictures of one size (at least one).
     pub fn of<'a>(pictures: impl IntoIterator<Item = &'a RgbaImage>) -> Option<Envelope> {
         let mut it = pictures.into_iter();

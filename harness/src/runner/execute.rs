@@ -222,6 +222,14 @@ impl Executor {
         };
         let reference = match compare::load_reference(&reference_path, case.width, case.height) {
             Ok(r) => r,
+            Err(compare::ImageFileError::Missing { .. })
+                if matches!(&*case.compare, compare::Method::Envelope(_))
+                    && compare::envelope::sidecar_path(&reference_path).is_file() =>
+            {
+                // An MSAA level the blessing device lacks: no picture, only
+                // bounds derived from the levels it has.
+                return self.check_derived(case, picture, &reference_path, result);
+            }
             Err(compare::ImageFileError::Missing { .. }) => {
                 self.write_artifacts(case, result, picture, None, None);
                 return Err(Failure::fail(format!(
@@ -266,6 +274,37 @@ impl Executor {
 
         // Configurations that must draw the same picture are compared in the
         // parent, across workers and shards (`verdict::check_equivalence`).
+        Ok(())
+    }
+
+    /// The envelope comparison of a level derived from others (no reference
+    /// picture of its own).
+    fn check_derived(
+        &self,
+        case: &Case,
+        picture: &RgbaImage,
+        reference_path: &Path,
+        result: &mut CaseResult,
+    ) -> Result<(), Failure> {
+        let compare::Method::Envelope(params) = &*case.compare else {
+            return Err(Failure::fail("derived envelopes need the envelope method"));
+        };
+        let env =
+            compare::envelope::Envelope::load_derived(reference_path, case.width, case.height)
+                .map_err(|e| Failure::fail(e.to_string()))?;
+        let cmp = compare::envelope::compare(params, picture, &env);
+        for (k, v) in &cmp.metrics {
+            result.metrics.insert(k.clone(), *v);
+        }
+        result.notes.push(format!(
+            "derived envelope: {} (no reference picture at this MSAA level)",
+            compare::envelope::sidecar_path(reference_path).display()
+        ));
+        if !cmp.passed {
+            self.write_artifacts(case, result, picture, None, Some(&cmp.diff));
+            return Err(Failure::fail(cmp.message));
+        }
+        result.message = cmp.message;
         Ok(())
     }
 
