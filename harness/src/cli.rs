@@ -796,6 +796,15 @@ fn render(a: &RenderArgs) -> CliResult {
     }
     let errors = renderer.take_validation_errors();
     crate::compare::save_png(&a.out, frame.picture())?;
+    let clear = image::Rgba(cfg.clear);
+    if frame.picture().pixels().all(|p| *p == clear) {
+        // A camera that misses the mesh, a mesh of no triangles: say so
+        // rather than hand over an empty picture as if it were one.
+        crate::errln!(
+            "vkgate: warning: nothing was drawn: every pixel of {} is the clear colour",
+            a.out.display()
+        );
+    }
     let t = crate::render_timings::median_timings(&frame.timings);
     crate::outln!(
         "{mesh_label} ({} triangles, {} draws) on {} ({} {})",

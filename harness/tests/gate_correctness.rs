@@ -506,3 +506,33 @@ fn an_unknown_injection_is_a_usage_error_naming_it() {
         assert!(err.contains("--inject fast-gpu=3%: unknown kind"), "{err}");
     }
 }
+
+#[test]
+fn render_warns_when_nothing_was_drawn() {
+    let dir = tmp("nothing");
+    let mesh = dir.join("line.obj");
+    // Three collinear vertices: a triangle of no area covers no pixel.
+    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
+    let png = dir.join("line.png");
+    let o = vkgate(&[
+        "render",
+        "--mesh",
+        mesh.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: nothing was drawn"),
+        "{}",
+        stderr(&o)
+    );
+    let o = vkgate(&[
+        "render",
+        "--mesh",
+        "fixtures/box/glTF/BoxTextured.gltf",
+        "--out",
+        dir.join("box.png").to_str().unwrap(),
+    ]);
+    assert!(!stderr(&o).contains("nothing was drawn"), "{}", stderr(&o));
+}

@@ -243,6 +243,9 @@ impl Executor {
                 return Err(Failure::fail(format!("bad reference: {e}")));
             }
         };
+        if let Some(note) = blessing_version_note(&reference_path, self.renderer.info()) {
+            result.notes.push(note);
+        }
         let cmp: Comparison = match &*case.compare {
             compare::Method::Envelope(params) => {
                 // A missing or broken envelope fails the case, naming the
@@ -399,6 +402,21 @@ fn render_failure(e: RenderError) -> Failure {
             exit: false,
         },
     }
+}
+
+/// A note when this device is of the family that blessed `reference` but
+/// runs another driver version: the references are pinned to the blessing
+/// version, and a difference there is the first suspect of a failure.
+fn blessing_version_note(reference: &Path, device: &vkgate_renderer::DeviceInfo) -> Option<String> {
+    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let (driver, version) = (v["driver"].as_str()?, v["driver_version"].as_str()?);
+    (driver == device.driver && version != device.driver_version).then(|| {
+        format!(
+            "the references were blessed on {driver} {version}; this is {driver} {}",
+            device.driver_version
+        )
+    })
 }
 
 /// Cases dispatched together to one worker, so that it loads their scene
