@@ -196,6 +196,10 @@ pub struct RunArgs {
     /// hardware); by default bounds are only reported.
     #[arg(long)]
     pub gate_timing: bool,
+    /// Replace an earlier run in --out (a folder that is not a run folder
+    /// is never written into).
+    #[arg(long)]
+    pub force: bool,
     /// Inject a fault into every case (repeatable): slow-gpu=P%,
     /// drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip,
     /// drop-draw, clear-off=N, block, swap-rb (README, "Injected faults").
@@ -393,6 +397,7 @@ impl RunArgs {
             no_isolation: false,
             gate_timing: false,
             inject: vec![],
+            force: false,
         }
     }
 }
@@ -591,6 +596,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     o.isolation = !a.no_isolation;
     o.gate_timing = a.gate_timing;
     o.inject = parse_injections(&a.inject)?;
+    o.force = a.force;
     Ok(o)
 }
 
@@ -1004,6 +1010,7 @@ fn calibrate_timing(
             a.repeat = repeat.max(crate::stats::MIN_SAMPLES as u32);
             a.reruns = 0;
             a.no_validation = true; // timings mean something only without the layers
+            a.force = true; // its own rounds, replaced when it runs again
             let mut opts = run_options(&a)?;
             if slowed {
                 opts.inject = vec![injection];

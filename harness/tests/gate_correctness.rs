@@ -536,3 +536,66 @@ fn render_warns_when_nothing_was_drawn() {
     ]);
     assert!(!stderr(&o).contains("nothing was drawn"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_run_folder_is_owned_two_runs_cannot_share_it_and_foreign_folders_are_left_alone() {
+    let dir = tmp("owned");
+    let out = dir.join("run");
+    // The first run hangs for its 3 s timeout: long enough to hold the folder.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args([
+            "run",
+            "fixtures/faults.toml",
+            "--exact",
+            "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled",
+            "--reruns",
+            "0",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let marker = out.join(".vkgate-run");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&marker).map_or(true, |s| s.trim().is_empty()) {
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "the first run never claimed {}",
+            out.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = vkgate(&["run", "box/", "--force", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "in use by another vkgate run (pid {})",
+            first.id()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    assert!(first.wait().unwrap().code() == Some(1));
+    // Finished: an earlier run is replaced only with --force.
+    let o = vkgate(&["run", "box/", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds an earlier run; --force replaces it"));
+    // A folder of someone else's files is never written into.
+    let foreign = dir.join("mine");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("summary.md"), "my notes").unwrap();
+    let o = vkgate(&["run", "box/", "--force", "--out", foreign.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not a vkgate run folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("summary.md")).unwrap(),
+        "my notes"
+    );
+}

@@ -20,6 +20,7 @@ fn main() {
         opts.suite = suite.into();
     }
     let _ = std::fs::create_dir_all(&opts.out);
+    opts.force = true; // the same folder every `cargo test`
     let runner = match Runner::prepare(opts) {
         Ok(r) => Arc::new(r),
         Err(e) => {

@@ -16,7 +16,7 @@ rows = []
 for kind in [None] + KINDS:
     d = f"/tmp/cal-{label}-{kind or 'plain'}"
     cmd = ["target/release/vkgate", "run", "fixtures/default.toml", "--no-validation",
-           "--reruns", "0", "--out", d] + (["--inject", kind] if kind else [])
+           "--reruns", "0", "--force", "--out", d] + (["--inject", kind] if kind else [])
     subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     r = json.load(open(f"{d}/results.json"))
     per = collections.defaultdict(lambda: [0, 0])

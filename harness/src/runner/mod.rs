@@ -4,6 +4,7 @@
 //! device's expectations, and journal every finished case as it finishes.
 
 pub mod bounds;
+pub mod claim;
 pub mod execute;
 pub mod header;
 pub mod inject;
@@ -58,6 +59,9 @@ pub struct RunOptions {
     pub gate_timing: bool,
     /// Faults injected into every case (`--inject`).
     pub inject: Vec<inject::Injection>,
+    /// Replace an earlier run in `out` (`--force`); a foreign folder is
+    /// never replaced.
+    pub force: bool,
 }
 
 impl RunOptions {
@@ -83,6 +87,7 @@ impl RunOptions {
             worker_exe,
             gate_timing: false,
             inject: vec![],
+            force: false,
         }
     }
 }
@@ -371,8 +376,10 @@ impl Runner {
         on_case: &mut dyn FnMut(&CaseResult, usize, usize),
     ) -> Result<Results, RunError> {
         let start = Instant::now();
-        std::fs::create_dir_all(&self.opts.out)
-            .map_err(|e| RunError::Worker(format!("{}: {e}", self.opts.out.display())))?;
+        // Held until the run's files are written: a second run into the
+        // same folder is refused, naming this one's PID.
+        let _claim = claim::claim(&self.opts.out, self.opts.force)
+            .map_err(|e| RunError::Worker(e.to_string()))?;
         let header = self.header();
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();

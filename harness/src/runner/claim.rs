@@ -1,0 +1,135 @@
+//! Owning a run folder for the length of a run: an OS advisory lock on its
+//! marker file (`.vkgate-run`), so that two runs into one `--out` cannot
+//! destroy each other, and a refusal to write into a folder that is not a
+//! run folder, so that `--out` never deletes a user's files.
+
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+/// The marker that makes a folder a vkgate run folder; it holds the PID of
+/// the run that last owned it.
+pub const MARKER: &str = ".vkgate-run";
+
+/// Why a run may not write into a folder.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum ClaimError {
+    #[error("{}: not a vkgate run folder (no {MARKER}) and not empty: refusing to write into it; choose another --out", .0.display())]
+    Foreign(PathBuf),
+    #[error("{}: holds an earlier run; --force replaces it", .0.display())]
+    Earlier(PathBuf),
+    #[error("{}: in use by another vkgate run (pid {pid})", .dir.display())]
+    InUse { dir: PathBuf, pid: String },
+    #[error("{}: {why}", .dir.display())]
+    Io { dir: PathBuf, why: String },
+}
+
+/// A claimed run folder; the lock is held until this is dropped.
+#[derive(Debug)]
+pub struct Claim {
+    _file: File,
+}
+
+/// Claims `dir` for this run: creates it if missing; refuses a non-empty
+/// folder without the marker, an earlier run's folder unless `force`, and a
+/// folder another run holds.
+pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
+    let io = |e: std::io::Error| ClaimError::Io {
+        dir: dir.to_owned(),
+        why: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let marker = dir.join(MARKER);
+    let existed = marker.is_file();
+    if !existed {
+        let empty = std::fs::read_dir(dir).map_err(io)?.next().is_none();
+        if !empty {
+            return Err(ClaimError::Foreign(dir.to_owned()));
+        }
+    }
+    let mut file = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&marker)
+        .map_err(io)?;
+    if !try_lock(&file) {
+        let mut pid = String::new();
+        let _ = file.read_to_string(&mut pid);
+        return Err(ClaimError::InUse {
+            dir: dir.to_owned(),
+            pid: pid.trim().to_string(),
+        });
+    }
+    if existed && !force {
+        return Err(ClaimError::Earlier(dir.to_owned()));
+    }
+    file.set_len(0).map_err(io)?;
+    file.rewind().map_err(io)?;
+    writeln!(file, "{}", std::process::id()).map_err(io)?;
+    file.sync_all().map_err(io)?;
+    Ok(Claim { _file: file })
+}
+
+/// An exclusive, non-blocking advisory lock, released when the file closes
+/// (or the process dies).
+fn try_lock(file: &File) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on a file descriptor this process owns and keeps open.
+        unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) == 0 }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = file;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("vkgate-claim-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_new_folder_is_claimed_an_earlier_run_needs_force() {
+        let d = dir("new");
+        drop(claim(&d, false).unwrap());
+        assert_eq!(
+            claim(&d, false).unwrap_err(),
+            ClaimError::Earlier(d.clone())
+        );
+        drop(claim(&d, true).unwrap());
+    }
+
+    #[test]
+    fn a_foreign_folder_is_refused_and_left_alone() {
+        let d = dir("foreign");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("summary.md"), "mine").unwrap();
+        assert_eq!(claim(&d, true).unwrap_err(), ClaimError::Foreign(d.clone()));
+        assert_eq!(
+            std::fs::read_to_string(d.join("summary.md")).unwrap(),
+            "mine"
+        );
+    }
+
+    #[test]
+    fn a_held_folder_names_its_holder() {
+        let d = dir("held");
+        let held = claim(&d, false).unwrap();
+        match claim(&d, true) {
+            Err(ClaimError::InUse { pid, .. }) => assert_eq!(pid, std::process::id().to_string()),
+            other => panic!("{other:?}"),
+        }
+        drop(held);
+        drop(claim(&d, true).unwrap());
+    }
+}
