@@ -133,6 +133,24 @@ pub enum Command {
         #[arg(long, value_delimiter = ',')]
         from: Vec<u32>,
     },
+    /// How each comparison method separates legal differences from faults
+    /// on this device: held-out legal variations and every picture fault,
+    /// scored by every method; writes calibration.json and calibration.md,
+    /// exits 1 if the suite's envelope fails a legal picture or misses a
+    /// visible fault.
+    Calibrate {
+        /// A suite (default fixtures/default.toml) and/or filters.
+        args: Vec<String>,
+        /// Device: index, canonical driver name or name substring.
+        #[arg(long)]
+        device: Option<String>,
+        /// Where the references are (default: the suite's reference-images/).
+        #[arg(long)]
+        references: Option<PathBuf>,
+        /// Folder for calibration.json and calibration.md.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -363,6 +381,12 @@ pub fn main_with(cli: Cli) -> i32 {
             derive,
             from,
         } => envelope(&args, references, device, dry_run, &derive, &from),
+        Command::Calibrate {
+            args,
+            device,
+            references,
+            out,
+        } => calibrate(&args, device, references, out),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -978,6 +1002,58 @@ fn envelope(
         exit::REGRESSION
     } else {
         exit::SUCCESS
+    })
+}
+
+fn calibrate(
+    args: &[String],
+    device: Option<String>,
+    references: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> CliResult {
+    let (suite_path, filters) = split_args(args);
+    let suite = Suite::load(&suite_path)?;
+    let filter = Filter::new(&filters, &[] as &[String], false)?;
+    let cases = suite.select(&filter, None);
+    check_selection(cases.len(), &suite_path, &filters, None, false)?;
+    let root = crate::suite::root_of(&suite_path);
+    let references = references.unwrap_or_else(|| root.join("reference-images"));
+    let out = out.unwrap_or_else(|| {
+        root.join("results")
+            .join(format!("calibration-{}", runner::default_run_name()))
+    });
+    let device = device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
+    let records = crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references)
+        .map_err(UsageError)?;
+    if records.is_empty() {
+        return Err(UsageError(format!(
+            "{}: no canonical case with a reference picture to calibrate on this device",
+            suite_path.display()
+        )));
+    }
+    std::fs::create_dir_all(&out)?;
+    let info = renderer.info();
+    let device_line = format!("{} ({} {})", info.name, info.driver, info.driver_version);
+    let json = serde_json::json!({ "device": device_line, "records": records });
+    crate::results::write_atomic(
+        &out.join("calibration.json"),
+        (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+    )?;
+    let md = crate::calibrate::summary(&records, &device_line);
+    crate::results::write_atomic(&out.join("calibration.md"), md.as_bytes())?;
+    crate::outln!("{md}");
+    let defects = crate::calibrate::defects(&records);
+    for d in &defects {
+        crate::errln!("vkgate: calibration: {d}");
+    }
+    crate::outln!("calibration in {}", out.display());
+    Ok(if defects.is_empty() {
+        exit::SUCCESS
+    } else {
+        exit::REGRESSION
     })
 }
 

@@ -13,7 +13,7 @@
 //!   computed from the per-axis maximum or sum of the derivatives instead of
 //!   their length: up to a factor of √2 either way, half a level).
 //!
-//! Each axis is swept alone over 5 values per dimension, then 32 joint
+//! Each axis is swept alone over 5 values per dimension, then 128 joint
 //! points are drawn from the product with a fixed seed. The references must
 //! be this device's: the undisturbed render must equal each one bit for bit,
 //! or that file is refused. Never built from another device's pictures.
@@ -41,7 +41,7 @@ pub struct Variation {
 const STEPS: [f32; 5] = [-2.0 / 16.0, -1.0 / 16.0, 0.0, 1.0 / 16.0, 2.0 / 16.0];
 const LODS: [i32; 5] = [-500, -250, 0, 250, 500];
 /// Joint points drawn from the product of the three axes.
-const JOINT: usize = 32;
+const JOINT: usize = 128;
 
 const NONE: Variation = Variation {
     jitter: [0.0, 0.0],
@@ -204,7 +204,7 @@ pub fn build(
                         "reference_digest": crate::runner::execute::digest(&reference),
                         "case": case.name,
                         "variations": variations().len(),
-                        "sweep": "sub-pixel jitter and texel offset -2/16..2/16 in 1/16 steps, LOD bias -0.5..0.5 in 0.25 steps; each axis alone, then 32 joint points",
+                        "sweep": "sub-pixel jitter and texel offset -2/16..2/16 in 1/16 steps, LOD bias -0.5..0.5 in 0.25 steps; each axis alone, then 128 joint points",
                         "device": renderer.info().name,
                         "driver": driver,
                         "driver_version": version,

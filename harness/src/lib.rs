@@ -33,6 +33,7 @@ pub fn count(n: usize, singular: &str) -> String {
 pub mod accuracy;
 pub mod bench;
 pub mod bless;
+pub mod calibrate;
 pub mod cli;
 pub mod compare;
 pub mod envelope_build;

@@ -263,3 +263,33 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
         }
     }
 }
+
+/// `vkgate calibrate` on the default suite, on every implementation here:
+/// held-out legal variations must pass the suite's envelope and every
+/// visible fault must fail it (exit 0), with a record per picture and method.
+#[test]
+fn calibrate_finds_no_defect_on_any_implementation() {
+    for (device, icd) in devices() {
+        let out = tmp(&format!("calibrate-{device}"));
+        let o = vkgate(&["calibrate", "--out", out.to_str().unwrap()], icd);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{device}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = std::fs::read_to_string(out.join("calibration.json")).unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        let records = v["records"].as_array().unwrap();
+        assert!(records.len() >= 12 * 15 * 5, "{device}: {}", records.len());
+        let md = std::fs::read_to_string(out.join("calibration.md")).unwrap();
+        assert!(md.contains("| envelope | 60 | 0 |"), "{device}: {md}");
+    }
+}
+
+#[test]
+fn bad_calibration_input_is_a_usage_error() {
+    let o = vkgate(&["calibrate", "nosuchcase"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no case matches nosuchcase"));
+}
