@@ -279,6 +279,10 @@ pub struct WorkerArgs {
     pub inject: Vec<String>,
 }
 
+/// Timed frames per case at most: every frame's picture is kept to check
+/// that repeats agree, so memory grows with it.
+const MAX_REPEAT: u32 = 1000;
+
 /// Why a command could not do its work: printed as one line (with the
 /// chain of causes the error carries), with the exit status it names.
 #[derive(Debug)]
@@ -589,6 +593,12 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     if let Some(out) = &a.out {
         o.out = out.clone();
     }
+    if a.repeat > MAX_REPEAT {
+        return Err(UsageError(format!(
+            "--repeat {}: at most {MAX_REPEAT} timed frames per case (each keeps its picture)",
+            a.repeat
+        )));
+    }
     o.repeat = a.repeat.max(1);
     if let Some(e) = &a.expectations {
         o.expectations = e.clone();
@@ -601,7 +611,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         .timeout
         .as_deref()
         .map(|t| {
-            humantime::parse_duration(t).map_err(|e| UsageError(format!("--timeout {t}: {e}")))
+            crate::suite::parse_duration(t).map_err(|e| UsageError(format!("--timeout {t}: {e}")))
         })
         .transpose()?;
     o.reruns = a.reruns;
@@ -776,8 +786,18 @@ fn render(a: &RenderArgs) -> CliResult {
                     cfg.samples
                 )));
             }
-            if cfg.threads == 0 {
-                return Err(UsageError("--threads 0: at least one thread records"));
+            let max = crate::suite::MAX_THREADS as usize;
+            if cfg.threads == 0 || cfg.threads > max {
+                return Err(UsageError(format!(
+                    "--threads {}: between 1 and {max} recording threads, as in manifests",
+                    cfg.threads
+                )));
+            }
+            if a.repeat > MAX_REPEAT {
+                return Err(UsageError(format!(
+                    "--repeat {}: at most {MAX_REPEAT} timed frames",
+                    a.repeat
+                )));
             }
             (mesh.display().to_string(), What::Mesh(cfg))
         }

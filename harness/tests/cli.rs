@@ -403,14 +403,21 @@ fn a_killed_run_keeps_every_finished_case_and_report_rebuilds_it() {
     child.wait().unwrap();
     assert!(!out.join("results.json").exists());
     let o = vkgate(&["report", out.to_str().unwrap()]);
-    assert!(
-        o.status.code().is_some_and(|c| c <= 1),
+    // Cut short: never a pass, however well the finished cases did.
+    assert_eq!(
+        o.status.code(),
+        Some(1),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
     let cases = cases(&out);
     assert!(cases.len() >= 4, "only {} cases survived", cases.len());
     assert!(out.join("summary.md").is_file() && out.join("report.html").is_file());
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.starts_with(&format!("# vkgate: incomplete: {} cases of ", cases.len())),
+        "{summary}"
+    );
 }
 
 #[cfg(unix)]

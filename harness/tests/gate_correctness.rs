@@ -599,3 +599,40 @@ fn a_run_folder_is_owned_two_runs_cannot_share_it_and_foreign_folders_are_left_a
         "my notes"
     );
 }
+
+#[test]
+fn command_line_limits_match_the_manifests_and_fail_fast() {
+    for (args, said) in [
+        (
+            vec!["run", "--timeout", "0s"],
+            "--timeout 0s: invalid duration `0s`: must be greater than zero",
+        ),
+        (
+            vec!["run", "--repeat", "100000"],
+            "--repeat 100000: at most 1000",
+        ),
+        (
+            vec![
+                "render",
+                "--mesh",
+                "fixtures/box/glTF/BoxTextured.gltf",
+                "--out",
+                "/dev/null",
+                "--threads",
+                "99999",
+            ],
+            "--threads 99999: between 1 and 64",
+        ),
+    ] {
+        let start = std::time::Instant::now();
+        let o = vkgate(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(said), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(
+            start.elapsed().as_secs() < 10,
+            "{args:?} took {:?}",
+            start.elapsed()
+        );
+    }
+}

@@ -57,6 +57,10 @@ pub struct RunHeader {
     /// `LP_NUM_THREADS`, `MESA_*`, …), as the caller collected them.
     pub environment: BTreeMap<String, String>,
     pub expectations: ExpectationsInfo,
+    /// How many cases the run set out to run (skips included): a partial
+    /// run says how far it got.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub planned_cases: Option<usize>,
     /// Faults injected into every case (`--inject`), e.g. `slow-gpu=25%`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub injected: Vec<String>,
@@ -522,6 +526,10 @@ impl Results {
 
     /// [`exit::REGRESSION`] when any case regressed, else [`exit::SUCCESS`].
     pub fn exit_code(&self, flaky_is_failure: bool) -> i32 {
+        if self.partial {
+            // Cut short: the cases that did not run passed nothing.
+            return exit::REGRESSION;
+        }
         if self
             .cases
             .iter()

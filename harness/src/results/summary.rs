@@ -79,7 +79,21 @@ fn write_summary(out: &mut String, r: &Results, options: &WriteOptions) -> std::
             failing.push(plural(n, one, many));
         }
     }
-    let status = if failing.is_empty() {
+    let planned = h
+        .planned_cases
+        .map_or(String::new(), |n| format!(" of {n} planned"));
+    let status = if r.partial {
+        // An interrupted run never reads as passed, whatever finished.
+        format!(
+            "incomplete: {}{planned}{}",
+            plural(r.cases.len(), "case", "cases"),
+            if failing.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", failing.join(", "))
+            }
+        )
+    } else if failing.is_empty() {
         "passed".to_owned()
     } else {
         format!("failed: {}", failing.join(", "))

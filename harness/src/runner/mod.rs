@@ -380,7 +380,8 @@ impl Runner {
         // same folder is refused, naming this one's PID.
         let _claim = claim::claim(&self.opts.out, self.opts.force)
             .map_err(|e| RunError::Worker(e.to_string()))?;
-        let header = self.header();
+        let mut header = self.header();
+        header.planned_cases = Some(self.selected().len());
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
         let total = cases.len();

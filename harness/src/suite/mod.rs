@@ -75,6 +75,7 @@ pub use model::{
     Bound, Camera, CaseSelector, DeviceClass, FaultKind, Fixture, FixtureSource, Grid, Limit,
     Metric, Resolution, View, DEFAULT_FOV, DEFAULT_VIEW, MAX_EXTENT, MAX_THREADS, MSAA_LEVELS,
 };
+pub use raw::parse_duration;
 
 use std::collections::{HashMap, HashSet};
 use std::ops::Range;

@@ -168,7 +168,8 @@ impl<'de> Deserialize<'de> for BoundValue {
     }
 }
 
-fn parse_duration(s: &str) -> Result<Duration, String> {
+/// A duration as manifests and `--timeout` take it: humantime, above zero.
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
     let d = humantime::parse_duration(s)
         .map_err(|e| format!("invalid duration `{s}`: {e} (write e.g. \"60s\" or \"250ms\")"))?;
     if d.is_zero() {
