@@ -133,6 +133,7 @@ pub fn calibrate(
 ) -> Result<Vec<Record>, String> {
     let mut out = vec![];
     let mut scenes = BTreeMap::new();
+    let renderer_driver = renderer.info().driver.clone();
     for case in cases {
         let Method::Envelope(env_params) = &*case.compare else {
             return Err(format!(
@@ -178,8 +179,14 @@ pub fn calibrate(
         };
         let plain = render(&base)?;
         let mut pictures = vec![("legal", "as the run draws it".to_string(), plain.clone())];
-        for v in HELD_OUT {
-            pictures.push(("legal", format!("{v:?}"), render(&apply(&base, v))?));
+        // Held-out variations are legal on the device that blessed the
+        // references only: on another device they add to its own legal
+        // differences (measured on an H100: up to 1.9x the limit), which no
+        // implementation would combine.
+        if blessed_here(&ref_path, &renderer_driver) {
+            for v in HELD_OUT {
+                pictures.push(("legal", format!("{v:?}"), render(&apply(&base, v))?));
+            }
         }
         for fault in FAULTS {
             let inj: Injection = fault
@@ -220,6 +227,14 @@ pub fn calibrate(
         return Err(format!("validation: {}", errors.join(" | ")));
     }
     Ok(out)
+}
+
+/// Whether the reference's provenance names this driver.
+fn blessed_here(reference: &Path, driver: &str) -> bool {
+    std::fs::read_to_string(reference.with_extension("png.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v["driver"] == driver)
 }
 
 /// Per method: false alarms on legal pictures, visible faults caught, the

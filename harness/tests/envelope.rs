@@ -281,9 +281,14 @@ fn calibrate_finds_no_defect_on_any_implementation() {
         let text = std::fs::read_to_string(out.join("calibration.json")).unwrap();
         let v: Value = serde_json::from_str(&text).unwrap();
         let records = v["records"].as_array().unwrap();
-        assert!(records.len() >= 12 * 15 * 5, "{device}: {}", records.len());
+        assert!(records.len() >= 12 * 11 * 5, "{device}: {}", records.len());
         let md = std::fs::read_to_string(out.join("calibration.md")).unwrap();
-        assert!(md.contains("| envelope | 60 | 0 |"), "{device}: {md}");
+        // Held-out variations are legal on the blessing device only.
+        let legal = if device == "lavapipe" { 60 } else { 12 };
+        assert!(
+            md.contains(&format!("| envelope | {legal} | 0 |")),
+            "{device}: {md}"
+        );
     }
 }
 

@@ -6,7 +6,9 @@ set -uo pipefail
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export XDG_RUNTIME_DIR=/tmp
 B=.gl/bin/vkgate
-$B devices >/dev/null 2>&1 || export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+# .gl/ holds libvulkan1 and the glvnd libraries the NVIDIA ICD needs
+# (libglvnd0, libglx0, libegl1, libgl1, libgles2, libopengl0): without them
+# vkCreateInstance reports ERROR_INCOMPATIBLE_DRIVER.
 { lscpu | grep -E '^(CPU\(s\)|Thread|Core|Socket|Model name)'; nvidia-smi -L; $B devices; } > "$OUT/host.txt" 2>&1
 rm -rf reference-images/overrides
 for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw clear-off=8 block swap-rb drop-secondary; do
