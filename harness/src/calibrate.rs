@@ -14,10 +14,9 @@ use crate::compare::envelope::{self, Envelope, EnvelopeParams};
 use crate::compare::{self, FlipParams, Method, SsimParams, ThresholdParams};
 use crate::envelope_build::{apply, Variation};
 use crate::runner::inject::Injection;
-use crate::runner::render_config::{injected_fault, render_config, SceneSpec};
+use crate::runner::render_config::{injected_fault, render_config, SceneCache, SceneSpec};
 use crate::suite::{Case, Suite};
 use serde::Serialize;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 use vkgate_renderer::Renderer;
@@ -132,7 +131,7 @@ pub fn calibrate(
     references: &Path,
 ) -> Result<Vec<Record>, String> {
     let mut out = vec![];
-    let mut scenes = BTreeMap::new();
+    let mut scenes = SceneCache::default();
     let renderer_driver = renderer.info().driver.clone();
     for case in cases {
         let Method::Envelope(env_params) = &*case.compare else {
@@ -160,16 +159,7 @@ pub fn calibrate(
             case.height,
         )
         .map_err(|e| e.to_string())?;
-        let spec = SceneSpec::of(&case.fixture.source);
-        let key = format!("{spec:?}");
-        if !scenes.contains_key(&key) {
-            let scene = spec.load()?;
-            let id = renderer
-                .load_chunked(&scene, spec.per_chunk(&scene))
-                .map_err(|e| e.to_string())?;
-            scenes.insert(key.clone(), (id, scene.bounds));
-        }
-        let (id, bounds) = scenes[&key];
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
         let base = render_config(case, &bounds, 1, case.timeout);
         let mut render = |cfg: &vkgate_renderer::RenderConfig| {
             renderer

@@ -20,7 +20,7 @@
 
 use crate::compare::envelope::{hi_path, lo_path, sidecar_path, Envelope};
 use crate::compare::{self, load_png};
-use crate::runner::render_config::{render_config, SceneSpec};
+use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::stats::SplitMix64;
 use crate::suite::{Case, Suite};
 use std::collections::BTreeMap;
@@ -117,8 +117,7 @@ pub fn build(
     let mut out = BTreeMap::new();
     let driver = renderer.info().driver.clone();
     let version = renderer.info().driver_version.clone();
-    let mut scenes: BTreeMap<String, (vkgate_renderer::SceneId, vkgate_renderer::scene::Aabb)> =
-        BTreeMap::new();
+    let mut scenes = SceneCache::default();
     for case in cases {
         if !case.is_canonical() || case.fixture.source.fault().is_some() {
             continue;
@@ -149,16 +148,7 @@ pub fn build(
             out.insert(rel, Built::Refused(why));
             continue;
         }
-        let spec = SceneSpec::of(&case.fixture.source);
-        let key = format!("{spec:?}");
-        if !scenes.contains_key(&key) {
-            let scene = spec.load()?;
-            let id = renderer
-                .load_chunked(&scene, spec.per_chunk(&scene))
-                .map_err(|e| e.to_string())?;
-            scenes.insert(key.clone(), (id, scene.bounds));
-        }
-        let (id, bounds) = scenes[&key];
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
         let base = render_config(case, &bounds, 1, case.timeout);
         let mut env: Option<Envelope> = None;
         let mut refused = None;
@@ -308,8 +298,7 @@ pub fn derive(
     dry_run: bool,
 ) -> Result<BTreeMap<PathBuf, Built>, String> {
     let mut out = BTreeMap::new();
-    let mut scenes: BTreeMap<String, (vkgate_renderer::SceneId, vkgate_renderer::scene::Aabb)> =
-        BTreeMap::new();
+    let mut scenes = SceneCache::default();
     for case in cases {
         if !case.is_canonical()
             || case.fixture.source.fault().is_some()
@@ -349,16 +338,7 @@ pub fn derive(
             continue;
         }
         // The coverage pass: which draw covers each of 4x4 sub-pixels.
-        let spec = SceneSpec::of(&case.fixture.source);
-        let key = format!("{spec:?}");
-        if !scenes.contains_key(&key) {
-            let scene = spec.load()?;
-            let id = renderer
-                .load_chunked(&scene, spec.per_chunk(&scene))
-                .map_err(|e| e.to_string())?;
-            scenes.insert(key.clone(), (id, scene.bounds));
-        }
-        let (id, bounds) = scenes[&key];
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
         let mut cfg = render_config(case, &bounds, 1, case.timeout);
         (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
         cfg.samples = 1;

@@ -56,6 +56,30 @@ impl SceneSpec {
     }
 }
 
+/// Scenes uploaded to one renderer, once per [`SceneSpec`] (the commands
+/// that drive a renderer directly: `envelope`, `calibrate`).
+#[derive(Default)]
+pub struct SceneCache(std::collections::HashMap<SceneSpec, (vkgate_renderer::SceneId, Aabb)>);
+
+impl SceneCache {
+    /// The scene of `spec` on `renderer`, loaded and uploaded the first time.
+    pub fn upload(
+        &mut self,
+        renderer: &mut vkgate_renderer::Renderer,
+        spec: &SceneSpec,
+    ) -> Result<(vkgate_renderer::SceneId, Aabb), String> {
+        if let Some(s) = self.0.get(spec) {
+            return Ok(*s);
+        }
+        let scene = spec.load()?;
+        let id = renderer
+            .load_chunked(&scene, spec.per_chunk(&scene))
+            .map_err(|e| e.to_string())?;
+        self.0.insert(spec.clone(), (id, scene.bounds));
+        Ok((id, scene.bounds))
+    }
+}
+
 /// The renderer configuration of `case`, given the bounds of its loaded
 /// scene (a grid frames all its instances). `frames` timed frames, with a
 /// warm-up frame when there are several; `frame_timeout` bounds the host's
