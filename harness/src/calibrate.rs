@@ -154,7 +154,7 @@ pub fn calibrate(
         };
         let env = Envelope::load(
             &ref_path,
-            &crate::runner::execute::digest(&reference),
+            &crate::compare::digest(&reference),
             case.width,
             case.height,
         )
@@ -173,7 +173,7 @@ pub fn calibrate(
         // references only: on another device they add to its own legal
         // differences (measured on an H100: up to 1.9x the limit), which no
         // implementation would combine.
-        if blessed_here(&ref_path, &renderer_driver) {
+        if compare::blessed_on(&ref_path).is_some_and(|(d, _)| d == renderer_driver) {
             for v in HELD_OUT {
                 pictures.push(("legal", format!("{v:?}"), render(&apply(&base, v))?));
             }
@@ -217,14 +217,6 @@ pub fn calibrate(
         return Err(format!("validation: {}", errors.join(" | ")));
     }
     Ok(out)
-}
-
-/// Whether the reference's provenance names this driver.
-fn blessed_here(reference: &Path, driver: &str) -> bool {
-    std::fs::read_to_string(reference.with_extension("png.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v["driver"] == driver)
 }
 
 /// Per method: false alarms on legal pictures, visible faults caught, the

@@ -191,7 +191,7 @@ pub fn build(
                         .and_then(|()| compare::save_png(&hi_path(&reference_file), &env.hi))
                         .map_err(|e| e.to_string())?;
                     let meta = serde_json::json!({
-                        "reference_digest": crate::runner::execute::digest(&reference),
+                        "reference_digest": crate::compare::digest(&reference),
                         "case": case.name,
                         "variations": variations().len(),
                         "sweep": "sub-pixel jitter and texel offset -2/16..2/16 in 1/16 steps, LOD bias -0.5..0.5 in 0.25 steps; each axis alone, then 128 joint points",
@@ -216,21 +216,14 @@ pub fn build(
 
 /// Why the reference's provenance says another driver blessed it, if so.
 fn blessed_elsewhere(reference: &Path, driver: &str, version: &str) -> Option<String> {
-    let sidecar = reference.with_extension("png.json");
-    let text = std::fs::read_to_string(&sidecar).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let (d, ver) = (
-        v["driver"].as_str()?,
-        v["driver_version"].as_str().unwrap_or(""),
-    );
-    if d != driver {
-        return Some(format!(
+    let (d, ver) = compare::blessed_on(reference)?;
+    (d != driver).then(|| {
+        format!(
             "{} was blessed on {d} {ver}; envelopes are built only on the device that blessed \
              the references (this is {driver} {version})",
             reference.display()
-        ));
-    }
-    None
+        )
+    })
 }
 
 /// Which sub-pixels of a 4x-resolution coverage picture (one flat colour
@@ -319,7 +312,7 @@ pub fn derive(
             src.msaa = s;
             let path = references.join(crate::runner::execute::reference_path(suite, &src));
             let loaded = load_png(&path).map_err(|e| e.to_string()).and_then(|img| {
-                let d = crate::runner::execute::digest(&img);
+                let d = crate::compare::digest(&img);
                 Envelope::load(&path, &d, case.width, case.height)
                     .map(|e| (e, d))
                     .map_err(|e| e.to_string())

@@ -181,7 +181,7 @@ impl Envelope {
         for (file, digest) in sources {
             let source = reference.with_file_name(file);
             let img = super::load_png(&source)?;
-            if Some(crate::runner::execute::digest(&img).as_str()) != digest.as_str() {
+            if Some(crate::compare::digest(&img).as_str()) != digest.as_str() {
                 return Err(EnvelopeError::Stale {
                     sidecar: sidecar.clone(),
                     reference: source,

@@ -88,6 +88,28 @@ pub fn compare(method: &Method, actual: &RgbaImage, reference: &RgbaImage) -> Co
     }
 }
 
+/// FNV-1a of the pixels and the size: lets the parent and bless see whether
+/// two pictures (cases sharing a reference, a reference and the envelope
+/// built around it) are the same without keeping or reading both.
+pub fn digest(img: &RgbaImage) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in img.as_raw() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{:016x}-{}x{}", h, img.width(), img.height())
+}
+
+/// The driver and driver version a reference was blessed on, from its
+/// provenance sidecar (`msaa-N.png.json`); `None` when it has none.
+pub fn blessed_on(reference: &std::path::Path) -> Option<(String, String)> {
+    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some((
+        v["driver"].as_str()?.to_string(),
+        v["driver_version"].as_str().unwrap_or("").to_string(),
+    ))
+}
+
 /// The number of pixels in which any byte differs.
 ///
 /// Used for the determinism check (`unstable: N pixels differ between

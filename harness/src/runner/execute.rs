@@ -146,7 +146,7 @@ impl Executor {
         result.metrics.insert("render_ms".into(), render_ms);
 
         let picture = frame.picture().clone();
-        result.picture_digest = Some(digest(&picture));
+        result.picture_digest = Some(compare::digest(&picture));
         // Every picture is kept for the parent's equivalence check.
         let kept = self
             .opts
@@ -252,7 +252,7 @@ impl Executor {
                 // file, as a missing reference does: never a silent pass.
                 match compare::envelope::Envelope::load(
                     &reference_path,
-                    &digest(&reference),
+                    &compare::digest(&reference),
                     case.width,
                     case.height,
                 ) {
@@ -408,9 +408,7 @@ fn render_failure(e: RenderError) -> Failure {
 /// runs another driver version: the references are pinned to the blessing
 /// version, and a difference there is the first suspect of a failure.
 fn blessing_version_note(reference: &Path, device: &vkgate_renderer::DeviceInfo) -> Option<String> {
-    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let (driver, version) = (v["driver"].as_str()?, v["driver_version"].as_str()?);
+    let (driver, version) = compare::blessed_on(reference)?;
     (driver == device.driver && version != device.driver_version).then(|| {
         format!(
             "the references were blessed on {driver} {version}; this is {driver} {}",
@@ -514,16 +512,6 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTiming
         t.samples = Some(s);
     }
     t
-}
-
-/// FNV-1a of the pixels: lets bless see whether cases sharing a reference
-/// drew the same picture without keeping every picture.
-pub fn digest(img: &RgbaImage) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in img.as_raw() {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{:016x}-{}x{}", h, img.width(), img.height())
 }
 
 fn rel(base: &Path, path: &Path) -> String {
