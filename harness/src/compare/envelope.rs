@@ -113,16 +113,7 @@ impl Envelope {
         width: u32,
         height: u32,
     ) -> Result<Envelope, EnvelopeError> {
-        let sidecar = sidecar_path(reference);
-        let text = match std::fs::read_to_string(&sidecar) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(EnvelopeError::Missing(sidecar))
-            }
-            Err(e) => return Err(EnvelopeError::Sidecar(sidecar, e.to_string())),
-        };
-        let meta: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| EnvelopeError::Sidecar(sidecar.clone(), e.to_string()))?;
+        let (sidecar, meta) = read_sidecar(reference)?;
         let Some(built_for) = meta["reference_digest"].as_str() else {
             return Err(EnvelopeError::Sidecar(
                 sidecar,
@@ -135,26 +126,7 @@ impl Envelope {
                 reference: reference.to_owned(),
             });
         }
-        let read = |p: PathBuf| match super::load_reference(&p, width, height) {
-            Ok(img) => Ok(img),
-            Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(p)),
-            Err(e) => Err(EnvelopeError::Bad(e)),
-        };
-        let lo = read(lo_path(reference))?;
-        let hi = read(hi_path(reference))?;
-        let inverted = lo
-            .as_raw()
-            .iter()
-            .zip(hi.as_raw())
-            .filter(|(l, h)| l > h)
-            .count() as u64;
-        if inverted > 0 {
-            return Err(EnvelopeError::Inverted {
-                path: lo_path(reference),
-                count: inverted,
-            });
-        }
-        Ok(Envelope { lo, hi })
+        read_bounds(reference, width, height)
     }
 
     /// Reads a derived envelope (an MSAA level the blessing device lacks):
@@ -165,38 +137,27 @@ impl Envelope {
         width: u32,
         height: u32,
     ) -> Result<Envelope, EnvelopeError> {
-        let sidecar = sidecar_path(reference);
-        let bad = |why: String| EnvelopeError::Sidecar(sidecar.clone(), why);
-        let text = std::fs::read_to_string(&sidecar).map_err(|e| bad(e.to_string()))?;
-        let meta: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let (sidecar, meta) = read_sidecar(reference)?;
+        let bad = |why: &str| EnvelopeError::Sidecar(sidecar.clone(), why.into());
         if meta["derived"] != serde_json::Value::Bool(true) {
             return Err(bad(
-                "not a derived envelope, and its reference picture is missing".into(),
+                "not a derived envelope, and its reference picture is missing",
             ));
         }
         let sources = meta["sources"]
             .as_object()
-            .ok_or_else(|| bad("no sources".into()))?;
+            .ok_or_else(|| bad("no sources"))?;
         for (file, digest) in sources {
             let source = reference.with_file_name(file);
             let img = super::load_png(&source)?;
-            if Some(crate::compare::digest(&img).as_str()) != digest.as_str() {
+            if Some(super::digest(&img).as_str()) != digest.as_str() {
                 return Err(EnvelopeError::Stale {
                     sidecar: sidecar.clone(),
                     reference: source,
                 });
             }
         }
-        let read = |p: PathBuf| match super::load_reference(&p, width, height) {
-            Ok(img) => Ok(img),
-            Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(p)),
-            Err(e) => Err(EnvelopeError::Bad(e)),
-        };
-        Ok(Envelope {
-            lo: read(lo_path(reference))?,
-            hi: read(hi_path(reference))?,
-        })
+        read_bounds(reference, width, height)
     }
 
     /// The bounds of a set of pictures of one size (at least one).
@@ -232,6 +193,47 @@ impl Envelope {
             .max()
             .unwrap_or(0)
     }
+}
+
+/// The sidecar beside `reference`, parsed; a missing one is a missing
+/// envelope.
+fn read_sidecar(reference: &Path) -> Result<(PathBuf, serde_json::Value), EnvelopeError> {
+    let sidecar = sidecar_path(reference);
+    let text = match std::fs::read_to_string(&sidecar) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(EnvelopeError::Missing(sidecar))
+        }
+        Err(e) => return Err(EnvelopeError::Sidecar(sidecar, e.to_string())),
+    };
+    match serde_json::from_str(&text) {
+        Ok(meta) => Ok((sidecar, meta)),
+        Err(e) => Err(EnvelopeError::Sidecar(sidecar, e.to_string())),
+    }
+}
+
+/// The lo and hi pictures beside `reference`, of the case's size, with no
+/// channel whose lower bound lies above its upper one.
+fn read_bounds(reference: &Path, width: u32, height: u32) -> Result<Envelope, EnvelopeError> {
+    let read = |p: PathBuf| match super::load_reference(&p, width, height) {
+        Ok(img) => Ok(img),
+        Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(p)),
+        Err(e) => Err(EnvelopeError::Bad(e)),
+    };
+    let (lo, hi) = (read(lo_path(reference))?, read(hi_path(reference))?);
+    let inverted = lo
+        .as_raw()
+        .iter()
+        .zip(hi.as_raw())
+        .filter(|(l, h)| l > h)
+        .count() as u64;
+    if inverted > 0 {
+        return Err(EnvelopeError::Inverted {
+            path: lo_path(reference),
+            count: inverted,
+        });
+    }
+    Ok(Envelope { lo, hi })
 }
 
 /// Compares `actual` with the envelope (sizes checked here).

@@ -10,6 +10,7 @@ use crate::suite::{Case, FaultKind, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::time::{Duration, Instant};
 use vkgate_renderer::scene::Aabb;
 use vkgate_renderer::{RenderError, Renderer, SceneId};
@@ -32,6 +33,8 @@ pub struct ExecOptions {
 pub struct Executor {
     pub renderer: Renderer,
     scenes: HashMap<SceneSpec, Result<(SceneId, Aabb), String>>,
+    /// Envelopes read so far, by reference path.
+    envelopes: HashMap<PathBuf, Result<Rc<compare::envelope::Envelope>, String>>,
     opts: ExecOptions,
 }
 
@@ -47,6 +50,7 @@ impl Executor {
         Executor {
             renderer,
             scenes: HashMap::new(),
+            envelopes: HashMap::new(),
             opts,
         }
     }
@@ -192,7 +196,7 @@ impl Executor {
 
     /// Reference comparison, then the equivalence check.
     fn check(
-        &self,
+        &mut self,
         suite: &Suite,
         case: &Case,
         picture: &RgbaImage,
@@ -220,15 +224,16 @@ impl Executor {
         } else {
             self.opts.references.join(&reference_rel)
         };
+        let envelope_method = matches!(&*case.compare, compare::Method::Envelope(_));
         let reference = match compare::load_reference(&reference_path, case.width, case.height) {
-            Ok(r) => r,
+            Ok(r) => Some(r),
+            // An MSAA level the blessing device lacks: no picture, only
+            // bounds derived from the levels it has.
             Err(compare::ImageFileError::Missing { .. })
-                if matches!(&*case.compare, compare::Method::Envelope(_))
+                if envelope_method
                     && compare::envelope::sidecar_path(&reference_path).is_file() =>
             {
-                // An MSAA level the blessing device lacks: no picture, only
-                // bounds derived from the levels it has.
-                return self.check_derived(case, picture, &reference_path, result);
+                None
             }
             Err(compare::ImageFileError::Missing { .. }) => {
                 self.write_artifacts(case, result, picture, None, None);
@@ -243,34 +248,46 @@ impl Executor {
                 return Err(Failure::fail(format!("bad reference: {e}")));
             }
         };
-        if let Some(note) = blessing_version_note(&reference_path, self.renderer.info()) {
-            result.notes.push(note);
+        match &reference {
+            Some(_) => {
+                if let Some(note) = blessing_version_note(&reference_path, self.renderer.info()) {
+                    result.notes.push(note);
+                }
+            }
+            None => result.notes.push(format!(
+                "derived envelope: {} (no reference picture at this MSAA level)",
+                compare::envelope::sidecar_path(&reference_path).display()
+            )),
         }
-        let cmp: Comparison = match &*case.compare {
-            compare::Method::Envelope(params) => {
+        let cmp: Comparison = match (&*case.compare, &reference) {
+            (compare::Method::Envelope(params), reference) => {
                 // A missing or broken envelope fails the case, naming the
                 // file, as a missing reference does: never a silent pass.
-                match compare::envelope::Envelope::load(
-                    &reference_path,
-                    &compare::digest(&reference),
-                    case.width,
-                    case.height,
-                ) {
+                match self.envelope(&reference_path, reference.as_ref(), case) {
                     Ok(env) => compare::envelope::compare(params, picture, &env),
                     Err(e) => {
-                        let diff = compare::diff_heatmap(picture, &reference);
-                        self.write_artifacts(case, result, picture, Some(&reference), Some(&diff));
-                        return Err(Failure::fail(e.to_string()));
+                        let diff = reference
+                            .as_ref()
+                            .map(|r| compare::diff_heatmap(picture, r));
+                        self.write_artifacts(
+                            case,
+                            result,
+                            picture,
+                            reference.as_ref(),
+                            diff.as_ref(),
+                        );
+                        return Err(Failure::fail(e));
                     }
                 }
             }
-            method => compare::compare(method, picture, &reference),
+            (method, Some(reference)) => compare::compare(method, picture, reference),
+            (_, None) => unreachable!("only the envelope method reads a derived level"),
         };
         for (k, v) in &cmp.metrics {
             result.metrics.insert(k.clone(), *v);
         }
         if !cmp.passed {
-            self.write_artifacts(case, result, picture, Some(&reference), Some(&cmp.diff));
+            self.write_artifacts(case, result, picture, reference.as_ref(), Some(&cmp.diff));
             return Err(Failure::fail(cmp.message));
         }
         result.message = cmp.message;
@@ -280,35 +297,27 @@ impl Executor {
         Ok(())
     }
 
-    /// The envelope comparison of a level derived from others (no reference
-    /// picture of its own).
-    fn check_derived(
-        &self,
-        case: &Case,
-        picture: &RgbaImage,
+    /// The envelope of a reference (derived when there is no reference
+    /// picture), read once per worker: every thread count and configuration
+    /// of a picture shares it.
+    fn envelope(
+        &mut self,
         reference_path: &Path,
-        result: &mut CaseResult,
-    ) -> Result<(), Failure> {
-        let compare::Method::Envelope(params) = &*case.compare else {
-            return Err(Failure::fail("derived envelopes need the envelope method"));
+        reference: Option<&RgbaImage>,
+        case: &Case,
+    ) -> Result<Rc<compare::envelope::Envelope>, String> {
+        if let Some(cached) = self.envelopes.get(reference_path) {
+            return cached.clone();
+        }
+        let (w, h) = (case.width, case.height);
+        let loaded = match reference {
+            Some(r) => compare::envelope::Envelope::load(reference_path, &compare::digest(r), w, h),
+            None => compare::envelope::Envelope::load_derived(reference_path, w, h),
         };
-        let env =
-            compare::envelope::Envelope::load_derived(reference_path, case.width, case.height)
-                .map_err(|e| Failure::fail(e.to_string()))?;
-        let cmp = compare::envelope::compare(params, picture, &env);
-        for (k, v) in &cmp.metrics {
-            result.metrics.insert(k.clone(), *v);
-        }
-        result.notes.push(format!(
-            "derived envelope: {} (no reference picture at this MSAA level)",
-            compare::envelope::sidecar_path(reference_path).display()
-        ));
-        if !cmp.passed {
-            self.write_artifacts(case, result, picture, None, Some(&cmp.diff));
-            return Err(Failure::fail(cmp.message));
-        }
-        result.message = cmp.message;
-        Ok(())
+        let loaded = loaded.map(Rc::new).map_err(|e| e.to_string());
+        self.envelopes
+            .insert(reference_path.to_owned(), loaded.clone());
+        loaded
     }
 
     fn write_artifacts(
