@@ -330,12 +330,6 @@ impl<E: std::error::Error> From<E> for CommandError {
     }
 }
 
-/// `UsageError(text)`: the usage error of a message (exit status 2).
-#[allow(non_snake_case)]
-fn UsageError(message: impl Into<String>) -> CommandError {
-    CommandError::usage(message)
-}
-
 type CliResult = Result<i32, CommandError>;
 
 pub fn main_with(cli: Cli) -> i32 {
@@ -350,13 +344,15 @@ pub fn main_with(cli: Cli) -> i32 {
             dry_run,
             r#override,
         } => crate::bless::bless(&dir, references.as_deref(), dry_run, r#override.as_deref())
-            .map_err(UsageError),
+            .map_err(CommandError::usage),
         Command::Report {
             dir,
             bases,
             allow_mismatch,
-        } => crate::run_folder::report(&dir, &bases, allow_mismatch).map_err(UsageError),
-        Command::Merge { dirs, out } => crate::run_folder::merge(&dirs, &out).map_err(UsageError),
+        } => crate::run_folder::report(&dir, &bases, allow_mismatch).map_err(CommandError::usage),
+        Command::Merge { dirs, out } => {
+            crate::run_folder::merge(&dirs, &out).map_err(CommandError::usage)
+        }
         Command::Bench {
             suite,
             repeat,
@@ -463,7 +459,7 @@ fn check_selection(
     } else {
         format!("no case matches {}", filters.join(" "))
     };
-    Err(UsageError(format!(
+    Err(CommandError::usage(format!(
         "{}: {what} (--allow-empty accepts an empty selection)",
         suite.display()
     )))
@@ -474,7 +470,7 @@ fn parse_injections(given: &[String]) -> Result<Vec<runner::inject::Injection>, 
         .iter()
         .map(|i| {
             i.parse()
-                .map_err(|e: runner::inject::InjectionError| UsageError(e.to_string()))
+                .map_err(|e: runner::inject::InjectionError| CommandError::usage(e.to_string()))
         })
         .collect()
 }
@@ -594,7 +590,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         o.out = out.clone();
     }
     if a.repeat > MAX_REPEAT {
-        return Err(UsageError(format!(
+        return Err(CommandError::usage(format!(
             "--repeat {}: at most {MAX_REPEAT} timed frames per case (each keeps its picture)",
             a.repeat
         )));
@@ -611,7 +607,8 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         .timeout
         .as_deref()
         .map(|t| {
-            crate::suite::parse_duration(t).map_err(|e| UsageError(format!("--timeout {t}: {e}")))
+            crate::suite::parse_duration(t)
+                .map_err(|e| CommandError::usage(format!("--timeout {t}: {e}")))
         })
         .transpose()?;
     o.reruns = a.reruns;
@@ -619,7 +616,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         "pass" => false,
         "fail" => true,
         other => {
-            return Err(UsageError(format!(
+            return Err(CommandError::usage(format!(
                 "--flaky-result {other}: expected pass or fail"
             )))
         }
@@ -736,7 +733,7 @@ fn render(a: &RenderArgs) -> CliResult {
         "pool" => vkgate_renderer::Recorder::Pool,
         "scoped" => vkgate_renderer::Recorder::Scoped,
         other => {
-            return Err(UsageError(format!(
+            return Err(CommandError::usage(format!(
                 "--recorder {other}: expected pool or scoped"
             )))
         }
@@ -755,10 +752,10 @@ fn render(a: &RenderArgs) -> CliResult {
                 .unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE));
             let suite = Suite::load(&suite_path)?;
             let case = suite.case(name).ok_or_else(|| {
-                UsageError(format!("{}: no case named {name}", suite_path.display()))
+                CommandError::usage(format!("{}: no case named {name}", suite_path.display()))
             })?;
             if case.fixture.source.fault() == Some(crate::suite::FaultKind::Crash) {
-                return Err(UsageError(format!(
+                return Err(CommandError::usage(format!(
                     "{name}: this fault case aborts its process on purpose and draws no picture"
                 )));
             }
@@ -773,7 +770,7 @@ fn render(a: &RenderArgs) -> CliResult {
             let size: Resolution = a
                 .size
                 .parse()
-                .map_err(|e| UsageError(format!("--size {}: {e}", a.size)))?;
+                .map_err(|e| CommandError::usage(format!("--size {}: {e}", a.size)))?;
             let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
             cfg.threads = a.threads;
             cfg.samples = a.msaa;
@@ -781,20 +778,20 @@ fn render(a: &RenderArgs) -> CliResult {
             cfg.frames = frames;
             cfg.warmup = u32::from(frames > 1);
             if ![1, 2, 4, 8].contains(&cfg.samples) {
-                return Err(UsageError(format!(
+                return Err(CommandError::usage(format!(
                     "--msaa {}: expected 1, 2, 4 or 8",
                     cfg.samples
                 )));
             }
             let max = crate::suite::MAX_THREADS as usize;
             if cfg.threads == 0 || cfg.threads > max {
-                return Err(UsageError(format!(
+                return Err(CommandError::usage(format!(
                     "--threads {}: between 1 and {max} recording threads, as in manifests",
                     cfg.threads
                 )));
             }
             if a.repeat > MAX_REPEAT {
-                return Err(UsageError(format!(
+                return Err(CommandError::usage(format!(
                     "--repeat {}: at most {MAX_REPEAT} timed frames",
                     a.repeat
                 )));
@@ -802,7 +799,7 @@ fn render(a: &RenderArgs) -> CliResult {
             (mesh.display().to_string(), What::Mesh(cfg))
         }
         _ => {
-            return Err(UsageError(
+            return Err(CommandError::usage(
                 "render needs a CASE name or --mesh FILE (not both)",
             ))
         }
@@ -810,7 +807,7 @@ fn render(a: &RenderArgs) -> CliResult {
     let t0 = Instant::now();
     let (scene, per_chunk) = match &what {
         What::Case(_, spec) => {
-            let scene = spec.load().map_err(UsageError)?;
+            let scene = spec.load().map_err(CommandError::usage)?;
             let per = spec.per_chunk(&scene);
             (scene, per)
         }
@@ -954,7 +951,7 @@ fn envelope(
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
     let mut built = if derive.is_empty() {
         crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
-            .map_err(UsageError)?
+            .map_err(CommandError::usage)?
     } else {
         Default::default()
     };
@@ -986,7 +983,7 @@ fn envelope(
                 &sources,
                 dry_run,
             )
-            .map_err(UsageError)?,
+            .map_err(CommandError::usage)?,
         );
     }
     let mut refused = 0;
@@ -1047,9 +1044,9 @@ fn calibrate(
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
     let records = crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references)
-        .map_err(UsageError)?;
+        .map_err(CommandError::usage)?;
     if records.is_empty() {
-        return Err(UsageError(format!(
+        return Err(CommandError::usage(format!(
             "{}: no canonical case with a reference picture to calibrate on this device",
             suite_path.display()
         )));
@@ -1086,7 +1083,7 @@ fn calibrate_timing(
     out: Option<PathBuf>,
 ) -> CliResult {
     if runs < crate::timing_compare::MIN_BASE_RUNS as u32 {
-        return Err(UsageError(format!(
+        return Err(CommandError::usage(format!(
             "--runs {runs}: the gate needs at least {} base runs",
             crate::timing_compare::MIN_BASE_RUNS
         )));
@@ -1136,8 +1133,8 @@ fn calibrate_timing(
         }
     }
     let opts = crate::timing_compare::CompareOptions::default();
-    let cal =
-        crate::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts).map_err(UsageError)?;
+    let cal = crate::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts)
+        .map_err(CommandError::usage)?;
     let table = crate::timing_gate::table(&cal, &injection.to_string(), opts.max_slowdown);
     let text = format!(
         "# Timing gate calibration on {device_line}\n\nvkgate {} ({}), `--repeat {repeat}`, validation off, {} cores.\n\n{table}",
@@ -1173,12 +1170,12 @@ fn accuracy(
             .join(format!("accuracy-{}", crate::runner::default_run_name()))
     });
     std::fs::create_dir_all(&out)?;
-    let (cases, points) =
-        crate::accuracy::measure(&mut renderer, &suite, &cases, repeat).map_err(UsageError)?;
+    let (cases, points) = crate::accuracy::measure(&mut renderer, &suite, &cases, repeat)
+        .map_err(CommandError::usage)?;
     let header = crate::accuracy::header(&renderer, &suite);
     let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::results::write_all(&out, &results)?;
-    crate::run_folder::write_report(&out, &results, &[], false).map_err(UsageError)?;
+    crate::run_folder::write_report(&out, &results, &[], false).map_err(CommandError::usage)?;
     let table = crate::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
@@ -1216,6 +1213,6 @@ mod tests {
             text.ends_with(": caused by: No space left on device (os error 28)"),
             "{text}"
         );
-        assert_eq!(UsageError("plain").to_string(), "plain");
+        assert_eq!(CommandError::usage("plain").to_string(), "plain");
     }
 }

@@ -170,7 +170,7 @@ impl Executor {
             .max()
             .unwrap_or(0);
         if unstable > 0 {
-            self.write_artifacts(case, result, &picture, None, None);
+            write_artifacts(&self.opts.out, result, &picture, None, None);
             return Err(Failure::fail(format!(
                 "unstable: {unstable} pixels differ between repeats"
             )));
@@ -236,7 +236,7 @@ impl Executor {
                 None
             }
             Err(compare::ImageFileError::Missing { .. }) => {
-                self.write_artifacts(case, result, picture, None, None);
+                write_artifacts(&self.opts.out, result, picture, None, None);
                 return Err(Failure::fail(format!(
                     "no reference image {}: check the actual image, then `vkgate bless {}`",
                     reference_path.display(),
@@ -244,7 +244,7 @@ impl Executor {
                 )));
             }
             Err(e) => {
-                self.write_artifacts(case, result, picture, None, None);
+                write_artifacts(&self.opts.out, result, picture, None, None);
                 return Err(Failure::fail(format!("bad reference: {e}")));
             }
         };
@@ -269,8 +269,8 @@ impl Executor {
                         let diff = reference
                             .as_ref()
                             .map(|r| compare::diff_heatmap(picture, r));
-                        self.write_artifacts(
-                            case,
+                        write_artifacts(
+                            &self.opts.out,
                             result,
                             picture,
                             reference.as_ref(),
@@ -287,7 +287,13 @@ impl Executor {
             result.metrics.insert(k.clone(), *v);
         }
         if !cmp.passed {
-            self.write_artifacts(case, result, picture, reference.as_ref(), Some(&cmp.diff));
+            write_artifacts(
+                &self.opts.out,
+                result,
+                picture,
+                reference.as_ref(),
+                Some(&cmp.diff),
+            );
             return Err(Failure::fail(cmp.message));
         }
         result.message = cmp.message;
@@ -318,29 +324,6 @@ impl Executor {
         self.envelopes
             .insert(reference_path.to_owned(), loaded.clone());
         loaded
-    }
-
-    fn write_artifacts(
-        &self,
-        case: &Case,
-        result: &mut CaseResult,
-        actual: &RgbaImage,
-        reference: Option<&RgbaImage>,
-        diff: Option<&RgbaImage>,
-    ) {
-        let dir = self.opts.out.join("artifacts").join(&case.name);
-        if std::fs::create_dir_all(&dir).is_err() {
-            return;
-        }
-        let save = |name: &str, img: &RgbaImage| {
-            let path = dir.join(name);
-            compare::save_png(&path, img)
-                .ok()
-                .map(|()| rel(&self.opts.out, &path))
-        };
-        result.images.actual = save("actual.png", actual);
-        result.images.reference = reference.and_then(|r| save("reference.png", r));
-        result.images.diff = diff.and_then(|d| save("diff.png", d));
     }
 
     /// The case's scene, uploaded once per worker; `true` when it was
@@ -521,6 +504,28 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTiming
         t.samples = Some(s);
     }
     t
+}
+
+/// Writes a failed case's `actual.png`, `reference.png` and `diff.png`
+/// under `out/artifacts/<case>/` and records their paths in the result.
+pub(crate) fn write_artifacts(
+    out: &Path,
+    result: &mut CaseResult,
+    actual: &RgbaImage,
+    reference: Option<&RgbaImage>,
+    diff: Option<&RgbaImage>,
+) {
+    let dir = out.join("artifacts").join(&result.name);
+    if std::fs::create_dir_all(&dir).is_err() {
+        return;
+    }
+    let save = |name: &str, img: &RgbaImage| {
+        let path = dir.join(name);
+        compare::save_png(&path, img).ok().map(|()| rel(out, &path))
+    };
+    result.images.actual = save("actual.png", actual);
+    result.images.reference = reference.and_then(|r| save("reference.png", r));
+    result.images.diff = diff.and_then(|d| save("diff.png", d));
 }
 
 fn rel(base: &Path, path: &Path) -> String {

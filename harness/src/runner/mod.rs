@@ -226,7 +226,7 @@ impl Runner {
             Validation::On => "on",
             Validation::OnWithSync => "sync",
         };
-        let args: Vec<OsString> = vec![
+        let mut args: Vec<OsString> = vec![
             "__worker".into(),
             "--suite".into(),
             self.opts.suite.clone().into(),
@@ -241,7 +241,6 @@ impl Runner {
             "--repeat".into(),
             self.opts.repeat.to_string().into(),
         ];
-        let mut args = args;
         for i in &self.opts.inject {
             args.extend(["--inject".into(), i.to_string().into()]);
         }

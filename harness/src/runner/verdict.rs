@@ -121,7 +121,7 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
             c.attempts = vec![Outcome::Fail];
             c.message = match &compared {
                 Ok((n, a, b)) => {
-                    write_artifacts(out, c, a, b);
+                    super::execute::write_artifacts(out, c, a, Some(b), Some(&compare::diff_heatmap(a, b)));
                     let beyond = if steps == 0 {
                         String::new()
                     } else {
@@ -158,31 +158,6 @@ fn load_pair(
 ) -> Result<(image::RgbaImage, image::RgbaImage), String> {
     let load = |rel: &str| compare::load_png(&out.join(rel)).map_err(|e| e.to_string());
     Ok((load(mine)?, load(theirs)?))
-}
-
-fn write_artifacts(
-    out: &Path,
-    c: &mut CaseResult,
-    actual: &image::RgbaImage,
-    anchor: &image::RgbaImage,
-) {
-    let dir = out.join("artifacts").join(&c.name);
-    if std::fs::create_dir_all(&dir).is_err() {
-        return;
-    }
-    let save = |name: &str, img: &image::RgbaImage| {
-        let path = dir.join(name);
-        compare::save_png(&path, img).ok().map(|()| {
-            path.strip_prefix(out)
-                .unwrap_or(&path)
-                .to_string_lossy()
-                .replace('\\', "/")
-        })
-    };
-    let diff = compare::diff_heatmap(actual, anchor);
-    c.images.actual = save("actual.png", actual);
-    c.images.reference = save("reference.png", anchor);
-    c.images.diff = save("diff.png", &diff);
 }
 
 /// Judges every case whose outcome the parent's checks changed, with
