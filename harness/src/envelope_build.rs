@@ -323,7 +323,12 @@ pub fn derive(
                     let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
                     digests.insert(name.unwrap_or_default(), d.into());
                 }
-                Err(why) => refused = Some(why),
+                Err(why) => {
+                    refused = Some(format!(
+                        "cannot derive {} from MSAA {s}: {why}",
+                        rel.display()
+                    ))
+                }
             }
         }
         if let Some(why) = refused {

@@ -33,6 +33,18 @@ impl Camera {
 
     /// The view-projection matrix for a `width`×`height` target.
     pub fn view_projection(&self, bounds: &Aabb, width: u32, height: u32) -> Mat4 {
+        let (proj, view) = self.projection_and_view(bounds, width, height);
+        proj * view
+    }
+
+    /// The projection's x and y scale (`P[0][0]`, `P[1][1]`): with them a
+    /// clip-space position gives the view-space one (the headlight).
+    pub fn projection_scale(&self, bounds: &Aabb, width: u32, height: u32) -> [f32; 2] {
+        let (proj, _) = self.projection_and_view(bounds, width, height);
+        [proj.x_axis.x, proj.y_axis.y]
+    }
+
+    fn projection_and_view(&self, bounds: &Aabb, width: u32, height: u32) -> (Mat4, Mat4) {
         let aspect = width as f32 / height.max(1) as f32;
         let (min, max) = (Vec3::from(bounds.min), Vec3::from(bounds.max));
         let centre = (min + max) * 0.5;
@@ -68,7 +80,7 @@ impl Camera {
         let view = Mat4::look_at_rh(eye, target, up);
         let mut proj = Mat4::perspective_rh(fov_deg.to_radians(), aspect, near, far);
         proj.y_axis.y = -proj.y_axis.y; // Vulkan's y points down.
-        proj * view
+        (proj, view)
     }
 }
 

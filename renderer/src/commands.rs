@@ -71,6 +71,8 @@ pub(crate) struct Primary<'a> {
     pub queries: vk::QueryPool,
     /// sRGB-encoded clear colour.
     pub clear: [u8; 4],
+    /// The depth clear (1, or 0 for the reversed-depth fault).
+    pub clear_depth: f32,
     /// The poison colour of the poisoned `dont-care` variant.
     pub poison: Option<[u8; 4]>,
 }
@@ -115,7 +117,7 @@ pub(crate) fn primary(
         },
         depth: vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
-                depth: 1.0,
+                depth: p.clear_depth,
                 stencil: 0,
             },
         },

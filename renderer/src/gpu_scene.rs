@@ -20,6 +20,8 @@ pub(crate) struct GpuScene {
     pub descriptor_pool: vk::DescriptorPool,
     /// One per material, in material order.
     pub material_sets: Vec<vk::DescriptorSet>,
+    /// Per material: whether it has no texture (drawn with a headlight).
+    pub untextured: Vec<bool>,
     pub mesh: ChunkedMesh,
     pub bounds: Aabb,
     /// Per material: its sampler, texture index and mip count, kept to build
@@ -104,6 +106,7 @@ impl GpuScene {
             mesh,
             bounds: scene.bounds,
             materials: vec![],
+            untextured: vec![],
             variants: HashMap::new(),
         };
         match gpu.fill(up, layouts, scene) {
@@ -437,6 +440,7 @@ impl GpuScene {
             };
             per_material.push(sampler);
             self.materials.push((m.sampler, m.texture, levels as f32));
+            self.untextured.push(m.untextured);
         }
         let mut v = Variant {
             pool: vk::DescriptorPool::null(),

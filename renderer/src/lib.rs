@@ -32,4 +32,7 @@ pub use pass::PassKind;
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;
-pub use renderer::{Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId};
+pub use pipeline::{Culling, DepthTest, MeshState};
+pub use renderer::{
+    Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId, SrgbFault,
+};

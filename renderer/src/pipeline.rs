@@ -18,8 +18,69 @@ pub(crate) mod spirv {
 
 /// Size of the mesh push constants: one column-major mat4.
 pub(crate) const MVP_BYTES: u32 = 64;
-/// The mesh fragment shader's texel offset (a vec4), after the MVP.
-pub(crate) const TEXEL_OFFSET_BYTES: u32 = 16;
+/// The mesh fragment shader's constants after the MVP: texel offset
+/// (vec2), flags, draw id, projection scale (vec2); see `shaders/mesh.frag`.
+pub(crate) const MESH_FRAGMENT_BYTES: u32 = 24;
+
+/// Bits of the mesh fragment shader's `flags` (as `shaders/mesh.frag`).
+pub(crate) mod mesh_flags {
+    /// Fault: texture V flipped.
+    pub const FLIP_V: u32 = 1;
+    /// Fault: stored without the sRGB encode.
+    pub const SKIP_SRGB: u32 = 2;
+    /// Fault: the sRGB encode applied twice.
+    pub const DOUBLE_SRGB: u32 = 4;
+    /// The material has no texture: a headlight.
+    pub const HEADLIGHT: u32 = 8;
+}
+
+/// The fixed state of a mesh pipeline that a case or an injected fault sets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct MeshState {
+    pub depth: DepthTest,
+    pub culling: Culling,
+}
+
+/// The mesh's depth test.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthTest {
+    /// LESS with depth cleared to 1: the nearest surface wins.
+    #[default]
+    Less,
+    /// LESS_OR_EQUAL (the `slow-gpu` redraws): a redrawn fragment wins
+    /// exactly where the first draw of it did, with the same colour, so the
+    /// picture does not change but the work is done.
+    LessOrEqual,
+    /// Injected fault: no depth test, so the draw order decides.
+    Off,
+    /// Injected fault: GREATER with depth cleared to 0, so the farthest
+    /// surface wins (a reversed-Z convention applied halfway).
+    Reversed,
+}
+
+/// Which triangles the mesh pipeline culls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Culling {
+    /// None: photogrammetric meshes do not promise a consistent winding.
+    #[default]
+    None,
+    /// Back faces, with counter-clockwise front faces (glTF's convention).
+    Back,
+    /// Injected fault: back-face culling with the front face taken as
+    /// clockwise, so the faces towards the camera are the ones culled.
+    BackWrongFrontFace,
+}
+
+impl DepthTest {
+    /// The depth the attachment is cleared to.
+    pub(crate) fn clear_depth(self) -> f32 {
+        if self == DepthTest::Reversed {
+            0.0
+        } else {
+            1.0
+        }
+    }
+}
 
 /// Layouts shared by every pipeline of a device.
 pub(crate) struct Layouts {
@@ -71,7 +132,7 @@ impl Layouts {
             vk::PushConstantRange::default()
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT)
                 .offset(MVP_BYTES)
-                .size(TEXEL_OFFSET_BYTES),
+                .size(MESH_FRAGMENT_BYTES),
         ];
         // Full-screen draws: depth for the vertex stage at 0, a vec4 for the
         // fragment stage at 16.
@@ -111,12 +172,8 @@ impl Layouts {
 /// Which shaders and fixed state a pipeline uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum PipelineKind {
-    /// The textured mesh, depth-tested.
-    Mesh,
-    /// The mesh again with LESS_OR_EQUAL (the `slow-gpu` redraws): a redrawn
-    /// fragment wins exactly where the first draw of it did, with the same
-    /// colour, so the picture does not change but the work is done.
-    MeshRedraw,
+    /// The textured mesh.
+    Mesh(MeshState),
     /// Full-screen clear-colour triangle, no depth test (`dont-care`).
     Background,
     /// Full-screen post effect reading a sampled image (`two-pass`).
@@ -145,9 +202,7 @@ pub(crate) fn create_pipeline(
     target: PipelineTarget,
 ) -> Result<vk::Pipeline> {
     let (vert, frag, layout) = match kind {
-        PipelineKind::Mesh | PipelineKind::MeshRedraw => {
-            (spirv::MESH_VERT, spirv::MESH_FRAG, layouts.mesh)
-        }
+        PipelineKind::Mesh(_) => (spirv::MESH_VERT, spirv::MESH_FRAG, layouts.mesh),
         PipelineKind::Background => (
             spirv::FULLSCREEN_VERT,
             spirv::BACKGROUND_FRAG,
@@ -197,8 +252,11 @@ pub(crate) fn create_pipeline(
             .format(vk::Format::R32G32_SFLOAT)
             .offset(12),
     ];
-    let mesh = matches!(kind, PipelineKind::Mesh | PipelineKind::MeshRedraw);
-    let vertex_input = if mesh {
+    let mesh = match kind {
+        PipelineKind::Mesh(state) => Some(state),
+        _ => None,
+    };
+    let vertex_input = if mesh.is_some() {
         vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes)
@@ -210,21 +268,27 @@ pub(crate) fn create_pipeline(
     let viewport = vk::PipelineViewportStateCreateInfo::default()
         .viewport_count(1)
         .scissor_count(1);
-    // No culling: photogrammetric meshes do not promise a consistent winding.
+    let state = mesh.unwrap_or_default();
+    let (cull, front) = match state.culling {
+        Culling::None => (vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE),
+        Culling::Back => (vk::CullModeFlags::BACK, vk::FrontFace::COUNTER_CLOCKWISE),
+        Culling::BackWrongFrontFace => (vk::CullModeFlags::BACK, vk::FrontFace::CLOCKWISE),
+    };
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(vk::CullModeFlags::NONE)
-        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .cull_mode(cull)
+        .front_face(front)
         .line_width(1.0);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
         .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+    let tested = mesh.is_some() && state.depth != DepthTest::Off;
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(mesh)
-        .depth_write_enable(mesh)
-        .depth_compare_op(if kind == PipelineKind::MeshRedraw {
-            vk::CompareOp::LESS_OR_EQUAL
-        } else {
-            vk::CompareOp::LESS
+        .depth_test_enable(tested)
+        .depth_write_enable(tested)
+        .depth_compare_op(match state.depth {
+            DepthTest::Less | DepthTest::Off => vk::CompareOp::LESS,
+            DepthTest::LessOrEqual => vk::CompareOp::LESS_OR_EQUAL,
+            DepthTest::Reversed => vk::CompareOp::GREATER,
         });
     let blend_att = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];

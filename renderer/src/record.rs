@@ -7,7 +7,8 @@
 
 use crate::chunk::{slow_gpu_redraws, Chunk, IndexWidth};
 use crate::error::{vk_err, RenderError, Result};
-use crate::pipeline::MVP_BYTES;
+use crate::pipeline::mesh_flags::HEADLIGHT;
+use crate::pipeline::{MESH_FRAGMENT_BYTES, MVP_BYTES};
 use ash::vk;
 use glam::Mat4;
 use serde::Serialize;
@@ -108,9 +109,17 @@ pub(crate) struct DrawContext<'a> {
     pub redraw: Option<Redraw>,
     /// The mesh fragment shader's texel offset (zero when drawing a case).
     pub texel_offset: [f32; 2],
-    /// Injected faults: V flipped in the fragment shader; one draw left out.
-    pub flip_v: bool,
+    /// The mesh fragment shader's flags for every material (injected
+    /// faults: V flipped, the sRGB encode skipped or doubled)...
+    pub flags: u32,
+    /// ...and per material: whether it has no texture (the headlight).
+    pub untextured: &'a [bool],
+    /// The projection's x and y scale, for the headlight.
+    pub projection: [f32; 2],
+    /// Injected faults: one draw left out; the first and the last
+    /// material's sets swapped.
     pub dropped_draw: Option<usize>,
+    pub swap_materials: bool,
     /// The coverage pass: each draw in the flat colour of its index + 1.
     pub draw_ids: bool,
 }
@@ -199,20 +208,24 @@ pub(crate) fn record_range(
         dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
         dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
         // Push constants are not inherited: every secondary sets the
-        // fragment range once (the MVP is pushed per draw).
-        let mut offset = [0u8; crate::pipeline::TEXEL_OFFSET_BYTES as usize];
-        let flip: f32 = if ctx.flip_v { 1.0 } else { 0.0 };
-        let words = [ctx.texel_offset[0], ctx.texel_offset[1], flip];
-        for (d, x) in offset.chunks_exact_mut(4).zip(words) {
-            d.copy_from_slice(&x.to_ne_bytes());
-        }
-        // draw_id (the last word) stays 0: textured drawing.
+        // fragment range once (the MVP is pushed per draw, the flags per
+        // material).
+        let words: [[u8; 4]; 6] = [
+            ctx.texel_offset[0].to_ne_bytes(),
+            ctx.texel_offset[1].to_ne_bytes(),
+            ctx.flags.to_ne_bytes(),
+            0u32.to_ne_bytes(), // draw_id 0: textured drawing
+            ctx.projection[0].to_ne_bytes(),
+            ctx.projection[1].to_ne_bytes(),
+        ];
+        let fragment: Vec<u8> = words.concat();
+        debug_assert_eq!(fragment.len(), MESH_FRAGMENT_BYTES as usize);
         dev.cmd_push_constants(
             cb,
             ctx.layout,
             vk::ShaderStageFlags::FRAGMENT,
             MVP_BYTES,
-            &offset,
+            &fragment,
         );
         let mut bound = Bound {
             material: usize::MAX,
@@ -272,13 +285,32 @@ unsafe fn draw_item(
     // SAFETY: per the function's contract.
     unsafe {
         if chunk.material != bound.material {
+            let last = ctx.material_sets.len().saturating_sub(1);
+            let set = match chunk.material {
+                m if !ctx.swap_materials => m,
+                0 => last,
+                m if m == last => 0,
+                m => m,
+            };
             dev.cmd_bind_descriptor_sets(
                 cb,
                 vk::PipelineBindPoint::GRAPHICS,
                 ctx.layout,
                 0,
-                &[ctx.material_sets[chunk.material]],
+                &[ctx.material_sets[set]],
                 &[],
+            );
+            let headlight = if ctx.untextured.get(chunk.material) == Some(&true) {
+                HEADLIGHT
+            } else {
+                0
+            };
+            dev.cmd_push_constants(
+                cb,
+                ctx.layout,
+                vk::ShaderStageFlags::FRAGMENT,
+                MVP_BYTES + 8,
+                &(ctx.flags | headlight).to_ne_bytes(),
             );
             bound.material = chunk.material;
         }

@@ -352,9 +352,9 @@ pub(crate) struct PassObjects {
 /// A plan's render-pass objects and the pipelines made for them.
 pub(crate) struct PassSet {
     pub objects: PassObjects,
-    pub mesh: vk::Pipeline,
-    /// The `slow-gpu` redraws' mesh pipeline (made on first use).
-    pub redraw: vk::Pipeline,
+    /// The mesh pipelines, one per fixed state used so far (made on first
+    /// use: the normal one, the `slow-gpu` redraws', injected faults').
+    pub meshes: std::collections::HashMap<crate::pipeline::MeshState, vk::Pipeline>,
     /// `dont-care`'s full-screen clear-colour draw.
     pub background: vk::Pipeline,
     /// The post effect (`two-pass`, `subpass`).
@@ -365,7 +365,8 @@ impl PassSet {
     pub fn destroy(&self, dev: &Device) {
         // SAFETY: no command buffer using these is in flight; null handles are ignored.
         unsafe {
-            for p in [self.mesh, self.redraw, self.background, self.post] {
+            let meshes = self.meshes.values().copied();
+            for p in meshes.chain([self.background, self.post]) {
                 dev.raw.destroy_pipeline(p, None);
             }
         }

@@ -10,7 +10,9 @@ use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
 use crate::pass::PassKind;
-use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
+use crate::pipeline::{
+    create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
+};
 use crate::record::{
     record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
 };
@@ -91,6 +93,27 @@ pub struct RenderConfig {
     /// The coverage pass of derived MSAA envelopes: every draw in a flat
     /// colour of its index instead of its texture.
     pub draw_ids: bool,
+    /// The mesh pipeline's depth test and culling: a fixture's culling, or
+    /// an injected fault.
+    pub mesh_state: MeshState,
+    /// Injected fault: the mesh's colour reaches the sRGB attachment
+    /// without its encode, or encoded twice.
+    pub srgb_fault: Option<SrgbFault>,
+    /// Injected fault: the first and the last material draw with each
+    /// other's texture.
+    pub swap_materials: bool,
+}
+
+/// How an injected fault mistreats the sRGB encode of the mesh's colour.
+/// Emulated in the fragment shader, where the stored bytes come out as a
+/// driver bug would store them; the clear colour and the background keep
+/// their encode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SrgbFault {
+    /// Stored as if through a UNORM view: the linear values (darker).
+    SkipEncode,
+    /// Encoded twice (lighter).
+    EncodeTwice,
 }
 
 impl RenderConfig {
@@ -119,6 +142,9 @@ impl RenderConfig {
             flip_v: false,
             drop_middle_draw: false,
             draw_ids: false,
+            mesh_state: MeshState::default(),
+            srgb_fault: None,
+            swap_materials: false,
         }
     }
 }
@@ -494,8 +520,9 @@ impl Renderer {
             sync_fault: cfg.sync_fault,
         };
         self.ensure_pass(plan)?;
+        self.ensure_mesh(plan, cfg.mesh_state)?;
         if cfg.slow_gpu.is_some() {
-            self.ensure_redraw(plan)?;
+            self.ensure_mesh(plan, redraw_state(cfg))?;
         }
         while self.workers.len() < cfg.threads {
             let w = Worker::new(&self.dev.raw, self.dev.queue_family)?;
@@ -591,36 +618,18 @@ impl Renderer {
         let objects = create_render_passes(&self.dev, plan)?;
         let mut set = PassSet {
             objects,
-            mesh: vk::Pipeline::null(),
-            redraw: vk::Pipeline::null(),
+            meshes: HashMap::new(),
             background: vk::Pipeline::null(),
             post: vk::Pipeline::null(),
         };
         let result = (|| {
-            let main = |subpass| match plan.kind {
-                PassKind::Dynamic => PipelineTarget::Dynamic {
-                    colour: COLOUR_FORMAT,
-                    depth: DEPTH_FORMAT,
-                },
-                _ => PipelineTarget::RenderPass {
-                    pass: set.objects.main,
-                    subpass,
-                },
-            };
-            set.mesh = create_pipeline(
-                &self.dev,
-                &self.layouts,
-                PipelineKind::Mesh,
-                plan.samples,
-                main(0),
-            )?;
             if plan.kind == PassKind::DontCare {
                 set.background = create_pipeline(
                     &self.dev,
                     &self.layouts,
                     PipelineKind::Background,
                     plan.samples,
-                    main(0),
+                    main_target(plan, &set),
                 )?;
             }
             match plan.kind {
@@ -633,13 +642,12 @@ impl Renderer {
                         create_pipeline(&self.dev, &self.layouts, PipelineKind::PostFetch, 1, t)?;
                 }
                 PassKind::Subpass => {
-                    set.post = create_pipeline(
-                        &self.dev,
-                        &self.layouts,
-                        PipelineKind::PostInput,
-                        1,
-                        main(1),
-                    )?;
+                    let t = PipelineTarget::RenderPass {
+                        pass: set.objects.main,
+                        subpass: 1,
+                    };
+                    set.post =
+                        create_pipeline(&self.dev, &self.layouts, PipelineKind::PostInput, 1, t)?;
                 }
                 _ => {}
             }
@@ -653,33 +661,24 @@ impl Renderer {
         Ok(())
     }
 
-    /// The `slow-gpu` redraw pipeline of an existing pass set.
-    fn ensure_redraw(&mut self, plan: Plan) -> Result<()> {
+    /// The mesh pipeline of an existing pass set with `state` (made on
+    /// first use).
+    fn ensure_mesh(&mut self, plan: Plan, state: MeshState) -> Result<vk::Pipeline> {
         let set = &self.passes[&plan];
-        if set.redraw != vk::Pipeline::null() {
-            return Ok(());
+        if let Some(&p) = set.meshes.get(&state) {
+            return Ok(p);
         }
-        let target = match plan.kind {
-            PassKind::Dynamic => PipelineTarget::Dynamic {
-                colour: COLOUR_FORMAT,
-                depth: DEPTH_FORMAT,
-            },
-            _ => PipelineTarget::RenderPass {
-                pass: set.objects.main,
-                subpass: 0,
-            },
-        };
-        let redraw = create_pipeline(
+        let pipeline = create_pipeline(
             &self.dev,
             &self.layouts,
-            PipelineKind::MeshRedraw,
+            PipelineKind::Mesh(state),
             plan.samples,
-            target,
+            main_target(plan, set),
         )?;
         if let Some(set) = self.passes.get_mut(&plan) {
-            set.redraw = redraw;
+            set.meshes.insert(state, pipeline);
         }
-        Ok(())
+        Ok(pipeline)
     }
 
     fn frame(
@@ -718,7 +717,7 @@ impl Renderer {
             },
         };
         let mut ctx = DrawContext {
-            pipeline: passes.mesh,
+            pipeline: passes.meshes[&cfg.mesh_state],
             layout: self.layouts.mesh,
             vertices: scene.vertices.raw,
             indices16: scene.indices16.raw,
@@ -731,13 +730,18 @@ impl Renderer {
                     .camera
                     .view_projection(&scene.bounds, cfg.width, cfg.height),
             texel_offset: cfg.texel_offset,
-            flip_v: cfg.flip_v,
+            flags: mesh_fragment_flags(cfg),
+            untextured: &scene.untextured,
+            projection: cfg
+                .camera
+                .projection_scale(&scene.bounds, cfg.width, cfg.height),
             dropped_draw: None,
+            swap_materials: cfg.swap_materials,
             draw_ids: cfg.draw_ids,
             extent,
             inheritance,
             redraw: cfg.slow_gpu.map(|fraction| Redraw {
-                pipeline: passes.redraw,
+                pipeline: passes.meshes[&redraw_state(cfg)],
                 fraction,
             }),
         };
@@ -794,6 +798,7 @@ impl Renderer {
             passes,
             queries: self.queries,
             clear: cfg.clear,
+            clear_depth: cfg.mesh_state.depth.clear_depth(),
             poison: cfg.dont_care_poison,
         };
         commands::primary(&inputs, primary, &secondaries)?;
@@ -1021,6 +1026,40 @@ impl Drop for Renderer {
 
 /// The clip-space translation that shifts the picture by
 /// `cfg.subpixel_jitter` pixels (identity when there is none).
+/// The mesh fragment shader's flags of a config (its injected faults).
+fn mesh_fragment_flags(cfg: &RenderConfig) -> u32 {
+    use crate::pipeline::mesh_flags::{DOUBLE_SRGB, FLIP_V, SKIP_SRGB};
+    let flip = if cfg.flip_v { FLIP_V } else { 0 };
+    let srgb = match cfg.srgb_fault {
+        None => 0,
+        Some(SrgbFault::SkipEncode) => SKIP_SRGB,
+        Some(SrgbFault::EncodeTwice) => DOUBLE_SRGB,
+    };
+    flip | srgb
+}
+
+/// The `slow-gpu` redraws' pipeline state: the case's, with LESS_OR_EQUAL.
+fn redraw_state(cfg: &RenderConfig) -> MeshState {
+    MeshState {
+        depth: DepthTest::LessOrEqual,
+        ..cfg.mesh_state
+    }
+}
+
+/// Where the mesh (and `dont-care`'s background) draws in a plan.
+fn main_target(plan: Plan, set: &PassSet) -> PipelineTarget {
+    match plan.kind {
+        PassKind::Dynamic => PipelineTarget::Dynamic {
+            colour: COLOUR_FORMAT,
+            depth: DEPTH_FORMAT,
+        },
+        _ => PipelineTarget::RenderPass {
+            pass: set.objects.main,
+            subpass: 0,
+        },
+    }
+}
+
 fn jitter(cfg: &RenderConfig) -> Mat4 {
     let [x, y] = cfg.subpixel_jitter;
     if x == 0.0 && y == 0.0 {

@@ -5,7 +5,7 @@
 
 use std::fmt;
 use std::str::FromStr;
-use vkgate_renderer::RenderConfig;
+use vkgate_renderer::{Culling, DepthTest, RenderConfig, SrgbFault};
 
 /// One injected fault.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,11 +39,50 @@ pub enum Injection {
     Block,
     /// `swap-rb`: red and blue swapped after readback.
     SwapRb,
+    /// `resolve-one-sample`: an MSAA resolve that returns one sample (the
+    /// first of the standard pattern) instead of their average. Rendered as
+    /// what that resolve produces: coverage and shading at sample 0's
+    /// position, one sample per pixel (silhouettes without intermediate
+    /// values). Invisible at MSAA 1.
+    ResolveOneSample,
+    /// `depth-off`: no depth test, so the later draw wins where surfaces
+    /// overlap.
+    DepthOff,
+    /// `depth-reversed`: depth compare GREATER with depth cleared to 0: the
+    /// farthest surface wins.
+    DepthReversed,
+    /// `cull-wrong-face`: back-face culling on with the front face taken as
+    /// clockwise, so the faces towards the camera are culled.
+    CullWrongFace,
+    /// `srgb-skip`: the mesh's colour stored without the sRGB encode (as
+    /// through a UNORM view).
+    SrgbSkip,
+    /// `srgb-double`: the sRGB encode applied twice.
+    SrgbDouble,
+    /// `material-swap`: the first and the last material drawn with each
+    /// other's texture. Invisible with one material.
+    MaterialSwap,
 }
 
 /// Every kind, as `--inject` takes it (for help texts and catalogues).
-pub const KINDS: &str =
-    "slow-gpu=P%, drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip, drop-draw, clear-off=N, block, swap-rb";
+pub const KINDS: &str = "slow-gpu=P%, drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip, drop-draw, clear-off=N, block, swap-rb, resolve-one-sample, depth-off, depth-reversed, cull-wrong-face, srgb-skip, srgb-double, material-swap";
+
+/// The kinds that take no value, as `--inject` spells them.
+const PLAIN: [(&str, Injection); 13] = [
+    ("drop-secondary", Injection::DropSecondary),
+    ("nearest", Injection::Nearest),
+    ("v-flip", Injection::VFlip),
+    ("drop-draw", Injection::DropDraw),
+    ("block", Injection::Block),
+    ("swap-rb", Injection::SwapRb),
+    ("resolve-one-sample", Injection::ResolveOneSample),
+    ("depth-off", Injection::DepthOff),
+    ("depth-reversed", Injection::DepthReversed),
+    ("cull-wrong-face", Injection::CullWrongFace),
+    ("srgb-skip", Injection::SrgbSkip),
+    ("srgb-double", Injection::SrgbDouble),
+    ("material-swap", Injection::MaterialSwap),
+];
 
 /// An `--inject` argument that does not parse.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -95,18 +134,11 @@ impl FromStr for Injection {
                 Ok(n) if n > 0 => Ok(Injection::ClearOff { levels: n }),
                 _ => Err(err("expected clear-off=N with N in 1..=255")),
             },
-            "drop-secondary" | "nearest" | "v-flip" | "drop-draw" | "block" | "swap-rb"
-                if !value.is_empty() || s.contains('=') =>
-            {
-                Err(err(&format!("{kind} takes no value")))
-            }
-            "drop-secondary" => Ok(Injection::DropSecondary),
-            "nearest" => Ok(Injection::Nearest),
-            "v-flip" => Ok(Injection::VFlip),
-            "drop-draw" => Ok(Injection::DropDraw),
-            "block" => Ok(Injection::Block),
-            "swap-rb" => Ok(Injection::SwapRb),
-            _ => Err(err(&format!("unknown kind; known: {KINDS}"))),
+            _ => match PLAIN.iter().find(|(name, _)| *name == kind) {
+                Some(_) if s.contains('=') => Err(err(&format!("{kind} takes no value"))),
+                Some(&(_, injection)) => Ok(injection),
+                None => Err(err(&format!("unknown kind; known: {KINDS}"))),
+            },
         }
     }
 }
@@ -115,15 +147,13 @@ impl fmt::Display for Injection {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Injection::SlowGpu { fraction } => write!(f, "slow-gpu={}%", fraction * 100.0),
-            Injection::DropSecondary => f.write_str("drop-secondary"),
             Injection::ViewportShift { pixels } => write!(f, "viewport-shift={pixels}px"),
             Injection::LodBias { levels } => write!(f, "lod-bias={levels}"),
-            Injection::Nearest => f.write_str("nearest"),
-            Injection::VFlip => f.write_str("v-flip"),
-            Injection::DropDraw => f.write_str("drop-draw"),
             Injection::ClearOff { levels } => write!(f, "clear-off={levels}"),
-            Injection::Block => f.write_str("block"),
-            Injection::SwapRb => f.write_str("swap-rb"),
+            plain => {
+                let name = PLAIN.iter().find(|(_, i)| i == plain).map(|(n, _)| *n);
+                f.write_str(name.unwrap_or("?"))
+            }
         }
     }
 }
@@ -158,6 +188,21 @@ impl Injection {
                     };
                 }
             }
+            Injection::ResolveOneSample => {
+                if let Some(at) = first_sample_position(cfg.samples) {
+                    // A pixel centre shows what sample 0 saw: the picture
+                    // moves by (centre - sample 0).
+                    cfg.subpixel_jitter[0] += 0.5 - at[0];
+                    cfg.subpixel_jitter[1] += 0.5 - at[1];
+                    cfg.samples = 1;
+                }
+            }
+            Injection::DepthOff => cfg.mesh_state.depth = DepthTest::Off,
+            Injection::DepthReversed => cfg.mesh_state.depth = DepthTest::Reversed,
+            Injection::CullWrongFace => cfg.mesh_state.culling = Culling::BackWrongFrontFace,
+            Injection::SrgbSkip => cfg.srgb_fault = Some(SrgbFault::SkipEncode),
+            Injection::SrgbDouble => cfg.srgb_fault = Some(SrgbFault::EncodeTwice),
+            Injection::MaterialSwap => cfg.swap_materials = true,
             Injection::Block | Injection::SwapRb => {}
         }
     }
@@ -186,6 +231,19 @@ impl Injection {
     }
 }
 
+/// Sample 0 of the standard sample locations (Vulkan spec, "Multisampling",
+/// standard sample locations), in pixels from the pixel's top-left corner;
+/// None at one sample.
+fn first_sample_position(samples: u32) -> Option<[f32; 2]> {
+    match samples {
+        2 => Some([0.75, 0.75]),
+        4 => Some([0.375, 0.125]),
+        8 => Some([0.5625, 0.3125]),
+        16 => Some([0.5625, 0.5625]),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,6 +258,20 @@ mod tests {
             let i: Injection = given.parse().unwrap();
             assert_eq!(i, Injection::SlowGpu { fraction });
             assert_eq!(i.to_string().parse::<Injection>().unwrap(), i);
+        }
+    }
+
+    #[test]
+    fn every_kind_of_the_catalogue_parses_and_round_trips() {
+        for kind in KINDS.split(", ") {
+            let given = kind
+                .replace("=P%", "=25%")
+                .replace("=PX", "=1px")
+                .replace("=L", "=2")
+                .replace("=N", "=8");
+            let i: Injection = given.parse().unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(i.to_string().parse::<Injection>().unwrap(), i, "{given}");
+            assert!(i.to_string().starts_with(kind.split('=').next().unwrap()));
         }
     }
 

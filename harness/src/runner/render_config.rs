@@ -193,6 +193,9 @@ fn builtin_scene() -> Scene {
             name: "white".into(),
             texture: 0,
             sampler: SamplerDesc::DEFAULT,
+            // Flat white on purpose: the runner's fault fixtures test the
+            // runner, and their one picture must not depend on shading.
+            untextured: false,
         }],
         textures: vec![Texture {
             name: "white".into(),

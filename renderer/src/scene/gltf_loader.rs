@@ -443,6 +443,7 @@ impl Builder<'_> {
         };
         let pbr = m.pbr_metallic_roughness();
         let factor = pbr.base_color_factor();
+        let untextured = pbr.base_color_texture().is_none();
         let (texture, sampler_desc, set) = match pbr.base_color_texture() {
             None => {
                 let tex = solid_texture(
@@ -468,6 +469,7 @@ impl Builder<'_> {
             name,
             texture,
             sampler: sampler_desc,
+            untextured,
         });
         self.groups.push(DrawGroup {
             material: index,

@@ -95,6 +95,9 @@ pub struct Material {
     /// Index into [`Scene::textures`].
     pub texture: usize,
     pub sampler: SamplerDesc,
+    /// No texture in the file: a solid colour, drawn with a headlight so
+    /// that its faces show (textured meshes keep their baked lighting).
+    pub untextured: bool,
 }
 
 /// The triangles of one material.

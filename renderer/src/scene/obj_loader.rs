@@ -193,6 +193,7 @@ impl Builder {
                 name: "default".into(),
                 texture: self.solid("default (white)".into(), [1.0; 3]),
                 sampler: SamplerDesc::DEFAULT,
+                untextured: true,
             },
             Some(m) => self.material(path, m, origins, limits)?,
         };
@@ -224,6 +225,7 @@ impl Builder {
                 name: m.name.clone(),
                 texture: self.solid(format!("{used_by} Kd {kd:?}"), kd),
                 sampler: SamplerDesc::DEFAULT,
+                untextured: true,
             });
         };
         let tex_error = |texture: String, problem: String| {
@@ -262,6 +264,7 @@ impl Builder {
             name: m.name.clone(),
             texture,
             sampler,
+            untextured: false,
         })
     }
 

@@ -295,6 +295,7 @@ pub fn checker_scene() -> Scene {
             name: "checker".into(),
             texture: 0,
             sampler: SamplerDesc::DEFAULT,
+            untextured: false,
         }],
         textures: vec![Texture {
             name: "checker".into(),
