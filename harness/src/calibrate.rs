@@ -22,7 +22,7 @@ use std::path::Path;
 use vkgate_renderer::Renderer;
 
 /// The faults calibrated (each visible in some fixture of the default suite).
-pub const FAULTS: [&str; 10] = [
+pub const FAULTS: [&str; 17] = [
     "viewport-shift=1px",
     "viewport-shift=0.5px",
     "lod-bias=2",
@@ -33,6 +33,13 @@ pub const FAULTS: [&str; 10] = [
     "block",
     "swap-rb",
     "drop-secondary",
+    "resolve-one-sample",
+    "depth-off",
+    "depth-reversed",
+    "cull-wrong-face",
+    "srgb-skip",
+    "srgb-double",
+    "material-swap",
 ];
 
 /// Legal variations held out of the envelope's sweep (off its 1/16 grid,
@@ -196,7 +203,7 @@ pub fn calibrate(
             let invisible = *kind == "fault" && *picture == plain;
             for (name, method) in methods(env_params) {
                 let cmp = match &method {
-                    Method::Envelope(p) => envelope::compare(p, picture, &env),
+                    Method::Envelope(p) => envelope::compare(p, picture, &env, case.msaa),
                     m => compare::compare(m, picture, &reference),
                 };
                 out.push(Record {

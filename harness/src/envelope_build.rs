@@ -18,7 +18,7 @@
 //! be this device's: the undisturbed render must equal each one bit for bit,
 //! or that file is refused. Never built from another device's pictures.
 
-use crate::compare::envelope::{hi_path, lo_path, sidecar_path, Envelope};
+use crate::compare::envelope::{hi_path, lo_path, sidecar_path, silhouette_path, Envelope};
 use crate::compare::{self, load_png};
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::stats::SplitMix64;
@@ -226,10 +226,27 @@ fn blessed_elsewhere(reference: &Path, driver: &str, version: &str) -> Option<St
     })
 }
 
-/// Which sub-pixels of a 4x-resolution coverage picture (one flat colour
-/// per draw, the clear colour where nothing is drawn) show one draw only:
-/// a pixel is interior when its 4x4 block and the sub-pixel ring around it
-/// show one colour; else it is on a silhouette (or where two draws meet).
+/// The largest spread of the coverage pass's depth (blue, in levels of the
+/// near..far range, sRGB-encoded) over a pixel's sub-pixels and their ring
+/// that still counts as one surface: a continuous surface moves a few
+/// levels at most across a pixel and a half unless it is seen nearly edge
+/// on (then it is a silhouette, which is the safe side); a mesh folding
+/// over itself within one draw (a block before a wall) jumps by many.
+pub const DEPTH_STEP: u8 = 3;
+
+/// The largest spread of the coverage pass's headlight (alpha) over a
+/// pixel's sub-pixels and their ring that still counts as one face: two
+/// faces meeting at a crease of one draw shade differently, and a resolve
+/// blends them.
+pub const SHADE_STEP: u8 = 2;
+
+/// Which pixels of a 4x-resolution coverage picture (one flat red-green
+/// per draw, the view depth in blue, the headlight in alpha; the clear
+/// colour where nothing is drawn) show one surface only: a pixel is
+/// interior when its 4x4 block and the sub-pixel ring around it show one
+/// draw at depths within [`DEPTH_STEP`] and shades within [`SHADE_STEP`];
+/// else it is on a silhouette (where draws meet, where a draw folds over
+/// itself, or at a crease of a headlit draw).
 pub fn interior_pixels(coverage: &image::RgbaImage, width: u32, height: u32) -> Vec<bool> {
     let (cw, ch) = coverage.dimensions();
     let mut out = vec![false; (width * height) as usize];
@@ -237,9 +254,22 @@ pub fn interior_pixels(coverage: &image::RgbaImage, width: u32, height: u32) -> 
         for x in 0..width {
             let (x0, y0) = ((4 * x).saturating_sub(1), (4 * y).saturating_sub(1));
             let (x1, y1) = ((4 * x + 5).min(cw), (4 * y + 5).min(ch));
-            let first = coverage.get_pixel(x0, y0);
+            let first = coverage.get_pixel(x0, y0).0;
+            let (mut near, mut far) = (first[2], first[2]);
+            let (mut dark, mut light) = (first[3], first[3]);
+            let mut one_draw = true;
+            for sy in y0..y1 {
+                for sx in x0..x1 {
+                    let p = coverage.get_pixel(sx, sy).0;
+                    one_draw &= p[..2] == first[..2];
+                    near = near.min(p[2]);
+                    far = far.max(p[2]);
+                    dark = dark.min(p[3]);
+                    light = light.max(p[3]);
+                }
+            }
             out[(y * width + x) as usize] =
-                (y0..y1).all(|sy| (x0..x1).all(|sx| coverage.get_pixel(sx, sy) == first));
+                one_draw && far - near <= DEPTH_STEP && light - dark <= SHADE_STEP;
         }
     }
     out
@@ -352,14 +382,22 @@ pub fn derive(
         };
         let silhouette = interior.iter().filter(|i| !**i).count() as u64;
         if !dry_run {
+            let mut mask =
+                image::RgbaImage::from_pixel(case.width, case.height, image::Rgba([0, 0, 0, 255]));
+            for (p, inside) in mask.pixels_mut().zip(&interior) {
+                if !inside {
+                    *p = image::Rgba([255, 255, 255, 255]);
+                }
+            }
             compare::save_png(&lo_path(&target), &env.lo)
                 .and_then(|()| compare::save_png(&hi_path(&target), &env.hi))
+                .and_then(|()| compare::save_png(&silhouette_path(&target), &mask))
                 .map_err(|e| e.to_string())?;
             let meta = serde_json::json!({
                 "derived": true,
                 "sources": digests,
                 "case": case.name,
-                "rule": "interior pixels (one draw over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels: their hull over the 3x3 neighbourhood",
+                "rule": "interior pixels (one draw at one depth over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels (white in the .silhouette.png): their hull over the 3x3 neighbourhood",
                 "silhouette_pixels": silhouette,
                 "device": renderer.info().name,
                 "driver": renderer.info().driver,

@@ -33,18 +33,24 @@ impl Camera {
 
     /// The view-projection matrix for a `width`×`height` target.
     pub fn view_projection(&self, bounds: &Aabb, width: u32, height: u32) -> Mat4 {
-        let (proj, view) = self.projection_and_view(bounds, width, height);
+        let (proj, view, _) = self.projection_and_view(bounds, width, height);
         proj * view
     }
 
-    /// The projection's x and y scale (`P[0][0]`, `P[1][1]`): with them a
-    /// clip-space position gives the view-space one (the headlight).
-    pub fn projection_scale(&self, bounds: &Aabb, width: u32, height: u32) -> [f32; 2] {
-        let (proj, _) = self.projection_and_view(bounds, width, height);
-        [proj.x_axis.x, proj.y_axis.y]
+    /// The projection's x and y scale (`P[0][0]`, `P[1][1]`), with which a
+    /// clip-space position gives the view-space one (the headlight), and
+    /// its near and far distance (the coverage pass's depth).
+    pub fn projection_params(&self, bounds: &Aabb, width: u32, height: u32) -> [f32; 4] {
+        let (proj, _, [near, far]) = self.projection_and_view(bounds, width, height);
+        [proj.x_axis.x, proj.y_axis.y, near, far]
     }
 
-    fn projection_and_view(&self, bounds: &Aabb, width: u32, height: u32) -> (Mat4, Mat4) {
+    fn projection_and_view(
+        &self,
+        bounds: &Aabb,
+        width: u32,
+        height: u32,
+    ) -> (Mat4, Mat4, [f32; 2]) {
         let aspect = width as f32 / height.max(1) as f32;
         let (min, max) = (Vec3::from(bounds.min), Vec3::from(bounds.max));
         let centre = (min + max) * 0.5;
@@ -80,7 +86,7 @@ impl Camera {
         let view = Mat4::look_at_rh(eye, target, up);
         let mut proj = Mat4::perspective_rh(fov_deg.to_radians(), aspect, near, far);
         proj.y_axis.y = -proj.y_axis.y; // Vulkan's y points down.
-        (proj, view)
+        (proj, view, [near, far])
     }
 }
 

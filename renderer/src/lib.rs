@@ -29,10 +29,10 @@ pub use context::{DeviceChoice, Instance, Validation};
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
 pub use pass::PassKind;
+pub use pipeline::{Culling, DepthTest, MeshState};
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;
-pub use pipeline::{Culling, DepthTest, MeshState};
 pub use renderer::{
     Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId, SrgbFault,
 };

@@ -19,8 +19,9 @@ pub(crate) mod spirv {
 /// Size of the mesh push constants: one column-major mat4.
 pub(crate) const MVP_BYTES: u32 = 64;
 /// The mesh fragment shader's constants after the MVP: texel offset
-/// (vec2), flags, draw id, projection scale (vec2); see `shaders/mesh.frag`.
-pub(crate) const MESH_FRAGMENT_BYTES: u32 = 24;
+/// (vec2), flags, draw id, projection scale and depth range (vec4); see
+/// `shaders/mesh.frag`.
+pub(crate) const MESH_FRAGMENT_BYTES: u32 = 32;
 
 /// Bits of the mesh fragment shader's `flags` (as `shaders/mesh.frag`).
 pub(crate) mod mesh_flags {

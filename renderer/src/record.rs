@@ -114,8 +114,9 @@ pub(crate) struct DrawContext<'a> {
     pub flags: u32,
     /// ...and per material: whether it has no texture (the headlight).
     pub untextured: &'a [bool],
-    /// The projection's x and y scale, for the headlight.
-    pub projection: [f32; 2],
+    /// The projection's x and y scale (the headlight) and its near and far
+    /// distance (the coverage pass's depth).
+    pub projection: [f32; 4],
     /// Injected faults: one draw left out; the first and the last
     /// material's sets swapped.
     pub dropped_draw: Option<usize>,
@@ -210,13 +211,15 @@ pub(crate) fn record_range(
         // Push constants are not inherited: every secondary sets the
         // fragment range once (the MVP is pushed per draw, the flags per
         // material).
-        let words: [[u8; 4]; 6] = [
+        let words: [[u8; 4]; 8] = [
             ctx.texel_offset[0].to_ne_bytes(),
             ctx.texel_offset[1].to_ne_bytes(),
             ctx.flags.to_ne_bytes(),
             0u32.to_ne_bytes(), // draw_id 0: textured drawing
             ctx.projection[0].to_ne_bytes(),
             ctx.projection[1].to_ne_bytes(),
+            ctx.projection[2].to_ne_bytes(),
+            ctx.projection[3].to_ne_bytes(),
         ];
         let fragment: Vec<u8> = words.concat();
         debug_assert_eq!(fragment.len(), MESH_FRAGMENT_BYTES as usize);

@@ -734,7 +734,7 @@ impl Renderer {
             untextured: &scene.untextured,
             projection: cfg
                 .camera
-                .projection_scale(&scene.bounds, cfg.width, cfg.height),
+                .projection_params(&scene.bounds, cfg.width, cfg.height),
             dropped_draw: None,
             swap_materials: cfg.swap_materials,
             draw_ids: cfg.draw_ids,

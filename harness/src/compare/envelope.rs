@@ -48,6 +48,56 @@ pub struct EnvelopeParams {
     /// shift. Default 0.02.
     #[serde(default = "default_max_shifted_fraction")]
     pub max_shifted_fraction: f64,
+    /// At MSAA above 1: the smallest fraction (0..=1) of the wide pixels
+    /// (see [`intermediate_fraction`]) whose value must lie between their
+    /// bounds, as a resolve of several samples leaves a silhouette. A
+    /// resolve that returns one sample leaves pure colours, which lie at
+    /// the ends of a silhouette's hull. Default 0 (not checked).
+    #[serde(default)]
+    pub min_intermediate_fraction: f64,
+}
+
+/// A pixel is *wide* where some channel's bounds span at least this much:
+/// a silhouette (or a sharp texture edge that the legal variations move).
+pub const WIDE_SPAN: u8 = 48;
+
+/// The fraction of wide pixels is judged only where there are at least
+/// this many (a picture with almost no silhouette says nothing).
+pub const MIN_WIDE_PIXELS: u64 = 32;
+
+/// Of the wide silhouette pixels of a derived `env` (a channel's bounds
+/// span at least [`WIDE_SPAN`]): how many there are, and the fraction whose
+/// value lies in the middle of that channel's bounds (at least an eighth
+/// of the span from either end), as a blend of the colours that meet there
+/// does. None for an envelope without silhouettes (blessed from renders:
+/// its bounds already hold the blends).
+pub fn intermediate_fraction(actual: &RgbaImage, env: &Envelope) -> Option<(u64, f64)> {
+    let silhouette = env.silhouette.as_ref()?.as_raw();
+    let (lo, hi, px) = (env.lo.as_raw(), env.hi.as_raw(), actual.as_raw());
+    let (mut wide, mut between) = (0u64, 0u64);
+    for i in (0..lo.len().min(px.len()).min(silhouette.len())).step_by(4) {
+        if silhouette[i] < 128 {
+            continue;
+        }
+        let widest = (0..3).max_by_key(|&c| hi[i + c].saturating_sub(lo[i + c]));
+        let Some(c) = widest else { continue };
+        let span = hi[i + c].saturating_sub(lo[i + c]);
+        if span < WIDE_SPAN {
+            continue;
+        }
+        wide += 1;
+        let margin = span / 8;
+        let v = px[i + c];
+        if v >= lo[i + c] + margin && v <= hi[i + c] - margin {
+            between += 1;
+        }
+    }
+    let fraction = if wide == 0 {
+        0.0
+    } else {
+        between as f64 / wide as f64
+    };
+    Some((wide, fraction))
 }
 
 fn default_max_excess() -> u8 {
@@ -67,6 +117,16 @@ fn default_max_shifted_fraction() -> f64 {
 pub struct Envelope {
     pub lo: RgbaImage,
     pub hi: RgbaImage,
+    /// A derived envelope's silhouette pixels (white in
+    /// `msaa-N.silhouette.png`): where the coverage pass saw draws meet or
+    /// a draw fold over itself, and a resolve must blend. None for an
+    /// envelope blessed from renders, whose bounds hold the blends.
+    pub silhouette: Option<RgbaImage>,
+}
+
+/// `msaa-2.png` → `msaa-2.silhouette.png` (derived envelopes).
+pub fn silhouette_path(reference: &Path) -> PathBuf {
+    reference.with_extension("silhouette.png")
 }
 
 /// `msaa-4.png` → `msaa-4.lo.png`.
@@ -157,7 +217,14 @@ impl Envelope {
                 });
             }
         }
-        read_bounds(reference, width, height)
+        let mut env = read_bounds(reference, width, height)?;
+        let path = silhouette_path(reference);
+        env.silhouette = Some(match super::load_reference(&path, width, height) {
+            Ok(img) => img,
+            Err(ImageFileError::Missing { .. }) => return Err(EnvelopeError::Missing(path)),
+            Err(e) => return Err(EnvelopeError::Bad(e)),
+        });
+        Ok(env)
     }
 
     /// The bounds of a set of pictures of one size (at least one).
@@ -174,7 +241,11 @@ impl Envelope {
                 *h = (*h).max(*v);
             }
         }
-        Some(Envelope { lo, hi })
+        Some(Envelope {
+            lo,
+            hi,
+            silhouette: None,
+        })
     }
 
     /// How far `px` lies outside the bounds at `i` (0 inside), the largest
@@ -233,11 +304,21 @@ fn read_bounds(reference: &Path, width: u32, height: u32) -> Result<Envelope, En
             count: inverted,
         });
     }
-    Ok(Envelope { lo, hi })
+    Ok(Envelope {
+        lo,
+        hi,
+        silhouette: None,
+    })
 }
 
-/// Compares `actual` with the envelope (sizes checked here).
-pub fn compare(params: &EnvelopeParams, actual: &RgbaImage, env: &Envelope) -> Comparison {
+/// Compares `actual`, drawn with `samples` per pixel, with the envelope
+/// (sizes checked here).
+pub fn compare(
+    params: &EnvelopeParams,
+    actual: &RgbaImage,
+    env: &Envelope,
+    samples: u32,
+) -> Comparison {
     let (w, h) = env.lo.dimensions();
     if actual.dimensions() != (w, h) || env.hi.dimensions() != (w, h) {
         let (aw, ah) = actual.dimensions();
@@ -285,15 +366,30 @@ pub fn compare(params: &EnvelopeParams, actual: &RgbaImage, env: &Envelope) -> C
     }
     let total = (wu * hu) as f64;
     let max_shifted = (params.max_shifted_fraction * total).floor() as u64;
-    let passed = failing <= params.max_failing_pixels
-        && shifted <= max_shifted
-        && worst <= params.max_excess;
-    let metrics = BTreeMap::from([
+    let mut metrics = BTreeMap::from([
         ("envelope_failing_pixels".to_owned(), failing as f64),
         ("envelope_shifted_pixels".to_owned(), shifted as f64),
         ("envelope_max_excess".to_owned(), f64::from(worst)),
     ]);
-    let message = if passed {
+    let mut too_pure = None;
+    if let Some((wide, fraction)) = intermediate_fraction(actual, env).filter(|_| samples > 1) {
+        metrics.insert("envelope_wide_pixels".to_owned(), wide as f64);
+        metrics.insert("envelope_intermediate_fraction".to_owned(), fraction);
+        if wide >= MIN_WIDE_PIXELS && fraction < params.min_intermediate_fraction {
+            too_pure = Some(format!(
+                "envelope: only {:.0} % of {wide} silhouette pixels lie between their bounds (at least {:.0} % at MSAA {samples}): the resolve did not blend the samples",
+                fraction * 100.0,
+                params.min_intermediate_fraction * 100.0
+            ));
+        }
+    }
+    let passed = failing <= params.max_failing_pixels
+        && shifted <= max_shifted
+        && worst <= params.max_excess
+        && too_pure.is_none();
+    let message = if let Some(m) = too_pure {
+        m
+    } else if passed {
         format!(
             "envelope: {failing} pixels outside the envelope (limit {}), {shifted} inside a neighbour's",
             params.max_failing_pixels
@@ -327,6 +423,7 @@ mod tests {
             max_excess: u8::MAX,
             allow_shift: true,
             max_shifted_fraction: 0.02,
+            min_intermediate_fraction: 0.0,
         }
     }
 
@@ -339,19 +436,19 @@ mod tests {
         .unwrap();
         assert_eq!(env.lo.get_pixel(0, 0).0, [10, 10, 10, 255]);
         assert_eq!(env.hi.get_pixel(0, 0).0, [20, 30, 10, 255]);
-        assert!(compare(&params(0, 0), &solid(8, 8, [15, 25, 10, 255]), &env).passed);
+        assert!(compare(&params(0, 0), &solid(8, 8, [15, 25, 10, 255]), &env, 1).passed);
         let mut a = solid(8, 8, [15, 25, 10, 255]);
         a.put_pixel(3, 3, image::Rgba([15, 25, 40, 255]));
-        let c = compare(&params(2, 0), &a, &env);
+        let c = compare(&params(2, 0), &a, &env, 1);
         assert!(!c.passed, "{}", c.message);
         assert_eq!(c.metrics["envelope_failing_pixels"], 1.0);
         assert_eq!(c.metrics["envelope_max_excess"], 28.0); // 40 - (10 + 2)
-        assert!(compare(&params(30, 0), &a, &env).passed);
-        assert!(compare(&params(0, 1), &a, &env).passed);
+        assert!(compare(&params(30, 0), &a, &env, 1).passed);
+        assert!(compare(&params(0, 1), &a, &env, 1).passed);
         // One pixel, but far out: the excess limit fails it.
         let mut p = params(0, 1);
         p.max_excess = 16;
-        assert!(!compare(&p, &a, &env).passed);
+        assert!(!compare(&p, &a, &env, 1).passed);
     }
 
     #[test]
@@ -371,10 +468,10 @@ mod tests {
         let env = Envelope::of([&r]).unwrap();
         let mut p = params(0, 0);
         p.max_shifted_fraction = 0.1;
-        let c = compare(&p, &a, &env);
+        let c = compare(&p, &a, &env, 1);
         assert!(c.passed, "{}", c.message);
         assert_eq!(c.metrics["envelope_shifted_pixels"], 16.0);
         p.allow_shift = false;
-        assert!(!compare(&p, &a, &env).passed);
+        assert!(!compare(&p, &a, &env, 1).passed);
     }
 }

@@ -264,7 +264,7 @@ impl Executor {
                 // A missing or broken envelope fails the case, naming the
                 // file, as a missing reference does: never a silent pass.
                 match self.envelope(&reference_path, reference.as_ref(), case) {
-                    Ok(env) => compare::envelope::compare(params, picture, &env),
+                    Ok(env) => compare::envelope::compare(params, picture, &env, case.msaa),
                     Err(e) => {
                         let diff = reference
                             .as_ref()

@@ -398,7 +398,8 @@ fn shipped_manifests() {
     assert_eq!(count(&default, "mask/"), per_fixture);
     assert_eq!(count(&default, "box/"), per_fixture);
     assert_eq!(count(&default, "box-glb/"), per_fixture);
-    assert_eq!(default.cases().len(), 3 * per_fixture);
+    assert_eq!(count(&default, "cornell/"), per_fixture);
+    assert_eq!(default.cases().len(), 4 * per_fixture);
 
     let faults = load("fixtures/faults.toml");
     for kind in FaultKind::ALL {
