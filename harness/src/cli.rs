@@ -54,6 +54,10 @@ pub enum Command {
         /// Compare runs whose device, driver or validation differ.
         #[arg(long)]
         allow_mismatch: bool,
+        /// A `calibration.json` (from `vkgate calibrate`) to add as the
+        /// report's calibration section.
+        #[arg(long)]
+        calibration: Option<PathBuf>,
     },
     /// Merges shard results into one run folder.
     Merge {
@@ -349,7 +353,9 @@ pub fn main_with(cli: Cli) -> i32 {
             dir,
             bases,
             allow_mismatch,
-        } => crate::run_folder::report(&dir, &bases, allow_mismatch).map_err(CommandError::usage),
+            calibration,
+        } => crate::run_folder::report(&dir, &bases, allow_mismatch, calibration.as_deref())
+            .map_err(CommandError::usage),
         Command::Merge { dirs, out } => {
             crate::run_folder::merge(&dirs, &out).map_err(CommandError::usage)
         }
@@ -1053,16 +1059,31 @@ fn calibrate(
     }
     std::fs::create_dir_all(&out)?;
     let info = renderer.info();
-    let device_line = format!("{} ({} {})", info.name, info.driver, info.driver_version);
-    let json = serde_json::json!({ "device": device_line, "records": records });
+    let tolerances = cases
+        .iter()
+        .filter_map(|c| match &*c.compare {
+            crate::compare::Method::Envelope(p) => Some((c.fixture.name.clone(), p.clone())),
+            _ => None,
+        })
+        .collect();
+    let cal = crate::calibrate::analysis::Calibration {
+        device: format!("{} ({} {})", info.name, info.driver, info.driver_version),
+        vkgate_commit: crate::runner::header::COMMIT.to_string(),
+        tolerances,
+        records,
+    };
     crate::results::write_atomic(
         &out.join("calibration.json"),
-        (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+        (serde_json::to_string_pretty(&cal)? + "\n").as_bytes(),
     )?;
-    let md = crate::calibrate::summary(&records, &device_line);
+    let md = crate::calibrate::analysis::summary(&cal);
     crate::results::write_atomic(&out.join("calibration.md"), md.as_bytes())?;
+    crate::results::write_atomic(
+        &out.join("calibration.html"),
+        crate::html::calibration::page(&cal).as_bytes(),
+    )?;
     crate::outln!("{md}");
-    let defects = crate::calibrate::defects(&records);
+    let defects = crate::calibrate::analysis::defects(&cal.records);
     for d in &defects {
         crate::errln!("vkgate: calibration: {d}");
     }
@@ -1175,7 +1196,8 @@ fn accuracy(
     let header = crate::accuracy::header(&renderer, &suite);
     let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::results::write_all(&out, &results)?;
-    crate::run_folder::write_report(&out, &results, &[], false).map_err(CommandError::usage)?;
+    crate::run_folder::write_report(&out, &results, &[], false, None)
+        .map_err(CommandError::usage)?;
     let table = crate::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));

@@ -15,6 +15,7 @@ pub fn write_report(
     run: &Results,
     bases: &[Results],
     allow_mismatch: bool,
+    calibration: Option<&crate::calibrate::analysis::Calibration>,
 ) -> Result<i32, String> {
     let compare = CompareOptions {
         allow_mismatch,
@@ -37,6 +38,7 @@ pub fn write_report(
     }
     let opts = ReportOptions {
         compare,
+        calibration: calibration.cloned(),
         ..ReportOptions::default()
     };
     let html = html::render_html(run, bases, &opts);
@@ -46,7 +48,16 @@ pub fn write_report(
 
 /// Rebuilds a run's summary, JUnit and failures files (from the journal
 /// when results.json is missing); with base runs, compares timings.
-pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32, String> {
+pub fn report(
+    dir: &Path,
+    bases: &[PathBuf],
+    allow_mismatch: bool,
+    calibration: Option<&Path>,
+) -> Result<i32, String> {
+    // Read before anything is written: a bad file changes nothing.
+    let calibration = calibration
+        .map(crate::calibrate::analysis::load)
+        .transpose()?;
     let (results, warnings) =
         results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
     for w in &warnings.warnings {
@@ -57,7 +68,13 @@ pub fn report(dir: &Path, bases: &[PathBuf], allow_mismatch: bool) -> Result<i32
         base_runs.push(results::load_results(b).map_err(|e| e.to_string())?);
     }
     results::write_all(dir, &results).map_err(|e| e.to_string())?;
-    let code = write_report(dir, &results, &base_runs, allow_mismatch)?;
+    let code = write_report(
+        dir,
+        &results,
+        &base_runs,
+        allow_mismatch,
+        calibration.as_ref(),
+    )?;
     crate::outln!(
         "rebuilt {} ({}{})",
         dir.display(),
@@ -102,7 +119,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
         &crate::runner::verdict::judge_by_recorded,
     );
     results::write_all(out, &merged).map_err(|e| e.to_string())?;
-    write_report(out, &merged, &[], false)?;
+    write_report(out, &merged, &[], false, None)?;
     crate::outln!(
         "merged {} ({}) into {}",
         crate::count(dirs.len(), "run"),

@@ -1,7 +1,8 @@
 #!/bin/bash
 # On the lent NVIDIA host: the default suite (envelope compare, the lavapipe
-# references, no overrides) and every injected fault, then the timing-gate
-# calibration. Results under $OUT.
+# references and envelopes, MSAA 2 and 8 derived, no overrides) as it is and
+# under every picture fault of the catalogue, then `vkgate calibrate`.
+# Results under $OUT. Timing-gate calibration: docs/reports/timing-gate/.
 set -uo pipefail
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export XDG_RUNTIME_DIR=/tmp
@@ -10,8 +11,9 @@ B=.gl/bin/vkgate
 # (libglvnd0, libglx0, libegl1, libgl1, libgles2, libopengl0): without them
 # vkCreateInstance reports ERROR_INCOMPATIBLE_DRIVER.
 { lscpu | grep -E '^(CPU\(s\)|Thread|Core|Socket|Model name)'; nvidia-smi -L; $B devices; } > "$OUT/host.txt" 2>&1
-rm -rf reference-images/overrides
-for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw clear-off=8 block swap-rb drop-secondary; do
+for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw \
+    clear-off=8 block swap-rb drop-secondary resolve-one-sample depth-off depth-reversed \
+    cull-wrong-face srgb-skip srgb-double material-swap; do
   inj=(); [ "$kind" != none ] && inj=(--inject "$kind")
   $B run --device nvidia --no-validation --reruns 0 "${inj[@]}" --out "/tmp/cal-$kind" > /dev/null 2>&1
   python3 - "$kind" >> "$OUT/faults.txt" <<'PY'
@@ -22,22 +24,24 @@ for c in r["cases"]:
     if c["outcome"] == "skip": continue
     key = (c["key"]["fixture"], c["key"]["msaa"]); per[key][1] += 1
     if c["outcome"] != "pass":
-        per[key][0] += 1; msgs[c["message"][:70]] += 1
+        per[key][0] += 1; msgs[c["message"][:90]] += 1
 print(k, " ".join(f"{f}/msaa-{m}:{a}/{b}" for (f, m), (a, b) in sorted(per.items())))
-if k == "none":
+if k in ("none", "resolve-one-sample"):
     for m, n in msgs.most_common(8): print("   ", n, m)
     worst = {}
     for c in r["cases"]:
         m = c.get("metrics", {})
         if "envelope_failing_pixels" in m:
             key = (c["key"]["fixture"], c["key"]["msaa"])
-            v = (m["envelope_failing_pixels"], m["envelope_shifted_pixels"], m["envelope_max_excess"])
-            worst[key] = tuple(max(a, b) for a, b in zip(worst.get(key, (0, 0, 0)), v))
-    print("    worst legal (failing, shifted, excess):", worst)
+            v = (m["envelope_failing_pixels"], m["envelope_shifted_pixels"], m["envelope_max_excess"],
+                 -m.get("envelope_intermediate_fraction", -1.0))
+            worst[key] = tuple(max(a, b) for a, b in zip(worst.get(key, (0, 0, 0, -1.0)), v))
+    print("    worst (failing, shifted, excess, -lowest intermediate fraction):",
+          {f"{f}/msaa-{m}": v for (f, m), v in sorted(worst.items())})
 PY
 done
-for p in 10% 25%; do
-  $B calibrate-timing 're:^mask/.*/threads-1/' --device nvidia --runs 5 --repeat 5 \
-     --inject "slow-gpu=$p" --out "/tmp/tg-${p%\%}" > "$OUT/tg-${p%\%}.log" 2>&1
-  cp "/tmp/tg-${p%\%}/timing-gate.md" "$OUT/tg-${p%\%}.md"
-done
+mkdir -p "$OUT/cornell"
+cp /tmp/cal-none/pictures/cornell/front/256x256/threads-1/msaa-*/pass-tiled.png "$OUT/cornell/" 2>/dev/null
+for m in 1 2 4 8; do cp "/tmp/cal-none/pictures/cornell/front/256x256/threads-1/msaa-$m/pass-tiled.png" "$OUT/cornell/msaa-$m.png"; done
+$B calibrate --device nvidia --out /tmp/calib > "$OUT/calibrate.log" 2>&1
+cp /tmp/calib/calibration.md "$OUT/calibrate-nvidia.md"; cp /tmp/calib/calibration.json "$OUT/calibration-nvidia.json"

@@ -55,6 +55,10 @@ pub struct EnvelopeParams {
     /// the ends of a silhouette's hull. Default 0 (not checked).
     #[serde(default)]
     pub min_intermediate_fraction: f64,
+    /// Where this tolerance came from (a calibration, a report): for the
+    /// people who read the manifest, never read by the comparison.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
 }
 
 /// A pixel is *wide* where some channel's bounds span at least this much:
@@ -424,6 +428,7 @@ mod tests {
             allow_shift: true,
             max_shifted_fraction: 0.02,
             min_intermediate_fraction: 0.0,
+            source: None,
         }
     }
 

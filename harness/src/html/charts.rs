@@ -257,3 +257,62 @@ pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String 
         Ok(())
     })
 }
+
+/// One row of a strip chart: the scores of legal pictures and of faults,
+/// each as a ratio to the row's limit.
+pub(crate) struct Strip {
+    pub label: String,
+    pub legal: Vec<f64>,
+    pub faults: Vec<f64>,
+}
+
+/// Score distributions, one row per strip, on a log axis of score / limit
+/// (the limit is the vertical line at 1): legal pictures green above the
+/// row's middle, faults red below it. Ratios are clamped to 10^±3.
+pub(crate) fn strips(title: &str, rows: &[Strip]) -> String {
+    const LO: f64 = 1e-3;
+    const HI: f64 = 1e3;
+    let n = rows.len().max(1);
+    let clamp = |v: f64| if v.is_finite() { v.clamp(LO, HI) } else { HI };
+    draw(W, 60 + 48 * n as u32, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(80)
+            .build_cartesian_2d((LO..HI).log_scale(), 0f64..n as f64)?;
+        let labels: Vec<String> = rows.iter().map(|r| r.label.clone()).collect();
+        chart
+            .configure_mesh()
+            .x_desc("score / limit (log; above 1 fails)")
+            .y_labels(n * 2 + 1)
+            .y_label_formatter(&|v| {
+                let i = (*v - 0.5).round();
+                if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                    labels.get(n - 1 - i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            [(1.0, 0.0), (1.0, n as f64)],
+            BLACK.stroke_width(1),
+        ))?;
+        let legal = RGBColor(44, 160, 44);
+        for (i, row) in rows.iter().enumerate() {
+            let y = (n - 1 - i) as f64 + 0.5;
+            chart.draw_series(
+                row.legal
+                    .iter()
+                    .map(|&v| Circle::new((clamp(v), y + 0.18), 3, legal.mix(0.6).filled())),
+            )?;
+            chart.draw_series(
+                row.faults
+                    .iter()
+                    .map(|&v| Cross::new((clamp(v), y - 0.18), 3, FRONT.mix(0.7))),
+            )?;
+        }
+        Ok(())
+    })
+}

@@ -18,6 +18,7 @@
 //!
 //! Everything is sorted, so the same results give the same bytes.
 
+pub mod calibration;
 pub mod charts;
 pub mod names;
 
@@ -54,6 +55,8 @@ pub struct ReportOptions {
     pub compare: CompareOptions,
     /// The page title; `vkgate report` when `None`.
     pub title: Option<String>,
+    /// A calibration to show (`vkgate report --calibration FILE`).
+    pub calibration: Option<crate::calibrate::analysis::Calibration>,
 }
 
 impl Default for ReportOptions {
@@ -62,6 +65,7 @@ impl Default for ReportOptions {
             noisy_cv: 0.05,
             compare: CompareOptions::default(),
             title: None,
+            calibration: None,
         }
     }
 }
@@ -141,7 +145,7 @@ fn verdict_rank(v: Verdict) -> usize {
         .unwrap_or(VERDICTS.len())
 }
 
-const CSS: &str = "
+pub(crate) const CSS: &str = "
 body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
 table{border-collapse:collapse;margin:.6em 0}
@@ -190,7 +194,12 @@ fn write_html(
         "<nav><a href=\"#table1\">Table 1</a><a href=\"#table2\">Table 2</a>\
          <a href=\"#accuracy\">Speed against accuracy</a><a href=\"#passes\">Pass configurations</a>\
          <a href=\"#stability\">Stability</a><a href=\"#failures\">Failures</a>\
-         <a href=\"#comparison\">Comparison</a></nav>"
+         <a href=\"#comparison\">Comparison</a>{}</nav>",
+        if opts.calibration.is_some() {
+            "<a href=\"#calibration\">Calibration</a>"
+        } else {
+            ""
+        }
     )?;
     write_header(out, run)?;
     write_table1(out, run, bases)?;
@@ -199,6 +208,9 @@ fn write_html(
     write_passes(out, run)?;
     write_stability(out, run, opts)?;
     write_failures(out, run)?;
+    if let Some(cal) = &opts.calibration {
+        out.push_str(&calibration::section(cal));
+    }
     write_comparison(out, run, bases, opts)?;
     writeln!(out, "</body>")?;
     writeln!(out, "</html>")

@@ -500,7 +500,7 @@ impl Runner {
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));
         results.partial = self.interrupted.load(Ordering::SeqCst);
         results::write_all(&self.opts.out, &results)?;
-        crate::run_folder::write_report(&self.opts.out, &results, &[], false)
+        crate::run_folder::write_report(&self.opts.out, &results, &[], false, None)
             .map_err(RunError::Worker)?;
         Ok(results)
     }

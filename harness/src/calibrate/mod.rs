@@ -8,7 +8,11 @@
 //! picture with every method against the reference (and the envelope). A
 //! fault whose picture equals the plain one bit for bit is "invisible in
 //! this fixture". One record per case × variation × method goes to
-//! `calibration.json`; `calibration.md` sums them up per method.
+//! `calibration.json`; `analysis` sums them up (margins, ROC curves,
+//! separability, per-fixture tolerance proposals) for `calibration.md` and
+//! the report's calibration section.
+
+pub mod analysis;
 
 use crate::compare::envelope::{self, Envelope, EnvelopeParams};
 use crate::compare::{self, FlipParams, Method, SsimParams, ThresholdParams};
@@ -16,8 +20,7 @@ use crate::envelope_build::{apply, Variation};
 use crate::runner::inject::Injection;
 use crate::runner::render_config::{injected_fault, render_config, SceneCache, SceneSpec};
 use crate::suite::{Case, Suite};
-use serde::Serialize;
-use std::fmt::Write as _;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use vkgate_renderer::Renderer;
 
@@ -68,27 +71,37 @@ pub const HELD_OUT: [Variation; 4] = [
 ];
 
 /// One picture scored by one method.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Record {
     pub case: String,
     pub fixture: String,
     /// `legal` or `fault`.
-    pub kind: &'static str,
-    /// The fault or the variation.
+    pub kind: String,
+    /// The fault (a `--inject` kind) or the legal variation.
     pub variation: String,
-    pub method: &'static str,
+    pub method: String,
     pub detected: bool,
     /// The method's measure (larger is more different; see `score_of`).
     pub score: f64,
+    /// The score at the method's tolerance (`score > limit` fails, for the
+    /// main measure; see `methods`).
+    pub limit: f64,
+    /// How far the score lies on its side of the limit, as a ratio: a legal
+    /// picture's limit / score, a fault's score / limit (2 or more is the
+    /// goal on both sides). None where it is unbounded (a legal score of 0,
+    /// a limit of 0) or the fault is invisible.
+    pub margin: Option<f64>,
     /// The fault changed no pixel of this fixture's picture.
     pub invisible: bool,
 }
 
-/// The methods scored, with the tolerances they are judged at: the suite's
-/// envelope, and the fixed tolerances of the others.
-fn methods(env: &EnvelopeParams) -> Vec<(&'static str, Method)> {
+/// The methods scored, with the tolerances they are judged at and the
+/// limit of their main measure: the suite's envelope (its score is
+/// normalised, 1 is the limit), and the fixed tolerances of the others.
+fn methods(env: &EnvelopeParams) -> Vec<(&'static str, Method, f64)> {
     vec![
-        ("envelope", Method::Envelope(env.clone())),
+        ("envelope", Method::Envelope(env.clone()), 1.0),
         (
             "threshold",
             Method::Threshold(ThresholdParams {
@@ -97,9 +110,10 @@ fn methods(env: &EnvelopeParams) -> Vec<(&'static str, Method)> {
                 allow_shift: true,
                 max_shifted_fraction: 0.02,
             }),
+            16.0,
         ),
-        ("exact", Method::Exact),
-        ("ssim", Method::Ssim(SsimParams { min_score: 0.99 })),
+        ("exact", Method::Exact, 0.0),
+        ("ssim", Method::Ssim(SsimParams { min_score: 0.99 }), 0.01),
         (
             "flip",
             Method::Flip(FlipParams {
@@ -107,21 +121,45 @@ fn methods(env: &EnvelopeParams) -> Vec<(&'static str, Method)> {
                 max_at_percentile: 0.2,
                 percentile: 0.99,
             }),
+            0.01,
         ),
     ]
 }
 
+/// How far a score lies on its side of the limit (see [`Record::margin`]).
+pub fn margin(kind: &str, score: f64, limit: f64, invisible: bool) -> Option<f64> {
+    let m = if invisible || limit <= 0.0 {
+        return None;
+    } else if kind == "legal" {
+        limit / score
+    } else {
+        score / limit
+    };
+    m.is_finite().then_some(m)
+}
+
 /// A method's measure of a comparison: for the envelope, the largest of its
-/// counts over their limits (1 is the limit); for the others their main
-/// metric.
+/// counts over their limits (1 is the limit; a derived level's share of
+/// blended silhouette pixels counts as its limit over it); for the others
+/// their main metric.
 fn score_of(method: &str, env: &EnvelopeParams, cmp: &compare::Comparison, pixels: f64) -> f64 {
     let m = |k: &str| cmp.metrics.get(k).copied().unwrap_or(0.0);
     match method {
         "envelope" => {
             let shifted_limit = (env.max_shifted_fraction * pixels).floor().max(1.0);
+            let purity = match cmp.metrics.get("envelope_intermediate_fraction") {
+                Some(&f)
+                    if m("envelope_wide_pixels") >= envelope::MIN_WIDE_PIXELS as f64
+                        && env.min_intermediate_fraction > 0.0 =>
+                {
+                    env.min_intermediate_fraction / f.max(1e-3)
+                }
+                _ => 0.0,
+            };
             (m("envelope_failing_pixels") / (env.max_failing_pixels as f64).max(1.0))
                 .max(m("envelope_shifted_pixels") / shifted_limit)
                 .max(m("envelope_max_excess") / f64::from(env.max_excess).max(1.0))
+                .max(purity)
         }
         "threshold" => m("failing_pixels"),
         "exact" => m("differing_pixels"),
@@ -201,19 +239,22 @@ pub fn calibrate(
         let pixels = f64::from(case.width * case.height);
         for (kind, variation, picture) in &pictures {
             let invisible = *kind == "fault" && *picture == plain;
-            for (name, method) in methods(env_params) {
+            for (name, method, limit) in methods(env_params) {
                 let cmp = match &method {
                     Method::Envelope(p) => envelope::compare(p, picture, &env, case.msaa),
                     m => compare::compare(m, picture, &reference),
                 };
+                let score = score_of(name, env_params, &cmp, pixels);
                 out.push(Record {
                     case: case.name.clone(),
                     fixture: case.fixture.name.clone(),
-                    kind,
+                    kind: kind.to_string(),
                     variation: variation.clone(),
-                    method: name,
+                    method: name.to_string(),
                     detected: !cmp.passed,
-                    score: score_of(name, env_params, &cmp, pixels),
+                    score,
+                    limit,
+                    margin: margin(kind, score, limit, invisible),
                     invisible,
                 });
             }
@@ -224,82 +265,4 @@ pub fn calibrate(
         return Err(format!("validation: {}", errors.join(" | ")));
     }
     Ok(out)
-}
-
-/// Per method: false alarms on legal pictures, visible faults caught, the
-/// worst legal and the weakest caught score.
-pub fn summary(records: &[Record], device: &str) -> String {
-    let mut out = format!("# Calibration on {device}\n\n");
-    let _ = writeln!(
-        out,
-        "| method | legal pictures | false alarms | worst legal score | visible faults | caught | weakest fault score | invisible |"
-    );
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|");
-    let mut names: Vec<&str> = records.iter().map(|r| r.method).collect();
-    names.dedup();
-    names.sort_unstable();
-    names.dedup();
-    for m in names {
-        let of = |k: &'static str| records.iter().filter(move |r| r.method == m && r.kind == k);
-        let legal: Vec<_> = of("legal").collect();
-        let visible: Vec<_> = of("fault").filter(|r| !r.invisible).collect();
-        let worst = legal.iter().map(|r| r.score).fold(0.0, f64::max);
-        let weakest = visible
-            .iter()
-            .map(|r| r.score)
-            .fold(f64::INFINITY, f64::min);
-        let _ = writeln!(
-            out,
-            "| {m} | {} | {} | {worst:.3} | {} | {} | {weakest:.3} | {} |",
-            legal.len(),
-            legal.iter().filter(|r| r.detected).count(),
-            visible.len(),
-            visible.iter().filter(|r| r.detected).count(),
-            of("fault").filter(|r| r.invisible).count(),
-        );
-    }
-    let _ = writeln!(
-        out,
-        "\nScores: envelope = the largest of its counts over their limits (above 1 fails); threshold = failing pixels (limit 16); exact = differing pixels; ssim = 1 - SSIM (limit 0.01); flip = mean FLIP (limit 0.01)."
-    );
-    let mut invisible: Vec<String> = records
-        .iter()
-        .filter(|r| r.invisible && r.method == "envelope")
-        .map(|r| format!("{} in {}", r.variation, r.case))
-        .collect();
-    invisible.sort();
-    invisible.dedup();
-    if !invisible.is_empty() {
-        let _ = writeln!(
-            out,
-            "\nInvisible in this fixture: {}.",
-            invisible.join("; ")
-        );
-    }
-    out
-}
-
-/// Whether the default method (envelope) failed a legal picture or missed
-/// a visible fault: what makes `calibrate` exit 1.
-pub fn defects(records: &[Record]) -> Vec<String> {
-    records
-        .iter()
-        .filter(|r| r.method == "envelope")
-        .filter(|r| {
-            (r.kind == "legal" && r.detected) || (r.kind == "fault" && !r.invisible && !r.detected)
-        })
-        .map(|r| {
-            format!(
-                "{}: {} {} (score {:.3})",
-                r.case,
-                if r.kind == "legal" {
-                    "legal variation failed:"
-                } else {
-                    "fault undetected:"
-                },
-                r.variation,
-                r.score
-            )
-        })
-        .collect()
 }
