@@ -1049,8 +1049,14 @@ fn calibrate(
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
-    let records = crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references)
-        .map_err(CommandError::usage)?;
+    let expectations = crate::expectations::Expectations::load(
+        &root.join("ci").join("expectations"),
+        &renderer.info().driver,
+    )
+    .map_err(|e| CommandError::usage(e.to_string()))?;
+    let records =
+        crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references, &expectations)
+            .map_err(CommandError::usage)?;
     if records.is_empty() {
         return Err(CommandError::usage(format!(
             "{}: no canonical case with a reference picture to calibrate on this device",

@@ -232,17 +232,19 @@ pub fn defects(records: &[Record]) -> Vec<String> {
     records
         .iter()
         .filter(|r| r.method == "envelope")
-        .filter(|r| {
-            (r.kind == "legal" && r.detected) || (r.kind == "fault" && !r.invisible && !r.detected)
+        .filter(|r| match r.kind.as_str() {
+            "legal" => r.detected,
+            "fault" => !r.invisible && !r.detected,
+            _ => !r.detected, // known-fail that passed
         })
         .map(|r| {
             format!(
                 "{}: {} {} (score {:.3})",
                 r.case,
-                if r.kind == "legal" {
-                    "legal variation failed:"
-                } else {
-                    "fault undetected:"
+                match r.kind.as_str() {
+                    "legal" => "legal variation failed:",
+                    "fault" => "fault undetected:",
+                    _ => "listed in the device's fails.csv but passed (remove its line):",
                 },
                 r.variation,
                 r.score
@@ -350,6 +352,26 @@ pub fn summary(cal: &Calibration) -> String {
                 m.fixture
             );
         }
+    }
+    let known: Vec<&Record> = records
+        .iter()
+        .filter(|r| r.kind == "known-fail" && r.method == "envelope")
+        .collect();
+    if !known.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nKnown failures of this device (its `fails.csv`), not counted as legal pictures: {}.",
+            known
+                .iter()
+                .map(|r| format!(
+                    "{} ({}, score {:.3})",
+                    r.case,
+                    if r.detected { "fails" } else { "PASSES" },
+                    r.score
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
     }
     let mut invisible: Vec<String> = records
         .iter()

@@ -169,11 +169,17 @@ fn score_of(method: &str, env: &EnvelopeParams, cmp: &compare::Comparison, pixel
 }
 
 /// Calibrates every canonical case of `cases`.
+///
+/// A case the device's expectations list as failing (`fails.csv`) is a
+/// known defect of the device, not a legal picture: its plain render is
+/// recorded as `known-fail` (and must still fail), and no held-out
+/// variation is added to it.
 pub fn calibrate(
     renderer: &mut Renderer,
     suite: &Suite,
     cases: &[&Case],
     references: &Path,
+    expectations: &crate::expectations::Expectations,
 ) -> Result<Vec<Record>, String> {
     let mut out = vec![];
     let mut scenes = SceneCache::default();
@@ -213,12 +219,15 @@ pub fn calibrate(
                 .map_err(|e| format!("{}: {e}", case.name))
         };
         let plain = render(&base)?;
-        let mut pictures = vec![("legal", "as the run draws it".to_string(), plain.clone())];
+        let known_fail = expectations.expected_failure(&case.name).is_some();
+        let plain_kind = if known_fail { "known-fail" } else { "legal" };
+        let mut pictures = vec![(plain_kind, "as the run draws it".to_string(), plain.clone())];
         // Held-out variations are legal on the device that blessed the
         // references only: on another device they add to its own legal
         // differences (measured on an H100: up to 1.9x the limit), which no
         // implementation would combine.
-        if compare::blessed_on(&ref_path).is_some_and(|(d, _)| d == renderer_driver) {
+        if !known_fail && compare::blessed_on(&ref_path).is_some_and(|(d, _)| d == renderer_driver)
+        {
             for v in HELD_OUT {
                 pictures.push(("legal", format!("{v:?}"), render(&apply(&base, v))?));
             }
