@@ -39,20 +39,29 @@ fn cases(dir: &Path) -> Vec<Value> {
 /// One case per fixture and MSAA level the device has, tiled, one thread;
 /// `drop-secondary` needs two threads and a mesh of many draws.
 const FILTER: &str =
-    "re:^(mask|box|box-glb)/front/256x256/threads-1/msaa-[14]/pass-(tiled|two-pass)$";
+    "re:^(mask|box|box-glb|cornell)/front/256x256/threads-1/msaa-[14]/pass-(tiled|two-pass)$";
 
-/// Every picture fault of the catalogue, with the fixtures it cannot
-/// change (README, "Injected faults").
-const FAULTS: [(&str, &[&str]); 9] = [
+/// Every picture fault of the catalogue, with the cases it cannot change
+/// (parts of their names; README, "Injected faults"): the Cornell box has
+/// no texture, the textured meshes one material, and one sample has
+/// nothing to resolve.
+const FAULTS: [(&str, &[&str]); 16] = [
     ("viewport-shift=1px", &[]),
     ("viewport-shift=0.5px", &[]),
-    ("lod-bias=2", &[]),
-    ("nearest", &[]),
-    ("v-flip", &[]),
+    ("lod-bias=2", &["cornell/"]),
+    ("nearest", &["cornell/"]),
+    ("v-flip", &["cornell/"]),
     ("drop-draw", &[]),
     ("clear-off=8", &[]),
     ("block", &[]),
     ("swap-rb", &[]),
+    ("resolve-one-sample", &["/msaa-1/"]),
+    ("depth-off", &[]),
+    ("depth-reversed", &[]),
+    ("cull-wrong-face", &[]),
+    ("srgb-skip", &[]),
+    ("srgb-double", &[]),
+    ("material-swap", &["mask/", "box/", "box-glb/"]),
 ];
 
 fn devices() -> Vec<(&'static str, Option<&'static str>)> {
@@ -74,10 +83,12 @@ fn every_visible_fault_is_caught_and_a_plain_run_passes_on_every_implementation(
             .into_iter()
             .filter(|c| c["outcome"] != "skip")
             .collect();
-        assert!(ran.len() >= 12, "{device}: {} cases ran", ran.len());
+        assert!(ran.len() >= 16, "{device}: {} cases ran", ran.len());
         for c in &ran {
-            assert_eq!(
-                c["outcome"], "pass",
+            // A defect of the device listed in its fails.csv (with the
+            // evidence) is an expected failure; anything else must pass.
+            assert!(
+                c["outcome"] == "pass" || c["verdict"] == "expected-fail",
                 "{device}: legal variation failed: {c}"
             );
         }
@@ -98,8 +109,8 @@ fn every_visible_fault_is_caught_and_a_plain_run_passes_on_every_implementation(
                 icd,
             );
             for c in cases(&out).iter().filter(|c| c["outcome"] != "skip") {
-                let fixture = c["key"]["fixture"].as_str().unwrap();
-                if invisible_in.contains(&fixture) {
+                let name = c["name"].as_str().unwrap();
+                if invisible_in.iter().any(|part| name.contains(part)) {
                     continue;
                 }
                 assert_eq!(
@@ -213,12 +224,14 @@ fn copy_dir(from: &Path, to: &Path) {
 #[test]
 fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
     let refs = tmp("derived-refs");
-    let dir = "box/front/256x256";
-    copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
+    let dirs = ["box/front/256x256", "cornell/front/256x256"];
+    for dir in dirs {
+        copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
+    }
     let o = vkgate(
         &[
             "envelope",
-            "re:^box/",
+            "re:^(box|cornell)/",
             "--derive",
             "4",
             "--from",
@@ -234,12 +247,20 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    for f in ["msaa-4.png", "msaa-4-post.png"] {
-        std::fs::remove_file(refs.join(dir).join(f)).unwrap();
+    for dir in dirs {
+        for f in ["msaa-4.png", "msaa-4-post.png"] {
+            std::fs::remove_file(refs.join(dir).join(f)).unwrap();
+        }
     }
-    let filter = "re:^box/front/256x256/threads-1/msaa-4/";
+    let filter = "re:^(box|cornell)/front/256x256/threads-1/msaa-4/";
     for (device, icd) in devices() {
-        for inject in [None, Some("viewport-shift=0.5px")] {
+        // A resolve that returns one sample leaves silhouettes inside their
+        // hull: only the share of blended silhouette pixels catches it.
+        for inject in [
+            None,
+            Some("viewport-shift=0.5px"),
+            Some("resolve-one-sample"),
+        ] {
             let out = tmp(&format!("derived-{device}-{}", inject.unwrap_or("plain")));
             let mut args = vec![
                 "run",
@@ -254,9 +275,12 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
             }
             vkgate(&args, icd);
             let c = cases(&out);
-            assert_eq!(c.len(), 7, "{device}");
+            assert_eq!(c.len(), 14, "{device}");
             let want = if inject.is_some() { "fail" } else { "pass" };
             for c in &c {
+                if c["verdict"] == "expected-fail" && inject.is_none() {
+                    continue; // SwiftShader's listed Cornell box defect
+                }
                 assert_eq!(c["outcome"], want, "{device} {inject:?}: {c}");
                 assert!(c["notes"].to_string().contains("derived envelope"), "{c}");
             }
@@ -281,10 +305,18 @@ fn calibrate_finds_no_defect_on_any_implementation() {
         let text = std::fs::read_to_string(out.join("calibration.json")).unwrap();
         let v: Value = serde_json::from_str(&text).unwrap();
         let records = v["records"].as_array().unwrap();
-        assert!(records.len() >= 12 * 11 * 5, "{device}: {}", records.len());
+        assert!(records.len() >= 16 * 18 * 5, "{device}: {}", records.len());
+        for r in records {
+            assert!(
+                r["margin"].is_null() || r["margin"].as_f64().unwrap() >= 0.0,
+                "{r}"
+            );
+        }
         let md = std::fs::read_to_string(out.join("calibration.md")).unwrap();
-        // Held-out variations are legal on the blessing device only.
-        let legal = if device == "lavapipe" { 60 } else { 12 };
+        // Held-out variations are legal on the blessing device only; the
+        // cases of a device's fails.csv are not legal pictures.
+        let legal = if device == "lavapipe" { 80 } else { 14 };
+        assert!(out.join("calibration.html").is_file());
         assert!(
             md.contains(&format!("| envelope | {legal} | 0 |")),
             "{device}: {md}"
