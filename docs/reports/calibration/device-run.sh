@@ -15,6 +15,7 @@ for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-fl
     clear-off=8 block swap-rb drop-secondary resolve-one-sample depth-off depth-reversed \
     cull-wrong-face srgb-skip srgb-double material-swap; do
   inj=(); [ "$kind" != none ] && inj=(--inject "$kind")
+  rm -rf "/tmp/cal-$kind"
   $B run --device nvidia --no-validation --reruns 0 "${inj[@]}" --out "/tmp/cal-$kind" > /dev/null 2>&1
   python3 - "$kind" >> "$OUT/faults.txt" <<'PY'
 import json, sys, collections
