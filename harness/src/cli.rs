@@ -647,11 +647,8 @@ fn run(a: RunArgs) -> CliResult {
         runner.opts.shard,
         a.select.allow_empty,
     )?;
-    let flag = runner.interrupt_flag();
-    let _ = ctrlc::set_handler(move || {
-        crate::errln!("\nvkgate: interrupted; finishing the cases in flight and writing results");
-        flag.store(true, std::sync::atomic::Ordering::SeqCst);
-    });
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    crate::signals::install(runner.interrupt_flag(), std::sync::Arc::clone(&done));
     let total = runner.selected().len();
     crate::errln!(
         "vkgate: {} on {} ({} {}), validation {}, into {}",
@@ -673,7 +670,9 @@ fn run(a: RunArgs) -> CliResult {
         );
     }
     let mut progress = crate::progress::Progress::new(total);
-    let results = runner.run_all(&mut |r, done, total| progress.case(r, done, total))?;
+    let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total));
+    done.store(true, std::sync::atomic::Ordering::SeqCst);
+    let results = results?;
     progress.finish();
     let counts = results.counts();
     let harness = results
@@ -699,7 +698,10 @@ fn run(a: RunArgs) -> CliResult {
     }
     crate::errln!("vkgate: results in {}", runner.opts.out.display());
     if results.partial {
-        return Ok(exit::INTERRUPTED);
+        for case in &results.interrupted {
+            crate::errln!("vkgate: interrupted, not recorded: {case}");
+        }
+        return Ok(crate::signals::received().map_or(exit::INTERRUPTED, crate::signals::exit_code));
     }
     Ok(results.exit_code(runner.opts.flaky_is_failure))
 }
@@ -919,7 +921,7 @@ fn bench(
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
     let mut progress = crate::progress::Progress::new(runner.selected().len());
-    let results = runner.run_all(&mut |r, done, total| progress.case(r, done, total))?;
+    let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
     progress.finish();
     let table = crate::bench::table(&crate::bench::table_rows(&results), cores);
     crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;

@@ -6,9 +6,13 @@ pub const SUCCESS: i32 = 0;
 pub const REGRESSION: i32 = 1;
 /// A usage or input error (bad manifest, bad mesh, unsupported configuration).
 pub const USAGE: i32 = 2;
-/// The run was interrupted (SIGINT): results of the finished cases written,
-/// marked partial.
+/// The run was interrupted by SIGINT: results of the finished cases
+/// written, marked partial. SIGTERM gives 143 and SIGHUP 129 (128 + the
+/// signal, `signals::exit_code`).
 pub const INTERRUPTED: i32 = 130;
+/// A worker whose stdin ended: its parent is gone (or done with it). It
+/// leaves at once, whatever case it was in.
+pub const WORKER_ORPHANED: i32 = 4;
 /// A worker that cannot go on: its device was lost or a frame wait timed
 /// out, so the GPU may still use what it holds. It reports the case first,
 /// then exits with this status, and the parent starts a fresh one.

@@ -46,6 +46,7 @@ pub mod render_timings;
 pub mod results;
 pub mod run_folder;
 pub mod runner;
+pub mod signals;
 pub mod stats;
 pub mod suite;
 pub mod timing_compare;

@@ -458,6 +458,10 @@ pub struct Results {
     /// `results.json`: the run was interrupted and may lack cases.
     #[serde(default)]
     pub partial: bool,
+    /// The cases in flight when a signal stopped the run: killed, neither
+    /// recorded as results nor rerun.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub interrupted: Vec<String>,
 }
 
 /// How many cases ended in each outcome and each verdict. Every outcome and
@@ -499,6 +503,7 @@ impl Results {
             wall_ms,
             harness_ms: None,
             partial: false,
+            interrupted: vec![],
         }
     }
 

@@ -271,6 +271,9 @@ impl Runner {
         let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
         if first.outcome.is_failure() && !explained {
             for n in 1..=self.opts.reruns {
+                if self.interrupted.load(Ordering::SeqCst) {
+                    break; // a stopped run reruns nothing
+                }
                 let again = self.attempt(case, n, slot);
                 attempts.push(again.outcome);
                 if again.outcome == Outcome::Pass {
@@ -405,12 +408,14 @@ impl Runner {
             1
         };
         let (tx, rx) = mpsc::channel::<CaseResult>();
+        let in_flight_at_stop = Mutex::new(Vec::<String>::new());
         let mut finished = vec![];
         let mut work_ms = 0.0;
         std::thread::scope(|s| {
             for _ in 0..jobs {
                 let tx = tx.clone();
                 let queue = &queue;
+                let in_flight_at_stop = &in_flight_at_stop;
                 s.spawn(move || {
                     let mut slot = None;
                     loop {
@@ -429,7 +434,12 @@ impl Runner {
                             let r = self.run_case(case, &mut slot);
                             if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass
                             {
-                                break; // killed by the interrupt, not a result
+                                // Killed by the stop, not a result.
+                                in_flight_at_stop
+                                    .lock()
+                                    .unwrap_or_else(|e| e.into_inner())
+                                    .push(r.name);
+                                break;
                             }
                             if tx.send(r).is_err() {
                                 return;
@@ -499,6 +509,10 @@ impl Runner {
         let mut results = Results::new(header, finished, wall_ms);
         results.harness_ms = Some((wall_ms - work_ms).max(0.0));
         results.partial = self.interrupted.load(Ordering::SeqCst);
+        results.interrupted = in_flight_at_stop
+            .into_inner()
+            .unwrap_or_else(|e| e.into_inner());
+        results.interrupted.sort();
         results::write_all(&self.opts.out, &results)?;
         crate::run_folder::write_report(&self.opts.out, &results, &[], false, None)
             .map_err(RunError::Worker)?;

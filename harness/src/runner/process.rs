@@ -52,10 +52,24 @@ impl WorkerProcess {
             // which stops cleanly, rather than killing workers mid-case.
             use std::os::unix::process::CommandExt;
             command.process_group(0);
+            // Die with the parent, whatever kills it (Linux; elsewhere the
+            // worker leaves when its stdin ends).
+            #[cfg(target_os = "linux")]
+            // SAFETY: prctl is async-signal-safe and touches no memory of
+            // the parent; the closure runs between fork and exec.
+            unsafe {
+                command.pre_exec(|| {
+                    if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
         }
         let mut child = command
             .spawn()
             .map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
+        crate::signals::register_worker(child.id());
         let (Some(stdin), Some(stdout), Some(mut stderr_pipe)) =
             (child.stdin.take(), child.stdout.take(), child.stderr.take())
         else {
@@ -152,11 +166,13 @@ impl WorkerProcess {
     pub fn kill(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+        crate::signals::unregister_worker(self.child.id());
     }
 
     /// Waits for a dead worker and describes how it ended.
     fn reap(&mut self) -> String {
         let status = self.child.wait();
+        crate::signals::unregister_worker(self.child.id());
         // Give the stderr reader a moment to drain the pipe.
         std::thread::sleep(Duration::from_millis(20));
         let tail = {

@@ -48,8 +48,20 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         sync_validation: renderer.sync_validation(),
     });
     let mut exec = Executor::new(renderer, args.exec);
-    for line in std::io::stdin().lock().lines() {
-        let Ok(line) = line else { break };
+    // Requests are read on their own thread, so that the end of stdin (the
+    // parent died, however: SIGKILL included) ends this process even while
+    // a case hangs in the driver.
+    let (tx, requests) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lock().lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                return;
+            }
+        }
+        exit_now(crate::exit::WORKER_ORPHANED);
+    });
+    for line in requests {
         let req: Request = match serde_json::from_str(&line) {
             Ok(r) => r,
             Err(e) => {
@@ -73,9 +85,10 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
     0
 }
 
-/// Ends the process at once, without destructors or atexit handlers.
+/// Ends the process at once, without destructors or atexit handlers. Every
+/// reply is flushed as it is sent; stdout is not touched here, as the main
+/// thread holds its lock (the stdin watchdog calls this from its thread).
 fn exit_now(code: i32) -> ! {
-    let _ = std::io::stdout().flush();
     #[cfg(unix)]
     // SAFETY: _exit takes any status and never returns; skipping every
     // destructor is the point (see the caller).

@@ -1,0 +1,215 @@
+//! A run stopped by a signal, with real processes: SIGINT, SIGTERM and
+//! SIGHUP stop it the same way (partial results, the hung case recorded as
+//! interrupted and not rerun, exit 128 + the signal, within the grace), and
+//! a worker never outlives its parent, even one killed with SIGKILL.
+#![cfg(target_os = "linux")]
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("signals-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// `vkgate run` of the faults suite's hanging case, with a timeout far
+/// beyond the test's patience; returns once its worker is running.
+#[allow(clippy::zombie_processes)] // the caller waits for it
+fn start_hung_run(out: &PathBuf) -> (Child, u32) {
+    let child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args([
+            "run",
+            "fixtures/faults.toml",
+            "--exact",
+            "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled",
+            "--timeout",
+            "120s",
+            "--no-validation",
+            "--out",
+        ])
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start vkgate");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(w) = children(child.id()).into_iter().next() {
+            // Give the worker its case (the hang begins at once).
+            std::thread::sleep(Duration::from_millis(1500));
+            return (child, w);
+        }
+        assert!(Instant::now() < deadline, "no worker started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// The children of every thread of `pid` (workers are started from the
+/// runner's job threads).
+fn children(pid: u32) -> Vec<u32> {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return vec![];
+    };
+    tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("children")).ok())
+        .flat_map(|s| {
+            s.split_whitespace()
+                .filter_map(|p| p.parse().ok())
+                .collect::<Vec<u32>>()
+        })
+        .collect()
+}
+
+/// Whether `pid` still runs (a zombie has ended).
+fn alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit_once(')')
+                .map(|(_, rest)| rest.trim_start().starts_with(|c| c != 'Z' && c != 'X'))
+        })
+        .unwrap_or(false)
+}
+
+fn signal(pid: u32, sig: &str) {
+    let ok = Command::new("kill")
+        .args([&format!("-{sig}"), &pid.to_string()])
+        .status()
+        .expect("kill")
+        .success();
+    assert!(ok, "kill -{sig} {pid}");
+}
+
+fn wait_gone(pid: u32, within: Duration) -> bool {
+    let deadline = Instant::now() + within;
+    while Instant::now() < deadline {
+        if !alive(pid) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    !alive(pid)
+}
+
+#[test]
+fn every_stop_signal_ends_a_hung_run_with_partial_results() {
+    for (sig, code) in [("INT", 130), ("TERM", 143), ("HUP", 129)] {
+        let out = out_dir(&sig.to_lowercase());
+        let (mut run, worker) = start_hung_run(&out);
+        let sent = Instant::now();
+        signal(run.id(), sig);
+        let status = loop {
+            if let Some(s) = run.try_wait().unwrap() {
+                break s;
+            }
+            assert!(
+                sent.elapsed() < Duration::from_secs(10),
+                "SIG{sig}: the run did not stop"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        // The grace is 1.5 s; the results are written after it.
+        assert!(
+            sent.elapsed() < Duration::from_secs(5),
+            "SIG{sig}: {:?}",
+            sent.elapsed()
+        );
+        assert_eq!(status.code(), Some(code), "SIG{sig}");
+        assert!(
+            wait_gone(worker, Duration::from_secs(2)),
+            "SIG{sig}: worker left"
+        );
+        let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
+        let r: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(r["partial"], true, "SIG{sig}");
+        assert_eq!(
+            r["interrupted"][0], "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled",
+            "SIG{sig}: {r}"
+        );
+        assert_eq!(
+            r["cases"].as_array().unwrap().len(),
+            0,
+            "not rerun, not a result"
+        );
+    }
+}
+
+#[test]
+fn a_worker_dies_with_its_parent_even_after_sigkill() {
+    let out = out_dir("kill");
+    let (mut run, worker) = start_hung_run(&out);
+    assert!(alive(worker));
+    signal(run.id(), "KILL");
+    let _ = run.wait();
+    assert!(
+        wait_gone(worker, Duration::from_secs(2)),
+        "worker {worker} outlived its SIGKILLed parent by 2 s"
+    );
+}
+
+/// The watchdog for every platform: a worker whose stdin ends (its parent
+/// is gone, whatever ended it) leaves even in the middle of a hung case.
+#[test]
+fn a_worker_whose_stdin_ends_leaves_mid_case() {
+    use std::io::{BufRead, BufReader, Write};
+    let out = out_dir("eof");
+    std::fs::create_dir_all(&out).unwrap();
+    let mut worker = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args([
+            "__worker",
+            "--suite",
+            "fixtures/faults.toml",
+            "--device",
+            "0",
+            "--validation",
+            "off",
+            "--references",
+            "reference-images",
+            "--repeat",
+            "1",
+            "--timeout-ms",
+            "120000",
+            "--out",
+        ])
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start a worker");
+    let mut lines = BufReader::new(worker.stdout.take().unwrap()).lines();
+    let ready = lines.next().expect("a first line").unwrap();
+    assert!(ready.contains("\"ready\""), "{ready}");
+    let mut stdin = worker.stdin.take().unwrap();
+    writeln!(
+        stdin,
+        "{{\"case\":\"fault/hang/front/128x128/threads-1/msaa-1/pass-tiled\",\"attempt\":0}}"
+    )
+    .unwrap();
+    stdin.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(worker.try_wait().unwrap().is_none(), "the case hangs");
+    drop(stdin);
+    let closed = Instant::now();
+    let status = loop {
+        if let Some(s) = worker.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            closed.elapsed() < Duration::from_secs(2),
+            "the worker outlived its stdin by 2 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(4), "WORKER_ORPHANED");
+}
