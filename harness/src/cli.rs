@@ -691,10 +691,17 @@ fn run(a: RunArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    if runner.opts.filters.is_empty() && runner.opts.shard.is_none() && !results.partial {
-        for entry in runner.expectations.unused_entries() {
-            crate::errln!("vkgate: warning: expectation matched no case: {entry}");
-        }
+    // Against every case of the suite, whatever this run selected: a stale
+    // line is said in every run, filtered, sharded or interrupted.
+    let all = runner.suite.cases();
+    for entry in runner
+        .expectations
+        .entries_matching_none(all.iter().map(|c| c.name.as_str()))
+    {
+        crate::errln!(
+            "vkgate: warning: expectation matches no case of {}: {entry}",
+            runner.opts.suite.display()
+        );
     }
     crate::errln!("vkgate: results in {}", runner.opts.out.display());
     if results.partial {
@@ -747,6 +754,16 @@ fn render(a: &RenderArgs) -> CliResult {
         }
     };
     let injections = parse_injections(&a.inject)?;
+    // Only a new file or a regular one is replaced: never a device node, a
+    // FIFO, a directory or what a symlink points at.
+    if let Ok(meta) = std::fs::symlink_metadata(&a.out) {
+        if !meta.file_type().is_file() {
+            return Err(CommandError::usage(format!(
+                "--out {}: exists and is not a regular file; refusing to replace it",
+                a.out.display()
+            )));
+        }
+    }
     // What to draw: a suite case exactly as the run draws it, or any mesh.
     enum What {
         Case(Box<crate::suite::Case>, runner::render_config::SceneSpec),

@@ -126,22 +126,43 @@ pub struct Expectations {
 
 /// The lines of a file worth parsing: (1-based line number, trimmed text).
 fn content_lines(src: &str) -> impl Iterator<Item = (usize, &str)> {
-    src.lines()
+    // A UTF-8 byte-order mark (editors on Windows write one) is not part of
+    // the first entry.
+    src.strip_prefix('\u{feff}')
+        .unwrap_or(src)
+        .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
 }
 
+/// The largest expectations file read (far above any real list): a
+/// pseudo-file such as /dev/zero is refused, not read until memory ends.
+const MAX_FILE_BYTES: u64 = 16 << 20;
+
 fn read_optional(path: &Path) -> Result<String, ExpectationsError> {
-    match std::fs::read_to_string(path) {
-        Ok(s) => Ok(s),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(String::new()),
-        Err(e) => Err(ExpectationsError {
-            path: path.to_path_buf(),
-            line: None,
-            problem: format!("cannot read: {e}"),
-        }),
+    let err = |problem: String| ExpectationsError {
+        path: path.to_path_buf(),
+        line: None,
+        problem,
+    };
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(String::new()),
+        Err(e) => return Err(err(format!("cannot read: {e}"))),
+    };
+    // A FIFO would block the run before it starts; a device never ends.
+    if !meta.is_file() {
+        return Err(err("not a regular file".into()));
     }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(err(format!(
+            "{} bytes: larger than the {} MiB an expectations file may be",
+            meta.len(),
+            MAX_FILE_BYTES >> 20
+        )));
+    }
+    std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))
 }
 
 impl Expectations {
@@ -290,6 +311,21 @@ impl Expectations {
             (None, Outcome::Pass) => Verdict::Pass,
             (None, _) => Verdict::Regression,
         }
+    }
+
+    /// Entries that match none of `names` (all the suite's cases, whatever
+    /// a run selects), as `file:line: entry`, in file order: stale
+    /// expectations to remove.
+    pub fn entries_matching_none<'a>(&self, names: impl Iterator<Item = &'a str>) -> Vec<String> {
+        let names: Vec<&str> = names.collect();
+        self.fails
+            .iter()
+            .map(|(e, _)| e)
+            .chain(&self.flakes)
+            .chain(&self.skips)
+            .filter(|e| !names.iter().any(|n| e.matches(n)))
+            .map(|e| format!("{}:{}: {}", e.file.display(), e.line, e.text))
+            .collect()
     }
 
     /// Entries that matched no case so far, as `file:line: entry`, in file
@@ -537,6 +573,45 @@ never/matches,fail
             ("mask/front/256x256/threads-2/msaa-4/pass-subpass", Crash),
         ];
         insta::assert_snapshot!(Expectations::failures_csv(results.into_iter()));
+    }
+}
+
+#[cfg(test)]
+mod file_tests {
+    use super::*;
+
+    fn parse_fails(text: &str) -> Expectations {
+        Expectations::parse(
+            "dev",
+            (Path::new("fails.csv"), text),
+            (Path::new("flakes.txt"), ""),
+            (Path::new("skips.txt"), "\u{feff}box/.*\n"),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_first_entry() {
+        let e = parse_fails("\u{feff}mask/front/x,fail\n");
+        assert_eq!(e.expected_failure("mask/front/x"), Some(Outcome::Fail));
+        assert!(e.is_skipped("box/front/y"));
+    }
+
+    #[test]
+    fn entries_are_checked_against_every_case_of_the_suite() {
+        let e = parse_fails("mask/front/x,fail\ngone/.*,crash\n");
+        let stale = e.entries_matching_none(["mask/front/x", "box/front/y"].into_iter());
+        assert_eq!(stale, vec!["fails.csv:2: gone/.*,crash".to_string()]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_or_device_is_refused_not_read() {
+        for path in ["/dev/zero", "/dev/null"] {
+            let e = read_optional(Path::new(path)).unwrap_err();
+            assert!(e.to_string().contains("not a regular file"), "{e}");
+            assert!(e.to_string().contains(path), "{e}");
+        }
     }
 }
 

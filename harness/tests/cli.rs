@@ -452,3 +452,25 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn render_never_replaces_a_device_node_fifo_or_symlink() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("render-out");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let link = dir.join("link.png");
+    std::os::unix::fs::symlink(dir.join("elsewhere.png"), &link).unwrap();
+    for out in [PathBuf::from("/dev/null"), link, dir.clone()] {
+        let o = vkgate(&[
+            "render",
+            "box/front/256x256/threads-1/msaa-1/pass-tiled",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", out.display());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("not a regular file"), "{err}");
+    }
+    assert!(!dir.join("elsewhere.png").exists());
+}

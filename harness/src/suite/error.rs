@@ -60,6 +60,12 @@ pub enum ManifestErrorKind {
     },
     #[error("duplicate case name `{0}`")]
     DuplicateCase(String),
+    #[error("the manifest expands to more than {limit} cases (fixture `{fixture}` alone adds {adds}): split it, or narrow its axes")]
+    TooManyCases {
+        limit: usize,
+        fixture: String,
+        adds: u128,
+    },
     #[error("fixture {0} draws nothing: give one of `mesh`, `grid` or `fault`")]
     NoSource(String),
     #[error("fixture {0} gives both `mesh` and `grid`: a grid names its mesh inside `grid`")]

@@ -95,6 +95,10 @@ pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(60);
 /// The default suite that a bare `vkgate run` runs.
 pub const DEFAULT_SUITE: &str = "fixtures/default.toml";
 
+/// The most cases a manifest may expand to: far beyond any real suite
+/// (the default has 448), and still a few hundred MB of case list.
+pub const MAX_CASES: usize = 1_000_000;
+
 /// One point of the suite's matrix: what the runner renders and compares.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Case {
@@ -362,6 +366,27 @@ impl Builder<'_> {
                 ),
             };
             let views = self.views(&f.views, &name)?;
+            // Counted before anything is allocated: a few lines of axes can
+            // expand to billions of cases.
+            let adds = [
+                views.len(),
+                axes.resolutions.len(),
+                axes.threads.len(),
+                axes.msaa.len(),
+                axes.passes.len(),
+            ]
+            .iter()
+            .fold(1u128, |n, &k| n.saturating_mul(k as u128));
+            if cases.len() as u128 + adds > MAX_CASES as u128 {
+                return Err(self.err(
+                    Some(span.clone()),
+                    ManifestErrorKind::TooManyCases {
+                        limit: MAX_CASES,
+                        fixture: name.clone(),
+                        adds,
+                    },
+                ));
+            }
             let fixture = Arc::new(Fixture {
                 name,
                 source,

@@ -491,3 +491,24 @@ fn device_bounds_are_absolute_and_skip_cases_the_suite_lacks() {
         .to_string();
     assert!(err.contains("bounds.toml:2"), "{err}");
 }
+
+#[test]
+fn a_manifest_that_expands_past_the_cap_is_refused_before_expanding() {
+    let threads: Vec<String> = (1..=64).map(|t| t.to_string()).collect();
+    let sizes: Vec<String> = (1..=100).map(|s| format!("\"{s}x{s}\"")).collect();
+    let views: String = (0..40)
+        .map(|i| {
+            format!("[[fixture.view]]\nname = \"v{i}\"\nframed = {{ yaw = {i}.0, pitch = 0.0 }}\n")
+        })
+        .collect();
+    let src = format!(
+        "[defaults]\nthreads = [{}]\nmsaa = [1, 2, 4, 8]\npasses = \"all\"\nresolutions = [{}]\ncompare = {{ method = \"exact\" }}\n[[fixture]]\nname = \"fault/crash\"\nfault = \"crash\"\n{views}",
+        threads.join(", "),
+        sizes.join(", ")
+    );
+    let e = Suite::parse(&src, Path::new("huge.toml"), LoadOptions::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.starts_with("huge.toml:"), "{msg}");
+    assert!(msg.contains("more than 1000000 cases"), "{msg}");
+    assert!(msg.contains("adds 7168000"), "{msg}");
+}

@@ -90,6 +90,12 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // All libraries loaded (a failure returned above), so this is Ok.
     let tobj_materials = tobj_materials.unwrap_or_default();
     let origins = origins.into_inner();
+    if let Some((line, name)) = undefined_material(&text, &tobj_materials) {
+        return Err(SceneError::invalid(
+            path,
+            format!("line {line}: usemtl {name}: no material library defines it"),
+        ));
+    }
 
     let mut builder = Builder::default();
     for model in &models {
@@ -322,6 +328,20 @@ fn strip_polylines(text: &str) -> String {
         .collect()
 }
 
+/// The first `usemtl` naming a material that no library defined (tobj
+/// would draw it silently in the default white), with its line number.
+fn undefined_material(text: &str, materials: &[tobj::Material]) -> Option<(usize, String)> {
+    text.lines().enumerate().find_map(|(n, line)| {
+        let name = line.trim_start().strip_prefix("usemtl")?;
+        if !name.is_empty() && !name.starts_with(char::is_whitespace) {
+            return None; // another keyword that starts with "usemtl"
+        }
+        let name = name.trim();
+        let defined = name.is_empty() || materials.iter().any(|m| m.name == name);
+        (!defined).then(|| (n + 1, name.to_string()))
+    })
+}
+
 /// Texture path separators as written on Windows → `/`.
 fn normalise(p: &str) -> String {
     p.replace('\\', "/")
@@ -407,6 +427,14 @@ fn parse_texture_map(statement: &str) -> Result<TextureMap, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_undefined_usemtl_is_found_with_its_line() {
+        let (mats, _) = tobj::load_mtl_buf(&mut "newmtl red\nKd 1 0 0\n".as_bytes()).unwrap();
+        let obj = "v 0 0 0\nusemtl red\nf 1 1 1\nusemtl  blue \nusemtlx\nusemtl\n";
+        assert_eq!(undefined_material(obj, &mats), Some((4, "blue".into())));
+        assert_eq!(undefined_material("usemtl red\nusemtl\n", &mats), None);
+    }
 
     #[test]
     fn texture_options() {
