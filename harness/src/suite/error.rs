@@ -64,7 +64,7 @@ pub enum ManifestErrorKind {
     TooManyCases {
         limit: usize,
         fixture: String,
-        adds: u128,
+        adds: u64,
     },
     #[error("fixture {0} draws nothing: give one of `mesh`, `grid` or `fault`")]
     NoSource(String),

@@ -383,7 +383,7 @@ impl Builder<'_> {
                     ManifestErrorKind::TooManyCases {
                         limit: MAX_CASES,
                         fixture: name.clone(),
-                        adds,
+                        adds: u64::try_from(adds).unwrap_or(u64::MAX),
                     },
                 ));
             }
