@@ -10,27 +10,137 @@ use std::path::{Path, PathBuf};
 /// A case sharing a reference file: name, picture digest, canonical.
 type Sharer<'a> = (&'a str, Option<&'a str>, bool);
 
+/// How `bless` may write.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BlessOptions<'a> {
+    pub dry_run: bool,
+    /// Bless into the run device's override folder, for this reason.
+    pub override_reason: Option<&'a str>,
+    /// Bless from an interrupted run.
+    pub allow_partial: bool,
+}
+
+/// Where a run's references go when `--references` is not given: the
+/// folder the run compared with (or its suite's `reference-images/`), and
+/// only when that lies inside the current directory's tree. A run folder
+/// from another checkout, or a crafted results.json, cannot choose where
+/// bless writes.
+fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, String> {
+    let recorded = results
+        .header
+        .references
+        .as_ref()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| suite_root.join("reference-images"));
+    let here = std::env::current_dir()
+        .and_then(std::fs::canonicalize)
+        .map_err(|e| format!("cannot resolve the current directory: {e}"))?;
+    let inside = std::fs::canonicalize(&recorded)
+        .or_else(|_| std::fs::canonicalize(suite_root).map(|r| r.join("reference-images")))
+        .is_ok_and(|p| p.starts_with(&here));
+    if !inside {
+        return Err(format!(
+            "the run's references {} lie outside this directory ({}): give --references DIR to say where to bless",
+            recorded.display(),
+            here.display()
+        ));
+    }
+    Ok(recorded)
+}
+
+/// Why a canonical case's picture may not become a reference, if it may
+/// not: a run that crashed, timed out or raised validation errors drew
+/// nothing trustworthy; a picture of one colour drew nothing.
+fn unfit(r: &crate::results::schema::CaseResult) -> Option<String> {
+    use crate::outcome::Outcome;
+    match r.outcome {
+        Outcome::Crash => Some(format!("{} crashed: {}", r.name, r.message)),
+        Outcome::Timeout => Some(format!("{} timed out", r.name)),
+        _ if r.message.starts_with("validation:") => Some(format!(
+            "{} raised validation errors: {}",
+            r.name, r.message
+        )),
+        _ => None,
+    }
+}
+
+/// Reads a canonical picture from the run folder, refusing anything but a
+/// regular file that is the picture the run recorded (its digest and size).
+fn verified_picture(
+    path: &Path,
+    digest: &str,
+    (width, height): (u32, u32),
+) -> Result<image::RgbaImage, String> {
+    let meta = std::fs::symlink_metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if !meta.file_type().is_file() {
+        return Err(format!(
+            "{}: not a regular file (a symlink, FIFO or device is never blessed)",
+            path.display()
+        ));
+    }
+    let picture = compare::load_png(path).map_err(|e| e.to_string())?;
+    if picture.dimensions() != (width, height) {
+        return Err(format!(
+            "{}: {}x{}, but the case draws {width}x{height}",
+            path.display(),
+            picture.width(),
+            picture.height()
+        ));
+    }
+    if compare::digest(&picture) != digest {
+        return Err(format!(
+            "{}: not the picture the run recorded (its digest differs): a stale or replaced file",
+            path.display()
+        ));
+    }
+    let first = picture.get_pixel(0, 0);
+    if picture.pixels().all(|p| p == first) {
+        return Err(format!(
+            "{}: one colour everywhere: nothing was drawn",
+            path.display()
+        ));
+    }
+    Ok(picture)
+}
+
 /// Turns a run's canonical pictures into references. Refuses when the cases
 /// that share a reference drew different pictures (the gate would then be
-/// blessing one of two answers), and says what changed and by how much.
-pub fn bless(
-    dir: &Path,
-    references: Option<&Path>,
-    dry_run: bool,
-    override_reason: Option<&str>,
-) -> Result<i32, String> {
+/// blessing one of two answers), when a picture is not the one the run
+/// recorded, when the run crashed, timed out or failed validation there,
+/// or drew nothing, when the run is partial (without `allow_partial`), and
+/// when the references were blessed on another driver (without an
+/// override). Says what changed and by how much.
+pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> Result<i32, String> {
+    let BlessOptions {
+        dry_run,
+        override_reason,
+        allow_partial,
+    } = opts;
     let results = results::load_results(dir).map_err(|e| e.to_string())?;
+    if results.partial && !allow_partial {
+        return Err(format!(
+            "{} is an incomplete run ({} of {} cases): bless it only with --allow-partial",
+            dir.display(),
+            results.cases.len(),
+            results
+                .header
+                .planned_cases
+                .map_or("?".into(), |n| n.to_string())
+        ));
+    }
     let suite_path = PathBuf::from(&results.header.suite);
+    let root = crate::suite::root_of(&suite_path);
+    let mut references = match references {
+        Some(r) => r.to_path_buf(),
+        None => default_references(&results, &root)?,
+    };
     let suite = Suite::load_with(
         &suite_path,
         LoadOptions {
             check_meshes: false,
         },
     )
-    .map_err(|e| e.to_string())?;
-    let root = crate::suite::root_of(&suite_path);
-    let mut references =
-        references.map_or_else(|| root.join("reference-images"), Path::to_path_buf);
+    .map_err(|e| format!("{e} (bless from the directory the run was started in)"))?;
     if let Some(reason) = override_reason {
         // The run's device family gets its own references, with the reason.
         references = references.join(crate::runner::execute::override_dir(
@@ -69,6 +179,16 @@ Why this device family's legitimate differences exceed the tolerance:
     // Every reference file with the digests of the cases that share it.
     let mut files: BTreeMap<PathBuf, Vec<Sharer>> = BTreeMap::new();
     let mut unsupported = 0;
+    let mut unfit_cases = vec![];
+    let sizes: BTreeMap<&str, (u32, u32)> = results
+        .cases
+        .iter()
+        .filter_map(|r| {
+            suite
+                .case(&r.name)
+                .map(|c| (r.name.as_str(), (c.width, c.height)))
+        })
+        .collect();
     for r in &results.cases {
         let Some(case) = suite.case(&r.name) else {
             continue;
@@ -81,6 +201,12 @@ Why this device family's legitimate differences exceed the tolerance:
             unsupported += usize::from(case.is_canonical());
             continue;
         }
+        if case.is_canonical() {
+            if let Some(why) = unfit(r) {
+                unfit_cases.push(why);
+                continue;
+            }
+        }
         files
             .entry(reference_path(&suite, case))
             .or_default()
@@ -90,7 +216,7 @@ Why this device family's legitimate differences exceed the tolerance:
                 case.is_canonical(),
             ));
     }
-    let mut refused = vec![];
+    let mut refused = unfit_cases;
     let mut plan = vec![];
     for (rel, cases) in &files {
         let Some((canonical, digest, _)) = cases.iter().find(|c| c.2) else {
@@ -122,7 +248,30 @@ Why this device family's legitimate differences exceed the tolerance:
             ));
             continue;
         }
-        plan.push((rel.clone(), canonical.to_string()));
+        let dest = references.join(rel);
+        if override_reason.is_none() {
+            if let Some((driver, _)) = compare::blessed_on(&dest) {
+                if driver != results.header.device.driver {
+                    refused.push(format!(
+                        "{}: blessed on {driver}, the canonical device; this run is {}: bless it from {driver}, or give --override REASON",
+                        dest.display(),
+                        results.header.device.driver
+                    ));
+                    continue;
+                }
+            }
+        }
+        let actual_path = dir.join("actual").join(rel);
+        let size = sizes.get(canonical).copied().unwrap_or_default();
+        match verified_picture(&actual_path, digest, size) {
+            Ok(picture) => plan.push((
+                rel.clone(),
+                canonical.to_string(),
+                picture,
+                digest.to_string(),
+            )),
+            Err(why) => refused.push(why),
+        }
     }
     if !refused.is_empty() {
         for r in &refused {
@@ -134,9 +283,7 @@ Why this device family's legitimate differences exceed the tolerance:
         ));
     }
     let (mut new, mut changed, mut same) = (0, 0, 0);
-    for (rel, canonical) in plan {
-        let actual_path = dir.join("actual").join(&rel);
-        let actual = compare::load_png(&actual_path).map_err(|e| e.to_string())?;
+    for (rel, canonical, actual, digest) in plan {
         let dest = references.join(&rel);
         let status = match compare::load_png(&dest) {
             Ok(old) if old == actual => {
@@ -186,7 +333,7 @@ Why this device family's legitimate differences exceed the tolerance:
                 rel.display()
             );
         }
-        let sidecar = provenance(&results, &canonical);
+        let sidecar = provenance(&results, &canonical, &digest, dir);
         results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
             .map_err(|e| e.to_string())?;
     }
@@ -198,11 +345,15 @@ Why this device family's legitimate differences exceed the tolerance:
     Ok(crate::exit::SUCCESS)
 }
 
-/// Where a reference came from: device, driver, vkgate commit, date.
-fn provenance(results: &Results, case: &str) -> String {
+/// Where a reference came from: the run, its case and picture digest, the
+/// device, driver, vkgate version and commit, the date.
+fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String {
     let h = &results.header;
     let v = serde_json::json!({
         "case": case,
+        "picture_digest": digest,
+        "run": std::path::absolute(run).unwrap_or_else(|_| run.to_path_buf()),
+        "vkgate_version": h.vkgate_version,
         "device": h.device.name,
         "driver": h.device.driver,
         "driver_version": h.device.driver_version,

@@ -46,6 +46,10 @@ pub enum Command {
         /// (`reference-images/overrides/<driver>/`), giving the reason.
         #[arg(long, value_name = "REASON")]
         r#override: Option<String>,
+        /// Bless from an interrupted run (whose missing cases keep their
+        /// references).
+        #[arg(long)]
+        allow_partial: bool,
     },
     /// Rebuilds a run's summary (and report); with base runs, compares timings.
     Report {
@@ -347,8 +351,17 @@ pub fn main_with(cli: Cli) -> i32 {
             references,
             dry_run,
             r#override,
-        } => crate::bless::bless(&dir, references.as_deref(), dry_run, r#override.as_deref())
-            .map_err(CommandError::usage),
+            allow_partial,
+        } => crate::bless::bless(
+            &dir,
+            references.as_deref(),
+            crate::bless::BlessOptions {
+                dry_run,
+                override_reason: r#override.as_deref(),
+                allow_partial,
+            },
+        )
+        .map_err(CommandError::usage),
         Command::Report {
             dir,
             bases,

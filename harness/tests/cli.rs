@@ -474,3 +474,79 @@ fn render_never_replaces_a_device_node_fifo_or_symlink() {
     }
     assert!(!dir.join("elsewhere.png").exists());
 }
+
+/// `bless` blesses only the picture the run recorded, from a complete run,
+/// into references it may write: a tampered or symlinked picture, a partial
+/// run and a run whose references lie outside this checkout are refused,
+/// with nothing written.
+#[test]
+fn bless_verifies_what_it_blesses() {
+    // Outside the checkout (the target folder is inside it).
+    let refs = std::env::temp_dir().join(format!("vkgate-bless-verify-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&refs);
+    std::fs::create_dir_all(&refs).unwrap();
+    let out = tmp("bless-verify-run");
+    let o = vkgate(&[
+        "run",
+        "re:^box/front/256x256/threads-1/msaa-1/pass-tiled$",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "no references yet");
+    let picture = out.join("actual/box/front/256x256/msaa-1.png");
+    let good = std::fs::read(&picture).unwrap();
+    let bless = |extra: &[&str]| {
+        let mut args = vec!["bless", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        vkgate(&args)
+    };
+    let refused = |o: &Output, said: &str| {
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(said), "{err}");
+        assert!(
+            !refs.join("box/front/256x256/msaa-1.png").exists(),
+            "nothing written"
+        );
+    };
+    let with_refs = ["--references", refs.to_str().unwrap()];
+    // The run's references (a temporary folder) are not in this checkout.
+    refused(&bless(&[]), "give --references DIR");
+    // A picture the run did not draw.
+    let mut img = image::load_from_memory(&good).unwrap().to_rgba8();
+    img.put_pixel(3, 3, image::Rgba([1, 2, 3, 255]));
+    img.save(&picture).unwrap();
+    refused(&bless(&with_refs), "not the picture the run recorded");
+    // A symlink to the right picture.
+    std::fs::remove_file(&picture).unwrap();
+    let elsewhere = out.join("elsewhere.png");
+    std::fs::write(&elsewhere, &good).unwrap();
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(&elsewhere, &picture).unwrap();
+        refused(&bless(&with_refs), "not a regular file");
+        std::fs::remove_file(&picture).unwrap();
+    }
+    // A partial run.
+    std::fs::write(&picture, &good).unwrap();
+    let results = out.join("results.json");
+    let text = std::fs::read_to_string(&results).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["partial"] = Value::Bool(true);
+    std::fs::write(&results, v.to_string()).unwrap();
+    refused(&bless(&with_refs), "incomplete run");
+    let o = bless(&["--references", refs.to_str().unwrap(), "--allow-partial"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sidecar = std::fs::read_to_string(refs.join("box/front/256x256/msaa-1.png.json")).unwrap();
+    assert!(
+        sidecar.contains("picture_digest") && sidecar.contains("vkgate_version"),
+        "{sidecar}"
+    );
+}

@@ -617,7 +617,7 @@ fn command_line_limits_match_the_manifests_and_fail_fast() {
                 "--mesh",
                 "fixtures/box/glTF/BoxTextured.gltf",
                 "--out",
-                "/dev/null",
+                "/tmp/vkgate-limits-never-written.png",
                 "--threads",
                 "99999",
             ],

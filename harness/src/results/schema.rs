@@ -61,6 +61,10 @@ pub struct RunHeader {
     /// run says how far it got.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub planned_cases: Option<usize>,
+    /// The references folder the run compared with (absolute): where
+    /// `bless` writes by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub references: Option<String>,
     /// Faults injected into every case (`--inject`), e.g. `slow-gpu=25%`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub injected: Vec<String>,

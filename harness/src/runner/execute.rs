@@ -238,9 +238,10 @@ impl Executor {
             Err(compare::ImageFileError::Missing { .. }) => {
                 write_artifacts(&self.opts.out, result, picture, None, None);
                 return Err(Failure::fail(format!(
-                    "no reference image {}: check the actual image, then `vkgate bless {}`",
+                    "no reference image {}: check the actual image, then `vkgate bless {} --references {}`",
                     reference_path.display(),
-                    self.opts.out.display()
+                    self.opts.out.display(),
+                    self.opts.references.display()
                 )));
             }
             Err(e) => {

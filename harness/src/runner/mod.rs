@@ -384,6 +384,12 @@ impl Runner {
             .map_err(|e| RunError::Worker(e.to_string()))?;
         let mut header = self.header();
         header.planned_cases = Some(self.selected().len());
+        header.references = Some(
+            std::path::absolute(&self.opts.references)
+                .unwrap_or_else(|_| self.opts.references.clone())
+                .display()
+                .to_string(),
+        );
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
         let total = cases.len();
