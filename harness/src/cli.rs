@@ -19,6 +19,12 @@ use vkgate_renderer::{DeviceChoice, Instance, PassKind, Validation};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Let meshes read files outside their own folder (glTF buffers and
+    /// images, OBJ mtllib and map_Kd given as absolute paths, file: URIs or
+    /// `..` that leaves the folder). Off: such a reference is an error
+    /// naming it.
+    #[arg(long, global = true)]
+    pub allow_outside_paths: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -341,6 +347,7 @@ impl<E: std::error::Error> From<E> for CommandError {
 type CliResult = Result<i32, CommandError>;
 
 pub fn main_with(cli: Cli) -> i32 {
+    vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
         Command::Devices { json } => devices(json),
         Command::List(a) => list(&a),

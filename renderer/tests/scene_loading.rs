@@ -326,3 +326,45 @@ fn errors_display_file_then_problem() {
         Some("mesh.fbx: unknown mesh format (expected .obj, .gltf or .glb)")
     );
 }
+
+/// A mesh reads only files in its own folder: absolute paths, `file:` URIs
+/// and `..` that leave it are refused naming the reference (a fixtures
+/// repository taking pull requests must not read /etc/passwd into a
+/// picture).
+#[test]
+fn references_outside_the_mesh_folder_are_refused() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("confinement");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let box_gltf = std::fs::read_to_string(fixture("box/glTF/BoxTextured.gltf")).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "abs.obj",
+            format!("mtllib /etc/passwd\n{tri}"),
+            "/etc/passwd",
+        ),
+        (
+            "up.obj",
+            format!("mtllib ../../../../etc/passwd\n{tri}"),
+            "../../../../etc/passwd",
+        ),
+        (
+            "uri.gltf",
+            box_gltf.replace("\"BoxTextured0.bin\"", "\"file:///etc/passwd\""),
+            "file:///etc/passwd",
+        ),
+        (
+            "up.gltf",
+            box_gltf.replace("\"BoxTextured0.bin\"", "\"../../../etc/passwd\""),
+            "../../../etc/passwd",
+        ),
+    ];
+    for (name, text, reference) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let e = Scene::load(&path).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains(reference), "{name}: {e}");
+        assert!(e.contains("--allow-outside-paths"), "{name}: {e}");
+    }
+}

@@ -244,6 +244,9 @@ impl Runner {
         for i in &self.opts.inject {
             args.extend(["--inject".into(), i.to_string().into()]);
         }
+        if vkgate_renderer::scene::confine::outside_allowed() {
+            args.push("--allow-outside-paths".into());
+        }
         if let Some(t) = self.opts.timeout {
             // The worker's own frame wait must give up before the parent's
             // kill timer, so that a hang is reported rather than killed.

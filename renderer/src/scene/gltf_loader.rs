@@ -219,7 +219,12 @@ fn read_uri(dir: &Path, uri: &str) -> Result<Vec<u8>, String> {
     if rel.contains(':') && !uri.starts_with("file:") {
         return Err(format!("unsupported uri scheme in '{uri}'"));
     }
-    let file = dir.join(percent_decode(rel)?);
+    if uri.starts_with("file:") && !super::confine::outside_allowed() {
+        return Err(format!(
+            "`{uri}`: file: URIs are refused (a mesh may read only files in its own folder; --allow-outside-paths lifts this)"
+        ));
+    }
+    let file = super::confine::resolve(dir, dir, &percent_decode(rel)?)?;
     read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))
 }
 

@@ -5,6 +5,7 @@
 //! texture per material with its sampler, and the triangles grouped by
 //! material. Node transforms are baked into the positions at load time.
 
+pub mod confine;
 mod error;
 mod gltf_loader;
 mod gltf_refs;

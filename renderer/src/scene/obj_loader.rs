@@ -47,6 +47,13 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     let result = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
         let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
         let what = format!("material library {}", mtl_path.display());
+        if let Err(e) = super::confine::resolve(&dir, &dir, &normalise(&mtl.to_string_lossy())) {
+            mtl_failure.borrow_mut().get_or_insert(SceneErrorKind::Io {
+                what: what.clone(),
+                error: e,
+            });
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
         let fail = |error: String| {
             mtl_failure.borrow_mut().get_or_insert(SceneErrorKind::Io {
                 what: what.clone(),
@@ -249,7 +256,9 @@ impl Builder {
             .and_then(|p| p.parent())
             .or_else(|| path.parent())
             .unwrap_or(Path::new(""));
-        let file = base.join(normalise(&map.file));
+        let root = path.parent().unwrap_or(Path::new(""));
+        let file = super::confine::resolve(root, base, &normalise(&map.file))
+            .map_err(|p| tex_error(map.file.clone(), p))?;
         let texture = match self.by_texture.get(&file) {
             Some(&t) => t,
             None => {
