@@ -15,9 +15,11 @@
 //! Each line is written whole with one write, then flushed and
 //! `sync_data()`'d before [`Journal::append`] returns, so a run that is
 //! interrupted — even by SIGKILL or a power cut — keeps every case that
-//! finished. At worst the last line is cut short; [`read_journal`] drops it
-//! with a warning. Anything else that does not parse is an error that names
-//! the file and the line.
+//! finished. A write that fails part-way (a full disk) is cut back to the
+//! last whole line before the error is returned, so the next record never
+//! glues onto a torn one. [`read_journal`] drops a line that does not parse
+//! with a warning naming its line and byte offset, and keeps the records
+//! after it.
 
 use super::schema::{CaseResult, RunHeader, VerdictRecord};
 use super::{
@@ -62,7 +64,8 @@ enum LineRef<'a> {
 #[derive(Debug)]
 pub struct Journal {
     path: PathBuf,
-    file: Mutex<File>,
+    /// The file, and how many bytes of it are whole lines.
+    file: Mutex<(File, u64)>,
 }
 
 impl Journal {
@@ -87,11 +90,20 @@ impl Journal {
         let file = File::create(&path).map_err(|e| ResultsError::io("create", &path, e))?;
         let journal = Journal {
             path,
-            file: Mutex::new(file),
+            file: Mutex::new((file, 0)),
         };
         journal.write_line(&LineRef::Header(header))?;
         sync_dir(dir);
         Ok(journal)
+    }
+
+    /// A journal over an open file (tests: a file that fails to write).
+    #[cfg(test)]
+    pub(crate) fn over_file_for_tests(path: &Path, file: File) -> Journal {
+        Journal {
+            path: path.to_owned(),
+            file: Mutex::new((file, 0)),
+        }
     }
 
     /// Appends a finished case; it is on disk when this returns.
@@ -116,12 +128,30 @@ impl Journal {
         bytes.push(b'\n');
         // A poisoned lock only means another thread panicked mid-append; the
         // file itself is still fine to write to.
-        let mut file = self.file.lock().unwrap_or_else(|p| p.into_inner());
-        file.write_all(&bytes)
+        let mut guard = self.file.lock().unwrap_or_else(|p| p.into_inner());
+        let (file, whole) = &mut *guard;
+        let written = file
+            .write_all(&bytes)
             .and_then(|()| file.flush())
-            .map_err(|e| ResultsError::io("append to", &self.path, e))?;
-        file.sync_data()
-            .map_err(|e| ResultsError::io("sync", &self.path, e))
+            .map_err(|e| ResultsError::io("append to", &self.path, e))
+            .and_then(|()| {
+                file.sync_data()
+                    .map_err(|e| ResultsError::io("sync", &self.path, e))
+            });
+        match written {
+            Ok(()) => {
+                *whole += bytes.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                // Cut a torn line back, so that the next record starts on
+                // a line of its own.
+                use std::io::{Seek, SeekFrom};
+                let _ = file.set_len(*whole);
+                let _ = file.seek(SeekFrom::Start(*whole));
+                Err(e)
+            }
+        }
     }
 }
 
@@ -136,6 +166,14 @@ pub enum JournalWarning {
         line: usize,
         reason: String,
     },
+    /// A line before the last did not parse (torn by a failed write, or
+    /// damaged) and was dropped; the lines after it were kept.
+    TornLine {
+        path: PathBuf,
+        line: usize,
+        offset: usize,
+        reason: String,
+    },
     /// A case was written more than once (a rerun appended); the last
     /// line won.
     DuplicateCase { name: String, lines: Vec<usize> },
@@ -147,6 +185,16 @@ impl fmt::Display for JournalWarning {
             JournalWarning::TruncatedLastLine { path, line, reason } => write!(
                 f,
                 "dropped line {line} of `{}`, the last, cut short: {reason}",
+                path.display()
+            ),
+            JournalWarning::TornLine {
+                path,
+                line,
+                offset,
+                reason,
+            } => write!(
+                f,
+                "dropped line {line} of `{}` (byte {offset}), which does not parse: {reason}; the lines after it are kept",
                 path.display()
             ),
             JournalWarning::DuplicateCase { name, lines } => {
@@ -197,21 +245,26 @@ fn parse_journal(
     bytes: &[u8],
 ) -> Result<(RunHeader, Vec<CaseResult>, JournalWarnings), ResultsError> {
     let mut warnings = JournalWarnings::default();
-    // (1-based line number, text) of every non-blank line.
-    let lines: Vec<(usize, &[u8])> = bytes
+    // (1-based line number, byte offset, text) of every non-blank line.
+    let mut offset = 0;
+    let lines: Vec<(usize, usize, &[u8])> = bytes
         .split(|&b| b == b'\n')
         .enumerate()
-        .map(|(i, l)| (i + 1, l))
-        .filter(|(_, l)| !l.iter().all(u8::is_ascii_whitespace))
+        .map(|(i, l)| {
+            let at = offset;
+            offset += l.len() + 1;
+            (i + 1, at, l)
+        })
+        .filter(|(_, _, l)| !l.iter().all(u8::is_ascii_whitespace))
         .collect();
-    let last = lines.last().map(|&(n, _)| n);
+    let last = lines.last().map(|&(n, _, _)| n);
 
     let mut header: Option<RunHeader> = None;
     let mut cases: Vec<CaseResult> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut seen_on: HashMap<String, Vec<usize>> = HashMap::new();
 
-    for &(n, raw) in &lines {
+    for &(n, at, raw) in &lines {
         let parsed = std::str::from_utf8(raw)
             .map_err(|_| ResultsError::Utf8 {
                 path: path.to_owned(),
@@ -246,6 +299,20 @@ fn parse_journal(
                     reason,
                 });
                 break;
+            }
+            // The header must parse; a later record that does not is torn.
+            Err(e) if header.is_some() => {
+                let reason = match &e {
+                    ResultsError::Parse { source, .. } => source.to_string(),
+                    _ => "not valid UTF-8".to_owned(),
+                };
+                warnings.warnings.push(JournalWarning::TornLine {
+                    path: path.to_owned(),
+                    line: n,
+                    offset: at,
+                    reason,
+                });
+                continue;
             }
             Err(e) => return Err(e),
         };

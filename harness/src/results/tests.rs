@@ -429,24 +429,44 @@ fn truncated_last_line_with_bad_utf8_is_dropped() {
 }
 
 #[test]
-fn garbage_in_the_middle_is_an_error_naming_file_and_line() {
+fn a_torn_line_in_the_middle_is_dropped_naming_its_offset_and_the_rest_kept() {
+    // What a brief disk-full used to leave: half a record, then whole ones.
     let dir = TempDir::new("garbage");
     let cases = sample().cases;
     let path = write_journal(dir.path(), &cases[..2]);
-    append_raw(&path, b"not json at all\n");
+    let offset = std::fs::metadata(&path).unwrap().len() as usize;
+    append_raw(&path, b"{\"case\":{\"name\":\"torn\n");
     let mut rest = serde_json::to_string(&serde_json::json!({ "case": &cases[2] })).unwrap();
     rest.push('\n');
     append_raw(&path, rest.as_bytes());
-    let err = read_journal(&path).unwrap_err();
+    let (_, read, warnings) = read_journal(&path).unwrap();
+    assert_eq!(read.len(), 3, "the record after the torn one is kept");
+    let said = warnings.warnings[0].to_string();
     assert!(
-        matches!(err, ResultsError::Parse { line: 4, .. }),
-        "{err:?}"
+        said.contains("results.jsonl")
+            && said.contains("line 4")
+            && said.contains(&format!("byte {offset}")),
+        "{said}"
     );
-    let msg = err.to_string();
-    assert!(
-        msg.contains("results.jsonl") && msg.contains("line 4"),
-        "{msg}"
+}
+
+/// A write error names the OS error (a full disk: ENOSPC).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_append_names_the_os_error() {
+    let full = Journal::over_file_for_tests(
+        std::path::Path::new("/dev/full"),
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap(),
     );
+    let err = full.append(&sample().cases[0]).unwrap_err();
+    let source = std::error::Error::source(&err)
+        .map(|s| s.to_string())
+        .unwrap_or_default();
+    assert!(err.to_string().contains("/dev/full"), "{err}");
+    assert!(source.contains("No space left on device"), "{source}");
 }
 
 #[test]

@@ -418,6 +418,7 @@ impl Runner {
         };
         let (tx, rx) = mpsc::channel::<CaseResult>();
         let in_flight_at_stop = Mutex::new(Vec::<String>::new());
+        let mut journal_failed: Option<String> = None;
         let mut finished = vec![];
         let mut work_ms = 0.0;
         std::thread::scope(|s| {
@@ -461,13 +462,28 @@ impl Runner {
             drop(tx);
             for r in rx {
                 if let Err(e) = journal.append(&r) {
-                    crate::errln!("vkgate: cannot journal {}: {e}", r.name);
+                    // A result that cannot be kept must not be reported as
+                    // if it were: stop taking cases, and fail the run.
+                    if journal_failed.is_none() {
+                        let cause = std::error::Error::source(&e)
+                            .map(|s| format!(": {s}"))
+                            .unwrap_or_default();
+                        journal_failed = Some(format!("{e}{cause}"));
+                        self.interrupted.store(true, Ordering::SeqCst);
+                    }
+                    continue;
                 }
                 work_ms += case_work_ms(&r);
                 on_case(&r, finished.len() + 1, total);
                 finished.push(r);
             }
         });
+        if let Some(why) = journal_failed {
+            return Err(RunError::Worker(format!(
+                "the run stopped: {why}; the cases journaled before it are in {}",
+                journal.path().display()
+            )));
+        }
         // Suite order, whatever order the workers finished in.
         let order: std::collections::HashMap<&str, usize> = cases
             .iter()
