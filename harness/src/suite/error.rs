@@ -87,8 +87,9 @@ pub enum ManifestErrorKind {
     Invalid(String),
 }
 
-/// 1-based line and column (in characters) of a byte offset in `src`.
-pub(super) fn line_col(src: &str, offset: usize) -> (usize, usize) {
+/// 1-based line and column (in characters) of a byte offset in `src`,
+/// whose lines start at `line_starts` (byte offsets, ascending, from 0).
+fn line_col(src: &str, line_starts: &[usize], offset: usize) -> (usize, usize) {
     let offset = offset.min(src.len());
     // A span may start inside a multi-byte character only if toml is wrong;
     // back off to a boundary rather than panic.
@@ -96,10 +97,11 @@ pub(super) fn line_col(src: &str, offset: usize) -> (usize, usize) {
     while !src.is_char_boundary(at) {
         at -= 1;
     }
-    let before = &src[..at];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = before[line_start..].chars().count() + 1;
+    // A binary search, not a scan from the start: every fixture records
+    // its line, and a scan would make loading quadratic in the file's size.
+    let line = line_starts.partition_point(|&s| s <= at).max(1);
+    let line_start = line_starts[line - 1];
+    let column = src[line_start..at].chars().count() + 1;
     (line, column)
 }
 
@@ -107,13 +109,25 @@ pub(super) fn line_col(src: &str, offset: usize) -> (usize, usize) {
 pub(super) struct ErrorSite<'a> {
     pub path: &'a std::path::Path,
     pub src: &'a str,
+    line_starts: Vec<usize>,
 }
 
-impl ErrorSite<'_> {
+impl<'a> ErrorSite<'a> {
+    pub fn new(path: &'a std::path::Path, src: &'a str) -> ErrorSite<'a> {
+        let line_starts = std::iter::once(0)
+            .chain(src.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        ErrorSite {
+            path,
+            src,
+            line_starts,
+        }
+    }
+
     pub fn at(&self, span: Option<Range<usize>>, kind: ManifestErrorKind) -> ManifestError {
         let (line, column) = match span {
             Some(s) => {
-                let (l, c) = line_col(self.src, s.start);
+                let (l, c) = line_col(self.src, &self.line_starts, s.start);
                 (Some(l), Some(c))
             }
             None => (None, None),
@@ -127,6 +141,6 @@ impl ErrorSite<'_> {
     }
 
     pub fn line_of(&self, span: &Range<usize>) -> usize {
-        line_col(self.src, span.start).0
+        line_col(self.src, &self.line_starts, span.start).0
     }
 }

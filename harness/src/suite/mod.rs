@@ -218,7 +218,7 @@ impl Suite {
     /// Validates manifest text; `path` names it in messages and its folder
     /// is where relative mesh paths start.
     pub fn parse(src: &str, path: &Path, options: LoadOptions) -> Result<Suite, ManifestError> {
-        let site = ErrorSite { path, src };
+        let site = ErrorSite::new(path, src);
         let manifest: RawManifest = toml::from_str(src)
             .map_err(|e| site.at(e.span(), ManifestErrorKind::Toml(e.message().to_string())))?;
         let base = match path.parent() {
@@ -238,7 +238,7 @@ impl Suite {
     /// manifest, with absolute limits only. One file serves every suite, so a
     /// bound that matches no case of this suite is left out, not an error.
     pub fn device_bounds(&self, src: &str, path: &Path) -> Result<Vec<Bound>, ManifestError> {
-        let site = ErrorSite { path, src };
+        let site = ErrorSite::new(path, src);
         let raw: raw::RawDeviceBounds = toml::from_str(src)
             .map_err(|e| site.at(e.span(), ManifestErrorKind::Toml(e.message().to_string())))?;
         let builder = Builder {
