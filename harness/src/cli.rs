@@ -25,6 +25,10 @@ pub struct Cli {
     /// naming it.
     #[arg(long, global = true)]
     pub allow_outside_paths: bool,
+    /// The largest mesh file read, in bytes (default: a sixth of this
+    /// machine's memory; loading an OBJ peaks at about 4.7 times its size).
+    #[arg(long, global = true, value_name = "BYTES")]
+    pub max_mesh_bytes: Option<u64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -348,6 +352,7 @@ type CliResult = Result<i32, CommandError>;
 
 pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
+    vkgate_renderer::scene::set_max_mesh_bytes(cli.max_mesh_bytes.unwrap_or(0));
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
         Command::Devices { json } => devices(json),
         Command::List(a) => list(&a),

@@ -550,3 +550,24 @@ fn bless_verifies_what_it_blesses() {
         "{sidecar}"
     );
 }
+
+/// A mesh above the size limit is refused before it is read.
+#[test]
+fn a_mesh_above_the_size_limit_is_refused_before_reading() {
+    let out = tmp("max-mesh").join("x.png");
+    let o = vkgate(&[
+        "--max-mesh-bytes",
+        "1000",
+        "render",
+        "--mesh",
+        "fixtures/cornell/cornell_box.obj",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cornell_box.obj") && err.contains("2317 bytes, above the 1000 bytes"),
+        "{err}"
+    );
+}

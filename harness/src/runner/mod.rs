@@ -247,6 +247,9 @@ impl Runner {
         if vkgate_renderer::scene::confine::outside_allowed() {
             args.push("--allow-outside-paths".into());
         }
+        if let (max, "--max-mesh-bytes") = vkgate_renderer::scene::max_mesh_bytes() {
+            args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
+        }
         if let Some(t) = self.opts.timeout {
             // The worker's own frame wait must give up before the parent's
             // kill timer, so that a hang is reported rather than killed.

@@ -29,8 +29,8 @@ use std::collections::HashMap;
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     let bytes = read_mesh_file(path)?;
-    let text = text_of(&bytes).map_err(|p| SceneError::invalid(path, p))?;
-    let text = strip_polylines(&text);
+    // One copy of the file in memory: polylines are blanked in place.
+    let text = obj_text(bytes).map_err(|p| SceneError::invalid(path, p))?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from (for texture paths and messages),
     // and the first material library that failed.
@@ -318,23 +318,38 @@ fn check_mtl_colours(text: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Blanks `l` (polyline) statements, keeping line numbers. tobj parses `l`
-/// exactly like `f`, so a 3-point polyline would become a triangle; 1- and
-/// 2-corner faces it drops itself (`ignore_points`, `ignore_lines`).
-fn strip_polylines(text: &str) -> String {
-    text.split_inclusive('\n')
-        .map(|line| {
-            let t = line.trim_start();
-            let is_l = t
-                .strip_prefix('l')
-                .is_some_and(|r| r.is_empty() || r.starts_with(char::is_whitespace));
-            if is_l {
-                "\n"
-            } else {
-                line
-            }
-        })
-        .collect()
+/// The OBJ's text, with `l` (polyline) statements blanked in place
+/// (keeping line numbers, and without a second copy of the file): tobj
+/// parses `l` exactly like `f`, so a 3-point polyline would become a
+/// triangle; 1- and 2-corner faces it drops itself (`ignore_points`,
+/// `ignore_lines`).
+fn obj_text(mut bytes: Vec<u8>) -> Result<String, String> {
+    if bytes.starts_with(&[0xFE, 0xFF]) || bytes.starts_with(&[0xFF, 0xFE]) {
+        return Err("utf-16 text is not supported (save as ascii or utf-8)".into());
+    }
+    blank_polylines(&mut bytes);
+    Ok(String::from_utf8(bytes)
+        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
+}
+
+/// Overwrites every `l` statement with spaces (its newline stays).
+fn blank_polylines(bytes: &mut [u8]) {
+    let mut start = 0;
+    while start < bytes.len() {
+        let end = bytes[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |i| start + i);
+        let line = &bytes[start..end];
+        let lead = line.iter().take_while(|b| b.is_ascii_whitespace()).count();
+        let rest = &line[lead..];
+        let is_l =
+            rest.first() == Some(&b'l') && rest.get(1).is_none_or(|b| b.is_ascii_whitespace());
+        if is_l {
+            bytes[start..end].fill(b' ');
+        }
+        start = end + 1;
+    }
 }
 
 /// The first `usemtl` naming a material that no library defined (tobj
@@ -475,8 +490,8 @@ mod tests {
     #[test]
     fn polylines_are_dropped() {
         assert_eq!(
-            strip_polylines("v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1"),
-            "v 1\n\n\nlx 1\nf 1"
+            obj_text(b"v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1\nl".to_vec()).unwrap(),
+            "v 1\n       \n     \nlx 1\nf 1\n "
         );
     }
 

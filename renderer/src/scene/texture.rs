@@ -76,7 +76,55 @@ pub fn load_texture_file(
 /// Reads a file that a mesh names, refusing devices and FIFOs (a texture
 /// path of `/dev/zero` would otherwise read forever).
 /// Reads the mesh file itself, as a scene error naming it.
+/// The largest mesh file read, in bytes; 0: a sixth of this machine's
+/// memory (loading an OBJ peaks at about 4.7 times its size).
+static MAX_MESH_BYTES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Sets the largest mesh file read (`--max-mesh-bytes`; 0: from memory).
+pub fn set_max_mesh_bytes(bytes: u64) {
+    MAX_MESH_BYTES.store(bytes, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// The largest mesh file read, and what it comes from.
+pub fn max_mesh_bytes() -> (u64, &'static str) {
+    match MAX_MESH_BYTES.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => {
+            let total = std::fs::read_to_string("/proc/meminfo")
+                .ok()
+                .and_then(|m| {
+                    m.lines()
+                        .find_map(|l| l.strip_prefix("MemTotal:"))
+                        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+                })
+                .map(|kb| kb * 1024);
+            match total {
+                Some(t) => (
+                    (t / 6).max(256 << 20),
+                    "a sixth of this machine's memory; --max-mesh-bytes sets it",
+                ),
+                None => (4 << 30, "the default; --max-mesh-bytes sets it"),
+            }
+        }
+        n => (n, "--max-mesh-bytes"),
+    }
+}
+
 pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
+    let (max, why) = max_mesh_bytes();
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_file() && meta.len() > max {
+            return Err(super::SceneError::new(
+                path,
+                super::SceneErrorKind::Io {
+                    what: "file".into(),
+                    error: format!(
+                        "{} bytes, above the {max} bytes a mesh may have here ({why})",
+                        meta.len()
+                    ),
+                },
+            ));
+        }
+    }
     read_regular_file(path).map_err(|e| {
         super::SceneError::new(
             path,
