@@ -288,6 +288,13 @@ Why this device family's legitimate differences exceed the tolerance:
         let status = match compare::load_png(&dest) {
             Ok(old) if old == actual => {
                 same += 1;
+                // Repair a sidecar that disagrees with its picture.
+                if !dry_run && compare::sidecar_digest(&dest).as_deref() != Some(digest.as_str()) {
+                    let sidecar = provenance(&results, &canonical, &digest, dir);
+                    results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
+                        .map_err(|e| e.to_string())?;
+                    crate::outln!("{}: unchanged; its sidecar rewritten", rel.display());
+                }
                 continue;
             }
             Ok(old) if old.dimensions() == actual.dimensions() => {

@@ -544,10 +544,46 @@ fn bless_verifies_what_it_blesses() {
     refused(&bless(&with_refs), "incomplete run");
     let o = bless(&["--references", refs.to_str().unwrap(), "--allow-partial"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let sidecar = std::fs::read_to_string(refs.join("box/front/256x256/msaa-1.png.json")).unwrap();
+    let sidecar_path = refs.join("box/front/256x256/msaa-1.png.json");
+    let sidecar = std::fs::read_to_string(&sidecar_path).unwrap();
     assert!(
         sidecar.contains("picture_digest") && sidecar.contains("vkgate_version"),
         "{sidecar}"
+    );
+    // A reference changed by hand is noted by the run...
+    let reference = refs.join("box/front/256x256/msaa-1.png");
+    let mut img = image::open(&reference).unwrap().to_rgba8();
+    img.put_pixel(0, 0, image::Rgba([9, 9, 9, 255]));
+    img.save(&reference).unwrap();
+    let again = tmp("bless-verify-again");
+    vkgate(&[
+        "run",
+        "re:^box/front/256x256/threads-1/msaa-1/pass-tiled$",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    let c = &cases(&again)[0];
+    assert!(
+        c["notes"]
+            .to_string()
+            .contains("is not the picture its sidecar records"),
+        "{c}"
+    );
+    // ...and a sidecar that disagrees with an unchanged picture is repaired.
+    std::fs::write(&picture, &good).unwrap();
+    std::fs::write(&reference, &good).unwrap();
+    let damaged = sidecar.replace("\"picture_digest\": \"", "\"picture_digest\": \"0");
+    std::fs::write(&sidecar_path, damaged).unwrap();
+    let o = bless(&["--references", refs.to_str().unwrap(), "--allow-partial"]);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("its sidecar rewritten"), "{said}");
+    let digest =
+        |text: &str| serde_json::from_str::<Value>(text).unwrap()["picture_digest"].clone();
+    assert_eq!(
+        digest(&std::fs::read_to_string(&sidecar_path).unwrap()),
+        digest(&sidecar)
     );
 }
 

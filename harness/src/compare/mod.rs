@@ -110,6 +110,14 @@ pub fn blessed_on(reference: &std::path::Path) -> Option<(String, String)> {
     ))
 }
 
+/// The picture digest a reference's provenance sidecar records (blessed by
+/// vkgate since the digest was recorded), if any.
+pub fn sidecar_digest(reference: &std::path::Path) -> Option<String> {
+    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v["picture_digest"].as_str().map(str::to_string)
+}
+
 /// The number of pixels in which any byte differs.
 ///
 /// Used for the determinism check (`unstable: N pixels differ between

@@ -250,9 +250,18 @@ impl Executor {
             }
         };
         match &reference {
-            Some(_) => {
+            Some(r) => {
                 if let Some(note) = blessing_version_note(&reference_path, self.renderer.info()) {
                     result.notes.push(note);
+                }
+                // A reference replaced by hand no longer matches its
+                // provenance: say so (the next bless rewrites the sidecar).
+                if compare::sidecar_digest(&reference_path).is_some_and(|d| d != compare::digest(r))
+                {
+                    result.notes.push(format!(
+                        "{} is not the picture its sidecar records: it was changed outside `vkgate bless`",
+                        reference_path.display()
+                    ));
                 }
             }
             None => result.notes.push(format!(
