@@ -86,6 +86,17 @@ impl ImageFileError {
 /// (no gamma or colour-profile handling): a reference is sRGB-encoded like
 /// the GPU's read-back.
 pub fn load_png(path: &Path) -> Result<RgbaImage, ImageFileError> {
+    // Before opening: opening a FIFO blocks until a writer comes, which
+    // would hang a case (with --no-isolation, the whole run).
+    match std::fs::metadata(path) {
+        Ok(meta) if !meta.is_file() => {
+            return Err(ImageFileError::Read {
+                path: path.to_owned(),
+                source: io::Error::other("not a regular file (a FIFO, device or folder)"),
+            })
+        }
+        _ => {}
+    }
     let mut file = File::open(path).map_err(|source| match source.kind() {
         io::ErrorKind::NotFound => ImageFileError::Missing {
             path: path.to_owned(),
@@ -437,6 +448,25 @@ mod tests {
             )
             .expect("encode");
         bytes
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_or_device_is_refused_without_opening_it() {
+        let dir = std::env::temp_dir().join(format!("vkgate-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("ref.png");
+        let _ = std::fs::remove_file(&fifo);
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        let mut paths = vec![std::path::PathBuf::from("/dev/zero")];
+        if made.is_ok_and(|s| s.success()) {
+            paths.push(fifo.clone()); // opening it would block this test forever
+        }
+        for p in paths {
+            let e = load_png(&p).unwrap_err().to_string();
+            assert!(e.contains("not a regular file"), "{e}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
