@@ -155,6 +155,7 @@ th{background:#f4f4f4}
 code,pre{font-family:ui-monospace,monospace;font-size:.9em}
 pre{background:#f8f8f8;padding:.5em;white-space:pre-wrap}
 .bad{color:#b00020;font-weight:bold}.good{color:#1b7f1b;font-weight:bold}
+.banner{font-size:1.3em;padding:.5em .8em;border:2px solid currentColor;border-radius:4px}
 .warn{color:#8a5a00}.muted{color:#777}
 .imgs img{max-width:32%;margin-right:1%;border:1px solid #ccc;image-rendering:pixelated}
 svg.chart{display:block;margin:.5em 0;max-width:100%;height:auto}
@@ -216,12 +217,51 @@ fn write_html(
     writeln!(out, "</html>")
 }
 
+/// The gate's answer first: passed or failed, with the counts of N.
+fn write_verdict_banner(out: &mut String, run: &Results) -> std::fmt::Result {
+    use crate::outcome::Verdict;
+    let c = run.counts();
+    let failed = run.exit_code(run.header.flaky_is_failure) != crate::exit::SUCCESS;
+    let planned = run.header.planned_cases.unwrap_or(c.total).max(c.total);
+    let judged = c.total - c.verdict(Verdict::Skip);
+    let mut parts = vec![format!(
+        "{} of {judged} run cases passed or matched their expectations",
+        judged - c.verdict(Verdict::Regression) - c.verdict(Verdict::UnexpectedPass)
+    )];
+    for (v, label) in [
+        (Verdict::Regression, "regressions"),
+        (Verdict::UnexpectedPass, "unexpected passes"),
+        (Verdict::ExpectedFail, "expected failures"),
+        (Verdict::Flake, "flakes"),
+        (Verdict::Skip, "skipped"),
+    ] {
+        let n = c.verdict(v);
+        if n > 0 {
+            parts.push(format!("{n} {label}"));
+        }
+    }
+    if run.partial {
+        parts.push(format!(
+            "incomplete: {} of {planned} planned cases",
+            c.total
+        ));
+    }
+    writeln!(
+        out,
+        "<p class=\"banner {}\"><strong>{}</strong>: {}</p>",
+        if failed { "bad" } else { "good" },
+        if failed { "FAILED" } else { "PASSED" },
+        esc(&parts.join(", "))
+    )
+}
+
 fn write_header(out: &mut String, run: &Results) -> std::fmt::Result {
     let h = &run.header;
     let d = &h.device;
     let row = |out: &mut String, k: &str, v: &str| {
         writeln!(out, "<tr><th>{k}</th><td>{}</td></tr>", esc(v))
     };
+    write_verdict_banner(out, run)?;
     writeln!(out, "<h2 id=\"run\">Run</h2>")?;
     if run.partial {
         writeln!(

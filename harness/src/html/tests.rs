@@ -488,3 +488,20 @@ fn noise_that_hides_any_slowdown_is_not_called_unchanged() {
     );
     assert!(comparison_markdown(&c).contains("**NOT GATED**"));
 }
+
+#[test]
+fn the_verdict_comes_first() {
+    let mut run = sample_run();
+    let html = render_html(&run, &[], &ReportOptions::default());
+    let failed = run.exit_code(false) != crate::exit::SUCCESS;
+    assert!(failed, "the sample run has a regression");
+    let banner = html.find("class=\"banner").expect("a banner");
+    assert!(
+        banner < html.find("<h2 id=\"run\">").unwrap(),
+        "before everything"
+    );
+    assert_eq!(html.contains("<strong>FAILED</strong>"), failed);
+    run.cases.retain(|c| !c.verdict.is_regression(false));
+    let html = render_html(&run, &[], &ReportOptions::default());
+    assert!(html.contains("<strong>PASSED</strong>"), "{html}");
+}
