@@ -35,6 +35,7 @@ fn header() -> RunHeader {
         cpu: "Test CPU".into(),
         cores: 2,
         os: "linux".into(),
+        hostname: "".into(),
     };
     h
 }

@@ -83,7 +83,7 @@ fn with_message(mut status: TestCaseStatus, case: &CaseResult, prefix: &str) -> 
     status
 }
 
-fn test_case(case: &CaseResult, flaky_is_failure: bool) -> TestCase {
+fn test_case(case: &CaseResult, flaky_is_failure: bool, suite: &str) -> TestCase {
     let mut note: Option<String> = None;
     let status = match case.verdict {
         Verdict::Pass => TestCaseStatus::success(),
@@ -139,6 +139,10 @@ fn test_case(case: &CaseResult, flaky_is_failure: bool) -> TestCase {
             TestCaseStatus::success()
         }
     };
+    let mut status = status;
+    if let TestCaseStatus::NonSuccess { .. } = status {
+        status.set_description(failure_body(case, suite));
+    }
     let mut tc = TestCase::new(case.name.as_str(), status);
     tc.set_classname(case.fixture());
     tc.set_time(ms(case.duration_ms));
@@ -146,6 +150,37 @@ fn test_case(case: &CaseResult, flaky_is_failure: bool) -> TestCase {
         tc.set_system_out(note);
     }
     tc
+}
+
+/// The text of a `<failure>`/`<error>`: the message, where its pictures
+/// are, and the command that draws the case again.
+fn failure_body(case: &CaseResult, suite: &str) -> String {
+    let mut lines = vec![];
+    if !case.message.is_empty() {
+        lines.push(case.message.clone());
+    }
+    let images: Vec<&str> = [
+        &case.images.actual,
+        &case.images.reference,
+        &case.images.diff,
+    ]
+    .into_iter()
+    .flatten()
+    .map(String::as_str)
+    .collect();
+    if !images.is_empty() {
+        lines.push(format!("images (in the run folder): {}", images.join(", ")));
+    }
+    let suite = if suite.is_empty() {
+        String::new()
+    } else {
+        format!("--suite {suite} ")
+    };
+    lines.push(format!(
+        "reproduce: vkgate render {suite}{} --out case.png",
+        case.name
+    ));
+    lines.join("\n")
 }
 
 fn colon_message(case: &CaseResult) -> String {
@@ -197,13 +232,30 @@ pub fn render(results: &Results, options: &WriteOptions) -> Result<String, Seria
     for (name, cases) in groups {
         let mut suite = TestSuite::new(name.as_str());
         suite.add_properties(props.iter().cloned());
+        // Most consumers read `skipped` (quick-junit writes `disabled`).
+        let skipped = cases.iter().filter(|c| c.verdict == Verdict::Skip).count();
+        suite
+            .extra
+            .insert("skipped".into(), skipped.to_string().into());
+        if !results.header.started_at.is_empty() {
+            suite.extra.insert(
+                "timestamp".into(),
+                results.header.started_at.as_str().into(),
+            );
+        }
+        if !results.header.host.hostname.is_empty() {
+            suite.extra.insert(
+                "hostname".into(),
+                results.header.host.hostname.as_str().into(),
+            );
+        }
         suite.set_time(ms(cases.iter().map(|c| c.duration_ms).sum()));
         let mut cases = cases;
         cases.sort_by(|a, b| a.name.cmp(&b.name));
         suite.add_test_cases(
             cases
                 .into_iter()
-                .map(|c| test_case(c, options.flaky_is_failure)),
+                .map(|c| test_case(c, options.flaky_is_failure, &results.header.suite)),
         );
         report.add_test_suite(suite);
     }

@@ -148,6 +148,9 @@ pub struct HostInfo {
     pub cpu: String,
     pub cores: u32,
     pub os: String,
+    /// The machine's name (junit's `hostname`); empty when unknown.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub hostname: String,
 }
 
 /// Which expectations judged the run.

@@ -64,6 +64,7 @@ fn header() -> RunHeader {
         cpu: "Test CPU".into(),
         cores: 2,
         os: "linux".into(),
+        hostname: "ci-runner-1".into(),
     };
     h.environment.insert(
         "VK_DRIVER_FILES".into(),

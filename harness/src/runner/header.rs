@@ -83,5 +83,14 @@ pub fn host_info() -> HostInfo {
             })
         })
         .unwrap_or_else(|| std::env::consts::OS.to_string());
-    HostInfo { cpu, cores, os }
+    let hostname = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default();
+    HostInfo {
+        cpu,
+        cores,
+        os,
+        hostname,
+    }
 }
