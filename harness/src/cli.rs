@@ -29,6 +29,9 @@ pub struct Cli {
     /// machine's memory; loading an OBJ peaks at about 4.7 times its size).
     #[arg(long, global = true, value_name = "BYTES")]
     pub max_mesh_bytes: Option<u64>,
+    /// The most cases a manifest may expand to (checked before expanding).
+    #[arg(long, global = true, value_name = "N", default_value_t = crate::suite::MAX_CASES)]
+    pub max_cases: usize,
 }
 
 #[derive(Subcommand, Debug)]
@@ -353,6 +356,7 @@ type CliResult = Result<i32, CommandError>;
 pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
     vkgate_renderer::scene::set_max_mesh_bytes(cli.max_mesh_bytes.unwrap_or(0));
+    crate::suite::set_max_cases(cli.max_cases);
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
         Command::Devices { json } => devices(json),
         Command::List(a) => list(&a),

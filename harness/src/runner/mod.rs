@@ -247,6 +247,12 @@ impl Runner {
         if vkgate_renderer::scene::confine::outside_allowed() {
             args.push("--allow-outside-paths".into());
         }
+        if crate::suite::max_cases() != crate::suite::MAX_CASES {
+            args.extend([
+                "--max-cases".into(),
+                crate::suite::max_cases().to_string().into(),
+            ]);
+        }
         if let (max, "--max-mesh-bytes") = vkgate_renderer::scene::max_mesh_bytes() {
             args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
         }

@@ -60,7 +60,7 @@ pub enum ManifestErrorKind {
     },
     #[error("duplicate case name `{0}`")]
     DuplicateCase(String),
-    #[error("the manifest expands to more than {limit} cases (fixture `{fixture}` alone adds {adds}): split it, or narrow its axes")]
+    #[error("the manifest expands to more than {limit} cases (fixture `{fixture}` alone adds {adds}): split it, narrow its axes, or raise --max-cases")]
     TooManyCases {
         limit: usize,
         fixture: String,

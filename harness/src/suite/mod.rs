@@ -99,6 +99,19 @@ pub const DEFAULT_SUITE: &str = "fixtures/default.toml";
 /// (the default has 448), and still a few hundred MB of case list.
 pub const MAX_CASES: usize = 1_000_000;
 
+/// The cap in force (`--max-cases`; [`MAX_CASES`] unless set).
+static CASE_CAP: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(MAX_CASES);
+
+/// Sets the most cases a manifest may expand to (`--max-cases`).
+pub fn set_max_cases(n: usize) {
+    CASE_CAP.store(n, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// The cap in force.
+pub fn max_cases() -> usize {
+    CASE_CAP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// One point of the suite's matrix: what the runner renders and compares.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Case {
@@ -377,11 +390,12 @@ impl Builder<'_> {
             ]
             .iter()
             .fold(1u128, |n, &k| n.saturating_mul(k as u128));
-            if cases.len() as u128 + adds > MAX_CASES as u128 {
+            let cap = max_cases();
+            if cases.len() as u128 + adds > cap as u128 {
                 return Err(self.err(
                     Some(span.clone()),
                     ManifestErrorKind::TooManyCases {
-                        limit: MAX_CASES,
+                        limit: cap,
                         fixture: name.clone(),
                         adds: u64::try_from(adds).unwrap_or(u64::MAX),
                     },
