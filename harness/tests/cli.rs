@@ -607,3 +607,32 @@ fn a_mesh_above_the_size_limit_is_refused_before_reading() {
         "{err}"
     );
 }
+
+/// `--max-cases` caps the expanded manifest, and a raised cap reaches the
+/// workers (which load the suite too).
+#[test]
+fn max_cases_caps_the_manifest_and_reaches_the_workers() {
+    let o = vkgate(&["--max-cases", "100", "list"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("more than 100 cases"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let out = tmp("max-cases");
+    let o = vkgate(&[
+        "--max-cases",
+        "500",
+        "run",
+        "--exact",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
