@@ -7,8 +7,14 @@ use crate::suite::{LoadOptions, Suite};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// A case sharing a reference file: name, picture digest, canonical.
-type Sharer<'a> = (&'a str, Option<&'a str>, bool);
+/// A case sharing a reference file.
+struct Sharer<'a> {
+    name: &'a str,
+    digest: Option<&'a str>,
+    canonical: bool,
+    /// The size the case draws.
+    size: (u32, u32),
+}
 
 /// How `bless` may write.
 #[derive(Clone, Copy, Debug, Default)]
@@ -180,15 +186,6 @@ Why this device family's legitimate differences exceed the tolerance:
     let mut files: BTreeMap<PathBuf, Vec<Sharer>> = BTreeMap::new();
     let mut unsupported = 0;
     let mut unfit_cases = vec![];
-    let sizes: BTreeMap<&str, (u32, u32)> = results
-        .cases
-        .iter()
-        .filter_map(|r| {
-            suite
-                .case(&r.name)
-                .map(|c| (r.name.as_str(), (c.width, c.height)))
-        })
-        .collect();
     for r in &results.cases {
         let Some(case) = suite.case(&r.name) else {
             continue;
@@ -210,16 +207,23 @@ Why this device family's legitimate differences exceed the tolerance:
         files
             .entry(reference_path(&suite, case))
             .or_default()
-            .push((
-                r.name.as_str(),
-                r.picture_digest.as_deref(),
-                case.is_canonical(),
-            ));
+            .push(Sharer {
+                name: r.name.as_str(),
+                digest: r.picture_digest.as_deref(),
+                canonical: case.is_canonical(),
+                size: (case.width, case.height),
+            });
     }
     let mut refused = unfit_cases;
     let mut plan = vec![];
     for (rel, cases) in &files {
-        let Some((canonical, digest, _)) = cases.iter().find(|c| c.2) else {
+        let Some(&Sharer {
+            name: canonical,
+            digest,
+            size,
+            ..
+        }) = cases.iter().find(|c| c.canonical)
+        else {
             continue; // no canonical case ran for this file
         };
         let Some(digest) = digest else {
@@ -231,8 +235,8 @@ Why this device family's legitimate differences exceed the tolerance:
         };
         let disagree: Vec<&str> = cases
             .iter()
-            .filter(|c| c.1.is_some_and(|d| d != *digest))
-            .map(|c| c.0)
+            .filter(|c| c.digest.is_some_and(|d| d != digest))
+            .map(|c| c.name)
             .collect();
         if !disagree.is_empty() {
             refused.push(format!(
@@ -250,7 +254,7 @@ Why this device family's legitimate differences exceed the tolerance:
         }
         let dest = references.join(rel);
         if override_reason.is_none() {
-            if let Some((driver, _)) = compare::blessed_on(&dest) {
+            if let Some(compare::Provenance { driver, .. }) = compare::provenance(&dest) {
                 if driver != results.header.device.driver {
                     refused.push(format!(
                         "{}: blessed on {driver}, the canonical device; this run is {}: bless it from {driver}, or give --override REASON",
@@ -262,7 +266,6 @@ Why this device family's legitimate differences exceed the tolerance:
             }
         }
         let actual_path = dir.join("actual").join(rel);
-        let size = sizes.get(canonical).copied().unwrap_or_default();
         match verified_picture(&actual_path, digest, size) {
             Ok(picture) => plan.push((
                 rel.clone(),
@@ -289,7 +292,8 @@ Why this device family's legitimate differences exceed the tolerance:
             Ok(old) if old == actual => {
                 same += 1;
                 // Repair a sidecar that disagrees with its picture.
-                if !dry_run && compare::sidecar_digest(&dest).as_deref() != Some(digest.as_str()) {
+                let recorded = compare::provenance(&dest).and_then(|p| p.picture_digest);
+                if !dry_run && recorded.as_deref() != Some(digest.as_str()) {
                     let sidecar = provenance(&results, &canonical, &digest, dir);
                     results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
                         .map_err(|e| e.to_string())?;

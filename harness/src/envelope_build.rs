@@ -216,7 +216,11 @@ pub fn build(
 
 /// Why the reference's provenance says another driver blessed it, if so.
 fn blessed_elsewhere(reference: &Path, driver: &str, version: &str) -> Option<String> {
-    let (d, ver) = compare::blessed_on(reference)?;
+    let compare::Provenance {
+        driver: d,
+        driver_version: ver,
+        ..
+    } = compare::provenance(reference)?;
     (d != driver).then(|| {
         format!(
             "{} was blessed on {d} {ver}; envelopes are built only on the device that blessed \

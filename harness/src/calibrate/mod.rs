@@ -226,7 +226,8 @@ pub fn calibrate(
         // references only: on another device they add to its own legal
         // differences (measured on an H100: up to 1.9x the limit), which no
         // implementation would combine.
-        if !known_fail && compare::blessed_on(&ref_path).is_some_and(|(d, _)| d == renderer_driver)
+        if !known_fail
+            && compare::provenance(&ref_path).is_some_and(|p| p.driver == renderer_driver)
         {
             for v in HELD_OUT {
                 pictures.push(("legal", format!("{v:?}"), render(&apply(&base, v))?));

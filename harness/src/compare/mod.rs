@@ -99,23 +99,26 @@ pub fn digest(img: &RgbaImage) -> String {
     format!("{:016x}-{}x{}", h, img.width(), img.height())
 }
 
-/// The driver and driver version a reference was blessed on, from its
-/// provenance sidecar (`msaa-N.png.json`); `None` when it has none.
-pub fn blessed_on(reference: &std::path::Path) -> Option<(String, String)> {
-    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    Some((
-        v["driver"].as_str()?.to_string(),
-        v["driver_version"].as_str().unwrap_or("").to_string(),
-    ))
+/// What a reference's provenance sidecar (`msaa-N.png.json`) says.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Provenance {
+    /// The driver and driver version it was blessed on.
+    pub driver: String,
+    pub driver_version: String,
+    /// The picture's digest, as blessed (sidecars written before vkgate
+    /// recorded it have none).
+    pub picture_digest: Option<String>,
 }
 
-/// The picture digest a reference's provenance sidecar records (blessed by
-/// vkgate since the digest was recorded), if any.
-pub fn sidecar_digest(reference: &std::path::Path) -> Option<String> {
+/// The provenance sidecar of a reference; `None` when it has none.
+pub fn provenance(reference: &std::path::Path) -> Option<Provenance> {
     let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v["picture_digest"].as_str().map(str::to_string)
+    Some(Provenance {
+        driver: v["driver"].as_str()?.to_string(),
+        driver_version: v["driver_version"].as_str().unwrap_or("").to_string(),
+        picture_digest: v["picture_digest"].as_str().map(str::to_string),
+    })
 }
 
 /// The number of pixels in which any byte differs.

@@ -35,6 +35,8 @@ pub struct Executor {
     scenes: HashMap<SceneSpec, Result<(SceneId, Aabb), String>>,
     /// Envelopes read so far, by reference path.
     envelopes: HashMap<PathBuf, Result<Rc<compare::envelope::Envelope>, String>>,
+    /// The notes each reference's provenance gives (see `provenance_notes`).
+    provenance_notes: HashMap<PathBuf, Vec<String>>,
     opts: ExecOptions,
 }
 
@@ -51,6 +53,7 @@ impl Executor {
             renderer,
             scenes: HashMap::new(),
             envelopes: HashMap::new(),
+            provenance_notes: HashMap::new(),
             opts,
         }
     }
@@ -251,18 +254,13 @@ impl Executor {
         };
         match &reference {
             Some(r) => {
-                if let Some(note) = blessing_version_note(&reference_path, self.renderer.info()) {
-                    result.notes.push(note);
-                }
-                // A reference replaced by hand no longer matches its
-                // provenance: say so (the next bless rewrites the sidecar).
-                if compare::sidecar_digest(&reference_path).is_some_and(|d| d != compare::digest(r))
-                {
-                    result.notes.push(format!(
-                        "{} is not the picture its sidecar records: it was changed outside `vkgate bless`",
-                        reference_path.display()
-                    ));
-                }
+                // Once per reference and worker: every case sharing the
+                // reference gets the same notes.
+                let notes = self
+                    .provenance_notes
+                    .entry(reference_path.clone())
+                    .or_insert_with(|| provenance_notes(&reference_path, r, self.renderer.info()));
+                result.notes.extend(notes.iter().cloned());
             }
             None => result.notes.push(format!(
                 "derived envelope: {} (no reference picture at this MSAA level)",
@@ -406,17 +404,36 @@ fn render_failure(e: RenderError) -> Failure {
     }
 }
 
-/// A note when this device is of the family that blessed `reference` but
-/// runs another driver version: the references are pinned to the blessing
-/// version, and a difference there is the first suspect of a failure.
-fn blessing_version_note(reference: &Path, device: &vkgate_renderer::DeviceInfo) -> Option<String> {
-    let (driver, version) = compare::blessed_on(reference)?;
-    (driver == device.driver && version != device.driver_version).then(|| {
-        format!(
-            "the references were blessed on {driver} {version}; this is {driver} {}",
-            device.driver_version
-        )
-    })
+/// What a reference's provenance says about a case that compares with it:
+/// that this device is of the family that blessed it but runs another
+/// driver version (the references are pinned to the blessing version, and
+/// a difference there is the first suspect of a failure), and that the
+/// picture is not the one its sidecar records (it was changed by hand; the
+/// next bless rewrites the sidecar).
+fn provenance_notes(
+    reference: &Path,
+    picture: &RgbaImage,
+    device: &vkgate_renderer::DeviceInfo,
+) -> Vec<String> {
+    let Some(p) = compare::provenance(reference) else {
+        return vec![];
+    };
+    let mut notes = vec![];
+    if p.driver == device.driver && p.driver_version != device.driver_version {
+        notes.push(format!(
+            "the references were blessed on {} {}; this is {} {}",
+            p.driver, p.driver_version, p.driver, device.driver_version
+        ));
+    }
+    if p.picture_digest
+        .is_some_and(|d| d != compare::digest(picture))
+    {
+        notes.push(format!(
+            "{} is not the picture its sidecar records: it was changed outside `vkgate bless`",
+            reference.display()
+        ));
+    }
+    notes
 }
 
 /// Cases dispatched together to one worker, so that it loads their scene
