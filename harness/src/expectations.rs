@@ -313,16 +313,21 @@ impl Expectations {
         }
     }
 
-    /// Entries that match none of `names` (all the suite's cases, whatever
-    /// a run selects), as `file:line: entry`, in file order: stale
-    /// expectations to remove.
-    pub fn entries_matching_none<'a>(&self, names: impl Iterator<Item = &'a str>) -> Vec<String> {
-        let names: Vec<&str> = names.collect();
+    /// Every entry, in file order (fails, flakes, skips).
+    fn entries(&self) -> impl Iterator<Item = &Entry> {
         self.fails
             .iter()
             .map(|(e, _)| e)
             .chain(&self.flakes)
             .chain(&self.skips)
+    }
+
+    /// Entries that match none of `names` (all the suite's cases, whatever
+    /// a run selects), as `file:line: entry`, in file order: stale
+    /// expectations to remove.
+    pub fn entries_matching_none<'a>(&self, names: impl Iterator<Item = &'a str>) -> Vec<String> {
+        let names: Vec<&str> = names.collect();
+        self.entries()
             .filter(|e| !names.iter().any(|n| e.matches(n)))
             .map(|e| format!("{}:{}: {}", e.file.display(), e.line, e.text))
             .collect()
@@ -332,11 +337,7 @@ impl Expectations {
     /// order (fails, flakes, skips): stale expectations to remove. Only
     /// meaningful after an unfiltered, unsharded run.
     pub fn unused_entries(&self) -> Vec<String> {
-        self.fails
-            .iter()
-            .map(|(e, _)| e)
-            .chain(&self.flakes)
-            .chain(&self.skips)
+        self.entries()
             .filter(|e| !e.used.load(Ordering::Relaxed))
             .map(|e| format!("{}:{}: {}", e.file.display(), e.line, e.text))
             .collect()

@@ -103,13 +103,23 @@ pub fn exit_code(sig: i32) -> i32 {
     128 + sig
 }
 
-fn name(sig: i32) -> &'static str {
-    match sig {
+/// The name of a signal vkgate meets (stopping a run, or ending a worker).
+pub fn signal_name(sig: i32) -> Option<&'static str> {
+    Some(match sig {
         1 => "SIGHUP",
         2 => "SIGINT",
+        4 => "SIGILL",
+        6 => "SIGABRT",
+        7 => "SIGBUS",
+        9 => "SIGKILL",
+        11 => "SIGSEGV",
         15 => "SIGTERM",
-        _ => "a signal",
-    }
+        _ => return None,
+    })
+}
+
+fn name(sig: i32) -> &'static str {
+    signal_name(sig).unwrap_or("a signal")
 }
 
 /// Records a live worker (the leader of its own process group).

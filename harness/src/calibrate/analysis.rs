@@ -275,7 +275,8 @@ pub fn proposal(
     p
 }
 
-fn ratio(x: Option<f64>) -> String {
+/// A margin as `2.50x`, or `unbounded`.
+pub(crate) fn ratio(x: Option<f64>) -> String {
     x.map_or("unbounded".into(), |v| format!("{v:.2}x"))
 }
 

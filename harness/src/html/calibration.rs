@@ -7,7 +7,7 @@
 
 use super::charts::{line_chart, strips, Line, Strip};
 use super::{esc, CSS};
-use crate::calibrate::analysis::{self, Calibration};
+use crate::calibrate::analysis::{self, ratio, Calibration};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -17,10 +17,6 @@ pub fn page(cal: &Calibration) -> String {
         "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n<meta charset=\"utf-8\" />\n<title>vkgate calibration</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>vkgate calibration</h1>\n{}</body>\n</html>\n",
         section(cal)
     )
-}
-
-fn ratio(x: Option<f64>) -> String {
-    x.map_or("unbounded".into(), |v| format!("{v:.2}x"))
 }
 
 /// The section, an `<h2 id="calibration">` and what follows it.

@@ -253,7 +253,7 @@ impl Runner {
                 crate::suite::max_cases().to_string().into(),
             ]);
         }
-        if let (max, "--max-mesh-bytes") = vkgate_renderer::scene::max_mesh_bytes() {
+        if let Some(max) = vkgate_renderer::scene::max_mesh_bytes_set() {
             args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
         }
         if let Some(t) = self.opts.timeout {

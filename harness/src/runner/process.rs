@@ -213,14 +213,9 @@ fn describe_exit(s: ExitStatus) -> String {
     {
         use std::os::unix::process::ExitStatusExt;
         if let Some(sig) = s.signal() {
-            let name = match sig {
-                4 => " (SIGILL)",
-                6 => " (SIGABRT)",
-                7 => " (SIGBUS)",
-                9 => " (SIGKILL)",
-                11 => " (SIGSEGV)",
-                _ => "",
-            };
+            let name = crate::signals::signal_name(sig)
+                .map(|n| format!(" ({n})"))
+                .unwrap_or_default();
             return format!("worker killed by signal {sig}{name}");
         }
     }

@@ -18,8 +18,8 @@ mod panic_guard;
 pub use error::{SceneError, SceneErrorKind};
 pub use mip::{build_mip_chain, mip_level_count};
 pub use texture::{
-    decode_texture, load_texture_file, max_mesh_bytes, set_max_mesh_bytes, TextureError,
-    TextureLimits,
+    decode_texture, load_texture_file, max_mesh_bytes, max_mesh_bytes_set, set_max_mesh_bytes,
+    TextureError, TextureLimits,
 };
 
 use std::path::{Path, PathBuf};

@@ -85,28 +85,38 @@ pub fn set_max_mesh_bytes(bytes: u64) {
     MAX_MESH_BYTES.store(bytes, std::sync::atomic::Ordering::SeqCst);
 }
 
+/// The limit `--max-mesh-bytes` set, if it set one (workers are given it).
+pub fn max_mesh_bytes_set() -> Option<u64> {
+    match MAX_MESH_BYTES.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => None,
+        n => Some(n),
+    }
+}
+
 /// The largest mesh file read, and what it comes from.
 pub fn max_mesh_bytes() -> (u64, &'static str) {
-    match MAX_MESH_BYTES.load(std::sync::atomic::Ordering::SeqCst) {
-        0 => {
-            let total = std::fs::read_to_string("/proc/meminfo")
-                .ok()
-                .and_then(|m| {
-                    m.lines()
-                        .find_map(|l| l.strip_prefix("MemTotal:"))
-                        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-                })
-                .map(|kb| kb * 1024);
-            match total {
-                Some(t) => (
-                    (t / 6).max(256 << 20),
-                    "a sixth of this machine's memory; --max-mesh-bytes sets it",
-                ),
-                None => (4 << 30, "the default; --max-mesh-bytes sets it"),
-            }
-        }
-        n => (n, "--max-mesh-bytes"),
+    if let Some(n) = max_mesh_bytes_set() {
+        return (n, "--max-mesh-bytes");
     }
+    // Read once: the machine's memory does not change under a run.
+    static FROM_MEMORY: std::sync::OnceLock<(u64, &'static str)> = std::sync::OnceLock::new();
+    *FROM_MEMORY.get_or_init(|| {
+        let total = std::fs::read_to_string("/proc/meminfo")
+            .ok()
+            .and_then(|m| {
+                m.lines()
+                    .find_map(|l| l.strip_prefix("MemTotal:"))
+                    .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            })
+            .map(|kb| kb * 1024);
+        match total {
+            Some(t) => (
+                (t / 6).max(256 << 20),
+                "a sixth of this machine's memory; --max-mesh-bytes sets it",
+            ),
+            None => (4 << 30, "the default; --max-mesh-bytes sets it"),
+        }
+    })
 }
 
 pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
