@@ -337,17 +337,7 @@ impl std::fmt::Display for CommandError {
 /// not already hold ("caused by: …"), as input errors are (exit status 2).
 impl<E: std::error::Error> From<E> for CommandError {
     fn from(e: E) -> Self {
-        let mut message = e.to_string();
-        let mut source = e.source();
-        while let Some(cause) = source {
-            let text = cause.to_string();
-            if !message.contains(&text) {
-                message.push_str(": caused by: ");
-                message.push_str(&text);
-            }
-            source = cause.source();
-        }
-        CommandError::usage(message)
+        CommandError::usage(crate::error_text::with_causes(&e))
     }
 }
 

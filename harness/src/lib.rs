@@ -37,6 +37,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod compare;
 pub mod envelope_build;
+pub mod error_text;
 pub mod exit;
 pub mod expectations;
 pub mod html;

@@ -23,15 +23,16 @@ pub fn write_report(
     };
     let mut code = crate::exit::SUCCESS;
     if !bases.is_empty() {
-        let cmp =
-            timing_compare::compare_with_bases(run, bases, &compare).map_err(|e| e.to_string())?;
+        let cmp = timing_compare::compare_with_bases(run, bases, &compare)
+            .map_err(|e| crate::error_text::with_causes(&e))?;
         let md = timing_compare::comparison_markdown(&cmp);
         crate::outln!("{md}");
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');
         text.push_str(&md);
-        results::write_atomic(&summary, text.as_bytes()).map_err(|e| e.to_string())?;
+        results::write_atomic(&summary, text.as_bytes())
+            .map_err(|e| crate::error_text::with_causes(&e))?;
         if cmp.is_regression() {
             code = crate::exit::REGRESSION;
         }
@@ -42,7 +43,8 @@ pub fn write_report(
         ..ReportOptions::default()
     };
     let html = html::render_html(run, bases, &opts);
-    results::write_atomic(&dir.join("report.html"), html.as_bytes()).map_err(|e| e.to_string())?;
+    results::write_atomic(&dir.join("report.html"), html.as_bytes())
+        .map_err(|e| crate::error_text::with_causes(&e))?;
     Ok(code)
 }
 
@@ -59,15 +61,15 @@ pub fn report(
         .map(crate::calibrate::analysis::load)
         .transpose()?;
     let (results, warnings) =
-        results::load_results_with_warnings(dir).map_err(|e| e.to_string())?;
+        results::load_results_with_warnings(dir).map_err(|e| crate::error_text::with_causes(&e))?;
     for w in &warnings.warnings {
         crate::errln!("vkgate: warning: {w}");
     }
     let mut base_runs = vec![];
     for b in bases {
-        base_runs.push(results::load_results(b).map_err(|e| e.to_string())?);
+        base_runs.push(results::load_results(b).map_err(|e| crate::error_text::with_causes(&e))?);
     }
-    results::write_all(dir, &results).map_err(|e| e.to_string())?;
+    results::write_all(dir, &results).map_err(|e| crate::error_text::with_causes(&e))?;
     let code = write_report(
         dir,
         &results,
@@ -99,10 +101,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
     for d in dirs {
         runs.push((
             d.display().to_string(),
-            results::load_results(d).map_err(|e| e.to_string())?,
+            results::load_results(d).map_err(|e| crate::error_text::with_causes(&e))?,
         ));
     }
-    let mut merged = results::merge::merge_labelled(runs).map_err(|e| e.to_string())?;
+    let mut merged =
+        results::merge::merge_labelled(runs).map_err(|e| crate::error_text::with_causes(&e))?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     for d in dirs {
         for sub in IMAGE_DIRS {
@@ -118,7 +121,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
         &mut merged.cases,
         &crate::runner::verdict::judge_by_recorded,
     );
-    results::write_all(out, &merged).map_err(|e| e.to_string())?;
+    results::write_all(out, &merged).map_err(|e| crate::error_text::with_causes(&e))?;
     write_report(out, &merged, &[], false, None)?;
     crate::outln!(
         "merged {} ({}) into {}",

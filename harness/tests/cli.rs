@@ -179,6 +179,23 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The header tells the two runs apart by what they read: the same
+    // manifest, references that bless changed.
+    let header = |dir: &Path| -> Value {
+        let r: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap())
+                .unwrap();
+        r["header"].clone()
+    };
+    let (before, after) = (header(&out), header(&again));
+    let manifest = std::fs::read(root().join("fixtures/default.toml")).unwrap();
+    let manifest_digest = format!("blake3:{}", blake3::hash(&manifest).to_hex());
+    assert_eq!(before["suite_digest"], manifest_digest.as_str());
+    assert_eq!(after["suite_digest"], manifest_digest.as_str());
+    let refs_before = before["references_digest"].as_str().unwrap();
+    assert!(refs_before.starts_with("blake3:"));
+    assert_ne!(refs_before, after["references_digest"].as_str().unwrap());
+    assert_eq!(before["planned_cases"], 112);
 }
 
 /// The default suite compared by threshold (overrides are for suites that
@@ -635,4 +652,44 @@ fn max_cases_caps_the_manifest_and_reaches_the_workers() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+#[test]
+fn a_mesh_named_outside_the_repository_is_recorded_in_the_header() {
+    let outside = std::env::temp_dir().join(format!("vkgate-outside-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&outside);
+    copy_dir(&root().join("fixtures/box"), &outside.join("box"));
+    let mesh = outside.join("box/glTF/BoxTextured.gltf");
+    let suite = outside.join("outside.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "[defaults]\nthreads = [1]\nmsaa = [1]\npasses = [\"tiled\"]\nresolutions = [\"64x64\"]\ncompare = {{ method = \"exact\" }}\n\
+             [[fixture]]\nname = \"far\"\nmesh = \"{}\"\n[[fixture.view]]\nname = \"front\"\n\
+             framed = {{ yaw = 30.0, pitch = 25.0 }}\n",
+            mesh.display()
+        ),
+    )
+    .unwrap();
+    let out = tmp("outside-run");
+    let o = vkgate(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // No reference exists for it: the case fails, the header is what counts.
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(
+        r["header"]["meshes_outside_suite"],
+        serde_json::json!([mesh.display().to_string()])
+    );
+    let _ = std::fs::remove_dir_all(&outside);
 }

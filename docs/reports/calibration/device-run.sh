@@ -11,9 +11,13 @@ B=.gl/bin/vkgate
 # (libglvnd0, libglx0, libegl1, libgl1, libgles2, libopengl0): without them
 # vkCreateInstance reports ERROR_INCOMPATIBLE_DRIVER.
 { lscpu | grep -E '^(CPU\(s\)|Thread|Core|Socket|Model name)'; nvidia-smi -L; $B devices; } > "$OUT/host.txt" 2>&1
-for kind in none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw \
-    clear-off=8 block swap-rb drop-secondary resolve-one-sample depth-off depth-reversed \
-    cull-wrong-face srgb-skip srgb-double material-swap; do
+# KINDS picks the runs (default: plain and every fault); CALIBRATE=0 leaves
+# out `vkgate calibrate` (which runs every fault itself): the two halves fit
+# the device's 10-minute call limit apart.
+ALL="none viewport-shift=1px viewport-shift=0.5px lod-bias=2 nearest v-flip drop-draw
+  clear-off=8 block swap-rb drop-secondary resolve-one-sample depth-off depth-reversed
+  cull-wrong-face srgb-skip srgb-double material-swap"
+for kind in ${KINDS:-$ALL}; do
   inj=(); [ "$kind" != none ] && inj=(--inject "$kind")
   rm -rf "/tmp/cal-$kind"
   $B run --device nvidia --no-validation --reruns 0 "${inj[@]}" --out "/tmp/cal-$kind" > /dev/null 2>&1
@@ -42,7 +46,8 @@ if k in ("none", "resolve-one-sample"):
 PY
 done
 mkdir -p "$OUT/cornell"
-cp /tmp/cal-none/pictures/cornell/front/256x256/threads-1/msaa-*/pass-tiled.png "$OUT/cornell/" 2>/dev/null
+[ -d /tmp/cal-none ] && cp /tmp/cal-none/summary.md "$OUT/default-summary.md"
 for m in 1 2 4 8; do cp "/tmp/cal-none/pictures/cornell/front/256x256/threads-1/msaa-$m/pass-tiled.png" "$OUT/cornell/msaa-$m.png"; done
+[ "${CALIBRATE:-1}" = 0 ] && exit 0
 $B calibrate --device nvidia --out /tmp/calib > "$OUT/calibrate.log" 2>&1
 cp /tmp/calib/calibration.md "$OUT/calibrate-nvidia.md"; cp /tmp/calib/calibration.json "$OUT/calibration-nvidia.json"

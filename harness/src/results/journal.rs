@@ -80,10 +80,17 @@ impl Journal {
         fs::create_dir_all(dir).map_err(|e| ResultsError::io("create folder", dir, e))?;
         for name in FINAL_FILES {
             let stale = dir.join(name);
+            // Only a file that is there is removed (and can fail to be): on
+            // a read-only file system unlink() fails with EROFS even for a
+            // name that does not exist, and "failed to remove" would then
+            // speak of a file that never was.
+            if fs::symlink_metadata(&stale).is_err() {
+                continue;
+            }
             match fs::remove_file(&stale) {
                 Ok(()) => {}
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(e) => return Err(ResultsError::io("remove stale", &stale, e)),
+                Err(e) => return Err(ResultsError::io("remove the last run's", &stale, e)),
             }
         }
         let path = dir.join(JOURNAL_FILE);

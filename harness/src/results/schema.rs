@@ -65,6 +65,19 @@ pub struct RunHeader {
     /// `bless` writes by default.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub references: Option<String>,
+    /// BLAKE3 of the suite manifest's bytes, `blake3:<hex>`: two runs with
+    /// the same digest ran the same manifest, wherever it lay.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub suite_digest: Option<String>,
+    /// BLAKE3 over every file in the reference folders the run's cases
+    /// read (pictures, envelopes, provenance), each with its path relative
+    /// to the references folder: a changed reference changes it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub references_digest: Option<String>,
+    /// Mesh files the manifest names outside the suite's repository (by
+    /// absolute path or `..`), absolute: what the run read from elsewhere.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub meshes_outside_suite: Vec<String>,
     /// Faults injected into every case (`--inject`), e.g. `slow-gpu=25%`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub injected: Vec<String>,

@@ -20,8 +20,12 @@ pub enum ClaimError {
     Earlier(PathBuf),
     #[error("{}: in use by another vkgate run (pid {pid})", .dir.display())]
     InUse { dir: PathBuf, pid: String },
-    #[error("{}: {why}", .dir.display())]
-    Io { dir: PathBuf, why: String },
+    #[error("{}: cannot {action} the run folder: {why}", .dir.display())]
+    Io {
+        dir: PathBuf,
+        action: &'static str,
+        why: String,
+    },
 }
 
 /// A claimed run folder; the lock is held until this is dropped.
@@ -34,15 +38,18 @@ pub struct Claim {
 /// folder without the marker, an earlier run's folder unless `force`, and a
 /// folder another run holds.
 pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
-    let io = |e: std::io::Error| ClaimError::Io {
-        dir: dir.to_owned(),
-        why: e.to_string(),
+    let io = |action: &'static str| {
+        move |e: std::io::Error| ClaimError::Io {
+            dir: dir.to_owned(),
+            action,
+            why: e.to_string(),
+        }
     };
-    std::fs::create_dir_all(dir).map_err(io)?;
+    std::fs::create_dir_all(dir).map_err(io("create"))?;
     let marker = dir.join(MARKER);
     let existed = marker.is_file();
     if !existed {
-        let empty = std::fs::read_dir(dir).map_err(io)?.next().is_none();
+        let empty = std::fs::read_dir(dir).map_err(io("read"))?.next().is_none();
         if !empty {
             return Err(ClaimError::Foreign(dir.to_owned()));
         }
@@ -53,7 +60,7 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
         .create(true)
         .truncate(false)
         .open(&marker)
-        .map_err(io)?;
+        .map_err(io("mark"))?;
     if !try_lock(&file) {
         let mut pid = String::new();
         let _ = file.read_to_string(&mut pid);
@@ -65,10 +72,10 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
     if existed && !force {
         return Err(ClaimError::Earlier(dir.to_owned()));
     }
-    file.set_len(0).map_err(io)?;
-    file.rewind().map_err(io)?;
-    writeln!(file, "{}", std::process::id()).map_err(io)?;
-    file.sync_all().map_err(io)?;
+    file.set_len(0).map_err(io("mark"))?;
+    file.rewind().map_err(io("mark"))?;
+    writeln!(file, "{}", std::process::id()).map_err(io("mark"))?;
+    file.sync_all().map_err(io("mark"))?;
     Ok(Claim { _file: file })
 }
 

@@ -163,8 +163,14 @@ impl Executor {
         if let Some(dir) = kept.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        if compare::save_png(&kept, &picture).is_ok() {
-            result.images.picture = Some(rel(&self.opts.out, &kept));
+        match compare::save_png(&kept, &picture) {
+            Ok(()) => result.images.picture = Some(rel(&self.opts.out, &kept)),
+            // The verdict does not need the file (the digest travels in the
+            // result), but a report without it must say why.
+            Err(e) => result.notes.push(format!(
+                "picture not kept: {}",
+                crate::error_text::with_causes(&e)
+            )),
         }
         let unstable = frame
             .pictures
@@ -190,8 +196,15 @@ impl Executor {
             if let Some(dir) = path.parent() {
                 let _ = std::fs::create_dir_all(dir);
             }
-            if compare::save_png(&path, &picture).is_ok() && result.images.actual.is_none() {
-                result.images.actual = Some(rel(&self.opts.out, &path));
+            match compare::save_png(&path, &picture) {
+                Ok(()) if result.images.actual.is_none() => {
+                    result.images.actual = Some(rel(&self.opts.out, &path));
+                }
+                Ok(()) => {}
+                Err(e) => result.notes.push(format!(
+                    "picture for bless not kept: {}",
+                    crate::error_text::with_causes(&e)
+                )),
             }
         }
         outcome

@@ -94,3 +94,82 @@ pub fn host_info() -> HostInfo {
         hostname,
     }
 }
+
+/// `blake3:<hex>` of a file's bytes; `None` when it cannot be read (the run
+/// has already read the manifest, so this only happens when it changed
+/// under us, and the header then says nothing rather than something wrong).
+pub fn file_digest(path: &std::path::Path) -> Option<String> {
+    let mut h = blake3::Hasher::new();
+    h.update_reader(std::fs::File::open(path).ok()?).ok()?;
+    Some(format!("blake3:{}", h.finalize().to_hex()))
+}
+
+/// `blake3:<hex>` over every regular file in the given folders under `root`
+/// (each a case's reference folder, relative to `root`), in sorted order,
+/// each hashed with its relative path and length so that moving or
+/// splitting bytes between files changes the digest. Folders that do not
+/// exist add nothing: a case without its reference fails on its own.
+pub fn references_digest(root: &std::path::Path, folders: &[std::path::PathBuf]) -> String {
+    let mut files: Vec<std::path::PathBuf> = vec![];
+    for rel in folders {
+        let Ok(entries) = std::fs::read_dir(root.join(rel)) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            if e.file_type().is_ok_and(|t| t.is_file()) {
+                files.push(rel.join(e.file_name()));
+            }
+        }
+    }
+    files.sort();
+    files.dedup();
+    let mut h = blake3::Hasher::new();
+    for rel in &files {
+        let Ok(bytes) = std::fs::read(root.join(rel)) else {
+            continue;
+        };
+        let name = rel.to_string_lossy();
+        h.update(&(name.len() as u64).to_le_bytes());
+        h.update(name.as_bytes());
+        h.update(&(bytes.len() as u64).to_le_bytes());
+        h.update(&bytes);
+    }
+    format!("blake3:{}", h.finalize().to_hex())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn references_digest_changes_with_any_byte_or_name_and_ignores_other_folders() {
+        let dir = std::env::temp_dir().join(format!("vkgate-refdigest-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("a/b")).unwrap();
+        std::fs::create_dir_all(dir.join("other")).unwrap();
+        std::fs::write(dir.join("a/b/msaa-1.png"), b"one").unwrap();
+        std::fs::write(dir.join("a/b/msaa-1.png.json"), b"{}").unwrap();
+        let folders = [std::path::PathBuf::from("a/b")];
+        let first = references_digest(&dir, &folders);
+        assert!(first.starts_with("blake3:"));
+        std::fs::write(dir.join("other/x.png"), b"unrelated").unwrap();
+        assert_eq!(references_digest(&dir, &folders), first);
+        std::fs::write(dir.join("a/b/msaa-1.png"), b"onE").unwrap();
+        let changed = references_digest(&dir, &folders);
+        assert_ne!(changed, first);
+        std::fs::rename(dir.join("a/b/msaa-1.png"), dir.join("a/b/msaa-2.png")).unwrap();
+        assert_ne!(references_digest(&dir, &folders), changed);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn file_digest_is_blake3_of_the_bytes() {
+        let p = std::env::temp_dir().join(format!("vkgate-filedigest-{}", std::process::id()));
+        std::fs::write(&p, b"abc").unwrap();
+        assert_eq!(
+            file_digest(&p).unwrap(),
+            format!("blake3:{}", blake3::hash(b"abc").to_hex())
+        );
+        let _ = std::fs::remove_file(&p);
+    }
+}

@@ -402,6 +402,36 @@ impl Runner {
                 .display()
                 .to_string(),
         );
+        header.suite_digest = header::file_digest(&self.opts.suite);
+        let folders: Vec<PathBuf> = self
+            .selected()
+            .iter()
+            .filter_map(|c| {
+                execute::reference_path(&self.suite, c)
+                    .parent()
+                    .map(Path::to_owned)
+            })
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let mut folders_and_overrides = folders.clone();
+        let overrides = execute::override_dir(&self.device.driver);
+        folders_and_overrides.extend(folders.iter().map(|f| overrides.join(f)));
+        header.references_digest = Some(header::references_digest(
+            &self.opts.references,
+            &folders_and_overrides,
+        ));
+        let repo = crate::suite::root_of(&self.opts.suite);
+        header.meshes_outside_suite = self
+            .suite
+            .fixtures
+            .iter()
+            .filter_map(|f| f.source.mesh())
+            .filter(|m| !m.starts_with(&repo))
+            .map(|m| m.display().to_string())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
         let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
         let total = cases.len();

@@ -1,0 +1,184 @@
+//! A run whose disk fills: the journal keeps only whole lines, the run
+//! stops with the OS's reason, and once space is back `report` rebuilds the
+//! cases that finished, marked incomplete.
+//!
+//! Two real write errors, from the kernel: a small tmpfs that fills up
+//! (ENOSPC; needs the right to mount, which root on CI has), and, always, a
+//! file-size limit (`RLIMIT_FSIZE`, EFBIG) that makes the journal's append
+//! fail part-way, as a full disk does.
+#![cfg(target_os = "linux")]
+
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const CASES: &str = "box/front/256x256/threads-1";
+const PLANNED: usize = 28;
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn vkgate() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_vkgate"));
+    c.current_dir(root()).env("XDG_RUNTIME_DIR", "/tmp");
+    c
+}
+
+fn run_into(out: &Path, file_size_limit: Option<u64>) -> Output {
+    let mut c = vkgate();
+    c.args(["run", CASES, "--jobs", "1", "--no-validation", "--out"])
+        .arg(out);
+    if let Some(limit) = file_size_limit {
+        // SAFETY: between fork and exec only async-signal-safe calls are
+        // made (setrlimit, signal), and nothing is allocated.
+        unsafe {
+            c.pre_exec(move || {
+                let lim = libc::rlimit {
+                    rlim_cur: limit,
+                    rlim_max: limit,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // A write past the limit then fails with EFBIG instead of
+                // killing the process with SIGXFSZ (the ignored disposition
+                // survives exec, into the workers too).
+                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+                Ok(())
+            });
+        }
+    }
+    c.output().expect("start vkgate")
+}
+
+/// Every line of the journal is whole (ends with a newline) and parses.
+fn assert_whole_lines(journal: &Path) -> usize {
+    let bytes = std::fs::read(journal).expect("journal");
+    assert!(
+        bytes.ends_with(b"\n"),
+        "journal ends in a torn line: {:?}",
+        String::from_utf8_lossy(&bytes[bytes.len().saturating_sub(80)..])
+    );
+    let text = String::from_utf8(bytes).expect("utf-8");
+    for (i, line) in text.lines().enumerate() {
+        serde_json::from_str::<serde_json::Value>(line)
+            .unwrap_or_else(|e| panic!("line {} does not parse: {e}", i + 1));
+    }
+    text.lines().count()
+}
+
+/// `report` of the stopped run, with space back: the finished cases, marked
+/// incomplete, and no warning about a torn record.
+fn assert_report_rebuilds(out: &Path, lines: usize) {
+    let report = vkgate().arg("report").arg(out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&report.stderr);
+    assert!(!stderr.contains("warning"), "{stderr}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).expect("summary.md");
+    let cases = lines - 1; // the header
+    assert!(
+        summary.starts_with(&format!(
+            "# vkgate: incomplete: {cases} cases of {PLANNED} planned"
+        )),
+        "{summary}"
+    );
+    assert_eq!(
+        report.status.code(),
+        Some(1),
+        "an incomplete run never passes"
+    );
+}
+
+#[test]
+fn a_file_size_limit_stops_the_run_naming_efbig_and_keeps_whole_lines() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("disk-full-fsize");
+    let _ = std::fs::remove_dir_all(&out);
+    // Past the header and several cases, short of the 28: the journal's
+    // append fails part-way. (Pictures above it are not kept, with a note.)
+    const LIMIT: u64 = 12 * 1024;
+    let run = run_into(&out, Some(LIMIT));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the run stopped: failed to append to")
+            && stderr.contains("File too large (os error 27)"),
+        "{stderr}"
+    );
+    let journal = out.join("results.jsonl");
+    assert!(std::fs::metadata(&journal).unwrap().len() <= LIMIT);
+    let lines = assert_whole_lines(&journal);
+    assert!((3..=PLANNED).contains(&lines), "{lines} lines");
+    assert_report_rebuilds(&out, lines);
+}
+
+/// Unmounts on drop, so that a failed assertion leaves no mount behind.
+struct Tmpfs(PathBuf);
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_tmpfs_stops_the_run_naming_enospc_and_keeps_whole_lines() {
+    let mount = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("disk-full-tmpfs");
+    let _ = Command::new("umount").arg(&mount).output();
+    std::fs::create_dir_all(&mount).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=200k", "tmpfs"])
+        .arg(&mount)
+        .output();
+    if !mounted.is_ok_and(|o| o.status.success()) {
+        // Not allowed to mount here: the file-size test above makes the
+        // same partial write happen.
+        eprintln!("a_full_tmpfs: cannot mount a tmpfs here; covered by the RLIMIT_FSIZE test");
+        return;
+    }
+    let _unmount = Tmpfs(mount.clone());
+    let out = mount.join("run");
+    let run = run_into(&out, None);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("No space left on device (os error 28)"),
+        "{stderr}"
+    );
+    let lines = assert_whole_lines(&out.join("results.jsonl"));
+    assert!((1..=PLANNED).contains(&lines), "{lines} lines");
+    // Space back: the pictures were what filled it.
+    std::fs::remove_dir_all(out.join("pictures")).unwrap();
+    let _ = std::fs::remove_dir_all(out.join("actual"));
+    assert_report_rebuilds(&out, lines);
+}
+
+#[test]
+fn a_read_only_folder_is_refused_naming_erofs_not_a_missing_file() {
+    let mount = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("disk-read-only");
+    let _ = Command::new("umount").arg(&mount).output();
+    std::fs::create_dir_all(&mount).unwrap();
+    let ok = |c: &mut Command| c.output().is_ok_and(|o| o.status.success());
+    if !ok(Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+        .arg(&mount))
+    {
+        eprintln!("a_read_only_folder: cannot mount a tmpfs here");
+        return;
+    }
+    let _unmount = Tmpfs(mount.clone());
+    std::fs::create_dir(mount.join("run")).unwrap();
+    assert!(ok(Command::new("mount")
+        .args(["-o", "remount,ro"])
+        .arg(&mount)));
+    for out in [mount.join("run"), mount.join("new")] {
+        let run = run_into(&out, None);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("cannot ")
+                && stderr.contains("the run folder: Read-only file system (os error 30)")
+                && !stderr.contains("remove"),
+            "{stderr}"
+        );
+    }
+}
