@@ -91,10 +91,20 @@ pub(crate) fn line_chart(
             .x_label_area_size(36)
             .y_label_area_size(48)
             .build_cartesian_2d(0f64..x_max, 0f64..y_max)?;
+        // Threads are whole numbers: ticks only there.
+        let whole = |v: &f64| {
+            if (v - v.round()).abs() < 1e-6 {
+                format!("{}", v.round())
+            } else {
+                String::new()
+            }
+        };
         chart
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
+            .x_labels((x_max.ceil() as usize + 1).min(17))
+            .x_label_formatter(&whole)
             .draw()?;
         if let Some(x0) = ideal_from.filter(|x0| *x0 > 0.0) {
             chart
@@ -222,6 +232,9 @@ pub(crate) fn scatter(title: &str, x_desc: &str, y_desc: &str, points: &[Point])
 pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String {
     let y_max = upper(bars.iter().map(|b| b.1));
     let n = bars.len().max(1);
+    // The plot is about W less the label area and margins wide.
+    let slot = (W.saturating_sub(56 + 24) / n as u32).max(1);
+    let gap = (slot / 6).min(8);
     draw(W, H, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 16))
@@ -251,7 +264,9 @@ pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String 
                 ],
                 colour(i).filled(),
             );
-            r.set_margin(0, 0, 8, 8);
+            // A gap between bars, never wider than the bar: with many
+            // bars a fixed 8 px each side gave negative widths.
+            r.set_margin(0, 0, gap, gap);
             r
         }))?;
         Ok(())

@@ -20,6 +20,7 @@
 
 pub mod calibration;
 pub mod charts;
+pub mod failures;
 pub mod names;
 
 #[cfg(test)]
@@ -31,7 +32,6 @@ pub use crate::timing_compare::{
 };
 pub use names::CaseName;
 
-use crate::outcome::Verdict;
 use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
 use crate::timing_compare::{change, num3};
@@ -138,13 +138,6 @@ fn pass_rank(p: &str) -> usize {
     ORDER.iter().position(|o| *o == p).unwrap_or(ORDER.len())
 }
 
-fn verdict_rank(v: Verdict) -> usize {
-    VERDICTS
-        .iter()
-        .position(|x| *x == v)
-        .unwrap_or(VERDICTS.len())
-}
-
 pub(crate) const CSS: &str = "
 body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
@@ -160,6 +153,12 @@ pre{background:#f8f8f8;padding:.5em;white-space:pre-wrap}
 .imgs img{max-width:32%;margin-right:1%;border:1px solid #ccc;image-rendering:pixelated}
 svg.chart{display:block;margin:.5em 0;max-width:100%;height:auto}
 nav a{margin-right:1em}
+.figs{display:flex;gap:12px;flex-wrap:wrap}
+figure{margin:0;width:260px}
+figure img{width:256px;border:1px solid #ccc;image-rendering:pixelated}
+figcaption{font-size:.85em;color:#444}
+pre.cmd{white-space:pre-wrap;word-break:break-all;background:#f4f4f4;padding:.4em}
+section.group{border-top:1px solid #ddd;margin-top:.8em}
 ";
 
 /// Renders `report.html` for `run`, compared with `bases` when there are
@@ -190,29 +189,34 @@ fn write_html(
     writeln!(out, "</head>")?;
     writeln!(out, "<body>")?;
     writeln!(out, "<h1>{}</h1>", esc(&title))?;
+    // The verdict, then why (failures, changes against the bases), then
+    // how fast: a failing run's first screen shows what failed.
+    write_verdict_banner(out, run)?;
+    write_device_line(out, run)?;
     writeln!(
         out,
-        "<nav><a href=\"#table1\">Table 1</a><a href=\"#table2\">Table 2</a>\
+        "<nav><a href=\"#failures\">Failures</a><a href=\"#comparison\">Comparison</a>\
+         <a href=\"#run\">Run</a><a href=\"#table1\">Table 1</a><a href=\"#table2\">Table 2</a>\
          <a href=\"#accuracy\">Speed against accuracy</a><a href=\"#passes\">Pass configurations</a>\
-         <a href=\"#stability\">Stability</a><a href=\"#failures\">Failures</a>\
-         <a href=\"#comparison\">Comparison</a>{}</nav>",
+         <a href=\"#stability\">Stability</a>{}</nav>",
         if opts.calibration.is_some() {
             "<a href=\"#calibration\">Calibration</a>"
         } else {
             ""
         }
     )?;
+    failures::write(out, run)?;
+    write_comparison(out, run, bases, opts)?;
     write_header(out, run)?;
+    write_performance_caveat(out, run)?;
     write_table1(out, run, bases)?;
     write_table2(out, run)?;
     write_accuracy(out, run, bases)?;
     write_passes(out, run)?;
     write_stability(out, run, opts)?;
-    write_failures(out, run)?;
     if let Some(cal) = &opts.calibration {
         out.push_str(&calibration::section(cal));
     }
-    write_comparison(out, run, bases, opts)?;
     writeln!(out, "</body>")?;
     writeln!(out, "</html>")
 }
@@ -255,13 +259,53 @@ fn write_verdict_banner(out: &mut String, run: &Results) -> std::fmt::Result {
     )
 }
 
+/// One line under the banner: what ran, on what.
+fn write_device_line(out: &mut String, run: &Results) -> std::fmt::Result {
+    let h = &run.header;
+    writeln!(
+        out,
+        "<p class=\"muted\">{} · {} {} · {} · suite <code>{}</code> · started {}</p>",
+        esc(&h.device.name),
+        esc(&h.device.driver),
+        esc(&h.device.driver_version),
+        esc(&h.validation.describe()),
+        esc(&h.suite),
+        esc(&h.started_at)
+    )
+}
+
+/// Timings taken with validation on, or with cases running side by side,
+/// are not the device's: say so above every performance table.
+fn write_performance_caveat(out: &mut String, run: &Results) -> std::fmt::Result {
+    let h = &run.header;
+    let mut why = vec![];
+    if h.validation.enabled {
+        why.push("with the validation layers on, which slow recording and submission".to_string());
+    }
+    if h.jobs > 1 {
+        why.push(format!(
+            "with {} cases running at once, which share the CPU and the device",
+            h.jobs
+        ));
+    }
+    if why.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "<p class=\"warn\"><strong>Performance below was measured {}</strong>: compare it only \
+         with runs made the same way; for the device's own numbers use <code>vkgate bench</code> \
+         or <code>run --no-validation --jobs 1</code>.</p>",
+        esc(&why.join(" and "))
+    )
+}
+
 fn write_header(out: &mut String, run: &Results) -> std::fmt::Result {
     let h = &run.header;
     let d = &h.device;
     let row = |out: &mut String, k: &str, v: &str| {
         writeln!(out, "<tr><th>{k}</th><td>{}</td></tr>", esc(v))
     };
-    write_verdict_banner(out, run)?;
     writeln!(out, "<h2 id=\"run\">Run</h2>")?;
     if run.partial {
         writeln!(
@@ -401,6 +445,14 @@ struct ThreadRow<'a> {
     frame: Option<f64>,
 }
 
+/// Whether every recording thread of the case recorded at least one chunk
+/// (a case without per-thread timings has nothing to chart either).
+fn every_thread_had_work(c: &CaseResult) -> bool {
+    c.timings
+        .as_ref()
+        .is_some_and(|t| !t.threads.is_empty() && t.threads.iter().all(|s| s.chunks > 0))
+}
+
 fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
     writeln!(
         out,
@@ -430,6 +482,20 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
             out,
             "<p class=\"muted\">No configuration ran at more than one thread count.</p>"
         );
+    }
+    // A speedup means something only where every thread had work: a mesh
+    // of fewer chunks than threads leaves threads idle, and its "speedup"
+    // measures dispatch, not recording.
+    let total = groups.len();
+    groups.retain(|_, g| g.values().all(|c| every_thread_had_work(c)));
+    if groups.len() < total {
+        writeln!(
+            out,
+            "<p class=\"muted\">{} of {total} configurations are left out: at some thread count \
+             a thread recorded no chunk (the mesh has fewer chunks than threads), so their \
+             speedup would measure dispatch, not recording.</p>",
+            total - groups.len()
+        )?;
     }
     for (group, cases) in &groups {
         let rows: Vec<ThreadRow<'_>> = cases
@@ -515,8 +581,8 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
         } else {
             let chart = charts::line_chart(
                 &format!("speedup against threads: {group}"),
-                "threads",
-                "speedup",
+                "recording threads",
+                "speedup over the fewest threads",
                 &lines,
                 Some(f64::from(base.threads)),
             );
@@ -587,12 +653,21 @@ fn note_knobs(c: &CaseResult) -> Vec<String> {
         .collect()
 }
 
+/// An accuracy metric in words, for axes and headings.
+fn metric_words(metric: &str) -> &'static str {
+    match metric {
+        "ground_truth_flip_mean" => "mean FLIP error against the ground truth",
+        "ground_truth_rmse" => "RMS error against the ground truth",
+        _ => "error against the ground truth",
+    }
+}
+
 fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt::Result {
     writeln!(out, "<h2 id=\"accuracy\">Speed against accuracy</h2>")?;
     writeln!(
         out,
-        "<p>Each case's error against a ground-truth image (<code>ground_truth_flip_mean</code>, \
-         else <code>ground_truth_rmse</code>) against its median GPU time (frame time where the \
+        "<p>Each case's error against a ground-truth image (mean FLIP error, \
+         else RMS error) against its median GPU time (frame time where the \
          device has no timestamps). Lower is better on both axes; the Pareto front (no other \
          configuration is both faster and more accurate) is in red.</p>"
     )?;
@@ -666,13 +741,6 @@ fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fm
                 esc(&d.describe()),
                 esc(&label)
             )?;
-            let chart = charts::scatter(
-                &format!("{fixture}: {metric} against {time_kind} time"),
-                &format!("{time_kind} time (ms)"),
-                metric,
-                &points,
-            );
-            writeln!(out, "{chart}")?;
             let mut order: Vec<usize> = (0..points.len()).collect();
             order.sort_by(|&a, &b| {
                 points[a]
@@ -681,19 +749,34 @@ fn write_accuracy(out: &mut String, run: &Results, bases: &[Results]) -> std::fm
                     .then(points[a].y.total_cmp(&points[b].y))
                     .then(names[a].cmp(&names[b]))
             });
+            // The chart marks points by their row number in the table below:
+            // knob labels overlapped where points crowd.
+            let knobs: Vec<String> = points.iter().map(|p| p.label.clone()).collect();
+            for (row, &i) in order.iter().enumerate() {
+                points[i].label = (row + 1).to_string();
+            }
+            let axis = metric_words(metric);
+            let chart = charts::scatter(
+                &format!("{fixture}: {axis} against {time_kind} time"),
+                &format!("{time_kind} time (ms)"),
+                axis,
+                &points,
+            );
+            writeln!(out, "{chart}")?;
             writeln!(
                 out,
-                "<table><tr><th>case</th><th>knobs</th><th>time ms</th><th>{}</th><th>Pareto</th></tr>",
-                esc(metric)
+                "<table><tr><th>#</th><th>case</th><th>knobs</th><th>time ms</th><th>{}</th><th>Pareto</th></tr>",
+                esc(axis)
             )?;
-            for i in order {
+            for (row, &i) in order.iter().enumerate() {
                 let p = &points[i];
                 writeln!(
                     out,
-                    "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{:.3}</td>\
+                    "<tr><td class=\"n\">{}</td><td><code>{}</code></td><td>{}</td><td class=\"n\">{:.3}</td>\
                      <td class=\"n\">{:.5}</td><td>{}</td></tr>",
+                    row + 1,
                     esc(&names[i]),
-                    esc(&p.label),
+                    esc(&knobs[i]),
                     p.x,
                     p.y,
                     if p.on_front { "front" } else { "" }
@@ -901,93 +984,6 @@ fn write_stability(out: &mut String, run: &Results, opts: &ReportOptions) -> std
         )?;
     }
     writeln!(out, "</table>")
-}
-
-fn write_failures(out: &mut String, run: &Results) -> std::fmt::Result {
-    writeln!(out, "<h2 id=\"failures\">Failures</h2>")?;
-    let mut cases: Vec<&CaseResult> = run
-        .cases
-        .iter()
-        .filter(|c| {
-            matches!(
-                c.verdict,
-                Verdict::Regression
-                    | Verdict::UnexpectedPass
-                    | Verdict::Flake
-                    | Verdict::ExpectedFail
-            )
-        })
-        .collect();
-    if cases.is_empty() {
-        return writeln!(out, "<p class=\"good\">No failures.</p>");
-    }
-    cases.sort_by(|a, b| {
-        verdict_rank(a.verdict)
-            .cmp(&verdict_rank(b.verdict))
-            .then_with(|| a.name.cmp(&b.name))
-    });
-    for c in cases {
-        let class = if c.verdict.is_regression(run.header.flaky_is_failure) {
-            "bad"
-        } else {
-            "warn"
-        };
-        writeln!(
-            out,
-            "<h3><span class=\"{class}\">{}</span> <code>{}</code></h3>",
-            c.verdict.name(),
-            esc(&c.name)
-        )?;
-        let attempts = c
-            .attempts
-            .iter()
-            .map(|o| o.name())
-            .collect::<Vec<_>>()
-            .join(", ");
-        writeln!(
-            out,
-            "<p>outcome <b>{}</b>, expected {}{}</p>",
-            c.outcome.name(),
-            c.expected_name(),
-            if c.attempts.len() > 1 {
-                format!("; attempts: {attempts}")
-            } else {
-                String::new()
-            }
-        )?;
-        if !c.message.is_empty() {
-            writeln!(out, "<pre>{}</pre>", esc(&c.message))?;
-        }
-        if !c.metrics.is_empty() {
-            let m = c
-                .metrics
-                .iter()
-                .map(|(k, v)| format!("{k} = {v}"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            writeln!(out, "<p class=\"muted\">{}</p>", esc(&m))?;
-        }
-        let imgs: Vec<(&str, &String)> = [
-            ("actual", &c.images.actual),
-            ("reference", &c.images.reference),
-            ("diff", &c.images.diff),
-        ]
-        .into_iter()
-        .filter_map(|(k, p)| p.as_ref().map(|p| (k, p)))
-        .collect();
-        if !imgs.is_empty() {
-            write!(out, "<p class=\"imgs\">")?;
-            for (kind, path) in imgs {
-                write!(
-                    out,
-                    "<a href=\"{p}\"><img src=\"{p}\" alt=\"{kind}\" title=\"{kind}: {p}\" /></a>",
-                    p = esc(path)
-                )?;
-            }
-            writeln!(out, "</p>")?;
-        }
-    }
-    Ok(())
 }
 
 fn write_comparison(

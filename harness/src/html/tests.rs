@@ -197,11 +197,15 @@ fn html_escapes_names_and_messages() {
 #[test]
 fn html_table2_figures() {
     let html = render_html(&sample_run(), &[], &ReportOptions::default());
-    // Two groups: mask (1, 2, 4 threads) and cube (1, 2 threads, no times).
+    // Two groups: mask (1, 2, 4 threads, every thread with chunks) and cube
+    // (1, 2 threads, no per-thread timings): only mask is charted, and the
+    // page says why cube is not.
     let table = &html[html.find("id=\"table2\"").unwrap()..html.find("id=\"accuracy\"").unwrap()];
-    assert_eq!(table.matches("<tr><td class=\"n\">").count(), 5, "{table}");
-    assert!(table.contains("<h3><code>cube/front/64x64/msaa-4/pass-dynamic</code></h3>"));
-    assert!(table.contains("No record or frame times to chart."));
+    assert_eq!(table.matches("<tr><td class=\"n\">").count(), 3, "{table}");
+    assert!(!table.contains("<h3><code>cube/front/64x64/msaa-4/pass-dynamic</code></h3>"));
+    assert!(table.contains(
+        "1 of 2 configurations are left out: at some thread count a thread recorded no chunk"
+    ));
     assert!(table.contains("<td class=\"n\">1</td>"));
     // The stability section flags the 20 %-noise record times.
     assert!(html.contains("too noisy to gate"));
@@ -217,7 +221,7 @@ fn html_scatter_with_ground_truth_and_pareto_front() {
     let doc = parse(&html);
     assert_eq!(svg_count(&doc), 4);
     assert!(!html.contains("No ground-truth error measured"));
-    assert!(html.contains("ground_truth_flip_mean against GPU time"));
+    assert!(html.contains("mean FLIP error against the ground truth against GPU time"));
     assert!(html.contains("<td>front</td>"));
 }
 
@@ -505,4 +509,60 @@ fn the_verdict_comes_first() {
     run.cases.retain(|c| !c.verdict.is_regression(false));
     let html = render_html(&run, &[], &ReportOptions::default());
     assert!(html.contains("<strong>PASSED</strong>"), "{html}");
+}
+
+#[test]
+fn failures_are_grouped_by_cause_with_captions_legend_reference_and_rerun_command() {
+    let mut cases = vec![];
+    for (t, pixels) in [(1, 40), (2, 41), (4, 40), (8, 39)] {
+        let mut c = CaseResult::new(
+            format!("box/front/256x256/threads-{t}/msaa-4/pass-tiled"),
+            Outcome::Fail,
+            Verdict::Regression,
+        );
+        c.message = format!("envelope: {pixels} pixels outside the envelope (limit 24)");
+        c.reference_file = Some("reference-images/box/front/256x256/msaa-4.png".into());
+        c.metrics
+            .insert("envelope_failing_pixels".into(), f64::from(pixels));
+        c.images = CaseImages {
+            picture: None,
+            actual: Some(format!("artifacts/box-{t}/actual.png")),
+            reference: Some(format!("artifacts/box-{t}/reference.png")),
+            diff: Some(format!("artifacts/box-{t}/diff.png")),
+        };
+        cases.push(c);
+    }
+    let mut other = CaseResult::new(
+        "mask/front/256x256/threads-1/msaa-1/pass-tiled",
+        Outcome::Crash,
+        Verdict::Regression,
+    );
+    other.message = "worker died: signal 11 (SIGSEGV)".into();
+    cases.push(other);
+    let run = Results::new(header(), cases, 10.0);
+    let html = render_html(&run, &[], &ReportOptions::default());
+    parse(&html);
+    let failures =
+        &html[html.find("id=\"failures\"").unwrap()..html.find("id=\"comparison\"").unwrap()];
+    assert!(
+        failures.contains("5 cases in 2 groups by cause"),
+        "{failures}"
+    );
+    // The four envelope failures are one group, the larger one first.
+    let group1 = failures.find("id=\"group-1\"").unwrap();
+    let group2 = failures.find("id=\"group-2\"").unwrap();
+    assert!(failures[group1..group2].contains("fail: 4 cases"));
+    assert!(failures[group2..].contains("crash: 1 case"));
+    assert!(failures[group1..group2]
+        .contains("reference <code>reference-images/box/front/256x256/msaa-4.png</code>"));
+    // Only the first case's pictures, captioned; the legend is the envelope's.
+    assert_eq!(failures[group1..group2].matches("<img ").count(), 3);
+    assert!(failures.contains("<figcaption>actual: this run&#39;s picture</figcaption>"));
+    assert!(failures.contains("blue: outside it but inside a neighbour"));
+    assert!(failures.contains(
+        "vkgate run fixtures/default.toml --exact box/front/256x256/threads-1/msaa-4/pass-tiled"
+    ));
+    // Failures come before every performance section.
+    assert!(html.find("id=\"failures\"").unwrap() < html.find("id=\"table1\"").unwrap());
+    assert!(html.find("class=\"banner").unwrap() < html.find("id=\"failures\"").unwrap());
 }

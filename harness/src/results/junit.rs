@@ -83,7 +83,12 @@ fn with_message(mut status: TestCaseStatus, case: &CaseResult, prefix: &str) -> 
     status
 }
 
-fn test_case(case: &CaseResult, flaky_is_failure: bool, suite: &str) -> TestCase {
+fn test_case(
+    case: &CaseResult,
+    flaky_is_failure: bool,
+    header: &super::schema::RunHeader,
+    run_folder: Option<&std::path::Path>,
+) -> TestCase {
     let mut note: Option<String> = None;
     let status = match case.verdict {
         Verdict::Pass => TestCaseStatus::success(),
@@ -141,7 +146,14 @@ fn test_case(case: &CaseResult, flaky_is_failure: bool, suite: &str) -> TestCase
     };
     let mut status = status;
     if let TestCaseStatus::NonSuccess { .. } = status {
-        status.set_description(failure_body(case, suite));
+        status.set_description(failure_body(case, header));
+        let attachments = attachments(case, run_folder);
+        if !attachments.is_empty() {
+            note = Some(match note {
+                Some(n) => format!("{n}\n{attachments}"),
+                None => attachments,
+            });
+        }
     }
     let mut tc = TestCase::new(case.name.as_str(), status);
     tc.set_classname(case.fixture());
@@ -154,7 +166,7 @@ fn test_case(case: &CaseResult, flaky_is_failure: bool, suite: &str) -> TestCase
 
 /// The text of a `<failure>`/`<error>`: the message, where its pictures
 /// are, and the command that draws the case again.
-fn failure_body(case: &CaseResult, suite: &str) -> String {
+fn failure_body(case: &CaseResult, header: &super::schema::RunHeader) -> String {
     let mut lines = vec![];
     if !case.message.is_empty() {
         lines.push(case.message.clone());
@@ -171,16 +183,32 @@ fn failure_body(case: &CaseResult, suite: &str) -> String {
     if !images.is_empty() {
         lines.push(format!("images (in the run folder): {}", images.join(", ")));
     }
-    let suite = if suite.is_empty() {
-        String::new()
-    } else {
-        format!("--suite {suite} ")
-    };
+    if let Some(r) = &case.reference_file {
+        lines.push(format!("reference: {r}"));
+    }
     lines.push(format!(
-        "reproduce: vkgate render {suite}{} --out case.png",
-        case.name
+        "rerun: {}",
+        super::rerun::rerun_command(header, &case.name)
     ));
     lines.join("\n")
+}
+
+/// `[[ATTACHMENT|path]]` per image of a failed case, one a line: the form
+/// GitLab's and Jenkins' JUnit readers take from `<system-out>`.
+fn attachments(case: &CaseResult, run_folder: Option<&std::path::Path>) -> String {
+    [
+        &case.images.actual,
+        &case.images.reference,
+        &case.images.diff,
+    ]
+    .into_iter()
+    .flatten()
+    .map(|p| {
+        let path = run_folder.map_or_else(|| p.clone(), |d| d.join(p).display().to_string());
+        format!("[[ATTACHMENT|{path}]]")
+    })
+    .collect::<Vec<_>>()
+    .join("\n")
 }
 
 fn colon_message(case: &CaseResult) -> String {
@@ -252,11 +280,14 @@ pub fn render(results: &Results, options: &WriteOptions) -> Result<String, Seria
         suite.set_time(ms(cases.iter().map(|c| c.duration_ms).sum()));
         let mut cases = cases;
         cases.sort_by(|a, b| a.name.cmp(&b.name));
-        suite.add_test_cases(
-            cases
-                .into_iter()
-                .map(|c| test_case(c, options.flaky_is_failure, &results.header.suite)),
-        );
+        suite.add_test_cases(cases.into_iter().map(|c| {
+            test_case(
+                c,
+                options.flaky_is_failure,
+                &results.header,
+                options.run_folder.as_deref(),
+            )
+        }));
         report.add_test_suite(suite);
     }
     report.to_string()

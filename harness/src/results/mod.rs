@@ -18,6 +18,7 @@ pub mod failures;
 pub mod journal;
 pub mod junit;
 pub mod merge;
+pub mod rerun;
 pub mod schema;
 pub mod summary;
 
@@ -123,6 +124,10 @@ pub struct WriteOptions {
     pub flaky_is_failure: bool,
     /// How `junit.xml` groups cases into test suites.
     pub junit_grouping: junit::Grouping,
+    /// The run folder as the run named it: junit.xml's
+    /// `[[ATTACHMENT|path]]` lines start from it, so that GitLab and
+    /// Jenkins, which resolve them from the job's folder, find the images.
+    pub run_folder: Option<PathBuf>,
 }
 
 impl WriteOptions {
@@ -131,6 +136,7 @@ impl WriteOptions {
         WriteOptions {
             flaky_is_failure: results.header.flaky_is_failure,
             junit_grouping: junit::Grouping::default(),
+            run_folder: None,
         }
     }
 }
@@ -209,6 +215,10 @@ pub fn write_all_with(
     fs::create_dir_all(dir).map_err(|e| ResultsError::io("create folder", dir, e))?;
     write_results(dir, results)?;
     let junit_path = dir.join(JUNIT_FILE);
+    let options = &WriteOptions {
+        run_folder: Some(options.run_folder.clone().unwrap_or_else(|| dir.to_owned())),
+        ..options.clone()
+    };
     let xml = junit::render(results, options).map_err(|source| ResultsError::Junit {
         path: junit_path.clone(),
         source,

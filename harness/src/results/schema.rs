@@ -78,6 +78,10 @@ pub struct RunHeader {
     /// absolute path or `..`), absolute: what the run read from elsewhere.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub meshes_outside_suite: Vec<String>,
+    /// Cases run at once (`--jobs`); above 1 they share the CPU and the
+    /// device, and the report says so beside its timings.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub jobs: usize,
     /// Faults injected into every case (`--inject`), e.g. `slow-gpu=25%`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub injected: Vec<String>,
@@ -226,6 +230,11 @@ pub struct CaseResult {
     /// bless can check that the cases sharing a reference drew the same one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub picture_digest: Option<String>,
+    /// The reference file the case was compared with, as the run named it
+    /// (the references folder as given, then the picture's path): failures
+    /// that share it share a cause.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_file: Option<String>,
 }
 
 impl CaseResult {
@@ -247,6 +256,7 @@ impl CaseResult {
             images: CaseImages::default(),
             equivalence: None,
             picture_digest: None,
+            reference_file: None,
         }
     }
 
@@ -835,4 +845,8 @@ mod tests {
             assert_eq!(CaseKey::from_legacy_name(not_a_case), None, "{not_a_case}");
         }
     }
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }

@@ -240,6 +240,7 @@ impl Executor {
         } else {
             self.opts.references.join(&reference_rel)
         };
+        result.reference_file = Some(reference_path.display().to_string());
         let envelope_method = matches!(&*case.compare, compare::Method::Envelope(_));
         let reference = match compare::load_reference(&reference_path, case.width, case.height) {
             Ok(r) => Some(r),

@@ -30,6 +30,7 @@ pub fn run_header(r: &Runner) -> RunHeader {
     h.exact = r.opts.exact;
     h.shard = r.opts.shard.map(|s| (s.index, s.count));
     h.flaky_is_failure = r.opts.flaky_is_failure;
+    h.jobs = r.opts.jobs;
     h.injected = r.opts.inject.iter().map(ToString::to_string).collect();
     h.device = device_info(&r.device);
     h.validation = ValidationInfo {
