@@ -731,6 +731,10 @@ impl VerdictRecord {
     }
 }
 
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -845,8 +849,4 @@ mod tests {
             assert_eq!(CaseKey::from_legacy_name(not_a_case), None, "{not_a_case}");
         }
     }
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
