@@ -42,6 +42,7 @@ pub mod exit;
 pub mod expectations;
 pub mod html;
 pub mod outcome;
+pub mod outcome_diff;
 pub mod progress;
 pub mod render_timings;
 pub mod results;

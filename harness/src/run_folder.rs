@@ -7,9 +7,10 @@ use crate::results::{self, schema::Results};
 use crate::timing_compare::{self, CompareOptions};
 use std::path::{Path, PathBuf};
 
-/// Writes `DIR/report.html`; with bases, compares timings. Returns 1 when a
-/// timing regressed beyond its margin, or an error (exit 2) when the runs'
-/// headers differ and mismatches are not allowed.
+/// Writes `DIR/report.html`; with bases, compares outcomes and timings.
+/// Returns 1 when a case newly fails or a timing regressed beyond its
+/// margin, or an error (exit 2) when the runs' headers differ and
+/// mismatches are not allowed.
 pub fn write_report(
     dir: &Path,
     run: &Results,
@@ -25,8 +26,16 @@ pub fn write_report(
     if !bases.is_empty() {
         let cmp = timing_compare::compare_with_bases(run, bases, &compare)
             .map_err(|e| crate::error_text::with_causes(&e))?;
-        let md = timing_compare::comparison_markdown(&cmp);
+        let outcomes = crate::outcome_diff::diff(run, bases);
+        let md = format!(
+            "{}\n{}",
+            crate::outcome_diff::markdown(&outcomes, bases.len()),
+            timing_compare::comparison_markdown(&cmp)
+        );
         crate::outln!("{md}");
+        if outcomes.is_regression() {
+            code = crate::exit::REGRESSION;
+        }
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');

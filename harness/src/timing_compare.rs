@@ -75,6 +75,10 @@ pub struct CaseDelta {
     /// Samples in the run and (summed) in the bases that were used.
     pub n_run: usize,
     pub n_base: usize,
+    /// The run's median and the bases' (median of their medians), in ms:
+    /// a ratio means little without the time it is a ratio of.
+    pub run_ms: f64,
+    pub base_ms: f64,
 }
 
 /// A metric that could not be compared, and why.
@@ -367,6 +371,14 @@ pub fn compare_with_bases(
                     moved: d.moved,
                     n_run: cur.len(),
                     n_base: usable.iter().map(|s| s.len()).sum(),
+                    run_ms: stats::median(&cur).unwrap_or(f64::NAN),
+                    base_ms: stats::median(
+                        &usable
+                            .iter()
+                            .filter_map(|s| stats::median(s))
+                            .collect::<Vec<_>>(),
+                    )
+                    .unwrap_or(f64::NAN),
                 }),
                 None => not_comparable.push(NotComparable {
                     name: name.clone(),
@@ -481,15 +493,20 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
     }
     if !moved.is_empty() {
         writeln!(out)?;
-        writeln!(out, "| case | metric | change | ratio | interval | moved |")?;
-        writeln!(out, "|---|---|---:|---:|---|---|")?;
+        writeln!(
+            out,
+            "| case | metric | base ms | this run ms | change | ratio | interval | moved |"
+        )?;
+        writeln!(out, "|---|---|---:|---:|---:|---:|---|---|")?;
         for d in &moved {
             let gate = d.moved == Moved::Slower && d.ratio > c.options.max_slowdown;
             writeln!(
                 out,
-                "| {} | {} | {} | {} | [{}, {}] | {}{} |",
+                "| {} | {} | {:.3} | {:.3} | {} | {} | [{}, {}] | {}{} |",
                 md_cell(&d.name),
                 d.metric,
+                d.base_ms,
+                d.run_ms,
                 change(d.ratio),
                 num3(d.ratio),
                 num3(d.lo),

@@ -986,6 +986,52 @@ fn write_stability(out: &mut String, run: &Results, opts: &ReportOptions) -> std
     writeln!(out, "</table>")
 }
 
+/// Which cases newly fail, were fixed, are new or are gone.
+fn write_outcome_changes(
+    out: &mut String,
+    d: &crate::outcome_diff::OutcomeDiff,
+    bases: usize,
+) -> std::fmt::Result {
+    writeln!(
+        out,
+        "<p class=\"{}\">Outcomes against {bases} base run{}: {} newly failing, {} fixed, \
+         {} new, {} removed.</p>",
+        if d.is_regression() { "bad" } else { "good" },
+        if bases == 1 { "" } else { "s" },
+        d.newly_failing.len(),
+        d.fixed.len(),
+        d.new_cases.len(),
+        d.removed_cases.len()
+    )?;
+    for (title, class, list) in [
+        ("Newly failing", "bad", &d.newly_failing),
+        ("Fixed", "good", &d.fixed),
+        ("New cases", "", &d.new_cases),
+        ("Removed cases", "", &d.removed_cases),
+    ] {
+        if list.is_empty() {
+            continue;
+        }
+        writeln!(
+            out,
+            "<details{}><summary class=\"{class}\">{title} ({})</summary><ul>",
+            if class == "bad" { " open=\"open\"" } else { "" },
+            list.len()
+        )?;
+        for c in list {
+            writeln!(
+                out,
+                "<li><code>{}</code>: {} → {}</li>",
+                esc(&c.name),
+                esc(c.before.as_deref().unwrap_or("(absent)")),
+                esc(c.after.as_deref().unwrap_or("(absent)"))
+            )?;
+        }
+        writeln!(out, "</ul></details>")?;
+    }
+    Ok(())
+}
+
 fn write_comparison(
     out: &mut String,
     run: &Results,
@@ -999,6 +1045,7 @@ fn write_comparison(
             "<p class=\"muted\">No base run given (<code>vkgate report DIR BASE_DIR</code> compares).</p>"
         );
     }
+    write_outcome_changes(out, &crate::outcome_diff::diff(run, bases), bases.len())?;
     let copts = CompareOptions {
         allow_mismatch: true,
         ..opts.compare.clone()
@@ -1037,8 +1084,8 @@ fn write_comparison(
     if !moved.is_empty() {
         writeln!(
             out,
-            "<table><tr><th>case</th><th>metric</th><th>change</th><th>ratio</th>\
-             <th>interval</th><th>moved</th></tr>"
+            "<table><tr><th>case</th><th>metric</th><th>base ms</th><th>this run ms</th>\
+             <th>change</th><th>ratio</th><th>interval</th><th>moved</th></tr>"
         )?;
         for d in moved {
             let gate = d.moved == Moved::Slower && d.ratio > c.options.max_slowdown;
@@ -1049,10 +1096,13 @@ fn write_comparison(
             };
             writeln!(
                 out,
-                "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+                "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{:.3}</td>\
+                 <td class=\"n\">{:.3}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">[{}, {}]</td><td class=\"{class}\">{}{}</td></tr>",
                 esc(&d.name),
                 d.metric,
+                d.base_ms,
+                d.run_ms,
                 change(d.ratio),
                 num3(d.ratio),
                 num3(d.lo),
