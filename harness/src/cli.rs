@@ -78,9 +78,15 @@ pub enum Command {
     },
     /// Merges shard results into one run folder.
     Merge {
+        /// The shards' run folders (each written by `run --shard I/N`).
         dirs: Vec<PathBuf>,
+        /// The merged run folder (created; images and artifacts are copied in).
         #[arg(long)]
         out: PathBuf,
+        /// Merge shards that disagree on suite, build, filters or faults,
+        /// with a warning. Shards of different devices are never merged.
+        #[arg(long)]
+        allow_mismatch: bool,
     },
     /// Reproduces Table 2 of the paper vkgate started from (render time per recording thread count) on the draw-heavy fixture (threads
     /// capped at the machine's cores), validation off, one case at a time.
@@ -375,9 +381,11 @@ pub fn main_with(cli: Cli) -> i32 {
             calibration,
         } => crate::run_folder::report(&dir, &bases, allow_mismatch, calibration.as_deref())
             .map_err(CommandError::usage),
-        Command::Merge { dirs, out } => {
-            crate::run_folder::merge(&dirs, &out).map_err(CommandError::usage)
-        }
+        Command::Merge {
+            dirs,
+            out,
+            allow_mismatch,
+        } => crate::run_folder::merge(&dirs, &out, allow_mismatch).map_err(CommandError::usage),
         Command::Bench {
             suite,
             repeat,

@@ -105,7 +105,7 @@ const IMAGE_DIRS: [&str; 3] = ["pictures", "actual", "artifacts"];
 
 /// Merges shard folders into one: their results, their pictures, and the
 /// equivalence groups that span shards, checked again on the merged cases.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, String> {
     let mut runs = vec![];
     for d in dirs {
         runs.push((
@@ -113,8 +113,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<i32, String> {
             results::load_results(d).map_err(|e| crate::error_text::with_causes(&e))?,
         ));
     }
-    let mut merged =
-        results::merge::merge_labelled(runs).map_err(|e| crate::error_text::with_causes(&e))?;
+    let missing =
+        results::merge::missing_shards(&runs.iter().map(|(_, r)| &r.header).collect::<Vec<_>>());
+    let (mut merged, warnings) =
+        results::merge::merge_checked(runs, allow_mismatch).map_err(|e| {
+            format!(
+                "{}; --allow-mismatch merges anyway (never across devices)",
+                crate::error_text::with_causes(&e)
+            )
+        })?;
+    for w in &warnings {
+        crate::errln!("vkgate: warning: {w}");
+    }
+    if let Some(m) = &missing {
+        crate::errln!("vkgate: warning: {m}");
+        // Cases of the missing shards are missing: never a whole run.
+        merged.partial = true;
+    }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     for d in dirs {
         for sub in IMAGE_DIRS {

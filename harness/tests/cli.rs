@@ -693,3 +693,112 @@ fn a_mesh_named_outside_the_repository_is_recorded_in_the_header() {
     );
     let _ = std::fs::remove_dir_all(&outside);
 }
+
+#[test]
+fn merge_copies_images_refuses_other_suites_and_warns_of_missing_shards() {
+    let shard = |i: u32, suite: &str, filter: &str| {
+        let out = tmp(&format!("merge-shard-{i}-{}", suite.replace('/', "_")));
+        let o = vkgate(&[
+            "run",
+            suite,
+            filter,
+            "--shard",
+            &format!("{i}/3"),
+            "--inject",
+            "v-flip",
+            "--no-validation",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.code().is_some_and(|c| c <= 1),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let (s1, s2, s3) = (
+        shard(
+            1,
+            "fixtures/default.toml",
+            "box/front/256x256/threads-1/msaa-1",
+        ),
+        shard(
+            2,
+            "fixtures/default.toml",
+            "box/front/256x256/threads-1/msaa-1",
+        ),
+        shard(
+            3,
+            "fixtures/default.toml",
+            "box/front/256x256/threads-1/msaa-1",
+        ),
+    );
+    // All three: a whole run, its failure pictures all there.
+    let merged = tmp("merged-all");
+    let o = vkgate(&[
+        "merge",
+        s1.to_str().unwrap(),
+        s2.to_str().unwrap(),
+        s3.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let html = std::fs::read_to_string(merged.join("report.html")).unwrap();
+    let imgs: Vec<&str> = html
+        .split("<img src=\"")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+        .collect();
+    assert!(!imgs.is_empty());
+    for i in imgs {
+        assert!(merged.join(i).is_file(), "report.html links a missing {i}");
+    }
+    // Two of three: merged with a warning, and incomplete.
+    let partial = tmp("merged-two");
+    let o = vkgate(&[
+        "merge",
+        s1.to_str().unwrap(),
+        s3.to_str().unwrap(),
+        "--out",
+        partial.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("2 of 3 shards given; missing shard 2/3"),
+        "{stderr}"
+    );
+    let summary = std::fs::read_to_string(partial.join("summary.md")).unwrap();
+    assert!(summary.starts_with("# vkgate: incomplete"), "{summary}");
+    // A shard of another suite is another run.
+    let other = shard(2, "fixtures/faults.toml", "fault/wrong-image");
+    let refused = tmp("merged-other");
+    let o = vkgate(&[
+        "merge",
+        s1.to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--out",
+        refused.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("disagree on suite") && stderr.contains("--allow-mismatch"),
+        "{stderr}"
+    );
+    let o = vkgate(&[
+        "merge",
+        s1.to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--allow-mismatch",
+        "--out",
+        refused.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("merged anyway (--allow-mismatch)"));
+}

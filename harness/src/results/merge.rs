@@ -51,6 +51,63 @@ pub fn merge(runs: Vec<Results>) -> Result<Results, MergeError> {
 /// wall time is the longest shard's, and its harness time that shard's.
 /// It is partial when any shard was.
 pub fn merge_labelled(runs: Vec<(String, Results)>) -> Result<Results, MergeError> {
+    merge_checked(runs, false).map(|(merged, _)| merged)
+}
+
+/// The fields shards of one run share: a shard of another suite, build,
+/// selection or fault set is another run. `(field, value)`.
+fn run_identity(h: &RunHeader) -> [(&'static str, String); 9] {
+    [
+        ("device uuid", h.device.uuid.clone()),
+        ("driver version", h.device.driver_version.clone()),
+        ("validation", h.validation.describe()),
+        ("suite", h.suite.clone()),
+        ("suite content", h.suite_digest.clone().unwrap_or_default()),
+        (
+            "vkgate build",
+            format!(
+                "{} {}",
+                h.vkgate_version,
+                h.vkgate_commit.as_deref().unwrap_or("")
+            ),
+        ),
+        ("filters", h.filters.join(" ")),
+        ("injected faults", h.injected.join(" ")),
+        (
+            "shard count",
+            h.shard.map(|(_, n)| n.to_string()).unwrap_or_default(),
+        ),
+    ]
+}
+
+/// What a merge found wrong but could go on with.
+pub fn missing_shards(runs: &[&RunHeader]) -> Option<String> {
+    let n = runs.iter().find_map(|h| h.shard.map(|(_, n)| n))?;
+    let have: std::collections::BTreeSet<u32> = runs
+        .iter()
+        .filter_map(|h| h.shard.map(|(i, _)| i))
+        .collect();
+    let missing: Vec<String> = (1..=n)
+        .filter(|i| !have.contains(i))
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    (!missing.is_empty()).then(|| {
+        format!(
+            "{} of {n} shards given; missing shard{} {}: the merged run is incomplete",
+            have.len(),
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", ")
+        )
+    })
+}
+
+/// [`merge_labelled`], with `allow_mismatch` turning a disagreement on
+/// anything but the device into a warning (returned beside the merge).
+pub fn merge_checked(
+    runs: Vec<(String, Results)>,
+    allow_mismatch: bool,
+) -> Result<(Results, Vec<String>), MergeError> {
+    let mut warnings = vec![];
     let mut runs = runs.into_iter();
     let (first_label, first) = runs.next().ok_or(MergeError::NoRuns)?;
     let mut header = first.header.clone();
@@ -79,33 +136,31 @@ pub fn merge_labelled(runs: Vec<(String, Results)>) -> Result<Results, MergeErro
     take(&first_label, first)?;
 
     for (label, r) in runs {
-        let checks: [(&'static str, String, String); 3] = [
-            (
-                "device uuid",
-                first_header.device.uuid.clone(),
-                r.header.device.uuid.clone(),
-            ),
-            (
-                "driver version",
-                first_header.device.driver_version.clone(),
-                r.header.device.driver_version.clone(),
-            ),
-            (
-                "validation",
-                first_header.validation.describe(),
-                r.header.validation.describe(),
-            ),
-        ];
-        for (field, a, b) in checks {
-            if a != b {
-                return Err(MergeError::Mismatch {
-                    field,
-                    first_run: first_label,
-                    first: a,
-                    other_run: label,
-                    other: b,
-                });
+        for ((field, a), (_, b)) in run_identity(&first_header)
+            .into_iter()
+            .zip(run_identity(&r.header))
+        {
+            if a == b {
+                continue;
             }
+            // Pictures from two devices are never one run's.
+            let device = matches!(field, "device uuid" | "driver version");
+            if allow_mismatch && !device {
+                warnings.push(format!(
+                    "{first_label} and {label} disagree on {field} (`{a}` against `{b}`): merged anyway (--allow-mismatch)"
+                ));
+                continue;
+            }
+            return Err(MergeError::Mismatch {
+                field,
+                first_run: first_label,
+                first: a,
+                other_run: label,
+                other: b,
+            });
+        }
+        if let (Some(a), Some(b)) = (header.planned_cases, r.header.planned_cases) {
+            header.planned_cases = Some(a + b);
         }
         if r.header.started_at < header.started_at {
             header.started_at = r.header.started_at.clone();
@@ -121,5 +176,5 @@ pub fn merge_labelled(runs: Vec<(String, Results)>) -> Result<Results, MergeErro
     let mut merged = Results::new(header, cases, wall_ms);
     merged.harness_ms = harness_ms;
     merged.partial = partial;
-    Ok(merged)
+    Ok((merged, warnings))
 }
