@@ -214,9 +214,24 @@ pub struct RunArgs {
     /// Timed frames per case; their pictures must be identical.
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
-    /// Root of the per-device expectations folders.
+    /// Root of the per-device expectations folders (default
+    /// ci/expectations; the device's folder is its canonical driver name).
     #[arg(long)]
     pub expectations: Option<PathBuf>,
+    /// deqp-runner's baseline: `test,Status` lines of expected failures
+    /// (a previous run's failures.csv), added to the device's fails.csv.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// deqp-runner's known flakes: one case name or regex a line, added to
+    /// the device's flakes.txt.
+    #[arg(long, value_name = "FILE")]
+    pub flakes: Option<PathBuf>,
+    /// deqp-runner's skips: one case name or regex a line, not run; added
+    /// to the device's skips.txt.
+    #[arg(long, value_name = "FILE")]
+    pub skips: Option<PathBuf>,
+    /// The reference pictures' folder (default: reference-images/ beside
+    /// the suite's fixtures/ folder).
     #[arg(long)]
     pub references: Option<PathBuf>,
     /// Worker processes running cases at once.
@@ -445,6 +460,9 @@ impl RunArgs {
             out: None,
             repeat: 1,
             expectations: None,
+            baseline: None,
+            flakes: None,
+            skips: None,
             references: None,
             jobs: 1,
             timeout: None,
@@ -632,6 +650,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     if let Some(e) = &a.expectations {
         o.expectations = e.clone();
     }
+    o.deqp_files = [a.baseline.clone(), a.flakes.clone(), a.skips.clone()];
     if let Some(r) = &a.references {
         o.references = r.clone();
     }
@@ -1099,7 +1118,8 @@ fn calibrate(
         &root.join("ci").join("expectations"),
         &renderer.info().driver,
     )
-    .map_err(|e| CommandError::usage(e.to_string()))?;
+    .map_err(|e| CommandError::usage(e.to_string()))?
+    .for_driver_version(&renderer.info().driver_version);
     let records =
         crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references, &expectations)
             .map_err(CommandError::usage)?;

@@ -802,3 +802,66 @@ fn merge_copies_images_refuses_other_suites_and_warns_of_missing_shards() {
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("merged anyway (--allow-mismatch)"));
 }
+
+#[test]
+fn deqp_runner_baseline_flakes_and_skips_files_and_results_csv() {
+    let dir = tmp("deqp-files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = "box/front/256x256/threads-1/msaa-1/pass-";
+    std::fs::write(
+        dir.join("baseline.csv"),
+        format!("{p}tiled,Fail\n{p}load,Fail\n"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("flakes.txt"), format!("{p}baseline\n")).unwrap();
+    std::fs::write(dir.join("skips.txt"), format!("{p}(two-pass|subpass)\n")).unwrap();
+    let out = dir.join("run");
+    let o = vkgate(&[
+        "run",
+        "box/front/256x256/threads-1/msaa-1/",
+        "--inject",
+        "v-flip",
+        "--no-validation",
+        "--baseline",
+        dir.join("baseline.csv").to_str().unwrap(),
+        "--flakes",
+        dir.join("flakes.txt").to_str().unwrap(),
+        "--skips",
+        dir.join("skips.txt").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // dont-care and dynamic still fail unexpectedly.
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let status = |pass: &str| {
+        csv.lines()
+            .find(|l| l.starts_with(&format!("{p}{pass},")))
+            .and_then(|l| l.split(',').nth(1))
+            .unwrap_or_else(|| panic!("{pass} not in {csv}"))
+            .to_string()
+    };
+    assert_eq!(status("tiled"), "ExpectedFail");
+    assert_eq!(status("load"), "ExpectedFail");
+    assert_eq!(status("baseline"), "KnownFlake");
+    assert_eq!(status("two-pass"), "Skip");
+    assert_eq!(status("subpass"), "Skip");
+    assert_eq!(status("dynamic"), "Fail");
+    assert_eq!(csv.lines().count(), 7);
+    // A file that is not there is exit 2 naming it.
+    let o = vkgate(&[
+        "run",
+        "box/front/256x256/threads-1/msaa-1/",
+        "--baseline",
+        "/nonexistent/b.csv",
+        "--out",
+        dir.join("run2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/b.csv: no such file"));
+}

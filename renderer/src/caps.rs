@@ -55,9 +55,39 @@ impl DeviceInfo {
     }
 }
 
-/// The canonical name of a driver, from its `VkDriverId`.
-pub fn canonical_driver_name(id: vk::DriverId) -> &'static str {
-    match id {
+/// The canonical name of a driver: a fixed name for each `VkDriverId`
+/// vkgate knows, else a slug of the driver's own `driverName` ("Mesa
+/// Honeykrisp" → `mesa-honeykrisp`), so that a new driver gets its own
+/// expectations folder instead of sharing "unknown" with every other.
+pub fn canonical_driver_name(id: vk::DriverId, driver_name: &str) -> String {
+    match known_driver_name(id) {
+        Some(n) => n.to_string(),
+        None => {
+            let slug = slug(driver_name);
+            if slug.is_empty() {
+                format!("driver-{}", id.as_raw())
+            } else {
+                slug
+            }
+        }
+    }
+}
+
+/// Lowercase ASCII letters and digits, other runs as one `-`.
+fn slug(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.ends_with('-') && !out.is_empty() {
+            out.push('-');
+        }
+    }
+    out.trim_end_matches('-').to_string()
+}
+
+fn known_driver_name(id: vk::DriverId) -> Option<&'static str> {
+    Some(match id {
         vk::DriverId::MESA_LLVMPIPE => "lavapipe",
         vk::DriverId::NVIDIA_PROPRIETARY => "nvidia",
         vk::DriverId::MESA_RADV => "radv",
@@ -83,8 +113,8 @@ pub fn canonical_driver_name(id: vk::DriverId) -> &'static str {
         vk::DriverId::VERISILICON_PROPRIETARY => "verisilicon",
         vk::DriverId::JUICE_PROPRIETARY => "juice",
         vk::DriverId::COREAVI_PROPRIETARY => "coreavi",
-        _ => "unknown",
-    }
+        _ => return None,
+    })
 }
 
 /// Parses `driverVersion` as its vendor encodes it: NVIDIA packs 10.8.8.6
@@ -198,14 +228,26 @@ mod tests {
     #[test]
     fn canonical_names() {
         assert_eq!(
-            canonical_driver_name(vk::DriverId::MESA_LLVMPIPE),
+            canonical_driver_name(vk::DriverId::MESA_LLVMPIPE, "llvmpipe"),
             "lavapipe"
         );
         assert_eq!(
-            canonical_driver_name(vk::DriverId::NVIDIA_PROPRIETARY),
+            canonical_driver_name(vk::DriverId::NVIDIA_PROPRIETARY, "NVIDIA"),
             "nvidia"
         );
-        assert_eq!(canonical_driver_name(vk::DriverId::MOLTENVK), "moltenvk");
+        assert_eq!(
+            canonical_driver_name(vk::DriverId::MOLTENVK, "MoltenVK"),
+            "moltenvk"
+        );
+        // A driver ID vkgate does not know: its own name, never "unknown".
+        assert_eq!(
+            canonical_driver_name(vk::DriverId::from_raw(99), "Mesa Honeykrisp (AGX)"),
+            "mesa-honeykrisp-agx"
+        );
+        assert_eq!(
+            canonical_driver_name(vk::DriverId::from_raw(99), "  "),
+            "driver-99"
+        );
         assert_eq!(
             sample_counts(vk::SampleCountFlags::TYPE_1 | vk::SampleCountFlags::TYPE_4),
             vec![1, 4]

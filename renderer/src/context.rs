@@ -309,7 +309,10 @@ impl Instance {
         DeviceInfo {
             index,
             name: caps::cstr_field(&props.device_name),
-            driver: caps::canonical_driver_name(driver.driver_id).to_string(),
+            driver: caps::canonical_driver_name(
+                driver.driver_id,
+                &caps::cstr_field(&driver.driver_name),
+            ),
             driver_id: format!("{:?}", driver.driver_id),
             driver_id_code: driver.driver_id.as_raw() as u32,
             driver_version: caps::driver_version_string(

@@ -23,7 +23,8 @@
 
 use super::schema::{CaseResult, RunHeader, VerdictRecord};
 use super::{
-    sync_dir, ResultsError, FAILURES_FILE, JOURNAL_FILE, JUNIT_FILE, RESULTS_FILE, SUMMARY_FILE,
+    sync_dir, ResultsError, FAILURES_FILE, JOURNAL_FILE, JUNIT_FILE, RESULTS_CSV_FILE,
+    RESULTS_FILE, SUMMARY_FILE,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -34,11 +35,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// What a run writes at its end, made stale by a new journal.
-const FINAL_FILES: [&str; 5] = [
+const FINAL_FILES: [&str; 6] = [
     RESULTS_FILE,
     JUNIT_FILE,
     SUMMARY_FILE,
     FAILURES_FILE,
+    RESULTS_CSV_FILE,
     "report.html",
 ];
 

@@ -8,12 +8,13 @@
 //! |---|---|---|
 //! | `results.jsonl` | a line per case as it finishes, synced | [`Journal`] |
 //! | `results.json` | atomically, at the end | [`write_results`] |
-//! | `junit.xml`, `summary.md`, `failures.csv` | atomically, at the end | [`write_all`] |
+//! | `junit.xml`, `summary.md`, `failures.csv`, `results.csv` | atomically, at the end | [`write_all`] |
 //!
 //! Every writer is a pure function of [`Results`] (plus options) to a
 //! string, so that `vkgate report` rebuilds the same files from a run folder
 //! and tests snapshot them.
 
+pub mod deqp_csv;
 pub mod failures;
 pub mod journal;
 pub mod junit;
@@ -42,6 +43,8 @@ pub const RESULTS_FILE: &str = "results.json";
 pub const JUNIT_FILE: &str = "junit.xml";
 pub const SUMMARY_FILE: &str = "summary.md";
 pub const FAILURES_FILE: &str = "failures.csv";
+/// `DIR/results.csv`: every case in deqp-runner's `test,status,duration`.
+pub const RESULTS_CSV_FILE: &str = "results.csv";
 
 /// An error reading or writing a results file; always names the file.
 #[derive(Debug, Error)]
@@ -231,6 +234,10 @@ pub fn write_all_with(
     write_atomic(
         &dir.join(FAILURES_FILE),
         failures::render(results).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join(RESULTS_CSV_FILE),
+        deqp_csv::render(results).as_bytes(),
     )?;
     Ok(())
 }

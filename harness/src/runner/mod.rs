@@ -41,6 +41,8 @@ pub struct RunOptions {
     pub repeat: u32,
     /// Root of `<device>/{fails.csv,flakes.txt,skips.txt}`.
     pub expectations: PathBuf,
+    /// deqp-runner's `--baseline`, `--flakes`, `--skips` files, in that order.
+    pub deqp_files: [Option<PathBuf>; 3],
     pub references: PathBuf,
     pub jobs: usize,
     /// Overrides every case's manifest timeout.
@@ -77,6 +79,7 @@ impl RunOptions {
             out: root.join("results").join(default_run_name()),
             repeat: 1,
             expectations: root.join("ci").join("expectations"),
+            deqp_files: [None, None, None],
             references: root.join("reference-images"),
             jobs: 1,
             timeout: None,
@@ -159,7 +162,10 @@ impl Runner {
             .cloned()
             .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
-        let expectations = Expectations::load(&opts.expectations, &device.driver)?;
+        let mut expectations = Expectations::load(&opts.expectations, &device.driver)?
+            .for_driver_version(&device.driver_version);
+        let [baseline, flakes, skips] = &opts.deqp_files;
+        expectations.add_files(baseline.as_deref(), flakes.as_deref(), skips.as_deref())?;
         let bounds_file =
             crate::expectations::device_dir(&opts.expectations, &device.driver).join("bounds.toml");
         let device_bounds = match std::fs::read_to_string(&bounds_file) {
