@@ -38,6 +38,7 @@ pub struct Cli {
 pub enum Command {
     /// The Vulkan devices found, with what the suite needs of each.
     Devices {
+        /// Print the devices as JSON (one object each), for scripts.
         #[arg(long)]
         json: bool,
     },
@@ -49,7 +50,10 @@ pub enum Command {
     Render(RenderArgs),
     /// Turns a run's actual images into references, case by case.
     Bless {
+        /// The run folder whose pictures become references.
         dir: PathBuf,
+        /// The reference pictures' folder to write (default: the run's
+        /// recorded references, when they lie in the current directory).
         #[arg(long)]
         references: Option<PathBuf>,
         /// Say what would change without writing.
@@ -64,9 +68,12 @@ pub enum Command {
         #[arg(long)]
         allow_partial: bool,
     },
-    /// Rebuilds a run's summary (and report); with base runs, compares timings.
+    /// Rebuilds a run's summary (and report); with base runs, compares
+    /// outcomes (newly failing, fixed, new, removed) and timings.
     Report {
+        /// The run folder to rebuild (from results.json, else its journal).
         dir: PathBuf,
+        /// Base run folders to compare with (3 or more to gate timings).
         bases: Vec<PathBuf>,
         /// Compare runs whose device, driver or validation differ.
         #[arg(long)]
@@ -93,10 +100,13 @@ pub enum Command {
     Bench {
         /// The bench suite (default fixtures/bench.toml).
         suite: Option<PathBuf>,
+        /// Timed frames per case.
         #[arg(long, default_value_t = 20)]
         repeat: u32,
+        /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
         #[arg(long)]
         device: Option<String>,
+        /// Results folder (default: results/run-<date>-<time>).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -106,10 +116,13 @@ pub enum Command {
     Accuracy {
         /// A suite (default fixtures/default.toml) and/or filters.
         args: Vec<String>,
+        /// Timed frames per point.
         #[arg(long, default_value_t = 5)]
         repeat: u32,
+        /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
         #[arg(long)]
         device: Option<String>,
+        /// Results folder (default: results/accuracy-<date>-<time>).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -269,24 +282,34 @@ pub struct RunArgs {
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// A case name of the suite.
+    /// A case name of the suite (draws it as the run would).
     pub case: Option<String>,
+    /// The suite manifest the case is from (default fixtures/default.toml).
     #[arg(long)]
     pub suite: Option<PathBuf>,
+    /// Any mesh file (OBJ, glTF, GLB) instead of a case, framed from its bounds.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
+    /// Recording threads, each with its own command pool (1 to 64).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Samples per pixel: 1, 2, 4 or 8, as the device offers.
     #[arg(long, default_value_t = 1)]
     pub msaa: u32,
+    /// Render-pass configuration: baseline, load, tiled, dont-care,
+    /// two-pass, subpass or dynamic (README, "Render-pass configurations").
     #[arg(long, default_value = "tiled")]
     pub pass: String,
+    /// Picture size, WIDTHxHEIGHT.
     #[arg(long, default_value = "512x512")]
     pub size: String,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
     #[arg(long)]
     pub device: Option<String>,
+    /// The PNG to write (an existing regular file is replaced; anything else is refused).
     #[arg(long)]
     pub out: PathBuf,
+    /// Draw without the Vulkan validation layers (they are on by default).
     #[arg(long)]
     pub no_validation: bool,
     /// Timed frames (timings are the median).
@@ -748,6 +771,10 @@ fn run(a: RunArgs) -> CliResult {
             "vkgate: warning: expectation matches no case of {}: {entry}",
             runner.opts.suite.display()
         );
+    }
+    let failed = crate::progress::failed_list(&results);
+    if !failed.is_empty() {
+        crate::errln!("{}", failed.trim_end());
     }
     crate::errln!("vkgate: results in {}", runner.opts.out.display());
     if results.partial {
@@ -1308,5 +1335,35 @@ mod tests {
             "{text}"
         );
         assert_eq!(CommandError::usage("plain").to_string(), "plain");
+    }
+}
+
+#[cfg(test)]
+mod help_tests {
+    use clap::CommandFactory;
+
+    /// Every option and argument of every subcommand says what it is.
+    #[test]
+    fn every_option_has_help_text() {
+        fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for a in cmd.get_arguments() {
+                let id = a.get_id().as_str();
+                if a.is_hide_set() || id == "help" || id == "version" {
+                    continue;
+                }
+                if a.get_help().is_none() && a.get_long_help().is_none() {
+                    missing.push(format!("{path} {id}"));
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                if sub.is_hide_set() {
+                    continue;
+                }
+                walk(sub, &format!("{path} {}", sub.get_name()), missing);
+            }
+        }
+        let mut missing = vec![];
+        walk(&super::Cli::command(), "vkgate", &mut missing);
+        assert!(missing.is_empty(), "options without help: {missing:#?}");
     }
 }
