@@ -11,7 +11,8 @@ set -euo pipefail
 
 # chromium-common carries SwiftShader (/usr/lib/chromium/vk_swiftshader_icd.json),
 # the second Vulkan implementation the tests judge against lavapipe's envelopes.
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools chromium-common)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools chromium-common
+  libxml2-utils)
 # Build essentials only if cargo would need them (a linker, pkg-config).
 command -v cc >/dev/null 2>&1 || packages+=(build-essential)
 command -v pkg-config >/dev/null 2>&1 || packages+=(pkg-config)

@@ -61,11 +61,15 @@ fn failed_attempts(case: &CaseResult, skip_first: bool) -> Vec<TestRerun> {
             let mut r = TestRerun::new(kind_of(*o));
             r.set_type(o.name());
             // Only the first attempt's message is kept.
-            if i == 0 && !case.message.is_empty() {
-                r.set_message(format!("attempt 1: {o}: {}", case.message));
+            let message = if i == 0 && !case.message.is_empty() {
+                format!("attempt 1: {o}: {}", case.message)
             } else {
-                r.set_message(format!("attempt {}: {o}", i + 1));
-            }
+                format!("attempt {}: {o}", i + 1)
+            };
+            // Surefire's schema requires a <stackTrace> in every
+            // <rerun…>/<flaky…>; a GPU case has none, so it holds the message.
+            r.set_stack_trace(message.clone());
+            r.set_message(message);
             r
         })
         .collect()
