@@ -11,11 +11,14 @@ set -euo pipefail
 
 # chromium-common carries SwiftShader (/usr/lib/chromium/vk_swiftshader_icd.json),
 # the second Vulkan implementation the tests judge against lavapipe's envelopes.
+# xmllint validates junit.xml; chromium (with node and ci/browser's
+# playwright-core) loads report.html in the browser test.
 packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers glslang-tools chromium-common
-  libxml2-utils)
+  libxml2-utils chromium)
 # Build essentials only if cargo would need them (a linker, pkg-config).
 command -v cc >/dev/null 2>&1 || packages+=(build-essential)
 command -v pkg-config >/dev/null 2>&1 || packages+=(pkg-config)
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 installed() {
     dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q '^install ok installed$'

@@ -29,9 +29,14 @@ jobs:
         run: |
           brew install molten-vk vulkan-loader vulkan-validationlayers jq
           prefix="$(brew --prefix)"
-          icd="$(brew --prefix molten-vk)/etc/vulkan/icd.d/MoltenVK_icd.json"
+          # Formula versions have put the ICD under etc/ and under share/.
+          mvk="$(brew --prefix molten-vk)"
+          icd=""
+          for d in share etc; do
+            [ -f "$mvk/$d/vulkan/icd.d/MoltenVK_icd.json" ] && { icd="$mvk/$d/vulkan/icd.d/MoltenVK_icd.json"; break; }
+          done
           layers="$(brew --prefix vulkan-validationlayers)/share/vulkan/explicit_layer.d"
-          test -f "$icd" || { echo "no MoltenVK ICD at $icd"; find "$(brew --prefix molten-vk)" -name '*icd*.json'; exit 1; }
+          test -n "$icd" || { echo "no MoltenVK ICD under $mvk/{share,etc}/vulkan/icd.d"; find "$mvk" -name '*icd*.json'; exit 1; }
           {
             echo "VK_ICD_FILENAMES=$icd"
             echo "VK_LAYER_PATH=$layers"
