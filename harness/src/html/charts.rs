@@ -63,6 +63,17 @@ fn upper(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// The segmented range for `n` bars or rows: `0..n-1` holds n segments,
+/// but `0..0` is empty and gave one bar of negative width, so one bar gets
+/// `0..1` (and half the plot).
+fn slots(n: usize) -> std::ops::Range<usize> {
+    if n > 1 {
+        0..n - 1
+    } else {
+        0..1
+    }
+}
+
 /// A series of a line chart.
 pub(crate) struct Line {
     pub label: String,
@@ -157,7 +168,7 @@ pub(crate) fn gantt(title: &str, spans: &[Span]) -> String {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(48)
-            .build_cartesian_2d(0f64..x_max, (0..n - 1).into_segmented())?;
+            .build_cartesian_2d(0f64..x_max, slots(n).into_segmented())?;
         let labels: Vec<String> = spans.iter().map(|s| s.label.clone()).collect();
         chart
             .configure_mesh()
@@ -241,7 +252,7 @@ pub(crate) fn bars(title: &str, y_desc: &str, bars: &[(String, f64)]) -> String 
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(56)
-            .build_cartesian_2d((0..n - 1).into_segmented(), 0f64..y_max)?;
+            .build_cartesian_2d(slots(n).into_segmented(), 0f64..y_max)?;
         let labels: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
         chart
             .configure_mesh()
@@ -330,4 +341,31 @@ pub(crate) fn strips(title: &str, rows: &[Strip]) -> String {
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    /// With many bars the gap shrinks: no bar may come out of negative
+    /// width (a fixed 8 px each side did, with 40 configurations).
+    #[test]
+    fn many_bars_never_have_a_negative_width() {
+        for n in [1, 7, 40, 200] {
+            let bars: Vec<(String, f64)> =
+                (0..n).map(|i| (format!("b{i}"), 1.0 + i as f64)).collect();
+            let svg = super::bars("t", "ms", &bars);
+            assert!(!svg.contains("width=\"-"), "{n} bars: negative width");
+            let spans: Vec<super::Span> = (0..n)
+                .map(|i| super::Span {
+                    label: format!("T{i}"),
+                    start: 0.0,
+                    end: 1.0 + i as f64,
+                })
+                .collect();
+            let svg = super::gantt("t", &spans);
+            assert!(
+                !svg.contains("height=\"-") && !svg.contains("width=\"-"),
+                "{n} spans"
+            );
+        }
+    }
 }

@@ -314,7 +314,13 @@ fn write_all_leaves_no_temp_file() {
     names.sort();
     assert_eq!(
         names,
-        ["failures.csv", "junit.xml", "results.json", "summary.md"]
+        [
+            "failures.csv",
+            "junit.xml",
+            "results.csv",
+            "results.json",
+            "summary.md"
+        ]
     );
 }
 
