@@ -41,6 +41,8 @@ pub enum Command {
         /// Print the devices as JSON (one object each), for scripts.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        profile: ProfileArgs,
     },
     /// The cases a run with the same arguments would execute.
     List(SelectArgs),
@@ -215,6 +217,31 @@ pub struct SelectArgs {
     /// that a mistyped filter cannot pass a gate by running nothing).
     #[arg(long)]
     pub allow_empty: bool,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+}
+
+/// A target device described by a Khronos Vulkan profile (README, "Target
+/// profiles").
+#[derive(Args, Debug, Clone, Default)]
+pub struct ProfileArgs {
+    /// Run as this target would, as far as the host can: a profile in the
+    /// Khronos Vulkan Profiles JSON schema (e.g. ci/profiles/VP_ANDROID_baseline_2022.json).
+    #[arg(long, value_name = "FILE.json")]
+    pub profile: Option<PathBuf>,
+    /// Which profile of the file, when it holds several.
+    #[arg(long, value_name = "NAME", requires = "profile")]
+    pub profile_name: Option<String>,
+}
+
+impl ProfileArgs {
+    pub fn load(&self) -> Result<Option<crate::profile::TargetProfile>, CommandError> {
+        self.profile
+            .as_deref()
+            .map(|p| crate::profile::load(p, self.profile_name.as_deref()))
+            .transpose()
+            .map_err(|e| CommandError::usage(e.to_string()))
+    }
 }
 
 #[derive(Args, Debug)]
@@ -392,7 +419,7 @@ pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::set_max_mesh_bytes(cli.max_mesh_bytes.unwrap_or(0));
     crate::suite::set_max_cases(cli.max_cases);
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
-        Command::Devices { json } => devices(json),
+        Command::Devices { json, profile } => devices(json, &profile),
         Command::List(a) => list(&a),
         Command::Run(a) => run(a),
         Command::Render(a) => render(&a),
@@ -479,6 +506,7 @@ impl RunArgs {
                 shard: None,
                 device: None,
                 allow_empty: false,
+                profile: ProfileArgs::default(),
             },
             out: None,
             repeat: 1,
@@ -566,9 +594,18 @@ fn split_args(args: &[String]) -> (PathBuf, Vec<String>) {
     )
 }
 
-fn devices(json: bool) -> CliResult {
+fn devices(json: bool, profile: &ProfileArgs) -> CliResult {
+    let target = profile.load()?;
     let instance = Instance::new(Validation::Off)?;
     let list: Vec<_> = instance.devices().cloned().collect();
+    if let Some(t) = &target {
+        // What the profile removes from each device, what each lacks of
+        // it, and what of the profile vkgate does not consult.
+        for d in &list {
+            crate::outln!("{}", crate::profile::intersect::describe(t, d).trim_end());
+        }
+        return Ok(exit::SUCCESS);
+    }
     if json {
         crate::outln!("{}", serde_json::to_string_pretty(&list)?);
         return Ok(exit::SUCCESS);
@@ -629,11 +666,26 @@ fn list(a: &SelectArgs) -> CliResult {
     let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
     let cases = suite.select(&filter, shard);
     check_selection(cases.len(), &suite_path, &filters, shard, a.allow_empty)?;
+    let target = a.profile.load()?;
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     for case in cases {
+        // Under a profile, what the target itself cannot run is said on the
+        // case's line (the host's limits are known only when it runs).
+        let skip = target.as_ref().and_then(|t| {
+            crate::profile::intersect::target_skip(
+                t,
+                case.msaa,
+                case.pass == vkgate_renderer::PassKind::Dynamic,
+                (case.width, case.height),
+            )
+        });
+        let line = match skip {
+            Some(why) => format!("{}\tskip: {why}", case.name),
+            None => case.name.clone(),
+        };
         // A closed pipe (`vkgate list | head`) ends the listing quietly.
-        if writeln!(out, "{}", case.name).is_err() {
+        if writeln!(out, "{line}").is_err() {
             break;
         }
     }
@@ -674,6 +726,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         o.expectations = e.clone();
     }
     o.deqp_files = [a.baseline.clone(), a.flakes.clone(), a.skips.clone()];
+    o.profile = a.select.profile.load()?;
     if let Some(r) = &a.references {
         o.references = r.clone();
     }

@@ -43,6 +43,7 @@ pub mod expectations;
 pub mod html;
 pub mod outcome;
 pub mod outcome_diff;
+pub mod profile;
 pub mod progress;
 pub mod render_timings;
 pub mod results;

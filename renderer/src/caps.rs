@@ -4,8 +4,9 @@ use ash::vk;
 use serde::Serialize;
 use std::ffi::CStr;
 
-/// A physical device as the suite sees it.
-#[derive(Clone, Debug, Serialize)]
+/// A physical device as the suite sees it. `Default` is a device that
+/// offers nothing, for tests that set what they need.
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct DeviceInfo {
     /// Position in `vkEnumeratePhysicalDevices`.
     pub index: usize,

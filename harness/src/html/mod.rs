@@ -264,7 +264,11 @@ fn write_device_line(out: &mut String, run: &Results) -> std::fmt::Result {
     let h = &run.header;
     writeln!(
         out,
-        "<p class=\"muted\">{} · {} {} · {} · suite <code>{}</code> · started {}</p>",
+        "<p class=\"muted\">{}{} · {} {} · {} · suite <code>{}</code> · started {}</p>",
+        h.target_profile
+            .as_deref()
+            .map(|t| format!("as target {} on ", esc(t)))
+            .unwrap_or_default(),
         esc(&h.device.name),
         esc(&h.device.driver),
         esc(&h.device.driver_version),

@@ -78,6 +78,10 @@ pub struct RunHeader {
     /// absolute path or `..`), absolute: what the run read from elsewhere.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub meshes_outside_suite: Vec<String>,
+    /// The target profile the run behaved as (`--profile`): its name and
+    /// file, `VP_ANDROID_baseline_2022 (ci/profiles/…json)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_profile: Option<String>,
     /// Cases run at once (`--jobs`); above 1 they share the CPU and the
     /// device, and the report says so beside its timings.
     #[serde(default, skip_serializing_if = "is_zero")]

@@ -31,6 +31,11 @@ pub fn run_header(r: &Runner) -> RunHeader {
     h.shard = r.opts.shard.map(|s| (s.index, s.count));
     h.flaky_is_failure = r.opts.flaky_is_failure;
     h.jobs = r.opts.jobs;
+    h.target_profile = r
+        .opts
+        .profile
+        .as_ref()
+        .map(|p| format!("{} ({})", p.name, p.file.display()));
     h.injected = r.opts.inject.iter().map(ToString::to_string).collect();
     h.device = device_info(&r.device);
     h.validation = ValidationInfo {

@@ -43,6 +43,8 @@ pub struct RunOptions {
     pub expectations: PathBuf,
     /// deqp-runner's `--baseline`, `--flakes`, `--skips` files, in that order.
     pub deqp_files: [Option<PathBuf>; 3],
+    /// The target the run behaves as (`--profile`), over the host device.
+    pub profile: Option<crate::profile::TargetProfile>,
     pub references: PathBuf,
     pub jobs: usize,
     /// Overrides every case's manifest timeout.
@@ -80,6 +82,7 @@ impl RunOptions {
             repeat: 1,
             expectations: root.join("ci").join("expectations"),
             deqp_files: [None, None, None],
+            profile: None,
             references: root.join("reference-images"),
             jobs: 1,
             timeout: None,
@@ -162,6 +165,31 @@ impl Runner {
             .cloned()
             .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
+        if let Some(p) = &opts.profile {
+            // A path vkgate has not built is not faked by the host's.
+            let missing = crate::profile::intersect::missing_paths(p);
+            if !missing.is_empty() {
+                return Err(RunError::Device(format!(
+                    "--profile {}: vkgate needs {}",
+                    p.file.display(),
+                    missing.join("; and ")
+                )));
+            }
+            let lod_bias = opts
+                .inject
+                .iter()
+                .any(|i| i.to_string().starts_with("lod-bias"));
+            let no_bias = p
+                .portability_subset
+                .as_ref()
+                .is_some_and(|s| !s.sampler_mip_lod_bias);
+            if lod_bias && no_bias {
+                return Err(RunError::Device(format!(
+                    "--inject lod-bias needs samplerMipLodBias, which {} lacks",
+                    p.name
+                )));
+            }
+        }
         let mut expectations = Expectations::load(&opts.expectations, &device.driver)?
             .for_driver_version(&device.driver_version);
         let [baseline, flakes, skips] = &opts.deqp_files;
@@ -199,6 +227,17 @@ impl Runner {
     /// Why a case is skipped before it runs: a capability the device lacks,
     /// or an entry in skips.txt. Known at listing time.
     pub fn skip_reason(&self, case: &Case) -> Option<String> {
+        if let Some(p) = &self.opts.profile {
+            if let Some(why) = crate::profile::intersect::skip_reason(
+                p,
+                &self.device,
+                case.msaa,
+                case.pass == PassKind::Dynamic,
+                (case.width, case.height),
+            ) {
+                return Some(why);
+            }
+        }
         if let Some(why) = self.device.samples_unsupported(case.msaa) {
             return Some(format!("not supported: {why}"));
         }
