@@ -367,6 +367,15 @@ pub struct WorkerArgs {
     /// `--timeout` of the run, in milliseconds: the frame wait's limit.
     #[arg(long)]
     pub timeout_ms: Option<u64>,
+    /// The target profile has no timelineSemaphore: fences and binary semaphores.
+    #[arg(long)]
+    pub no_timeline_semaphore: bool,
+    /// The target profile has no D32_SFLOAT depth attachment: D16_UNORM.
+    #[arg(long)]
+    pub depth_d16: bool,
+    /// The target profile has no timestamps: CPU-side timings only.
+    #[arg(long)]
+    pub no_timestamps: bool,
     #[arg(long)]
     pub inject: Vec<String>,
 }
@@ -785,6 +794,12 @@ fn run(a: RunArgs) -> CliResult {
             .unwrap_or("off"),
         runner.opts.out.display()
     );
+    if let Some(p) = &runner.opts.profile {
+        crate::errln!("vkgate: as target {} ({})", p.name, p.file.display());
+        for path in crate::profile::intersect::paths(p) {
+            crate::errln!("vkgate:   {path}");
+        }
+    }
     if !runner.expectations.is_present() {
         crate::errln!(
             "vkgate: no expectations for device {} (running against none)",
@@ -849,6 +864,11 @@ fn worker(a: WorkerArgs) -> i32 {
         suite: a.suite,
         device: DeviceChoice::parse(&a.device),
         validation,
+        device_options: vkgate_renderer::DeviceOptions {
+            timeline_semaphore: !a.no_timeline_semaphore,
+            depth_d16: a.depth_d16,
+            timestamps: !a.no_timestamps,
+        },
         exec: runner::execute::ExecOptions {
             references: a.references,
             out: a.out,

@@ -367,6 +367,14 @@ pub struct Device {
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     /// Present when dynamic rendering comes from the KHR extension, not core.
     pub(crate) dynamic_rendering_khr: Option<khr::dynamic_rendering::Device>,
+    /// The depth attachments' format (D32_SFLOAT, or D16_UNORM for targets
+    /// without a D32 depth attachment).
+    pub(crate) depth_format: vk::Format,
+    /// Whether submissions are ordered by a timeline semaphore (else by
+    /// fences and binary semaphores, for targets without one).
+    pub(crate) timeline: bool,
+    /// Timestamp queries may be used (the queue has them and the target too).
+    pub(crate) timestamps: bool,
     /// Why the device is wedged, if it is (see [`Wedged`]).
     wedged: AtomicU8,
 }
@@ -380,15 +388,47 @@ pub(crate) enum Wedged {
     Lost = 2,
 }
 
+/// The portability paths a device is created for: what a target lacks is
+/// not used, even where the host has it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DeviceOptions {
+    /// Order the queue work with a timeline semaphore (`false`: fences and
+    /// binary semaphores, and the timelineSemaphore feature is not enabled).
+    pub timeline_semaphore: bool,
+    /// Depth in D16_UNORM instead of D32_SFLOAT.
+    pub depth_d16: bool,
+    /// Time the GPU work with timestamp queries where the queue has them
+    /// (`false`: CPU-side timings only, as on a target without them).
+    pub timestamps: bool,
+}
+
+impl Default for DeviceOptions {
+    fn default() -> Self {
+        DeviceOptions {
+            timeline_semaphore: true,
+            depth_d16: false,
+            timestamps: true,
+        }
+    }
+}
+
 impl Device {
     pub fn new(instance: Arc<Instance>, index: usize) -> Result<Device> {
+        Device::with_options(instance, index, DeviceOptions::default())
+    }
+
+    pub fn with_options(
+        instance: Arc<Instance>,
+        index: usize,
+        options: DeviceOptions,
+    ) -> Result<Device> {
         let (physical, info) = instance
             .devices
             .iter()
             .find(|(_, d)| d.index == index)
             .cloned()
             .ok_or_else(|| RenderError::NoDevice(format!("no device with index {index}")))?;
-        if !info.timeline_semaphore {
+        if options.timeline_semaphore && !info.timeline_semaphore {
             return Err(RenderError::NotSupported(format!(
                 "{}: timelineSemaphore (Vulkan 1.2 feature)",
                 info.name
@@ -418,7 +458,8 @@ impl Device {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
+            .timeline_semaphore(options.timeline_semaphore);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true);
         let mut khr_dr =
             vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
@@ -448,6 +489,13 @@ impl Device {
             info,
             memory,
             dynamic_rendering_khr,
+            depth_format: if options.depth_d16 {
+                vk::Format::D16_UNORM
+            } else {
+                vk::Format::D32_SFLOAT
+            },
+            timeline: options.timeline_semaphore,
+            timestamps: options.timestamps,
             wedged: AtomicU8::new(0),
         })
     }

@@ -15,6 +15,7 @@ mod gpu_scene;
 mod memory;
 pub mod pass;
 mod pipeline;
+mod queue_sync;
 mod record;
 mod record_pool;
 mod render_pass;
@@ -25,7 +26,7 @@ pub mod traffic;
 
 pub use camera::Camera;
 pub use caps::{canonical_driver_name, DeviceInfo};
-pub use context::{DeviceChoice, Instance, Validation};
+pub use context::{DeviceChoice, DeviceOptions, Instance, Validation};
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
 pub use pass::PassKind;

@@ -8,6 +8,7 @@ use crate::pass::PassKind;
 use ash::vk;
 
 pub(crate) const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// The depth format where the device does not say otherwise.
 pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// The attachments a configuration needs at a sample count.
@@ -20,6 +21,9 @@ pub(crate) struct Plan {
     pub poisoned: bool,
     /// A dependency left out on purpose (synchronisation self-tests).
     pub sync_fault: Option<SyncFault>,
+    /// The depth attachment's format: the device's (D32_SFLOAT, or
+    /// D16_UNORM on targets without a D32 depth attachment).
+    pub depth_format: vk::Format,
 }
 
 /// One dependency the render passes leave out on purpose, so that a test can
@@ -284,7 +288,7 @@ impl Plan {
         atts.push(main(
             Role::Depth,
             s,
-            DEPTH_FORMAT,
+            self.depth_format,
             L::CLEAR,
             store(!self.depth_transient()),
             Lay::UNDEFINED,
@@ -625,6 +629,7 @@ mod tests {
             samples,
             poisoned,
             sync_fault: None,
+            depth_format: DEPTH_FORMAT,
         }
     }
 

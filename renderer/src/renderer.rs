@@ -16,7 +16,7 @@ use crate::pipeline::{
 use crate::record::{
     record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
 };
-use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT, DEPTH_FORMAT};
+use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
 use crate::scene::Scene;
 use crate::target::Target;
 use crate::DeviceInfo;
@@ -258,7 +258,9 @@ pub struct Renderer {
     workers: Vec<Worker>,
     pool: crate::record_pool::RecordPool,
     slots: Vec<Slot>,
-    timeline: vk::Semaphore,
+    /// Orders the submissions: a timeline semaphore, or fences and binary
+    /// semaphores on targets without one.
+    sync: crate::queue_sync::QueueSync,
     /// The last value submitted for signalling.
     value: u64,
     queries: vk::QueryPool,
@@ -277,9 +279,18 @@ const TEARDOWN_TIMEOUT: Duration = Duration::from_secs(5);
 impl Renderer {
     /// Creates the instance and device named by `choice`.
     pub fn new(choice: &DeviceChoice, validation: Validation) -> Result<Renderer> {
+        Renderer::with_options(choice, validation, crate::DeviceOptions::default())
+    }
+
+    /// [`Renderer::new`] on the portability paths `options` asks for.
+    pub fn with_options(
+        choice: &DeviceChoice,
+        validation: Validation,
+        options: crate::DeviceOptions,
+    ) -> Result<Renderer> {
         let instance = Arc::new(Instance::new(validation)?);
         let index = instance.choose(choice)?;
-        Renderer::with_device(Device::new(instance, index)?)
+        Renderer::with_device(Device::with_options(instance, index, options)?)
     }
 
     pub fn with_device(dev: Device) -> Result<Renderer> {
@@ -292,7 +303,7 @@ impl Renderer {
             workers: vec![],
             pool: Default::default(),
             slots: vec![],
-            timeline: vk::Semaphore::null(),
+            sync: crate::queue_sync::QueueSync::Fences(Default::default()),
             value: 0,
             queries: vk::QueryPool::null(),
             frame_index: 0,
@@ -300,18 +311,12 @@ impl Renderer {
             hang: vk::Semaphore::null(),
             upload_ms: 0.0,
         };
-        let mut type_info = vk::SemaphoreTypeCreateInfo::default()
-            .semaphore_type(vk::SemaphoreType::TIMELINE)
-            .initial_value(0);
-        let info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
-        // SAFETY: valid create info; destroyed in Drop.
-        r.timeline = unsafe { r.dev.raw.create_semaphore(&info, None) }
-            .map_err(vk_err("vkCreateSemaphore"))?;
+        r.sync = crate::queue_sync::QueueSync::new(&r.dev)?;
         for _ in 0..FRAMES_IN_FLIGHT {
             let slot = r.new_slot()?;
             r.slots.push(slot);
         }
-        if r.dev.info.timestamp_valid_bits > 0 {
+        if r.dev.info.timestamp_valid_bits > 0 && r.dev.timestamps {
             let info = vk::QueryPoolCreateInfo::default()
                 .query_type(vk::QueryType::TIMESTAMP)
                 .query_count(QUERIES);
@@ -406,10 +411,8 @@ impl Renderer {
     /// The timeline values reached and submitted, for tests that check that
     /// the GPU really is (or is not) blocked.
     #[doc(hidden)]
-    pub fn timeline_progress(&self) -> Result<(u64, u64)> {
-        // SAFETY: the semaphore is alive.
-        let reached = unsafe { self.dev.raw.get_semaphore_counter_value(self.timeline) }
-            .map_err(vk_err("vkGetSemaphoreCounterValue"))?;
+    pub fn timeline_progress(&mut self) -> Result<(u64, u64)> {
+        let reached = self.sync.reached(&self.dev)?;
         Ok((reached, self.value))
     }
 
@@ -518,6 +521,7 @@ impl Renderer {
             samples: cfg.samples,
             poisoned,
             sync_fault: cfg.sync_fault,
+            depth_format: self.dev.depth_format,
         };
         self.ensure_pass(plan)?;
         self.ensure_mesh(plan, cfg.mesh_state)?;
@@ -588,22 +592,15 @@ impl Renderer {
     }
 
     /// Waits for everything submitted so far (bounded: teardown must not hang).
-    fn wait_idle_timeline(&self) -> Result<()> {
+    fn wait_idle_timeline(&mut self) -> Result<()> {
         self.wait_value(self.value, Duration::from_secs(30), "the last submission")
     }
 
-    fn wait_value(&self, value: u64, timeout: Duration, what: &'static str) -> Result<()> {
-        let sems = [self.timeline];
-        let values = [value];
-        let info = vk::SemaphoreWaitInfo::default()
-            .semaphores(&sems)
-            .values(&values);
-        let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
-        // SAFETY: the semaphore is alive.
-        let result = match unsafe { self.dev.raw.wait_semaphores(&info, nanos) } {
-            Ok(()) => Ok(()),
-            Err(vk::Result::TIMEOUT) => Err(RenderError::Timeout(what)),
-            Err(e) => Err(RenderError::vk("vkWaitSemaphores", e)),
+    fn wait_value(&mut self, value: u64, timeout: Duration, what: &'static str) -> Result<()> {
+        let result = match self.sync.wait(&self.dev, value, timeout) {
+            Ok(true) => Ok(()),
+            Ok(false) => Err(RenderError::Timeout(what)),
+            Err(e) => Err(e),
         };
         if let Err(e) = &result {
             self.wedge_on(e);
@@ -707,7 +704,7 @@ impl Renderer {
         let inheritance = match cfg.pass {
             PassKind::Dynamic => Inheritance::Dynamic {
                 colour: COLOUR_FORMAT,
-                depth: DEPTH_FORMAT,
+                depth: target.plan.depth_format,
                 samples: cfg.samples,
             },
             _ => Inheritance::RenderPass {
@@ -848,46 +845,31 @@ impl Renderer {
                 vk::Result::ERROR_DEVICE_LOST,
             ));
         }
-        let mut wait_sems = vec![self.timeline];
-        let mut waits = vec![wait];
-        let mut stages = vec![vk::PipelineStageFlags::ALL_COMMANDS];
+        let mut extra = vec![];
         if what == "render" && self.fault == InjectedFault::GpuHang {
             self.fault = InjectedFault::None;
+            if !self.sync.is_timeline() {
+                return Err(RenderError::NotSupported(
+                    "an injected GPU hang waits on a timeline semaphore, which this target lacks"
+                        .into(),
+                ));
+            }
             // The GPU waits, before any of the frame's commands, on value 1
             // of a semaphore that nothing ever signals.
-            wait_sems.push(self.hang_semaphore()?);
-            waits.push(1);
-            stages.push(vk::PipelineStageFlags::ALL_COMMANDS);
+            extra.push((self.hang_semaphore()?, 1));
         }
-        let sems = [self.timeline];
-        let signals = [signal];
-        let mut timeline = vk::TimelineSemaphoreSubmitInfo::default()
-            .wait_semaphore_values(&waits)
-            .signal_semaphore_values(&signals);
-        let cbs = [cb];
-        let info = vk::SubmitInfo::default()
-            .wait_semaphores(&wait_sems)
-            .wait_dst_stage_mask(&stages)
-            .command_buffers(&cbs)
-            .signal_semaphores(&sems)
-            .push_next(&mut timeline);
-        // SAFETY: the queue is used from this thread only; `cb` is fully
-        // recorded; the semaphores are alive.
-        let submitted = unsafe {
-            self.dev
-                .raw
-                .queue_submit(self.dev.queue, &[info], vk::Fence::null())
-        }
-        .map_err(|e| {
-            RenderError::vk(
-                if what == "render" {
-                    "vkQueueSubmit (render)"
-                } else {
-                    "vkQueueSubmit (readback)"
-                },
-                e,
-            )
-        });
+        debug_assert_eq!(wait + 1, signal, "submissions are chained in order");
+        let submitted = self.sync.submit(
+            &self.dev,
+            cb,
+            signal,
+            &extra,
+            if what == "render" {
+                "vkQueueSubmit (render)"
+            } else {
+                "vkQueueSubmit (readback)"
+            },
+        );
         if let Err(e) = &submitted {
             self.wedge_on(e);
         }
@@ -1017,9 +999,9 @@ impl Drop for Renderer {
                 self.dev.raw.destroy_command_pool(s.pool, None);
             }
             self.dev.raw.destroy_query_pool(self.queries, None);
-            self.dev.raw.destroy_semaphore(self.timeline, None);
             self.dev.raw.destroy_semaphore(self.hang, None);
         }
+        self.sync.destroy(&self.dev);
         self.layouts.destroy(&self.dev);
     }
 }
@@ -1051,7 +1033,7 @@ fn main_target(plan: Plan, set: &PassSet) -> PipelineTarget {
     match plan.kind {
         PassKind::Dynamic => PipelineTarget::Dynamic {
             colour: COLOUR_FORMAT,
-            depth: DEPTH_FORMAT,
+            depth: plan.depth_format,
         },
         _ => PipelineTarget::RenderPass {
             pass: set.objects.main,

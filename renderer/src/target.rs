@@ -5,7 +5,7 @@ use crate::context::Device;
 use crate::error::{vk_err, Result};
 use crate::memory::{Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
-use crate::render_pass::{PassId, PassObjects, Plan, Role, COLOUR_FORMAT, DEPTH_FORMAT};
+use crate::render_pass::{PassId, PassObjects, Plan, Role, COLOUR_FORMAT};
 use ash::vk;
 
 pub(crate) struct Target {
@@ -90,7 +90,7 @@ impl Target {
             &desc(
                 plan.samples,
                 plan.depth_usage(),
-                DEPTH_FORMAT,
+                plan.depth_format,
                 vk::ImageAspectFlags::DEPTH,
             ),
         )?;

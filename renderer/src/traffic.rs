@@ -187,6 +187,7 @@ pub fn attachment_traffic(
         samples: samples.max(1),
         poisoned: false,
         sync_fault: None,
+        depth_format: crate::render_pass::DEPTH_FORMAT,
     };
     let px = u64::from(width) * u64::from(height);
     let bytes = |a: &AttachmentSpec| {

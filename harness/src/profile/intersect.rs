@@ -53,25 +53,6 @@ pub fn target_skip(
     None
 }
 
-/// What vkgate needs of the target that it has no path without yet: a run
-/// under such a profile is exit 2 naming it, never a run that pretends.
-pub fn missing_paths(p: &TargetProfile) -> Vec<String> {
-    let mut out = vec![];
-    if !p.timeline_semaphore {
-        out.push(format!(
-            "timelineSemaphore: {} lacks it, and vkgate's fence-and-binary-semaphore path is not built yet",
-            p.name
-        ));
-    }
-    if !p.d32_depth_attachment {
-        out.push(format!(
-            "a D32_SFLOAT depth attachment: {} lacks it, and vkgate's D16_UNORM depth path is not built yet",
-            p.name
-        ));
-    }
-    out
-}
-
 /// How a run under the profile differs from a plain run on the host: the
 /// portability paths it takes, each a sentence for the run's notes.
 pub fn paths(p: &TargetProfile) -> Vec<String> {

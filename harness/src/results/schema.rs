@@ -82,6 +82,10 @@ pub struct RunHeader {
     /// file, `VP_ANDROID_baseline_2022 (ci/profiles/…json)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_profile: Option<String>,
+    /// The portability paths the target made the run take (fences instead
+    /// of a timeline semaphore, D16 depth, CPU timings only, no LOD bias).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub target_paths: Vec<String>,
     /// Cases run at once (`--jobs`); above 1 they share the CPU and the
     /// device, and the report says so beside its timings.
     #[serde(default, skip_serializing_if = "is_zero")]

@@ -36,6 +36,12 @@ pub fn run_header(r: &Runner) -> RunHeader {
         .profile
         .as_ref()
         .map(|p| format!("{} ({})", p.name, p.file.display()));
+    h.target_paths = r
+        .opts
+        .profile
+        .as_ref()
+        .map(crate::profile::intersect::paths)
+        .unwrap_or_default();
     h.injected = r.opts.inject.iter().map(ToString::to_string).collect();
     h.device = device_info(&r.device);
     h.validation = ValidationInfo {

@@ -166,15 +166,6 @@ impl Runner {
             .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
         if let Some(p) = &opts.profile {
-            // A path vkgate has not built is not faked by the host's.
-            let missing = crate::profile::intersect::missing_paths(p);
-            if !missing.is_empty() {
-                return Err(RunError::Device(format!(
-                    "--profile {}: vkgate needs {}",
-                    p.file.display(),
-                    missing.join("; and ")
-                )));
-            }
             let lod_bias = opts
                 .inject
                 .iter()
@@ -253,6 +244,19 @@ impl Runner {
         None
     }
 
+    /// The paths the target profile needs: no timeline semaphore, D16
+    /// depth; the host's own without a profile.
+    pub fn device_options(&self) -> vkgate_renderer::DeviceOptions {
+        match &self.opts.profile {
+            Some(p) => vkgate_renderer::DeviceOptions {
+                timeline_semaphore: p.timeline_semaphore,
+                depth_d16: !p.d32_depth_attachment,
+                timestamps: p.timestamps,
+            },
+            None => vkgate_renderer::DeviceOptions::default(),
+        }
+    }
+
     fn timeout(&self, case: &Case) -> Duration {
         self.opts.timeout.unwrap_or(case.timeout)
     }
@@ -286,6 +290,16 @@ impl Runner {
             "--repeat".into(),
             self.opts.repeat.to_string().into(),
         ];
+        let d = self.device_options();
+        if !d.timeline_semaphore {
+            args.push("--no-timeline-semaphore".into());
+        }
+        if d.depth_d16 {
+            args.push("--depth-d16".into());
+        }
+        if !d.timestamps {
+            args.push("--no-timestamps".into());
+        }
         for i in &self.opts.inject {
             args.extend(["--inject".into(), i.to_string().into()]);
         }
@@ -391,9 +405,10 @@ impl Runner {
 
     fn start_slot(&self) -> Result<Slot, String> {
         if !self.opts.isolation {
-            let renderer = vkgate_renderer::Renderer::new(
+            let renderer = vkgate_renderer::Renderer::with_options(
                 &DeviceChoice::Index(self.device.index),
                 self.opts.validation,
+                self.device_options(),
             )
             .map_err(|e| e.to_string())?;
             return Ok(Slot::InProcess(Box::new(execute::Executor::new(

@@ -13,6 +13,8 @@ pub struct WorkerArgs {
     pub suite: PathBuf,
     pub device: DeviceChoice,
     pub validation: Validation,
+    /// The target profile's paths (fences, D16 depth).
+    pub device_options: vkgate_renderer::DeviceOptions,
     pub exec: ExecOptions,
 }
 
@@ -35,7 +37,8 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
             return crate::exit::WORKER_FATAL;
         }
     };
-    let renderer = match Renderer::new(&args.device, args.validation) {
+    let renderer = match Renderer::with_options(&args.device, args.validation, args.device_options)
+    {
         Ok(r) => r,
         Err(e) => {
             send(&Reply::Fatal(format!("cannot create the device: {e}")));
