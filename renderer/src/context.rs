@@ -375,6 +375,9 @@ pub struct Device {
     pub(crate) timeline: bool,
     /// Timestamp queries may be used (the queue has them and the target too).
     pub(crate) timestamps: bool,
+    /// What samplers and image views were created with, of what a
+    /// portability-subset target may lack (tests read it).
+    pub(crate) created: std::sync::Mutex<CreatedObjects>,
     /// Why the device is wedged, if it is (see [`Wedged`]).
     wedged: AtomicU8,
 }
@@ -386,6 +389,44 @@ pub struct Device {
 pub(crate) enum Wedged {
     TimedOut = 1,
     Lost = 2,
+}
+
+/// Of every sampler and image view a device created, what a portability
+/// subset can forbid: `mipLodBias` (`samplerMipLodBias`) and a component
+/// swizzle other than the identity (`imageViewFormatSwizzle`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CreatedObjects {
+    pub samplers: usize,
+    /// The non-zero `mipLodBias` values used.
+    pub lod_biases: Vec<f32>,
+    pub image_views: usize,
+    pub swizzled_views: usize,
+}
+
+impl Device {
+    pub(crate) fn note_sampler(&self, info: &vk::SamplerCreateInfo) {
+        let mut c = self.created.lock().unwrap_or_else(|p| p.into_inner());
+        c.samplers += 1;
+        if info.mip_lod_bias != 0.0 {
+            c.lod_biases.push(info.mip_lod_bias);
+        }
+    }
+
+    pub(crate) fn note_view(&self, info: &vk::ImageViewCreateInfo) {
+        let identity = |s: vk::ComponentSwizzle, own: vk::ComponentSwizzle| {
+            s == vk::ComponentSwizzle::IDENTITY || s == own
+        };
+        let m = info.components;
+        let mut c = self.created.lock().unwrap_or_else(|p| p.into_inner());
+        c.image_views += 1;
+        if !(identity(m.r, vk::ComponentSwizzle::R)
+            && identity(m.g, vk::ComponentSwizzle::G)
+            && identity(m.b, vk::ComponentSwizzle::B)
+            && identity(m.a, vk::ComponentSwizzle::A))
+        {
+            c.swizzled_views += 1;
+        }
+    }
 }
 
 /// The portability paths a device is created for: what a target lacks is
@@ -496,6 +537,7 @@ impl Device {
             },
             timeline: options.timeline_semaphore,
             timestamps: options.timestamps,
+            created: Default::default(),
             wedged: AtomicU8::new(0),
         })
     }

@@ -553,6 +553,7 @@ fn create_sampler_biased(
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
         .mip_lod_bias(lod_bias)
         .max_lod(max_lod);
+    dev.note_sampler(&info);
     // SAFETY: valid create info; destroyed with the scene.
     unsafe { dev.raw.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))
 }

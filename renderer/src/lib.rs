@@ -26,7 +26,7 @@ pub mod traffic;
 
 pub use camera::Camera;
 pub use caps::{canonical_driver_name, DeviceInfo};
-pub use context::{DeviceChoice, DeviceOptions, Instance, Validation};
+pub use context::{CreatedObjects, DeviceChoice, DeviceOptions, Instance, Validation};
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
 pub use pass::PassKind;

@@ -273,6 +273,7 @@ impl Image {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(d.format)
             .subresource_range(range(d.aspect, d.mips));
+        dev.note_view(&view_info);
         // SAFETY: the image is bound and alive.
         match unsafe { dev.raw.create_image_view(&view_info, None) } {
             Ok(v) => image.view = v,

@@ -416,6 +416,17 @@ impl Renderer {
         Ok((reached, self.value))
     }
 
+    /// What the device's samplers and image views were created with, of
+    /// what a portability subset can forbid.
+    #[doc(hidden)]
+    pub fn created_objects(&self) -> crate::context::CreatedObjects {
+        self.dev
+            .created
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+
     /// The validation log, which outlives the renderer: tests read what
     /// teardown raised through it.
     #[doc(hidden)]

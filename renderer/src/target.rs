@@ -173,6 +173,7 @@ impl Target {
                     .min_filter(vk::Filter::NEAREST)
                     .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
                     .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+                dev.note_sampler(&info);
                 // SAFETY: valid create info; destroyed in `destroy`.
                 self.sampler = unsafe { dev.raw.create_sampler(&info, None) }
                     .map_err(vk_err("vkCreateSampler"))?;

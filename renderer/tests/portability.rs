@@ -96,3 +96,38 @@ fn d16_depth_draws_the_scene_without_validation_errors() {
         );
     }
 }
+
+/// What a MoltenVK target without `samplerMipLodBias` (the M1, the Radeon
+/// Pro 560, the UHD 630) forbids is never created: every sampler and image
+/// view of the default suite's configurations, on the textured meshes,
+/// records a zero LOD bias and the identity swizzle.
+#[test]
+fn no_sampler_uses_a_lod_bias_and_no_view_a_swizzle() {
+    let mut r = renderer();
+    for mesh in ["mask/mask.gltf", "box/glTF/BoxTextured.gltf", CORNELL] {
+        let id = r.load(&load_scene(mesh)).unwrap();
+        for samples in [1, 4] {
+            for pass in PassKind::ALL {
+                if pass == PassKind::Dynamic && !r.info().dynamic_rendering {
+                    continue;
+                }
+                let mut cfg = RenderConfig::new(64, 64);
+                cfg.samples = samples;
+                cfg.pass = pass;
+                r.render(id, &cfg).unwrap();
+            }
+        }
+    }
+    assert_no_validation_errors(&r, "every configuration");
+    let created = r.created_objects();
+    assert!(
+        created.samplers > 0 && created.image_views > 0,
+        "{created:?}"
+    );
+    assert!(
+        created.lod_biases.is_empty(),
+        "LOD biases used: {:?}",
+        created.lod_biases
+    );
+    assert_eq!(created.swizzled_views, 0);
+}
