@@ -28,9 +28,11 @@ pub struct BlessOptions<'a> {
 
 /// Where a run's references go when `--references` is not given: the
 /// folder the run compared with (or its suite's `reference-images/`), and
-/// only when that lies inside the current directory's tree. A run folder
-/// from another checkout, or a crafted results.json, cannot choose where
-/// bless writes.
+/// only when that lies inside the repository the current directory is in
+/// (the nearest folder above it with `.git`, or with both `fixtures/` and
+/// `reference-images/`). A run folder from another checkout, or a crafted
+/// results.json, cannot choose where bless writes; from outside any
+/// repository (`/tmp`, `$HOME`), `--references` is always needed.
 fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, String> {
     let recorded = results
         .header
@@ -41,17 +43,34 @@ fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, S
     let here = std::env::current_dir()
         .and_then(std::fs::canonicalize)
         .map_err(|e| format!("cannot resolve the current directory: {e}"))?;
+    let Some(repo) = repository_of(&here) else {
+        return Err(format!(
+            "{} is in no vkgate repository (no .git, fixtures/ or reference-images/ above it): give --references DIR to say where to bless",
+            here.display()
+        ));
+    };
     let inside = std::fs::canonicalize(&recorded)
         .or_else(|_| std::fs::canonicalize(suite_root).map(|r| r.join("reference-images")))
-        .is_ok_and(|p| p.starts_with(&here));
+        .is_ok_and(|p| p.starts_with(&repo));
     if !inside {
         return Err(format!(
-            "the run's references {} lie outside this directory ({}): give --references DIR to say where to bless",
+            "the run's references {} lie outside this repository ({}): give --references DIR to say where to bless",
             recorded.display(),
-            here.display()
+            repo.display()
         ));
     }
     Ok(recorded)
+}
+
+/// The repository `dir` is in: the nearest folder at or above it that holds
+/// `.git`, or both `fixtures/` and `reference-images/`.
+fn repository_of(dir: &Path) -> Option<PathBuf> {
+    dir.ancestors()
+        .find(|d| {
+            d.join(".git").exists()
+                || (d.join("fixtures").is_dir() && d.join("reference-images").is_dir())
+        })
+        .map(Path::to_path_buf)
 }
 
 /// Why a canonical case's picture may not become a reference, if it may

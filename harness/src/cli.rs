@@ -317,19 +317,22 @@ pub struct RenderArgs {
     /// Any mesh file (OBJ, glTF, GLB) instead of a case, framed from its bounds.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
-    /// Recording threads, each with its own command pool (1 to 64).
-    #[arg(long, default_value_t = 1)]
-    pub threads: usize,
-    /// Samples per pixel: 1, 2, 4 or 8, as the device offers.
-    #[arg(long, default_value_t = 1)]
-    pub msaa: u32,
+    /// Recording threads, each with its own command pool (1 to 64; default 1).
+    /// With --mesh only: a case's name fixes its threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Samples per pixel: 1, 2, 4 or 8, as the device offers (default 1).
+    /// With --mesh only.
+    #[arg(long)]
+    pub msaa: Option<u32>,
     /// Render-pass configuration: baseline, load, tiled, dont-care,
-    /// two-pass, subpass or dynamic (README, "Render-pass configurations").
-    #[arg(long, default_value = "tiled")]
-    pub pass: String,
-    /// Picture size, WIDTHxHEIGHT.
-    #[arg(long, default_value = "512x512")]
-    pub size: String,
+    /// two-pass, subpass or dynamic (default tiled; README, "Render-pass
+    /// configurations"). With --mesh only.
+    #[arg(long)]
+    pub pass: Option<String>,
+    /// Picture size, WIDTHxHEIGHT (default 512x512). With --mesh only.
+    #[arg(long)]
+    pub size: Option<String>,
     /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
     #[arg(long)]
     pub device: Option<String>,
@@ -917,6 +920,23 @@ fn render(a: &RenderArgs) -> CliResult {
     }
     let (mesh_label, what) = match (&a.case, &a.mesh) {
         (Some(name), None) => {
+            // A case's name says its threads, MSAA, pass and size; a flag
+            // that would be ignored is refused instead.
+            let given: Vec<&str> = [
+                ("--threads", a.threads.is_some()),
+                ("--msaa", a.msaa.is_some()),
+                ("--pass", a.pass.is_some()),
+                ("--size", a.size.is_some()),
+            ]
+            .into_iter()
+            .filter_map(|(f, on)| on.then_some(f))
+            .collect();
+            if !given.is_empty() {
+                return Err(CommandError::usage(format!(
+                    "{}: a case's name fixes its threads, MSAA, pass and size ({name}); use them with --mesh, or name another case",
+                    given.join(", ")
+                )));
+            }
             let suite_path = a
                 .suite
                 .clone()
@@ -938,14 +958,14 @@ fn render(a: &RenderArgs) -> CliResult {
             (label, What::Case(Box::new(case.clone()), spec))
         }
         (None, Some(mesh)) => {
-            let size: Resolution = a
-                .size
+            let size_text = a.size.as_deref().unwrap_or("512x512");
+            let size: Resolution = size_text
                 .parse()
-                .map_err(|e| CommandError::usage(format!("--size {}: {e}", a.size)))?;
+                .map_err(|e| CommandError::usage(format!("--size {size_text}: {e}")))?;
             let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
-            cfg.threads = a.threads;
-            cfg.samples = a.msaa;
-            cfg.pass = a.pass.parse::<PassKind>()?;
+            cfg.threads = a.threads.unwrap_or(1);
+            cfg.samples = a.msaa.unwrap_or(1);
+            cfg.pass = a.pass.as_deref().unwrap_or("tiled").parse::<PassKind>()?;
             cfg.frames = frames;
             cfg.warmup = u32::from(frames > 1);
             if ![1, 2, 4, 8].contains(&cfg.samples) {

@@ -865,3 +865,103 @@ fn deqp_runner_baseline_flakes_and_skips_files_and_results_csv() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/b.csv: no such file"));
 }
+
+/// A reference's sidecars replaced by FIFOs: the run (even in one process)
+/// and bless end at once, never blocked opening them.
+#[cfg(unix)]
+#[test]
+fn fifo_sidecars_never_hang_a_run_or_bless() {
+    let refs = tmp("fifo-sidecars");
+    copy_dir(&root().join("reference-images"), &refs);
+    let dir = refs.join("box/front/256x256");
+    for f in ["msaa-1.png.json", "msaa-1.envelope.json"] {
+        std::fs::remove_file(dir.join(f)).unwrap();
+        assert!(Command::new("mkfifo")
+            .arg(dir.join(f))
+            .status()
+            .unwrap()
+            .success());
+    }
+    let out = tmp("fifo-sidecars-run");
+    let start = std::time::Instant::now();
+    let o = vkgate(&[
+        "run",
+        "--exact",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--no-isolation",
+        "--no-validation",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(start.elapsed().as_secs() < 20, "the run blocked on a FIFO");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let cases = cases(&out);
+    assert!(
+        field(&cases[0], "message").contains("not a regular file"),
+        "{}",
+        field(&cases[0], "message")
+    );
+    let o = vkgate(&[
+        "bless",
+        out.to_str().unwrap(),
+        "--dry-run",
+        "--references",
+        refs.to_str().unwrap(),
+    ]);
+    assert!(start.elapsed().as_secs() < 30, "bless blocked on a FIFO");
+    assert!(
+        o.status.code().is_some(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// From a folder that is in no repository (`/`, above every checkout), a
+/// run folder cannot choose where bless writes: `--references` is needed,
+/// even though the run's references lie below the current directory.
+#[test]
+fn bless_from_outside_any_repository_needs_references() {
+    let refs = tmp("bless-outside-refs");
+    copy_dir(&root().join("reference-images/box"), &refs.join("box"));
+    std::fs::remove_file(refs.join("box/front/256x256/msaa-1.png")).unwrap();
+    let out = tmp("bless-outside-run");
+    let o = vkgate(&[
+        "run",
+        "--exact",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--no-validation",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir("/")
+        .args(["bless"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{said}");
+    assert!(
+        said.contains("is in no vkgate repository") && said.contains("--references"),
+        "{said}"
+    );
+    assert!(
+        !refs.join("box/front/256x256/msaa-1.png").exists(),
+        "bless wrote"
+    );
+}

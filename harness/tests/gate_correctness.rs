@@ -623,6 +623,18 @@ fn command_line_limits_match_the_manifests_and_fail_fast() {
             ],
             "--threads 99999: between 1 and 64",
         ),
+        (
+            // A case fixes its threads: the flag is refused, not ignored.
+            vec![
+                "render",
+                "box/front/256x256/threads-1/msaa-1/pass-tiled",
+                "--out",
+                "/tmp/vkgate-limits-never-written.png",
+                "--threads",
+                "99999",
+            ],
+            "--threads: a case's name fixes its threads, MSAA, pass and size",
+        ),
     ] {
         let start = std::time::Instant::now();
         let o = vkgate(&args);
@@ -633,6 +645,53 @@ fn command_line_limits_match_the_manifests_and_fail_fast() {
             start.elapsed().as_secs() < 10,
             "{args:?} took {:?}",
             start.elapsed()
+        );
+    }
+}
+
+/// Two runs started at the same instant into one new folder: exactly one
+/// runs, and the other is always told the folder is in use, with the
+/// winner's PID, never "not a run folder" or "an earlier run" (a lock on
+/// the marker alone left those windows open: 9 of 40 pairs got one).
+#[test]
+fn two_runs_started_at_once_one_wins_the_other_is_told_in_use() {
+    let dir = tmp("race");
+    for i in 0..12 {
+        let out = dir.join(format!("run-{i}"));
+        let start = || {
+            Command::new(env!("CARGO_BIN_EXE_vkgate"))
+                .current_dir(root())
+                .env("XDG_RUNTIME_DIR", "/tmp")
+                .args([
+                    "run",
+                    "--exact",
+                    "box/front/256x256/threads-1/msaa-1/pass-tiled",
+                ])
+                // Ten frames: the winner holds the folder long after the
+                // loser has looked, however slowly the loser starts.
+                .args(["--no-validation", "--repeat", "10", "--out"])
+                .arg(&out)
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (a, b) = (start(), start());
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        let codes = (a.status.code(), b.status.code());
+        let loser = match codes {
+            (Some(0), Some(2)) => &b,
+            (Some(2), Some(0)) => &a,
+            other => panic!("pair {i}: exit statuses {other:?}"),
+        };
+        let said = String::from_utf8_lossy(&loser.stderr);
+        let pid = std::fs::read_to_string(out.join(".vkgate-run")).unwrap();
+        assert!(
+            said.contains(&format!(
+                "in use by another vkgate run (pid {})",
+                pid.trim()
+            )),
+            "pair {i}: {said}"
         );
     }
 }

@@ -274,7 +274,7 @@ impl Envelope {
 /// envelope.
 fn read_sidecar(reference: &Path) -> Result<(PathBuf, serde_json::Value), EnvelopeError> {
     let sidecar = sidecar_path(reference);
-    let text = match std::fs::read_to_string(&sidecar) {
+    let text = match super::png_io::read_sidecar_text(&sidecar) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             return Err(EnvelopeError::Missing(sidecar))

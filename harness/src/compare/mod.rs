@@ -112,7 +112,7 @@ pub struct Provenance {
 
 /// The provenance sidecar of a reference; `None` when it has none.
 pub fn provenance(reference: &std::path::Path) -> Option<Provenance> {
-    let text = std::fs::read_to_string(reference.with_extension("png.json")).ok()?;
+    let text = png_io::read_sidecar_text(&reference.with_extension("png.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     Some(Provenance {
         driver: v["driver"].as_str()?.to_string(),

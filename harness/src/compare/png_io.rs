@@ -85,6 +85,29 @@ impl ImageFileError {
 /// rounded to the nearest 8-bit value. Sample values are kept as they are
 /// (no gamma or colour-profile handling): a reference is sRGB-encoded like
 /// the GPU's read-back.
+/// The largest sidecar read (provenance, envelope): far above any real one.
+const MAX_SIDECAR_BYTES: u64 = 1 << 20;
+
+/// A small text file beside a reference (a provenance or envelope
+/// sidecar), read only when it is a regular file of sane size: opening a
+/// FIFO blocks until a writer comes, which hung a run and `bless`.
+/// A missing file is `NotFound`, as `read_to_string` says it.
+pub fn read_sidecar_text(path: &Path) -> io::Result<String> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(io::Error::other(
+            "not a regular file (a FIFO, device or folder)",
+        ));
+    }
+    if meta.len() > MAX_SIDECAR_BYTES {
+        return Err(io::Error::other(format!(
+            "{} bytes: too large for a sidecar",
+            meta.len()
+        )));
+    }
+    std::fs::read_to_string(path)
+}
+
 pub fn load_png(path: &Path) -> Result<RgbaImage, ImageFileError> {
     // Before opening: opening a FIFO blocks until a writer comes, which
     // would hang a case (with --no-isolation, the whole run).

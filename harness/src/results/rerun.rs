@@ -41,7 +41,7 @@ fn is_default_references(suite: &str, references: &str) -> bool {
 }
 
 /// A word for a POSIX shell: as it is when it is plain, else in single quotes.
-fn quote(word: &str) -> String {
+pub fn quote(word: &str) -> String {
     let plain = !word.is_empty()
         && word
             .bytes()

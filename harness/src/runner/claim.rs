@@ -1,5 +1,6 @@
-//! Owning a run folder for the length of a run: an OS advisory lock on its
-//! marker file (`.vkgate-run`), so that two runs into one `--out` cannot
+//! Owning a run folder for the length of a run: an OS advisory lock on the
+//! folder, with a marker file (`.vkgate-run`, the owner's PID) that makes it
+//! a run folder, so that two runs into one `--out` cannot
 //! destroy each other, and a refusal to write into a folder that is not a
 //! run folder, so that `--out` never deletes a user's files.
 
@@ -32,11 +33,19 @@ pub enum ClaimError {
 #[derive(Debug)]
 pub struct Claim {
     _file: File,
+    /// The folder, open: its lock is the claim.
+    _folder: File,
 }
 
 /// Claims `dir` for this run: creates it if missing; refuses a non-empty
 /// folder without the marker, an earlier run's folder unless `force`, and a
 /// folder another run holds.
+///
+/// The lock is taken on the folder itself, first, before anything is
+/// looked at: two runs started at once then never both pass the checks,
+/// and the loser always learns that the folder is in use (a lock on the
+/// marker alone left windows where the loser saw a half-made marker as a
+/// foreign file or an earlier run).
 pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
     let io = |action: &'static str| {
         move |e: std::io::Error| ClaimError::Io {
@@ -46,13 +55,23 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
         }
     };
     std::fs::create_dir_all(dir).map_err(io("create"))?;
+    let folder = File::open(dir).map_err(io("open"))?;
     let marker = dir.join(MARKER);
+    if !try_lock(&folder) {
+        return Err(ClaimError::InUse {
+            dir: dir.to_owned(),
+            pid: holder_pid(&marker),
+        });
+    }
     let existed = marker.is_file();
     if !existed {
         let empty = std::fs::read_dir(dir).map_err(io("read"))?.next().is_none();
         if !empty {
             return Err(ClaimError::Foreign(dir.to_owned()));
         }
+    }
+    if existed && !force {
+        return Err(ClaimError::Earlier(dir.to_owned()));
     }
     let mut file = OpenOptions::new()
         .read(true)
@@ -61,22 +80,31 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
         .truncate(false)
         .open(&marker)
         .map_err(io("mark"))?;
-    if !try_lock(&file) {
-        let mut pid = String::new();
-        let _ = file.read_to_string(&mut pid);
-        return Err(ClaimError::InUse {
-            dir: dir.to_owned(),
-            pid: pid.trim().to_string(),
-        });
-    }
-    if existed && !force {
-        return Err(ClaimError::Earlier(dir.to_owned()));
-    }
     file.set_len(0).map_err(io("mark"))?;
     file.rewind().map_err(io("mark"))?;
     writeln!(file, "{}", std::process::id()).map_err(io("mark"))?;
     file.sync_all().map_err(io("mark"))?;
-    Ok(Claim { _file: file })
+    Ok(Claim {
+        _file: file,
+        _folder: folder,
+    })
+}
+
+/// The PID in the holder's marker. The holder writes it right after taking
+/// the lock: a loser that looks in between waits a moment for it.
+fn holder_pid(marker: &Path) -> String {
+    for _ in 0..50 {
+        let mut pid = String::new();
+        if let Ok(mut f) = File::open(marker) {
+            let _ = f.read_to_string(&mut pid);
+        }
+        let pid = pid.trim();
+        if !pid.is_empty() {
+            return pid.to_string();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    "unknown".to_string()
 }
 
 /// An exclusive, non-blocking advisory lock, released when the file closes

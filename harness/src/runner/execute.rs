@@ -257,8 +257,8 @@ impl Executor {
                 return Err(Failure::fail(format!(
                     "no reference image {}: check the actual image, then `vkgate bless {} --references {}`",
                     reference_path.display(),
-                    self.opts.out.display(),
-                    self.opts.references.display()
+                    crate::results::rerun::quote(&self.opts.out.display().to_string()),
+                    crate::results::rerun::quote(&self.opts.references.display().to_string())
                 )));
             }
             Err(e) => {
