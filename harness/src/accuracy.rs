@@ -1,8 +1,9 @@
 //! `vkgate accuracy`: speed against accuracy. For each fixture, view and
 //! resolution of a suite, one device-independent ground truth is rendered
 //! (4x the resolution, the device's highest sample count, trilinear
-//! filtering with a +2 LOD bias so the texture level of detail matches the
-//! output's, box-downsampled 4x4 in linear light); then every knob that
+//! filtering with no LOD bias, so that each sample is filtered over its own
+//! footprint, box-downsampled 4x4 in linear light: supersampling, done
+//! once); then every knob that
 //! changes accuracy — MSAA × render scale × texture filtering — is rendered,
 //! timed (median GPU time of K frames) and scored by its mean FLIP error
 //! against the ground truth. The results feed report.html's scatter and
@@ -147,9 +148,14 @@ pub fn measure(
         let mut truth_cfg = base.clone();
         (truth_cfg.width, truth_cfg.height) = (case.width * 4, case.height * 4);
         truth_cfg.samples = max_samples;
+        // No LOD bias: a +2 bias (each sample at the output pixel's level
+        // of detail) filtered the texture twice, once by the mip level and
+        // again by the downsample, and so favoured 1x rendering over
+        // supersampling; it also needs samplerMipLodBias, which MoltenVK
+        // targets lack.
         truth_cfg.texture_override = Some(TextureOverride {
             filter: TextureFilter::Mipmapped,
-            lod_bias_milli: 2000,
+            lod_bias_milli: 0,
         });
         let truth = renderer
             .render(id, &truth_cfg)

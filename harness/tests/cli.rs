@@ -323,10 +323,25 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     assert!(cases.iter().all(|c| c["metrics"]["ground_truth_flip_mean"]
         .as_f64()
         .is_some_and(f64::is_finite)));
-    // Trilinear filtering at full scale is what the ground truth approximates:
-    // it must beat nearest sampling, and full scale must beat half scale.
-    assert!(err("msaa-1/scale-1/filter-mipmapped") < err("msaa-1/scale-1/filter-nearest"));
-    assert!(err("msaa-1/scale-1/filter-mipmapped") < err("msaa-1/scale-0.5/filter-mipmapped"));
+    // The ground truth is the texture integrated over each pixel (16
+    // samples, each filtered over its own footprint). Supersampling
+    // approaches it: for every filter the error falls with the render scale
+    // (with the old +2 LOD bias it rose from 1x to 2x). Bilinear filtering
+    // beats nearest at every scale (nearest aliases).
+    for filter in ["nearest", "linear", "mipmapped"] {
+        let e = |scale: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
+        assert!(
+            e("2") < e("1") && e("1") < e("0.5"),
+            "{filter}: errors at scale 0.5, 1, 2: {}, {}, {}",
+            e("0.5"),
+            e("1"),
+            e("2")
+        );
+    }
+    for scale in ["0.5", "1", "2"] {
+        let e = |filter: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
+        assert!(e("linear") < e("nearest"), "scale {scale}");
+    }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<svg") && !html.contains("No ground-truth error measured"));
 }
