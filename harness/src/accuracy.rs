@@ -110,21 +110,20 @@ pub fn measure(
     suite: &Suite,
     cases: &[&Case],
     repeat: u32,
+    target_samples: Option<&[u32]>,
 ) -> Result<(Vec<CaseResult>, Vec<Point>), String> {
     let mut seen = BTreeSet::new();
     let mut results = vec![];
     let mut points = vec![];
-    let max_samples = *renderer
-        .info()
-        .sample_counts
-        .iter()
-        .filter(|&&s| s <= 8)
-        .max()
-        .unwrap_or(&1);
+    // Sample counts both the host and the target (`--profile`) offer.
+    let usable = |s: u32| {
+        renderer.info().supports_samples(s) && target_samples.is_none_or(|t| t.contains(&s))
+    };
+    let max_samples = [8, 4, 2, 1].into_iter().find(|&s| usable(s)).unwrap_or(1);
     let msaa_levels: BTreeSet<u32> = cases
         .iter()
         .map(|c| c.msaa)
-        .filter(|m| renderer.info().supports_samples(*m))
+        .filter(|&m| usable(m))
         .collect();
     for case in cases {
         let FixtureSource::Mesh(mesh) = &case.fixture.source else {

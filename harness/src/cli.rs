@@ -111,6 +111,8 @@ pub enum Command {
         /// Results folder (default: results/run-<date>-<time>).
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        profile: ProfileArgs,
     },
     /// Speed against accuracy: each fixture's error against a ground truth
     /// (4x resolution, highest MSAA) over MSAA × render scale × texture
@@ -127,6 +129,8 @@ pub enum Command {
         /// Results folder (default: results/accuracy-<date>-<time>).
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        profile: ProfileArgs,
     },
     /// How often the timing gate is wrong: interleaved rounds of a plain
     /// run (A), another plain run (B) and a run with an injected slowdown
@@ -192,6 +196,8 @@ pub enum Command {
         /// Folder for calibration.json and calibration.md.
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        profile: ProfileArgs,
     },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
@@ -468,13 +474,15 @@ pub fn main_with(cli: Cli) -> i32 {
             repeat,
             device,
             out,
-        } => bench(suite, repeat, device, out),
+            profile,
+        } => bench(suite, repeat, device, out, profile),
         Command::Accuracy {
             args,
             repeat,
             device,
             out,
-        } => accuracy(&args, repeat, device, out),
+            profile,
+        } => accuracy(&args, repeat, device, out, &profile),
         Command::CalibrateTiming {
             args,
             runs,
@@ -496,7 +504,8 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             references,
             out,
-        } => calibrate(&args, device, references, out),
+            profile,
+        } => calibrate(&args, device, references, out, &profile),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -1074,8 +1083,10 @@ fn bench(
     repeat: u32,
     device: Option<String>,
     out: Option<PathBuf>,
+    profile: ProfileArgs,
 ) -> CliResult {
     let mut a = RunArgs::default_args();
+    a.select.profile = profile;
     a.select.args = vec![suite
         .unwrap_or_else(|| PathBuf::from("fixtures/bench.toml"))
         .display()
@@ -1218,11 +1229,13 @@ fn calibrate(
     device: Option<String>,
     references: Option<PathBuf>,
     out: Option<PathBuf>,
+    profile: &ProfileArgs,
 ) -> CliResult {
+    let target = profile.load()?;
     let (suite_path, filters) = split_args(args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
-    let cases = suite.select(&filter, None);
+    let cases = crate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
     check_selection(cases.len(), &suite_path, &filters, None, false)?;
     let root = crate::suite::root_of(&suite_path);
     let references = references.unwrap_or_else(|| root.join("reference-images"));
@@ -1233,7 +1246,11 @@ fn calibrate(
     let device = device
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
-    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
+    let mut renderer = vkgate_renderer::Renderer::with_options(
+        &device,
+        Validation::On,
+        crate::profile::intersect::device_options(target.as_ref()),
+    )?;
     let expectations = crate::expectations::Expectations::load(
         &root.join("ci").join("expectations"),
         &renderer.info().driver,
@@ -1366,25 +1383,45 @@ fn accuracy(
     repeat: u32,
     device: Option<String>,
     out: Option<PathBuf>,
+    profile: &ProfileArgs,
 ) -> CliResult {
     let start = Instant::now();
+    let target = profile.load()?;
     let (suite_path, filters) = split_args(args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
-    let cases = suite.select(&filter, None);
+    let cases = crate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
     let device = device
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     // Timing: validation off.
-    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::Off)?;
+    let mut renderer = vkgate_renderer::Renderer::with_options(
+        &device,
+        Validation::Off,
+        crate::profile::intersect::device_options(target.as_ref()),
+    )?;
     let out = out.unwrap_or_else(|| {
         crate::suite::root_of(&suite_path)
             .join("results")
             .join(format!("accuracy-{}", crate::runner::default_run_name()))
     });
     std::fs::create_dir_all(&out)?;
-    let (cases, points) = crate::accuracy::measure(&mut renderer, &suite, &cases, repeat)
-        .map_err(CommandError::usage)?;
+    let samples = target.as_ref().map(|t| t.sample_counts.clone());
+    let measured =
+        crate::accuracy::measure(&mut renderer, &suite, &cases, repeat, samples.as_deref());
+    // Checked, not assumed: nothing the target's portability subset lacks
+    // was created.
+    let no_bias = target
+        .as_ref()
+        .and_then(|t| t.portability_subset.as_ref())
+        .is_some_and(|p| !p.sampler_mip_lod_bias);
+    let biases = renderer.created_objects().lod_biases;
+    if no_bias && !biases.is_empty() {
+        return Err(CommandError::usage(format!(
+            "a sampler used a LOD bias ({biases:?}), which the target lacks (samplerMipLodBias)"
+        )));
+    }
+    let (cases, points) = measured.map_err(CommandError::usage)?;
     let header = crate::accuracy::header(&renderer, &suite);
     let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::results::write_all(&out, &results)?;

@@ -980,3 +980,29 @@ fn bless_from_outside_any_repository_needs_references() {
         "bless wrote"
     );
 }
+
+/// Under the Apple M1 profile (MoltenVK, no samplerMipLodBias, MSAA 1, 2, 4)
+/// the accuracy sweep runs, at the sample counts both sides offer, and
+/// creates no sampler with a LOD bias (the command checks it).
+#[test]
+fn accuracy_under_a_portability_profile_uses_no_lod_bias() {
+    let out = tmp("accuracy-m1");
+    let o = vkgate(&[
+        "accuracy",
+        "box/front/256x256/threads-1/msaa-4/pass-tiled",
+        "box/front/256x256/threads-1/msaa-8/pass-tiled",
+        "--repeat",
+        "1",
+        "--profile",
+        "ci/profiles/vp_gpuinfo_apple_m1_0_2_2015_osx_14_3.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names: Vec<String> = cases(&out)
+        .iter()
+        .map(|c| field(c, "name").to_string())
+        .collect();
+    assert!(names.iter().all(|n| n.contains("/msaa-4/")), "{names:?}");
+    assert_eq!(names.len(), 9);
+}

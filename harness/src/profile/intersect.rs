@@ -53,6 +53,39 @@ pub fn target_skip(
     None
 }
 
+/// The renderer's paths for a target (the host's own without one).
+pub fn device_options(p: Option<&TargetProfile>) -> vkgate_renderer::DeviceOptions {
+    match p {
+        Some(p) => vkgate_renderer::DeviceOptions {
+            timeline_semaphore: p.timeline_semaphore,
+            depth_d16: !p.d32_depth_attachment,
+            timestamps: p.timestamps,
+        },
+        None => vkgate_renderer::DeviceOptions::default(),
+    }
+}
+
+/// Keeps the cases the target itself can run (those it cannot would only
+/// be skipped: tools without a skip list leave them out).
+pub fn runnable<'a>(
+    p: Option<&TargetProfile>,
+    cases: Vec<&'a crate::suite::Case>,
+) -> Vec<&'a crate::suite::Case> {
+    let Some(p) = p else { return cases };
+    cases
+        .into_iter()
+        .filter(|c| {
+            target_skip(
+                p,
+                c.msaa,
+                c.pass == vkgate_renderer::PassKind::Dynamic,
+                (c.width, c.height),
+            )
+            .is_none()
+        })
+        .collect()
+}
+
 /// How a run under the profile differs from a plain run on the host: the
 /// portability paths it takes, each a sentence for the run's notes.
 pub fn paths(p: &TargetProfile) -> Vec<String> {

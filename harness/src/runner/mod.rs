@@ -247,14 +247,7 @@ impl Runner {
     /// The paths the target profile needs: no timeline semaphore, D16
     /// depth; the host's own without a profile.
     pub fn device_options(&self) -> vkgate_renderer::DeviceOptions {
-        match &self.opts.profile {
-            Some(p) => vkgate_renderer::DeviceOptions {
-                timeline_semaphore: p.timeline_semaphore,
-                depth_d16: !p.d32_depth_attachment,
-                timestamps: p.timestamps,
-            },
-            None => vkgate_renderer::DeviceOptions::default(),
-        }
+        crate::profile::intersect::device_options(self.opts.profile.as_ref())
     }
 
     fn timeout(&self, case: &Case) -> Duration {
