@@ -390,7 +390,7 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
     )?;
     writeln!(
         out,
-        "<table><tr><th>run</th><th>device</th><th>driver</th><th>CPU</th><th>resolution</th>\
+        "<table><tr><th>run</th><th>target</th><th>device</th><th>driver</th><th>CPU</th><th>resolution</th>\
          <th>cases</th><th>FPS (frame)</th><th>FPS (GPU)</th><th>CPU usage</th></tr>"
     )?;
     for (label, r) in labelled(run, bases) {
@@ -424,9 +424,14 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
             };
             writeln!(
                 out,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td>\
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
                 esc(&label),
+                // The profile's name only: its file is in the run details.
+                esc(h
+                    .target_profile
+                    .as_deref()
+                    .map_or("the device itself", |t| t.split(" (").next().unwrap_or(t))),
                 esc(&h.device.name),
                 esc(&format!("{} {}", h.device.driver, h.device.driver_version)),
                 esc(&h.host.cpu),

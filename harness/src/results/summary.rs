@@ -111,6 +111,13 @@ fn write_summary(out: &mut String, r: &Results, options: &WriteOptions) -> std::
         h.validation.describe()
     )?;
     writeln!(out)?;
+    if let Some(t) = &h.target_profile {
+        writeln!(out, "As target {t}:")?;
+        for p in &h.target_paths {
+            writeln!(out, "- {p}")?;
+        }
+        writeln!(out)?;
+    }
     let mut run = vec![format!("suite {}", code(&h.suite))];
     if !h.filters.is_empty() {
         let f: Vec<String> = h.filters.iter().map(|f| code(f)).collect();
