@@ -55,7 +55,9 @@ jobs:
       - name: Default suite on MoltenVK
         env:
           VKGATE: target/release/vkgate
-        run: ci/run-suite.sh --device moltenvk --expectations ci/expectations --out results/moltenvk
+        # The hosted macos-14 runner is an Apple M1: the run behaves as its
+        # profile says (no samplerMipLodBias; MSAA 1, 2, 4).
+        run: ci/run-suite.sh --device moltenvk --expectations ci/expectations --profile ci/profiles/vp_gpuinfo_apple_m1_0_2_2015_osx_14_3.json --out results/moltenvk
 
       - name: Fault suite
         if: always()
