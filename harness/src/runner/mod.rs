@@ -166,6 +166,16 @@ impl Runner {
             .ok_or_else(|| RunError::Device("device vanished".into()))?;
         let validation_layer = instance.validation.clone();
         if let Some(p) = &opts.profile {
+            // The one capability vkgate has no path without: the transform
+            // is a 64-byte push constant (every conformant device has 128).
+            if p.max_push_constants_size < 64 {
+                return Err(RunError::Device(format!(
+                    "--profile {}: vkgate needs 64 bytes of push constants (the transform), {} offers {}",
+                    p.file.display(),
+                    p.name,
+                    p.max_push_constants_size
+                )));
+            }
             let lod_bias = opts
                 .inject
                 .iter()
