@@ -199,6 +199,20 @@ pub enum Command {
         #[command(flatten)]
         profile: ProfileArgs,
     },
+    /// Writes the seed-scale fixture: a deterministic, textured,
+    /// photogrammetry-like OBJ (v/vt/vn) with its MTL and JPEG texture;
+    /// about 225 bytes of OBJ a vertex (4M vertices: about 900 MB).
+    GenMesh {
+        /// Vertices at least (the grid's side is rounded up).
+        #[arg(long)]
+        vertices: u64,
+        /// The folder for seed.obj, seed.mtl and seed.jpg.
+        #[arg(long)]
+        out: PathBuf,
+        /// Side of the square texture, in texels.
+        #[arg(long, default_value_t = 4096)]
+        texture_size: u32,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -506,6 +520,11 @@ pub fn main_with(cli: Cli) -> i32 {
             out,
             profile,
         } => calibrate(&args, device, references, out, &profile),
+        Command::GenMesh {
+            vertices,
+            out,
+            texture_size,
+        } => gen_mesh(vertices, &out, texture_size),
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {
@@ -889,6 +908,27 @@ fn worker(a: WorkerArgs) -> i32 {
             inject: a.inject.iter().filter_map(|i| i.parse().ok()).collect(),
         },
     })
+}
+
+fn gen_mesh(vertices: u64, out: &Path, texture_size: u32) -> CliResult {
+    let start = Instant::now();
+    let g = crate::gen_mesh::generate(
+        out,
+        &crate::gen_mesh::GenOptions {
+            vertices,
+            texture_size,
+        },
+    )
+    .map_err(CommandError::usage)?;
+    crate::outln!(
+        "wrote {} ({} vertices, {} triangles, {:.1} MB) in {:.1} s",
+        g.obj.display(),
+        g.vertices,
+        g.triangles,
+        g.obj_bytes as f64 / 1e6,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(exit::SUCCESS)
 }
 
 fn render(a: &RenderArgs) -> CliResult {

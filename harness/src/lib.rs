@@ -40,6 +40,7 @@ pub mod envelope_build;
 pub mod error_text;
 pub mod exit;
 pub mod expectations;
+pub mod gen_mesh;
 pub mod html;
 pub mod outcome;
 pub mod outcome_diff;

@@ -417,6 +417,14 @@ fn shipped_manifests() {
         .all(|c| c.timeout == Duration::from_secs(3)));
     assert!(count(&faults, "box/") > 0);
 
+    // The seed-scale suite: its mesh is generated (vkgate gen-mesh).
+    let seed = load("fixtures/seed-scale.toml");
+    assert_eq!(seed.cases().len(), 6 * 2);
+    assert!(seed
+        .cases()
+        .iter()
+        .all(|c| (c.width, c.height) == (1920, 1080)));
+
     let bench = load("fixtures/bench.toml");
     let FixtureSource::Grid(g) = &bench.fixtures[0].source else {
         panic!("bench's first fixture is a grid")
