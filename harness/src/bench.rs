@@ -16,6 +16,13 @@ pub struct Row {
     pub serial_ms: f64,
     /// Slowest worker's own recording time (its span), median frame.
     pub slowest_thread_ms: f64,
+    /// Where the record time goes outside the workers, from the frame whose
+    /// spans are kept: until the first worker starts (dispatch), between the
+    /// first and the last start (start skew), and from the last worker's
+    /// end to the end of recording (join).
+    pub dispatch_ms: f64,
+    pub start_skew_ms: f64,
+    pub join_ms: f64,
     pub cv: Option<f64>,
 }
 
@@ -44,7 +51,18 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                 .iter()
                 .map(|s| s.end_ms - s.start_ms)
                 .fold(0.0, f64::max);
+            let first_start = t
+                .threads
+                .iter()
+                .map(|s| s.start_ms)
+                .fold(f64::INFINITY, f64::min);
+            let last_start = t.threads.iter().map(|s| s.start_ms).fold(0.0, f64::max);
+            let last_end = t.threads.iter().map(|s| s.end_ms).fold(0.0, f64::max);
+            let finite = |v: f64| if v.is_finite() { v.max(0.0) } else { 0.0 };
             Some(Row {
+                dispatch_ms: finite(first_start),
+                start_skew_ms: finite(last_start - first_start),
+                join_ms: finite(t.record_ms - last_end),
                 threads,
                 record_ms: median_of(r, |s| &s.record_ms, t.record_ms),
                 frame_ms: median_of(r, |s| &s.frame_ms, 0.0),
@@ -67,7 +85,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
 pub fn table(rows: &[Row], cores: usize) -> String {
     let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
     let mut s = String::from(
-        "| threads | record ms (median) | speedup | efficiency | serial fraction (Karp–Flatt) | slowest worker ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| threads | record ms (median) | speedup | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let (sp, eff, kf) = match base {
@@ -87,10 +105,13 @@ pub fn table(rows: &[Row], cores: usize) -> String {
             _ => ("–".into(), "–".into(), "–".into()),
         };
         s += &format!(
-            "| {} | {:.3} | {sp} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {sp} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
             r.threads,
             r.record_ms,
+            r.dispatch_ms,
+            r.start_skew_ms,
             r.slowest_thread_ms,
+            r.join_ms,
             r.serial_ms,
             r.frame_ms,
             r.gpu_ms.map_or("n/a".into(), |g| format!("{g:.3}")),
