@@ -21,16 +21,17 @@
 //! A `mtllib` that cannot be read or parsed is an error, not a silent white
 //! mesh: a gate must not bless a picture of the wrong material.
 
-use super::texture::{load_texture_file, read_mesh_file, read_regular_file, solid_texture};
+use super::texture::{load_texture_file, open_mesh_file, read_regular_file, solid_texture};
 use super::*;
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::io::Read as _;
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = read_mesh_file(path)?;
-    // One copy of the file in memory: polylines are blanked in place.
-    let text = obj_text(bytes).map_err(|p| SceneError::invalid(path, p))?;
+    // Streamed: the file is never in memory whole, only tobj's output is.
+    let (file, len) = open_mesh_file(path)?;
+    let mut reader = ObjReader::new(std::io::BufReader::with_capacity(1 << 20, file.take(len)));
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from (for texture paths and messages),
     // and the first material library that failed.
@@ -44,7 +45,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let result = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+    let result = tobj::load_obj_buf(&mut reader, &options, |mtl| {
         let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
         let what = format!("material library {}", mtl_path.display());
         if let Err(e) = super::confine::resolve(&dir, &dir, &normalise(&mtl.to_string_lossy())) {
@@ -89,6 +90,9 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         }
         loaded
     });
+    if let Some(e) = reader.error.take() {
+        return Err(SceneError::invalid(path, e));
+    }
     if let Some(kind) = mtl_failure.into_inner() {
         return Err(SceneError::new(path, kind));
     }
@@ -97,7 +101,11 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // All libraries loaded (a failure returned above), so this is Ok.
     let tobj_materials = tobj_materials.unwrap_or_default();
     let origins = origins.into_inner();
-    if let Some((line, name)) = undefined_material(&text, &tobj_materials) {
+    if let Some((line, name)) = reader
+        .usemtl
+        .iter()
+        .find(|(_, name)| !name.is_empty() && !tobj_materials.iter().any(|m| &m.name == name))
+    {
         return Err(SceneError::invalid(
             path,
             format!("line {line}: usemtl {name}: no material library defines it"),
@@ -318,52 +326,95 @@ fn check_mtl_colours(text: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// The OBJ's text, with `l` (polyline) statements blanked in place
-/// (keeping line numbers, and without a second copy of the file): tobj
-/// parses `l` exactly like `f`, so a 3-point polyline would become a
-/// triangle; 1- and 2-corner faces it drops itself (`ignore_points`,
-/// `ignore_lines`).
-fn obj_text(mut bytes: Vec<u8>) -> Result<String, String> {
-    if bytes.starts_with(&[0xFE, 0xFF]) || bytes.starts_with(&[0xFF, 0xFE]) {
-        return Err("utf-16 text is not supported (save as ascii or utf-8)".into());
-    }
-    blank_polylines(&mut bytes);
-    Ok(String::from_utf8(bytes)
-        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
+/// The OBJ as tobj reads it, one line at a time from the file: each line
+/// valid UTF-8 (invalid bytes become U+FFFD, the same way in `newmtl` and
+/// `usemtl`, so names still match), `l` (polyline) statements blanked
+/// (tobj parses `l` exactly like `f`, so a 3-point polyline would become a
+/// triangle; 1- and 2-corner faces it drops itself), and every `usemtl`
+/// noted with its line, to find one that no library defines (tobj would
+/// draw it silently in the default white). UTF-16 is refused.
+struct ObjReader<R> {
+    inner: R,
+    line: Vec<u8>,
+    raw: Vec<u8>,
+    pos: usize,
+    number: usize,
+    /// `usemtl` statements: (1-based line, material name).
+    usemtl: Vec<(usize, String)>,
+    /// Why the text cannot be read (UTF-16), reported after tobj stops.
+    error: Option<String>,
 }
 
-/// Overwrites every `l` statement with spaces (its newline stays).
-fn blank_polylines(bytes: &mut [u8]) {
-    let mut start = 0;
-    while start < bytes.len() {
-        let end = bytes[start..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |i| start + i);
-        let line = &bytes[start..end];
-        let lead = line.iter().take_while(|b| b.is_ascii_whitespace()).count();
-        let rest = &line[lead..];
-        let is_l =
-            rest.first() == Some(&b'l') && rest.get(1).is_none_or(|b| b.is_ascii_whitespace());
-        if is_l {
-            bytes[start..end].fill(b' ');
+impl<R: std::io::BufRead> ObjReader<R> {
+    fn new(inner: R) -> Self {
+        ObjReader {
+            inner,
+            line: vec![],
+            raw: vec![],
+            pos: 0,
+            number: 0,
+            usemtl: vec![],
+            error: None,
         }
-        start = end + 1;
+    }
+
+    /// The next line, processed; empty at the end.
+    fn next_line(&mut self) -> std::io::Result<()> {
+        self.raw.clear();
+        self.line.clear();
+        self.pos = 0;
+        if self.error.is_some() || self.inner.read_until(b'\n', &mut self.raw)? == 0 {
+            return Ok(());
+        }
+        self.number += 1;
+        if self.number == 1
+            && (self.raw.starts_with(&[0xFE, 0xFF]) || self.raw.starts_with(&[0xFF, 0xFE]))
+        {
+            self.error = Some("utf-16 text is not supported (save as ascii or utf-8)".into());
+            return Ok(());
+        }
+        let text = String::from_utf8_lossy(&self.raw);
+        let rest = text.trim_start();
+        let is_polyline =
+            rest.starts_with('l') && rest[1..].chars().next().is_none_or(char::is_whitespace);
+        if is_polyline {
+            // Blank, keeping the newline (tobj counts lines).
+            self.line
+                .extend(text.bytes().map(|b| if b == b'\n' { b'\n' } else { b' ' }));
+            return Ok(());
+        }
+        if let Some(name) = rest.strip_prefix("usemtl") {
+            if name.is_empty() || name.starts_with(char::is_whitespace) {
+                self.usemtl.push((self.number, name.trim().to_string()));
+            }
+        }
+        self.line.extend_from_slice(text.as_bytes());
+        Ok(())
     }
 }
 
-/// The first `usemtl` naming a material that no library defined (tobj
-/// would draw it silently in the default white), with its line number.
-fn undefined_material(text: &str, materials: &[tobj::Material]) -> Option<(usize, String)> {
-    text.lines().enumerate().find_map(|(n, line)| {
-        let name = line.trim_start().strip_prefix("usemtl")?;
-        if !name.is_empty() && !name.starts_with(char::is_whitespace) {
-            return None; // another keyword that starts with "usemtl"
+impl<R: std::io::BufRead> std::io::Read for ObjReader<R> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        use std::io::BufRead;
+        let available = self.fill_buf()?;
+        let n = available.len().min(out.len());
+        out[..n].copy_from_slice(&available[..n]);
+        self.consume(n);
+        Ok(n)
+    }
+}
+
+impl<R: std::io::BufRead> std::io::BufRead for ObjReader<R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if self.pos >= self.line.len() {
+            self.next_line()?;
         }
-        let name = name.trim();
-        let defined = name.is_empty() || materials.iter().any(|m| m.name == name);
-        (!defined).then(|| (n + 1, name.to_string()))
-    })
+        Ok(&self.line[self.pos..])
+    }
+
+    fn consume(&mut self, n: usize) {
+        self.pos = (self.pos + n).min(self.line.len());
+    }
 }
 
 /// Texture path separators as written on Windows → `/`.
@@ -452,12 +503,34 @@ fn parse_texture_map(statement: &str) -> Result<TextureMap, String> {
 mod tests {
     use super::*;
 
+    /// What tobj reads through the streaming reader.
+    fn streamed(obj: &[u8]) -> (String, ObjReader<&[u8]>) {
+        let mut r = ObjReader::new(obj);
+        let mut out = String::new();
+        r.read_to_string(&mut out).unwrap();
+        (out, r)
+    }
+
     #[test]
-    fn an_undefined_usemtl_is_found_with_its_line() {
-        let (mats, _) = tobj::load_mtl_buf(&mut "newmtl red\nKd 1 0 0\n".as_bytes()).unwrap();
-        let obj = "v 0 0 0\nusemtl red\nf 1 1 1\nusemtl  blue \nusemtlx\nusemtl\n";
-        assert_eq!(undefined_material(obj, &mats), Some((4, "blue".into())));
-        assert_eq!(undefined_material("usemtl red\nusemtl\n", &mats), None);
+    fn every_usemtl_is_noted_with_its_line() {
+        let (_, r) = streamed(b"v 0 0 0\nusemtl red\nf 1 1 1\nusemtl  blue \nusemtlx\nusemtl\n");
+        assert_eq!(
+            r.usemtl,
+            [
+                (2, "red".to_string()),
+                (4, "blue".into()),
+                (6, String::new())
+            ]
+        );
+    }
+
+    #[test]
+    fn utf16_is_refused_and_invalid_utf8_replaced() {
+        let (_, r) = streamed(b"\xff\xfev\x000\x00");
+        assert!(r.error.unwrap().contains("utf-16"));
+        let (text, r) = streamed(b"newmtl caf\xe9\nusemtl caf\xe9\n");
+        assert_eq!(text, "newmtl caf\u{fffd}\nusemtl caf\u{fffd}\n");
+        assert_eq!(r.usemtl[0].1, "caf\u{fffd}");
     }
 
     #[test]
@@ -490,7 +563,7 @@ mod tests {
     #[test]
     fn polylines_are_dropped() {
         assert_eq!(
-            obj_text(b"v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1\nl".to_vec()).unwrap(),
+            streamed(b"v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1\nl").0,
             "v 1\n       \n     \nlx 1\nf 1\n "
         );
     }

@@ -120,6 +120,34 @@ pub fn max_mesh_bytes() -> (u64, &'static str) {
 }
 
 pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
+    let (file, len) = open_mesh_file(path)?;
+    let mut out = Vec::with_capacity(len.min(1 << 30) as usize);
+    use std::io::Read;
+    file.take(len).read_to_end(&mut out).map_err(|e| {
+        super::SceneError::new(
+            path,
+            super::SceneErrorKind::Io {
+                what: "file".into(),
+                error: e.to_string(),
+            },
+        )
+    })?;
+    Ok(out)
+}
+
+/// Opens a mesh file to stream it: a regular file no larger than the mesh
+/// limit (refused before anything is read), with its length; reading stops
+/// there (pseudo-files that claim to be regular read without end).
+pub(crate) fn open_mesh_file(path: &Path) -> Result<(std::fs::File, u64), super::SceneError> {
+    let io_error = |error: String| {
+        super::SceneError::new(
+            path,
+            super::SceneErrorKind::Io {
+                what: "file".into(),
+                error,
+            },
+        )
+    };
     let (max, why) = max_mesh_bytes();
     if let Ok(meta) = std::fs::metadata(path) {
         if meta.is_file() && meta.len() > max {
@@ -135,15 +163,12 @@ pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> 
             ));
         }
     }
-    read_regular_file(path).map_err(|e| {
-        super::SceneError::new(
-            path,
-            super::SceneErrorKind::Io {
-                what: "file".into(),
-                error: e.to_string(),
-            },
-        )
-    })
+    let meta = std::fs::metadata(path).map_err(|e| io_error(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(io_error("not a regular file".into()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| io_error(e.to_string()))?;
+    Ok((file, meta.len()))
 }
 
 pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
