@@ -32,6 +32,14 @@ pub struct Cli {
     /// The most cases a manifest may expand to (checked before expanding).
     #[arg(long, global = true, value_name = "N", default_value_t = crate::suite::MAX_CASES)]
     pub max_cases: usize,
+    /// The mesh cache's folder (default $XDG_CACHE_HOME/vkgate/meshes, else
+    /// ~/.cache/vkgate/meshes): loaded scenes with their decoded textures,
+    /// keyed by the content of the mesh and the files beside it.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub cache: Option<PathBuf>,
+    /// Load every mesh from its file, neither reading nor writing the cache.
+    #[arg(long, global = true, conflicts_with = "cache")]
+    pub no_cache: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -450,6 +458,11 @@ pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
     vkgate_renderer::scene::set_max_mesh_bytes(cli.max_mesh_bytes.unwrap_or(0));
     crate::suite::set_max_cases(cli.max_cases);
+    crate::mesh_cache::configure(if cli.no_cache {
+        None
+    } else {
+        cli.cache.clone().or_else(crate::mesh_cache::default_dir)
+    });
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
         Command::Devices { json, profile } => devices(json, &profile),
         Command::List(a) => list(&a),
@@ -1051,10 +1064,11 @@ fn render(a: &RenderArgs) -> CliResult {
             let per = spec.per_chunk(&scene);
             (scene, per)
         }
-        What::Mesh(_) => (
-            vkgate_renderer::scene::Scene::load(Path::new(&mesh_label))?,
-            vkgate_renderer::chunk::CHUNK_TRIANGLES,
-        ),
+        What::Mesh(_) => {
+            let (scene, cached) = crate::mesh_cache::load(Path::new(&mesh_label))?;
+            crate::mesh_cache::say(&cached);
+            (scene, vkgate_renderer::chunk::CHUNK_TRIANGLES)
+        }
     };
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut renderer = vkgate_renderer::Renderer::new(&device, validation)?;

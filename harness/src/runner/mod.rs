@@ -318,6 +318,10 @@ impl Runner {
         if let Some(max) = vkgate_renderer::scene::max_mesh_bytes_set() {
             args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
         }
+        match crate::mesh_cache::configured() {
+            Some(dir) => args.extend(["--cache".into(), dir.into()]),
+            None => args.push("--no-cache".into()),
+        }
         if let Some(t) = self.opts.timeout {
             // The worker's own frame wait must give up before the parent's
             // kill timer, so that a hang is reported rather than killed.

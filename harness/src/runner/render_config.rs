@@ -43,7 +43,9 @@ impl SceneSpec {
     pub fn load(&self) -> Result<Scene, String> {
         match &self.mesh {
             None => Ok(builtin_scene()),
-            Some(p) => Scene::load(p).map_err(|e| e.to_string()),
+            Some(p) => crate::mesh_cache::load(p)
+                .map(|(scene, _)| scene)
+                .map_err(|e| e.to_string()),
         }
     }
 

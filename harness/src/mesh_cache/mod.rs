@@ -1,0 +1,478 @@
+//! A binary cache of loaded scenes (the draw groups, materials and decoded
+//! texture mips), so that the second `render`/`run` of a large mesh skips
+//! parsing it.
+//!
+//! An entry lives in the cache folder (`--cache DIR`, else
+//! `$XDG_CACHE_HOME/vkgate/meshes`, else `~/.cache/vkgate/meshes`;
+//! `--no-cache` turns it off) under the BLAKE3 of its key. The key is the
+//! loader version and, for the mesh file and every file beside it (its
+//! material libraries, buffers and textures, within two folder levels),
+//! the path, size, modification time and BLAKE3 of the content: any change
+//! to any of them is another key. An entry is
+//!
+//! ```text
+//! "VKGMESH\0" | format u32 | key (u32 length + bytes) | payload length u64 | BLAKE3(payload) | payload
+//! ```
+//!
+//! and is trusted only when its key is the wanted one, its length is whole
+//! and its checksum holds; otherwise the cache says why (a note) and the
+//! mesh is loaded and the entry rebuilt. Entries are written to a temporary
+//! file and renamed, so a killed writer leaves no half entry under the name.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use vkgate_renderer::scene::{
+    Aabb, DrawGroup, Filter, Material, MipmapMode, SamplerDesc, Scene, Texture, Vertex, Wrap,
+};
+
+/// Bumped whenever the loaders or this format change what a scene holds.
+const FORMAT: u32 = 1;
+const MAGIC: &[u8; 8] = b"VKGMESH\0";
+
+static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
+
+/// Sets the cache folder for this process (`None`: no cache). Call once,
+/// before the first load; later calls are ignored.
+pub fn configure(dir: Option<PathBuf>) {
+    let _ = DIR.set(dir);
+}
+
+fn cache_dir() -> Option<PathBuf> {
+    DIR.get_or_init(default_dir).clone()
+}
+
+/// The cache folder in use (`None`: off), to pass on to workers.
+pub fn configured() -> Option<PathBuf> {
+    cache_dir()
+}
+
+/// Says on stderr what the cache did, when there is something to say.
+pub fn say(outcome: &Outcome) {
+    match outcome {
+        Outcome::Hit => crate::errln!("note: mesh loaded from the cache"),
+        Outcome::Rebuilt(why) => {
+            crate::errln!("note: mesh cache entry not trusted ({why}): rebuilt")
+        }
+        Outcome::NotStored(why) => crate::errln!("note: mesh cache entry not written: {why}"),
+        Outcome::Off | Outcome::Stored => {}
+    }
+}
+
+/// `$XDG_CACHE_HOME/vkgate/meshes`, else `~/.cache/vkgate/meshes`.
+pub fn default_dir() -> Option<PathBuf> {
+    std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .map(|c| c.join("vkgate").join("meshes"))
+}
+
+/// How a load went, for the caller to say.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// No cache configured.
+    Off,
+    Hit,
+    /// Not cached yet: loaded and stored.
+    Stored,
+    /// An entry was there but not trusted (why): loaded and rebuilt.
+    Rebuilt(String),
+    /// Loaded, but the entry could not be written (why).
+    NotStored(String),
+}
+
+/// Loads `path` through the cache.
+pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
+    let Some(dir) = cache_dir() else {
+        return Ok((Scene::load(path)?, Outcome::Off));
+    };
+    let Ok(key) = key_of(path) else {
+        // The loader will say what is wrong with the file.
+        return Ok((Scene::load(path)?, Outcome::Off));
+    };
+    let entry = dir.join(format!("{}.bin", blake3::hash(key.as_bytes()).to_hex()));
+    let stale = match read_entry(&entry, &key) {
+        Ok(Some(mut scene)) => {
+            scene.source = path.to_owned();
+            return Ok((scene, Outcome::Hit));
+        }
+        Ok(None) => None,
+        Err(why) => Some(why),
+    };
+    let scene = Scene::load(path)?;
+    let outcome = match write_entry(&dir, &entry, &key, &scene) {
+        Ok(()) => match stale {
+            Some(why) => Outcome::Rebuilt(why),
+            None => Outcome::Stored,
+        },
+        Err(e) => Outcome::NotStored(e),
+    };
+    Ok((scene, outcome))
+}
+
+/// The key: loader version, then every file of the mesh's folder tree
+/// (two levels) with size, mtime and content hash, the mesh first.
+fn key_of(path: &Path) -> std::io::Result<String> {
+    let mesh = std::path::absolute(path)?;
+    let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
+    let mut files = vec![];
+    collect(&folder, 2, &mut files);
+    files.retain(|f| f != &mesh);
+    files.sort();
+    files.insert(0, mesh);
+    let mut key = format!(
+        "vkgate-mesh-cache {FORMAT} loader {}\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    for f in files {
+        let meta = std::fs::metadata(&f)?;
+        let mtime = meta
+            .modified()
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_nanos());
+        let mut h = blake3::Hasher::new();
+        h.update_reader(std::fs::File::open(&f)?)?;
+        key.push_str(&format!(
+            "{} {} {mtime} {}\n",
+            f.display(),
+            meta.len(),
+            h.finalize().to_hex()
+        ));
+    }
+    Ok(key)
+}
+
+fn collect(dir: &Path, depth: u32, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let Ok(t) = e.file_type() else { continue };
+        if t.is_file() {
+            out.push(e.path());
+        } else if t.is_dir() && depth > 1 {
+            collect(&e.path(), depth - 1, out);
+        }
+    }
+}
+
+/// `Ok(None)`: no entry. `Err`: an entry that is not trusted, and why.
+fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
+    let mut file = match std::fs::File::open(entry) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("{}: {e}", entry.display())),
+    };
+    let mut bytes = vec![];
+    file.read_to_end(&mut bytes)
+        .map_err(|e| format!("{}: {e}", entry.display()))?;
+    let bad = |why: &str| format!("{}: {why}", entry.display());
+    let mut r = Reader(&bytes);
+    if r.take(8).ok() != Some(MAGIC.as_slice()) || r.u32().ok() != Some(FORMAT) {
+        return Err(bad("not a cache entry of this vkgate"));
+    }
+    let stored_key = r.bytes().map_err(|_| bad("truncated"))?;
+    if stored_key != key.as_bytes() {
+        return Err(bad("made for other file contents"));
+    }
+    let len = r.u64().map_err(|_| bad("truncated"))?;
+    let sum = r.take(32).map_err(|_| bad("truncated"))?.to_vec();
+    let payload = r.0;
+    if payload.len() as u64 != len {
+        return Err(bad(&format!(
+            "truncated: {} of {len} payload bytes",
+            payload.len()
+        )));
+    }
+    if blake3::hash(payload).as_bytes().as_slice() != sum.as_slice() {
+        return Err(bad("its checksum does not match: corrupt"));
+    }
+    decode(payload).map(Some).map_err(|e| bad(&e))
+}
+
+fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let payload = encode(scene);
+    let tmp = entry.with_extension(format!("tmp.{}", std::process::id()));
+    let write = || -> std::io::Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        f.write_all(MAGIC)?;
+        f.write_all(&FORMAT.to_le_bytes())?;
+        f.write_all(&(key.len() as u32).to_le_bytes())?;
+        f.write_all(key.as_bytes())?;
+        f.write_all(&(payload.len() as u64).to_le_bytes())?;
+        f.write_all(blake3::hash(&payload).as_bytes())?;
+        f.write_all(&payload)?;
+        f.into_inner()?.sync_all()?;
+        std::fs::rename(&tmp, entry)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: {e}", entry.display())
+    })
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f32(&mut self, v: f32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.0.extend_from_slice(b);
+    }
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.0.len() < n {
+            return Err("truncated".into());
+        }
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        Ok(a)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn f32(&mut self) -> Result<f32, String> {
+        Ok(f32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+    fn len(&mut self) -> Result<usize, String> {
+        let n = self.u64()?;
+        usize::try_from(n)
+            .ok()
+            .filter(|&n| n <= self.0.len())
+            .ok_or_else(|| "a length beyond the entry".to_string())
+    }
+    /// The key is stored with a u32 length, everything else with a u64.
+    fn bytes(&mut self) -> Result<&'a [u8], String> {
+        let n = self.u32()? as usize;
+        self.take(n)
+    }
+    fn blob(&mut self) -> Result<&'a [u8], String> {
+        let n = self.len()?;
+        self.take(n)
+    }
+    fn string(&mut self) -> Result<String, String> {
+        Ok(String::from_utf8_lossy(self.blob()?).into_owned())
+    }
+}
+
+fn filter_code(f: Filter) -> u8 {
+    match f {
+        Filter::Nearest => 0,
+        Filter::Linear => 1,
+    }
+}
+
+fn filter_of(c: u8) -> Result<Filter, String> {
+    match c {
+        0 => Ok(Filter::Nearest),
+        1 => Ok(Filter::Linear),
+        _ => Err("a bad filter code".into()),
+    }
+}
+
+fn mipmap_code(m: MipmapMode) -> u8 {
+    match m {
+        MipmapMode::None => 0,
+        MipmapMode::Nearest => 1,
+        MipmapMode::Linear => 2,
+    }
+}
+
+fn mipmap_of(c: u8) -> Result<MipmapMode, String> {
+    match c {
+        0 => Ok(MipmapMode::None),
+        1 => Ok(MipmapMode::Nearest),
+        2 => Ok(MipmapMode::Linear),
+        _ => Err("a bad mipmap code".into()),
+    }
+}
+
+fn wrap_code(w: Wrap) -> u8 {
+    match w {
+        Wrap::Repeat => 0,
+        Wrap::MirroredRepeat => 1,
+        Wrap::ClampToEdge => 2,
+    }
+}
+
+fn wrap_of(c: u8) -> Result<Wrap, String> {
+    match c {
+        0 => Ok(Wrap::Repeat),
+        1 => Ok(Wrap::MirroredRepeat),
+        2 => Ok(Wrap::ClampToEdge),
+        _ => Err("a bad wrap code".into()),
+    }
+}
+
+fn encode(s: &Scene) -> Vec<u8> {
+    let mut w = Writer(Vec::new());
+    for v in s.bounds.min.iter().chain(&s.bounds.max) {
+        w.f32(*v);
+    }
+    w.u64(s.textures.len() as u64);
+    for t in &s.textures {
+        w.bytes(t.name.as_bytes());
+        w.u32(t.width);
+        w.u32(t.height);
+        w.u64(t.mips.len() as u64);
+        for m in &t.mips {
+            w.bytes(m);
+        }
+    }
+    w.u64(s.materials.len() as u64);
+    for m in &s.materials {
+        w.bytes(m.name.as_bytes());
+        w.u64(m.texture as u64);
+        let d = &m.sampler;
+        for c in [
+            filter_code(d.mag),
+            filter_code(d.min),
+            mipmap_code(d.mipmap),
+            wrap_code(d.wrap_u),
+            wrap_code(d.wrap_v),
+        ] {
+            w.u8(c);
+        }
+        w.u8(u8::from(m.untextured));
+    }
+    w.u64(s.groups.len() as u64);
+    for g in &s.groups {
+        w.u64(g.material as u64);
+        w.u64(g.vertices.len() as u64);
+        for v in &g.vertices {
+            for x in v.pos.iter().chain(&v.uv) {
+                w.f32(*x);
+            }
+        }
+        w.u64(g.indices.len() as u64);
+        for i in &g.indices {
+            w.u32(*i);
+        }
+    }
+    w.0
+}
+
+fn decode(payload: &[u8]) -> Result<Scene, String> {
+    let mut r = Reader(payload);
+    let mut b = [0f32; 6];
+    for v in &mut b {
+        *v = r.f32()?;
+    }
+    let bounds = Aabb {
+        min: [b[0], b[1], b[2]],
+        max: [b[3], b[4], b[5]],
+    };
+    let mut textures = vec![];
+    for _ in 0..r.len()? {
+        let name = r.string()?;
+        let (width, height) = (r.u32()?, r.u32()?);
+        let mut mips = vec![];
+        for _ in 0..r.len()? {
+            mips.push(r.blob()?.to_vec());
+        }
+        textures.push(Texture {
+            name,
+            width,
+            height,
+            mips,
+        });
+    }
+    let mut materials = vec![];
+    for _ in 0..r.len()? {
+        let name = r.string()?;
+        let texture = r.u64()? as usize;
+        let sampler = SamplerDesc {
+            mag: filter_of(r.u8()?)?,
+            min: filter_of(r.u8()?)?,
+            mipmap: mipmap_of(r.u8()?)?,
+            wrap_u: wrap_of(r.u8()?)?,
+            wrap_v: wrap_of(r.u8()?)?,
+        };
+        let untextured = r.u8()? != 0;
+        if texture >= textures.len() {
+            return Err("a material names a texture it does not hold".into());
+        }
+        materials.push(Material {
+            name,
+            texture,
+            sampler,
+            untextured,
+        });
+    }
+    let mut groups = vec![];
+    for _ in 0..r.len()? {
+        let material = r.u64()? as usize;
+        let n = r.len()?;
+        let mut vertices = Vec::with_capacity(n.min(r.0.len() / 20));
+        for _ in 0..n {
+            let mut x = [0f32; 5];
+            for v in &mut x {
+                *v = r.f32()?;
+            }
+            vertices.push(Vertex {
+                pos: [x[0], x[1], x[2]],
+                uv: [x[3], x[4]],
+            });
+        }
+        let n = r.len()?;
+        let mut indices = Vec::with_capacity(n.min(r.0.len() / 4));
+        for _ in 0..n {
+            let i = r.u32()?;
+            if i as usize >= vertices.len() {
+                return Err("an index beyond its vertices".into());
+            }
+            indices.push(i);
+        }
+        if material >= materials.len() {
+            return Err("a group names a material it does not hold".into());
+        }
+        groups.push(DrawGroup {
+            material,
+            vertices,
+            indices,
+        });
+    }
+    if !r.0.is_empty() {
+        return Err("bytes after the scene".into());
+    }
+    Ok(Scene {
+        source: PathBuf::new(),
+        groups,
+        materials,
+        textures,
+        bounds,
+    })
+}
+
+#[cfg(test)]
+mod tests;
