@@ -195,7 +195,11 @@ fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
 fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let payload = encode(scene);
-    let tmp = entry.with_extension(format!("tmp.{}", std::process::id()));
+    // Unique per writer, threads of one process included: two writers of
+    // one entry never share a temporary file (the rename is atomic).
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = entry.with_extension(format!("tmp.{}.{n}", std::process::id()));
     let write = || -> std::io::Result<()> {
         let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
         f.write_all(MAGIC)?;
