@@ -57,8 +57,8 @@ impl Progress {
                 if notable {
                     bar.println(line);
                 }
-                bar.set_message(format!("{} · {}", self.counts(), r.name));
                 bar.inc(1);
+                bar.set_message(format!("{} · {}", self.counts(), r.name));
             }
             None => {
                 if notable || done % 50 == 0 || done == total {
