@@ -623,7 +623,24 @@ fn bless_verifies_what_it_blesses() {
 #[test]
 fn a_mesh_above_the_size_limit_is_refused_before_reading() {
     let out = tmp("max-mesh").join("x.png");
+    // Loaded once without a limit, so the mesh cache holds it: the limit
+    // still refuses it (the cache serves only what loading accepts).
+    let cache = tmp("max-mesh-cache");
+    let cache = cache.to_str().unwrap();
     let o = vkgate(&[
+        "--cache",
+        cache,
+        "render",
+        "--mesh",
+        "fixtures/cornell/cornell_box.obj",
+        "--no-validation",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = vkgate(&[
+        "--cache",
+        cache,
         "--max-mesh-bytes",
         "1000",
         "render",

@@ -5,7 +5,8 @@
 //! An entry lives in the cache folder (`--cache DIR`, else
 //! `$XDG_CACHE_HOME/vkgate/meshes`, else `~/.cache/vkgate/meshes`;
 //! `--no-cache` turns it off) under the BLAKE3 of its key. The key is the
-//! loader version and, for the mesh file and every file beside it (its
+//! loader version, whether meshes may read outside their folder
+//! (`--allow-outside-paths`), and, for the mesh file and every file beside it (its
 //! material libraries, buffers and textures, within two folder levels),
 //! the path, size, modification time and BLAKE3 of the content: any change
 //! to any of them is another key. An entry is
@@ -87,6 +88,12 @@ pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::Sce
     let Some(dir) = cache_dir() else {
         return Ok((Scene::load(path)?, Outcome::Off));
     };
+    // The cache serves only what loading would accept: a mesh above the
+    // size limit goes to the loader, which refuses it.
+    let (max, _) = vkgate_renderer::scene::max_mesh_bytes();
+    if std::fs::metadata(path).is_ok_and(|m| m.len() > max) {
+        return Ok((Scene::load(path)?, Outcome::Off));
+    }
     let Ok(key) = key_of(path) else {
         // The loader will say what is wrong with the file.
         return Ok((Scene::load(path)?, Outcome::Off));
@@ -121,9 +128,12 @@ fn key_of(path: &Path) -> std::io::Result<String> {
     files.retain(|f| f != &mesh);
     files.sort();
     files.insert(0, mesh);
+    // A scene loaded with --allow-outside-paths may hold files from outside
+    // the mesh's folder: it is never served to a run without the flag.
     let mut key = format!(
-        "vkgate-mesh-cache {FORMAT} loader {}\n",
-        env!("CARGO_PKG_VERSION")
+        "vkgate-mesh-cache {FORMAT} loader {} outside-paths {}\n",
+        env!("CARGO_PKG_VERSION"),
+        vkgate_renderer::scene::confine::outside_allowed()
     );
     for f in files {
         let meta = std::fs::metadata(&f)?;
