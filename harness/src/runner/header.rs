@@ -107,6 +107,48 @@ pub fn host_info() -> HostInfo {
     }
 }
 
+/// What the run reads, recorded before its first case: the planned case
+/// count, the references folder (absolute), the BLAKE3 of the manifest and
+/// of every file in the reference folders its cases use (the device
+/// family's overrides included), and the meshes it reads from outside the
+/// suite's repository.
+pub fn record_inputs(r: &Runner, cases: &[&crate::suite::Case], h: &mut RunHeader) {
+    use std::path::{Path, PathBuf};
+    h.planned_cases = Some(cases.len());
+    h.references = Some(
+        std::path::absolute(&r.opts.references)
+            .unwrap_or_else(|_| r.opts.references.clone())
+            .display()
+            .to_string(),
+    );
+    h.suite_digest = file_digest(&r.opts.suite);
+    let overrides = super::execute::override_dir(&r.device.driver);
+    let folders: std::collections::BTreeSet<PathBuf> = cases
+        .iter()
+        .filter_map(|c| {
+            super::execute::reference_path(&r.suite, c)
+                .parent()
+                .map(Path::to_owned)
+        })
+        .flat_map(|f| [overrides.join(&f), f])
+        .collect();
+    h.references_digest = Some(references_digest(
+        &r.opts.references,
+        &folders.into_iter().collect::<Vec<_>>(),
+    ));
+    let repo = crate::suite::root_of(&r.opts.suite);
+    h.meshes_outside_suite = r
+        .suite
+        .fixtures
+        .iter()
+        .filter_map(|f| f.source.mesh())
+        .filter(|m| !m.starts_with(&repo))
+        .map(|m| m.display().to_string())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+}
+
 /// `blake3:<hex>` of a file's bytes; `None` when it cannot be read (the run
 /// has already read the manifest, so this only happens when it changed
 /// under us, and the header then says nothing rather than something wrong).

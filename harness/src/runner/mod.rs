@@ -179,7 +179,7 @@ impl Runner {
             let lod_bias = opts
                 .inject
                 .iter()
-                .any(|i| i.to_string().starts_with("lod-bias"));
+                .any(|i| matches!(i, inject::Injection::LodBias { .. }));
             let no_bias = p
                 .portability_subset
                 .as_ref()
@@ -461,46 +461,10 @@ impl Runner {
         // same folder is refused, naming this one's PID.
         let _claim = claim::claim(&self.opts.out, self.opts.force)
             .map_err(|e| RunError::Worker(e.to_string()))?;
-        let mut header = self.header();
-        header.planned_cases = Some(self.selected().len());
-        header.references = Some(
-            std::path::absolute(&self.opts.references)
-                .unwrap_or_else(|_| self.opts.references.clone())
-                .display()
-                .to_string(),
-        );
-        header.suite_digest = header::file_digest(&self.opts.suite);
-        let folders: Vec<PathBuf> = self
-            .selected()
-            .iter()
-            .filter_map(|c| {
-                execute::reference_path(&self.suite, c)
-                    .parent()
-                    .map(Path::to_owned)
-            })
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
-            .collect();
-        let mut folders_and_overrides = folders.clone();
-        let overrides = execute::override_dir(&self.device.driver);
-        folders_and_overrides.extend(folders.iter().map(|f| overrides.join(f)));
-        header.references_digest = Some(header::references_digest(
-            &self.opts.references,
-            &folders_and_overrides,
-        ));
-        let repo = crate::suite::root_of(&self.opts.suite);
-        header.meshes_outside_suite = self
-            .suite
-            .fixtures
-            .iter()
-            .filter_map(|f| f.source.mesh())
-            .filter(|m| !m.starts_with(&repo))
-            .map(|m| m.display().to_string())
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
-            .collect();
-        let journal = Journal::create(&self.opts.out, &header)?;
         let cases = self.selected();
+        let mut header = self.header();
+        header::record_inputs(self, &cases, &mut header);
+        let journal = Journal::create(&self.opts.out, &header)?;
         let total = cases.len();
         // Dispatch the passes of one picture together so that a worker
         // loads their scene once.
