@@ -62,8 +62,8 @@ impl QueueSync {
     }
 
     /// Submits `cb` to run after submission `value - 1` and signal `value`;
-    /// `extra_waits` are further (timeline) semaphores and values the GPU
-    /// waits on first (the injected GPU hang).
+    /// `extra_waits` are further timeline semaphores and values the GPU
+    /// waits on first (the injected GPU hang; timeline path only).
     pub(crate) fn submit(
         &mut self,
         dev: &Device,
@@ -100,12 +100,9 @@ impl QueueSync {
                     .map_err(|e| RenderError::vk(what, e))
             }
             QueueSync::Fences(chain) => {
-                if !extra_waits.is_empty() {
-                    return Err(RenderError::NotSupported(
-                        "an injected GPU hang waits on a timeline semaphore, which this target lacks"
-                            .into(),
-                    ));
-                }
+                // The renderer refuses the injected GPU hang (a timeline
+                // wait) before it gets here on this path.
+                debug_assert!(extra_waits.is_empty(), "timeline waits on the fence path");
                 let fence = match chain.free_fences.pop() {
                     Some(f) => f,
                     // SAFETY: plain create; destroyed in `destroy`.

@@ -5,24 +5,32 @@
 use super::TargetProfile;
 use vkgate_renderer::DeviceInfo;
 
-/// Why the target or the host cannot run a case with these needs; `None`
-/// when both can. The target is asked first: a capability the target lacks
-/// is the answer whatever the host has.
+/// Why the target (when there is one) or the host cannot run a case with
+/// these needs; `None` when both can. The target is asked first: a
+/// capability it lacks is the answer whatever the host has. The host's
+/// lack is "host lacks: …" under a profile, "not supported: …" without.
 pub fn skip_reason(
-    p: &TargetProfile,
+    p: Option<&TargetProfile>,
     host: &DeviceInfo,
     msaa: u32,
     dynamic_rendering: bool,
     size: (u32, u32),
 ) -> Option<String> {
-    if let Some(why) = target_skip(p, msaa, dynamic_rendering, size) {
+    if let Some(why) = p.and_then(|p| target_skip(p, msaa, dynamic_rendering, size)) {
         return Some(why);
     }
+    let side = if p.is_some() {
+        "host lacks"
+    } else {
+        "not supported"
+    };
     if let Some(why) = host.samples_unsupported(msaa) {
-        return Some(format!("host lacks: {why}"));
+        return Some(format!("{side}: {why}"));
     }
     if dynamic_rendering && !host.dynamic_rendering {
-        return Some("host lacks: dynamicRendering".into());
+        return Some(format!(
+            "{side}: dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)"
+        ));
     }
     None
 }

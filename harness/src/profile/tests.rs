@@ -42,12 +42,12 @@ fn android_baseline_2022_has_no_timeline_semaphore_no_d32_depth_and_msaa_1_and_4
     assert!(p.ignored.iter().any(|i| i == "VK_KHR_swapchain"));
     let host = lavapipe();
     assert_eq!(
-        skip_reason(&p, &host, 8, false, (256, 256)).unwrap(),
+        skip_reason(Some(&p), &host, 8, false, (256, 256)).unwrap(),
         "not in VP_ANDROID_baseline_2022: msaa-8 (it offers [1, 4])"
     );
-    assert_eq!(skip_reason(&p, &host, 4, false, (256, 256)), None);
+    assert_eq!(skip_reason(Some(&p), &host, 4, false, (256, 256)), None);
     assert_eq!(
-        skip_reason(&p, &host, 1, true, (256, 256)).unwrap(),
+        skip_reason(Some(&p), &host, 1, true, (256, 256)).unwrap(),
         "not in VP_ANDROID_baseline_2022: dynamicRendering"
     );
     let taken = paths(&p).join("\n");
@@ -62,10 +62,10 @@ fn apple_m1_lacks_sampler_mip_lod_bias_and_msaa_8_and_the_host_lacks_msaa_2() {
     assert!(!subset.sampler_mip_lod_bias && subset.image_view_format_swizzle);
     assert!(p.timeline_semaphore && p.d32_depth_attachment && p.timestamps);
     let host = lavapipe();
-    assert!(skip_reason(&p, &host, 8, false, (64, 64))
+    assert!(skip_reason(Some(&p), &host, 8, false, (64, 64))
         .unwrap()
         .starts_with("not in VP_GPUINFO_Apple_M1_0_2_2015_osx_14_3: msaa-8"));
-    assert!(skip_reason(&p, &host, 2, false, (64, 64))
+    assert!(skip_reason(Some(&p), &host, 2, false, (64, 64))
         .unwrap()
         .starts_with("host lacks: msaa-2"));
     assert!(paths(&p).join(" ").contains("without samplerMipLodBias"));

@@ -228,25 +228,14 @@ impl Runner {
     /// Why a case is skipped before it runs: a capability the device lacks,
     /// or an entry in skips.txt. Known at listing time.
     pub fn skip_reason(&self, case: &Case) -> Option<String> {
-        if let Some(p) = &self.opts.profile {
-            if let Some(why) = crate::profile::intersect::skip_reason(
-                p,
-                &self.device,
-                case.msaa,
-                case.pass == PassKind::Dynamic,
-                (case.width, case.height),
-            ) {
-                return Some(why);
-            }
-        }
-        if let Some(why) = self.device.samples_unsupported(case.msaa) {
-            return Some(format!("not supported: {why}"));
-        }
-        if case.pass == PassKind::Dynamic && !self.device.dynamic_rendering {
-            return Some(
-                "not supported: dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)"
-                    .into(),
-            );
+        if let Some(why) = crate::profile::intersect::skip_reason(
+            self.opts.profile.as_ref(),
+            &self.device,
+            case.msaa,
+            case.pass == PassKind::Dynamic,
+            (case.width, case.height),
+        ) {
+            return Some(why);
         }
         if self.expectations.is_skipped(&case.name) {
             return Some(format!("listed in {}/skips.txt", self.device.driver));
