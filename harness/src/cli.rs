@@ -34,7 +34,7 @@ pub struct Cli {
     pub max_cases: usize,
     /// The mesh cache's folder (default $XDG_CACHE_HOME/vkgate/meshes, else
     /// ~/.cache/vkgate/meshes): loaded scenes with their decoded textures,
-    /// keyed by the content of the mesh and the files beside it.
+    /// keyed by the mesh's content and the size and mtime of the files beside it.
     #[arg(long, global = true, value_name = "DIR")]
     pub cache: Option<PathBuf>,
     /// Load every mesh from its file, neither reading nor writing the cache.

@@ -6,10 +6,11 @@
 //! `$XDG_CACHE_HOME/vkgate/meshes`, else `~/.cache/vkgate/meshes`;
 //! `--no-cache` turns it off) under the BLAKE3 of its key. The key is the
 //! loader version, whether meshes may read outside their folder
-//! (`--allow-outside-paths`), and, for the mesh file and every file beside it (its
-//! material libraries, buffers and textures, within two folder levels),
-//! the path, size, modification time and BLAKE3 of the content: any change
-//! to any of them is another key. An entry is
+//! (`--allow-outside-paths`), the mesh file's path, size, modification time
+//! and BLAKE3 of its content, and the path, size and modification time of
+//! every file beside it (its material libraries, buffers and textures,
+//! within two folder levels): any change to any of them is another key.
+//! An entry is
 //!
 //! ```text
 //! "VKGMESH\0" | format u32 | key (u32 length + bytes) | payload length u64 | BLAKE3(payload) | payload
@@ -118,8 +119,11 @@ pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::Sce
     Ok((scene, outcome))
 }
 
-/// The key: loader version, then every file of the mesh's folder tree
-/// (two levels) with size, mtime and content hash, the mesh first.
+/// The key: loader version and settings, the mesh with its size, mtime and
+/// content hash, then every other file of its folder tree (two levels:
+/// material libraries, buffers, textures) with its size and mtime. Only the
+/// mesh is read: a mesh in a crowded folder (`/tmp`) must not read its
+/// neighbours, and a material file cannot change without its mtime.
 fn key_of(path: &Path) -> std::io::Result<String> {
     let mesh = std::path::absolute(path)?;
     let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
@@ -127,7 +131,6 @@ fn key_of(path: &Path) -> std::io::Result<String> {
     collect(&folder, 2, &mut files);
     files.retain(|f| f != &mesh);
     files.sort();
-    files.insert(0, mesh);
     // A scene loaded with --allow-outside-paths may hold files from outside
     // the mesh's folder: it is never served to a run without the flag.
     let mut key = format!(
@@ -135,21 +138,27 @@ fn key_of(path: &Path) -> std::io::Result<String> {
         env!("CARGO_PKG_VERSION"),
         vkgate_renderer::scene::confine::outside_allowed()
     );
-    for f in files {
-        let meta = std::fs::metadata(&f)?;
+    let stamp = |meta: &std::fs::Metadata| {
         let mtime = meta
             .modified()
             .ok()
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
             .map_or(0, |d| d.as_nanos());
-        let mut h = blake3::Hasher::new();
-        h.update_reader(std::fs::File::open(&f)?)?;
-        key.push_str(&format!(
-            "{} {} {mtime} {}\n",
-            f.display(),
-            meta.len(),
-            h.finalize().to_hex()
-        ));
+        format!("{} {mtime}", meta.len())
+    };
+    let mut h = blake3::Hasher::new();
+    h.update_reader(std::fs::File::open(&mesh)?)?;
+    key.push_str(&format!(
+        "{} {} {}\n",
+        mesh.display(),
+        stamp(&std::fs::metadata(&mesh)?),
+        h.finalize().to_hex()
+    ));
+    for f in files {
+        // A file that vanished since the listing is not part of the mesh.
+        if let Ok(meta) = std::fs::metadata(&f) {
+            key.push_str(&format!("{} {}\n", f.display(), stamp(&meta)));
+        }
     }
     Ok(key)
 }
