@@ -38,6 +38,37 @@ fn median_of(
         .unwrap_or(single)
 }
 
+/// Where one frame's recording went, from its spans (a piece each, several
+/// per thread where the pool balanced the load).
+struct Breakdown {
+    /// When the first thread started its first piece.
+    first_start: f64,
+    /// When the last thread to start started its first piece.
+    last_start: f64,
+    last_end: f64,
+    /// The longest a thread was recording: from its first piece's start to
+    /// its last piece's end.
+    slowest: f64,
+}
+
+fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
+    let mut per_thread: std::collections::HashMap<&str, (f64, f64)> = Default::default();
+    for s in spans {
+        let e = per_thread
+            .entry(&s.thread)
+            .or_insert((f64::INFINITY, f64::NEG_INFINITY));
+        e.0 = e.0.min(s.start_ms);
+        e.1 = e.1.max(s.end_ms);
+    }
+    let starts = per_thread.values().map(|p| p.0);
+    Breakdown {
+        first_start: starts.clone().fold(f64::INFINITY, f64::min),
+        last_start: starts.fold(0.0, f64::max),
+        last_end: per_thread.values().map(|p| p.1).fold(0.0, f64::max),
+        slowest: per_thread.values().map(|p| p.1 - p.0).fold(0.0, f64::max),
+    }
+}
+
 /// Rows for every case of `results` that has timings, by thread count.
 pub fn table_rows(results: &Results) -> Vec<Row> {
     let mut rows: Vec<Row> = results
@@ -46,23 +77,12 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
         .filter_map(|r| {
             let t = r.timings.as_ref()?;
             let threads = r.key.as_ref()?.threads;
-            let slowest = t
-                .threads
-                .iter()
-                .map(|s| s.end_ms - s.start_ms)
-                .fold(0.0, f64::max);
-            let first_start = t
-                .threads
-                .iter()
-                .map(|s| s.start_ms)
-                .fold(f64::INFINITY, f64::min);
-            let last_start = t.threads.iter().map(|s| s.start_ms).fold(0.0, f64::max);
-            let last_end = t.threads.iter().map(|s| s.end_ms).fold(0.0, f64::max);
+            let b = breakdown(&t.threads);
             let finite = |v: f64| if v.is_finite() { v.max(0.0) } else { 0.0 };
             Some(Row {
-                dispatch_ms: finite(first_start),
-                start_skew_ms: finite(last_start - first_start),
-                join_ms: finite(t.record_ms - last_end),
+                dispatch_ms: finite(b.first_start),
+                start_skew_ms: finite(b.last_start - b.first_start),
+                join_ms: finite(t.record_ms - b.last_end),
                 threads,
                 record_ms: median_of(r, |s| &s.record_ms, t.record_ms),
                 frame_ms: median_of(r, |s| &s.frame_ms, 0.0),
@@ -72,7 +92,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                     .and_then(|s| stats::median(&s.gpu_ms))
                     .or(t.gpu_ms),
                 serial_ms: t.primary_record_ms + t.submit_ms,
-                slowest_thread_ms: slowest,
+                slowest_thread_ms: b.slowest,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
             })
         })
@@ -122,4 +142,31 @@ pub fn table(rows: &[Row], cores: usize) -> String {
         "\nseed (Table 2, 4M-vertex mesh, time to first frame): 454.07 / 233.85 / 173.52 / 125.22 ms at 1–4 threads = 1.94× / 2.61× / 3.63×. Cores here: {cores}.\n"
     );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::results::schema::ThreadSpan;
+
+    /// Several pieces per thread: the slowest thread is measured from its
+    /// first piece's start to its last piece's end, the skew between the
+    /// threads' first starts.
+    #[test]
+    fn breakdown_groups_pieces_by_thread() {
+        let spans = [
+            ThreadSpan::new("A", "0x1", 0, 10, 0.05, 0.30),
+            ThreadSpan::new("B", "0x2", 10, 10, 0.12, 0.40),
+            ThreadSpan::new("A", "0x1", 20, 10, 0.31, 0.90),
+            ThreadSpan::new("B", "0x2", 30, 10, 0.41, 0.70),
+        ];
+        let b = breakdown(&spans);
+        assert_eq!(
+            (b.first_start, b.last_start, b.last_end),
+            (0.05, 0.12, 0.90)
+        );
+        assert!((b.slowest - 0.85).abs() < 1e-12, "{}", b.slowest);
+        let none = breakdown(&[]);
+        assert_eq!(none.slowest, 0.0);
+    }
 }

@@ -121,6 +121,8 @@ pub enum Command {
         out: Option<PathBuf>,
         #[command(flatten)]
         profile: ProfileArgs,
+        #[command(flatten)]
+        extra: BenchExtras,
     },
     /// Speed against accuracy: each fixture's error against a ground truth
     /// (4x resolution, highest MSAA) over MSAA × render scale × texture
@@ -381,6 +383,26 @@ pub struct RenderArgs {
     pub inject: Vec<String>,
 }
 
+/// What `vkgate bench` measures beside Table 2.
+#[derive(Args, Debug, Default)]
+pub struct BenchExtras {
+    /// Also measure the floor of a draw's cost: the suite's one-thread case
+    /// recorded from calls planned beforehand (the same push constants and
+    /// draws, nothing else timed), interleaved with vkgate's recorders;
+    /// Table 2 gains ns per draw beside it.
+    #[arg(long)]
+    pub floor: bool,
+    /// Also measure the device's raster ceiling: the same number of
+    /// triangles as the suite's mesh in one indexed draw of a screen-filling
+    /// grid (shared vertices, the same vertex format, depth test and MSAA
+    /// levels), at the suite's picture size.
+    #[arg(long)]
+    pub ceiling: bool,
+    /// The ceiling's triangle count (default: the suite's mesh's).
+    #[arg(long, value_name = "N")]
+    pub ceiling_triangles: Option<u64>,
+}
+
 #[derive(Args, Debug)]
 pub struct WorkerArgs {
     #[arg(long)]
@@ -502,7 +524,8 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             out,
             profile,
-        } => bench(suite, repeat, device, out, profile),
+            extra,
+        } => bench(suite, repeat, device, out, profile, extra),
         Command::Accuracy {
             args,
             repeat,
@@ -1138,6 +1161,7 @@ fn bench(
     device: Option<String>,
     out: Option<PathBuf>,
     profile: ProfileArgs,
+    extra: BenchExtras,
 ) -> CliResult {
     let mut a = RunArgs::default_args();
     a.select.profile = profile;
@@ -1171,7 +1195,39 @@ fn bench(
     let mut progress = crate::progress::Progress::new(runner.selected().len());
     let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
     progress.finish();
-    let table = crate::bench::table(&crate::bench::table_rows(&results), cores);
+    let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
+    if extra.floor || extra.ceiling {
+        let mut renderer = vkgate_renderer::Renderer::with_options(
+            &DeviceChoice::Index(runner.device.index),
+            Validation::Off,
+            runner.device_options(),
+        )?;
+        if extra.floor {
+            let case = suite
+                .cases()
+                .iter()
+                .find(|c| c.threads == 1)
+                .ok_or_else(|| {
+                    CommandError::usage(format!(
+                        "--floor: {} has no one-thread case",
+                        runner.opts.suite.display()
+                    ))
+                })?;
+            crate::errln!("vkgate: measuring the floor of a draw on {}", case.name);
+            let cost = crate::draw_cost::measure(&mut renderer, case, runner.opts.repeat)
+                .map_err(CommandError::usage)?;
+            table += &crate::draw_cost::table(&cost);
+        }
+        if extra.ceiling {
+            table += &crate::ceiling::bench(
+                &mut renderer,
+                &suite,
+                extra.ceiling_triangles,
+                runner.opts.repeat,
+            )
+            .map_err(CommandError::usage)?;
+        }
+    }
     crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;
     crate::outln!(
         "{} on {} ({} {}), {} timed frames per case, results in {}",

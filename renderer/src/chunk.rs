@@ -103,6 +103,31 @@ pub fn thread_ranges(chunks: usize, threads: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// Pieces per recording thread, at most: enough that a thread which starts
+/// late or records slowly leaves its remaining pieces to the others (on the
+/// 16-vCPU NVIDIA host equal ranges finished 0.9–2.3 ms apart), few enough
+/// that the per-secondary cost (begin, viewport, binds, end) stays small.
+pub const PIECES_PER_THREAD: usize = 4;
+
+/// The fewest draws worth a secondary of their own when load balancing: a
+/// piece's fixed cost is a few draws' worth, so smaller scenes keep one
+/// piece per thread.
+pub const MIN_PIECE_DRAWS: usize = 256;
+
+/// The pieces `draws` draws are recorded in by `threads` threads: contiguous
+/// ranges in draw order (so the primary executes them in chunk order and the
+/// picture cannot depend on who recorded what). One piece per thread for
+/// small scenes, up to [`PIECES_PER_THREAD`] per thread for large ones;
+/// never fewer than `threads`, so every thread has a first piece of its own.
+pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
+    let threads = threads.max(1);
+    if threads == 1 {
+        return thread_ranges(draws, 1);
+    }
+    let count = (draws / MIN_PIECE_DRAWS).clamp(threads, threads * PIECES_PER_THREAD);
+    thread_ranges(draws, count)
+}
+
 /// Whether draw item `index` is redrawn by the `slow-gpu` fault at
 /// `fraction` P in (0, 1]: exactly those whose `index * P` crosses an
 /// integer on the way to `(index + 1) * P`, so that `floor(n * P)` of any
@@ -189,7 +214,32 @@ mod tests {
         assert_eq!(thread_ranges(0, 1), vec![0..0]);
     }
 
+    #[test]
+    fn pieces_balance_large_scenes_and_keep_small_ones_whole() {
+        assert_eq!(pieces(196, 1), vec![0..196]);
+        assert_eq!(pieces(196, 8).len(), 8, "small scene: one piece per thread");
+        assert_eq!(pieces(20_000, 2).len(), 8);
+        assert_eq!(pieces(180_000, 16).len(), 64);
+        assert_eq!(pieces(3, 4), vec![0..1, 1..2, 2..3, 3..3]);
+    }
+
     proptest! {
+        /// Pieces cover every draw once, in order, at least one per thread,
+        /// none empty while there are as many draws as threads.
+        #[test]
+        fn pieces_cover_every_draw_once_in_order(draws in 0usize..200_000, threads in 1usize..64) {
+            let p = pieces(draws, threads);
+            prop_assert!(p.len() >= threads);
+            prop_assert!(p.len() <= threads * PIECES_PER_THREAD);
+            let mut next = 0;
+            for r in &p {
+                prop_assert_eq!(r.start, next);
+                if draws >= p.len() { prop_assert!(!r.is_empty()); }
+                next = r.end;
+            }
+            prop_assert_eq!(next, draws);
+        }
+
         /// Chunking plus thread ranges cover every triangle exactly once, in
         /// order, for any mesh size and thread count.
         #[test]

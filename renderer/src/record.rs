@@ -20,14 +20,17 @@ pub(crate) const FRAMES_IN_FLIGHT: usize = 2;
 
 pub(crate) struct Worker {
     pools: [vk::CommandPool; FRAMES_IN_FLIGHT],
-    buffers: [vk::CommandBuffer; FRAMES_IN_FLIGHT],
+    /// Per slot, the secondaries allocated from its pool so far: a frame
+    /// uses as many as the thread records pieces (reset with the pool,
+    /// never freed before the worker is destroyed).
+    buffers: [Vec<vk::CommandBuffer>; FRAMES_IN_FLIGHT],
 }
 
 impl Worker {
     pub fn new(dev: &ash::Device, family: u32) -> Result<Worker> {
         let mut w = Worker {
-            pools: [vk::CommandPool::null(); 2],
-            buffers: [vk::CommandBuffer::null(); 2],
+            pools: [vk::CommandPool::null(); FRAMES_IN_FLIGHT],
+            buffers: Default::default(),
         };
         for slot in 0..FRAMES_IN_FLIGHT {
             let info = vk::CommandPoolCreateInfo::default()
@@ -41,24 +44,29 @@ impl Worker {
                     return Err(RenderError::vk("vkCreateCommandPool", e));
                 }
             }
-            let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(w.pools[slot])
-                .level(vk::CommandBufferLevel::SECONDARY)
-                .command_buffer_count(1);
-            // SAFETY: the pool is alive and owned by this worker.
-            match unsafe { dev.allocate_command_buffers(&alloc) } {
-                Ok(b) => w.buffers[slot] = b[0],
-                Err(e) => {
-                    w.destroy(dev);
-                    return Err(RenderError::vk("vkAllocateCommandBuffers", e));
-                }
+            if let Err(e) = w.buffer(dev, slot, 0) {
+                w.destroy(dev);
+                return Err(e);
             }
         }
         Ok(w)
     }
 
-    pub fn buffer(&self, slot: usize) -> vk::CommandBuffer {
-        self.buffers[slot]
+    /// The `n`th secondary of `slot`, allocated from the slot's pool on
+    /// first use. Called only by the thread the worker is lent to.
+    fn buffer(&mut self, dev: &ash::Device, slot: usize, n: usize) -> Result<vk::CommandBuffer> {
+        while self.buffers[slot].len() <= n {
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(self.pools[slot])
+                .level(vk::CommandBufferLevel::SECONDARY)
+                .command_buffer_count(1);
+            // SAFETY: the pool is alive and owned by this worker, which is
+            // borrowed mutably: nothing else uses the pool meanwhile.
+            let b = unsafe { dev.allocate_command_buffers(&alloc) }
+                .map_err(vk_err("vkAllocateCommandBuffers"))?;
+            self.buffers[slot].push(b[0]);
+        }
+        Ok(self.buffers[slot][n])
     }
 
     pub fn destroy(&self, dev: &ash::Device) {
@@ -69,6 +77,72 @@ impl Worker {
                 dev.destroy_command_pool(p, None);
             }
         }
+    }
+}
+
+/// One thread's recording in one frame: the worker lent to it, the frame's
+/// slot, and how many of the slot's secondaries it has used. The first
+/// piece resets the slot's pool.
+pub(crate) struct Recording<'w> {
+    worker: &'w mut Worker,
+    slot: usize,
+    used: usize,
+    thread: String,
+}
+
+/// A recorded piece: its secondary and when and by whom it was recorded.
+pub(crate) struct Recorded {
+    pub buffer: vk::CommandBuffer,
+    pub span: ThreadSpan,
+}
+
+impl<'w> Recording<'w> {
+    pub fn new(worker: &'w mut Worker, slot: usize) -> Recording<'w> {
+        Recording {
+            worker,
+            slot,
+            used: 0,
+            thread: format!("{:?}", std::thread::current().id()),
+        }
+    }
+
+    /// Records the draws of `range` into this thread's next secondary.
+    pub fn piece(
+        &mut self,
+        dev: &ash::Device,
+        range: Range<usize>,
+        ctx: &DrawContext<'_>,
+        epoch: Instant,
+    ) -> Result<Recorded> {
+        let start = Instant::now();
+        let pool = self.worker.pools[self.slot];
+        if self.used == 0 {
+            // SAFETY: the pool is owned by this worker (`&mut`), externally
+            // synchronised by that borrow, and its last submission finished
+            // (the renderer waited on its timeline value before reusing the
+            // slot).
+            unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
+                .map_err(vk_err("vkResetCommandPool"))?;
+        }
+        let reset_done = Instant::now();
+        let cb = self.worker.buffer(dev, self.slot, self.used)?;
+        self.used += 1;
+        let (first_draw, draws) = (range.start, range.len());
+        record_secondary(dev, cb, range, ctx)?;
+        let end = Instant::now();
+        let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
+        Ok(Recorded {
+            buffer: cb,
+            span: ThreadSpan {
+                thread: self.thread.clone(),
+                pool: ash::vk::Handle::as_raw(pool),
+                first_draw,
+                draws,
+                start_ms: ms(start),
+                end_ms: ms(end),
+                reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
+            },
+        })
     }
 }
 
@@ -154,7 +228,9 @@ pub struct ThreadSpan {
     pub reset_ms: f64,
 }
 
-/// Records every worker's secondary for `slot` on its own scoped thread.
+/// Records every worker's secondary for `slot` on its own scoped thread,
+/// one contiguous range each: the reference the persistent pool
+/// (`record_pool`) is measured against.
 pub(crate) fn record_parallel(
     dev: &ash::Device,
     workers: &mut [Worker],
@@ -162,14 +238,14 @@ pub(crate) fn record_parallel(
     ranges: &[Range<usize>],
     ctx: &DrawContext<'_>,
     epoch: Instant,
-) -> Result<Vec<ThreadSpan>> {
+) -> Result<Vec<Recorded>> {
     debug_assert_eq!(workers.len(), ranges.len());
     std::thread::scope(|s| {
         let handles: Vec<_> = workers
             .iter_mut()
             .zip(ranges.iter().cloned())
             .map(|(worker, range)| {
-                s.spawn(move || record_range(dev, worker, slot, range, ctx, epoch))
+                s.spawn(move || Recording::new(worker, slot).piece(dev, range, ctx, epoch))
             })
             .collect();
         handles
@@ -183,24 +259,90 @@ pub(crate) fn record_parallel(
     })
 }
 
-pub(crate) fn record_range(
+impl Recording<'_> {
+    /// The floor: the whole frame's calls, planned beforehand by
+    /// [`plan_floor`], issued into one secondary on the calling thread.
+    /// Only the issuing is timed, so the span is what the driver's own
+    /// calls cost on this device.
+    pub fn floor(
+        &mut self,
+        dev: &ash::Device,
+        plan: &[DrawCalls],
+        ctx: &DrawContext<'_>,
+        epoch: Instant,
+    ) -> Result<Recorded> {
+        let start = Instant::now();
+        let pool = self.worker.pools[self.slot];
+        // SAFETY: as in `piece`.
+        unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
+            .map_err(vk_err("vkResetCommandPool"))?;
+        let reset_done = Instant::now();
+        let cb = self.worker.buffer(dev, self.slot, 0)?;
+        self.used = 1;
+        begin_secondary(dev, cb, &ctx.inheritance)?;
+        // SAFETY: as in `record_secondary`.
+        unsafe {
+            set_viewport(dev, cb, ctx.extent);
+            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
+            dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
+            dev.cmd_push_constants(
+                cb,
+                ctx.layout,
+                vk::ShaderStageFlags::FRAGMENT,
+                MVP_BYTES,
+                &fragment_constants(ctx),
+            );
+            for calls in plan {
+                emit(dev, cb, ctx.layout, calls);
+            }
+            dev.end_command_buffer(cb)
+                .map_err(vk_err("vkEndCommandBuffer"))?;
+        }
+        let end = Instant::now();
+        let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
+        Ok(Recorded {
+            buffer: cb,
+            span: ThreadSpan {
+                thread: self.thread.clone(),
+                pool: ash::vk::Handle::as_raw(pool),
+                first_draw: 0,
+                draws: plan.len(),
+                start_ms: ms(start),
+                end_ms: ms(end),
+                reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
+            },
+        })
+    }
+}
+
+/// The fragment push-constant range every secondary sets once (push
+/// constants are not inherited): texel offset, flags, draw id 0 (textured
+/// drawing), the projection's parameters.
+fn fragment_constants(ctx: &DrawContext<'_>) -> [u8; MESH_FRAGMENT_BYTES as usize] {
+    let words: [[u8; 4]; 8] = [
+        ctx.texel_offset[0].to_ne_bytes(),
+        ctx.texel_offset[1].to_ne_bytes(),
+        ctx.flags.to_ne_bytes(),
+        0u32.to_ne_bytes(),
+        ctx.projection[0].to_ne_bytes(),
+        ctx.projection[1].to_ne_bytes(),
+        ctx.projection[2].to_ne_bytes(),
+        ctx.projection[3].to_ne_bytes(),
+    ];
+    let mut out = [0u8; MESH_FRAGMENT_BYTES as usize];
+    for (dst, w) in out.chunks_exact_mut(4).zip(words) {
+        dst.copy_from_slice(&w);
+    }
+    out
+}
+
+/// Records the draws of `range` into `cb`, a reset secondary.
+fn record_secondary(
     dev: &ash::Device,
-    worker: &mut Worker,
-    slot: usize,
+    cb: vk::CommandBuffer,
     range: Range<usize>,
     ctx: &DrawContext<'_>,
-    epoch: Instant,
-) -> Result<ThreadSpan> {
-    let start = Instant::now();
-    let (pool, cb) = (worker.pools[slot], worker.buffers[slot]);
-    // SAFETY: the pool is owned by this worker (`&mut`), externally
-    // synchronised by that borrow, and its last submission finished (the
-    // renderer waited on its timeline value before reusing the slot).
-    unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
-        .map_err(vk_err("vkResetCommandPool"))?;
-    let reset_done = Instant::now();
-    let first_draw = range.start;
-    let draws = range.len();
+) -> Result<()> {
     begin_secondary(dev, cb, &ctx.inheritance)?;
     // SAFETY: `cb` is recording in this thread only; all handles in `ctx`
     // stay alive until the frame's timeline value is reached.
@@ -208,27 +350,12 @@ pub(crate) fn record_range(
         set_viewport(dev, cb, ctx.extent);
         dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
         dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
-        // Push constants are not inherited: every secondary sets the
-        // fragment range once (the MVP is pushed per draw, the flags per
-        // material).
-        let words: [[u8; 4]; 8] = [
-            ctx.texel_offset[0].to_ne_bytes(),
-            ctx.texel_offset[1].to_ne_bytes(),
-            ctx.flags.to_ne_bytes(),
-            0u32.to_ne_bytes(), // draw_id 0: textured drawing
-            ctx.projection[0].to_ne_bytes(),
-            ctx.projection[1].to_ne_bytes(),
-            ctx.projection[2].to_ne_bytes(),
-            ctx.projection[3].to_ne_bytes(),
-        ];
-        let fragment: Vec<u8> = words.concat();
-        debug_assert_eq!(fragment.len(), MESH_FRAGMENT_BYTES as usize);
         dev.cmd_push_constants(
             cb,
             ctx.layout,
             vk::ShaderStageFlags::FRAGMENT,
             MVP_BYTES,
-            &fragment,
+            &fragment_constants(ctx),
         );
         let mut bound = Bound {
             material: usize::MAX,
@@ -247,17 +374,7 @@ pub(crate) fn record_range(
         dev.end_command_buffer(cb)
             .map_err(vk_err("vkEndCommandBuffer"))?;
     }
-    let end = Instant::now();
-    let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
-    Ok(ThreadSpan {
-        thread: format!("{:?}", std::thread::current().id()),
-        pool: ash::vk::Handle::as_raw(pool),
-        first_draw,
-        draws,
-        start_ms: ms(start),
-        end_ms: ms(end),
-        reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
-    })
+    Ok(())
 }
 
 /// What a secondary has bound so far.
@@ -266,18 +383,27 @@ struct Bound {
     width: Option<IndexWidth>,
 }
 
-/// Records draw item `item` (chunk `item % chunks` of instance
-/// `item / chunks`), binding its material and index buffer where they change.
-/// SAFETY: `cb` must be recording inside the render pass (or dynamic
-/// rendering) with a mesh pipeline of `ctx.layout` and the vertex buffer
-/// bound; every handle in `ctx` alive.
-unsafe fn draw_item(
-    dev: &ash::Device,
-    cb: vk::CommandBuffer,
-    ctx: &DrawContext<'_>,
-    item: usize,
-    bound: &mut Bound,
-) {
+/// The calls that draw one item: a material bind where the material changes
+/// (its descriptor set and fragment flags), an index-buffer bind where the
+/// index width changes, the coverage pass's draw id, then the push constant
+/// and the indexed draw SPEC asks for. Deciding them ([`plan_item`]) is the
+/// recorder's own work; issuing them ([`emit`]) is the driver's. The floor
+/// (`Recording::floor`) issues a plan made beforehand, so the two differ by
+/// exactly the deciding.
+#[derive(Clone, Copy)]
+pub(crate) struct DrawCalls {
+    material: Option<(vk::DescriptorSet, u32)>,
+    index: Option<(vk::Buffer, vk::IndexType)>,
+    draw_id: Option<u32>,
+    mvp: [u8; MVP_BYTES as usize],
+    index_count: u32,
+    first_index: u32,
+    vertex_offset: i32,
+}
+
+/// The calls for draw item `item` (chunk `item % chunks` of instance
+/// `item / chunks`), given what is bound.
+fn plan_item(ctx: &DrawContext<'_>, item: usize, bound: &mut Bound) -> DrawCalls {
     let n = ctx.chunks.len().max(1);
     let chunk = &ctx.chunks[item % n];
     let model = ctx
@@ -285,71 +411,127 @@ unsafe fn draw_item(
         .get(item / n)
         .copied()
         .unwrap_or(Mat4::IDENTITY);
+    let mut material = None;
+    if chunk.material != bound.material {
+        let last = ctx.material_sets.len().saturating_sub(1);
+        let set = match chunk.material {
+            m if !ctx.swap_materials => m,
+            0 => last,
+            m if m == last => 0,
+            m => m,
+        };
+        let headlight = if ctx.untextured.get(chunk.material) == Some(&true) {
+            HEADLIGHT
+        } else {
+            0
+        };
+        material = Some((ctx.material_sets[set], ctx.flags | headlight));
+        bound.material = chunk.material;
+    }
+    let mut index = None;
+    if bound.width != Some(chunk.width) {
+        index = Some(match chunk.width {
+            IndexWidth::U16 => (ctx.indices16, vk::IndexType::UINT16),
+            IndexWidth::U32 => (ctx.indices32, vk::IndexType::UINT32),
+        });
+        bound.width = Some(chunk.width);
+    }
+    DrawCalls {
+        material,
+        index,
+        draw_id: ctx
+            .draw_ids
+            .then(|| u32::try_from(item + 1).unwrap_or(u32::MAX)),
+        mvp: bytemuck_mat4(&(ctx.view_projection * model)),
+        index_count: chunk.index_count,
+        first_index: chunk.first_index,
+        vertex_offset: chunk.vertex_offset,
+    }
+}
+
+/// Records draw item `item`, deciding its calls as it goes.
+/// SAFETY: as [`emit`].
+unsafe fn draw_item(
+    dev: &ash::Device,
+    cb: vk::CommandBuffer,
+    ctx: &DrawContext<'_>,
+    item: usize,
+    bound: &mut Bound,
+) {
+    let calls = plan_item(ctx, item, bound);
+    // SAFETY: per the function's contract.
+    unsafe { emit(dev, cb, ctx.layout, &calls) }
+}
+
+/// Issues one item's calls.
+/// SAFETY: `cb` must be recording inside the render pass (or dynamic
+/// rendering) with a mesh pipeline of `layout` and the vertex buffer bound;
+/// every handle in `calls` alive.
+unsafe fn emit(
+    dev: &ash::Device,
+    cb: vk::CommandBuffer,
+    layout: vk::PipelineLayout,
+    calls: &DrawCalls,
+) {
     // SAFETY: per the function's contract.
     unsafe {
-        if chunk.material != bound.material {
-            let last = ctx.material_sets.len().saturating_sub(1);
-            let set = match chunk.material {
-                m if !ctx.swap_materials => m,
-                0 => last,
-                m if m == last => 0,
-                m => m,
-            };
+        if let Some((set, flags)) = calls.material {
             dev.cmd_bind_descriptor_sets(
                 cb,
                 vk::PipelineBindPoint::GRAPHICS,
-                ctx.layout,
+                layout,
                 0,
-                &[ctx.material_sets[set]],
+                &[set],
                 &[],
             );
-            let headlight = if ctx.untextured.get(chunk.material) == Some(&true) {
-                HEADLIGHT
-            } else {
-                0
-            };
             dev.cmd_push_constants(
                 cb,
-                ctx.layout,
+                layout,
                 vk::ShaderStageFlags::FRAGMENT,
                 MVP_BYTES + 8,
-                &(ctx.flags | headlight).to_ne_bytes(),
+                &flags.to_ne_bytes(),
             );
-            bound.material = chunk.material;
         }
-        if bound.width != Some(chunk.width) {
-            match chunk.width {
-                IndexWidth::U16 => {
-                    dev.cmd_bind_index_buffer(cb, ctx.indices16, 0, vk::IndexType::UINT16)
-                }
-                IndexWidth::U32 => {
-                    dev.cmd_bind_index_buffer(cb, ctx.indices32, 0, vk::IndexType::UINT32)
-                }
-            }
-            bound.width = Some(chunk.width);
+        if let Some((buffer, kind)) = calls.index {
+            dev.cmd_bind_index_buffer(cb, buffer, 0, kind);
         }
-        if ctx.draw_ids {
-            let id = u32::try_from(item + 1).unwrap_or(u32::MAX);
+        if let Some(id) = calls.draw_id {
             dev.cmd_push_constants(
                 cb,
-                ctx.layout,
+                layout,
                 vk::ShaderStageFlags::FRAGMENT,
                 MVP_BYTES + 12,
                 &id.to_ne_bytes(),
             );
         }
-        let mvp = ctx.view_projection * model;
-        let bytes: [u8; MVP_BYTES as usize] = bytemuck_mat4(&mvp);
-        dev.cmd_push_constants(cb, ctx.layout, vk::ShaderStageFlags::VERTEX, 0, &bytes);
+        dev.cmd_push_constants(cb, layout, vk::ShaderStageFlags::VERTEX, 0, &calls.mvp);
         dev.cmd_draw_indexed(
             cb,
-            chunk.index_count,
+            calls.index_count,
             1,
-            chunk.first_index,
-            chunk.vertex_offset,
+            calls.first_index,
+            calls.vertex_offset,
             0,
         );
     }
+}
+
+/// The floor's plan: every item's calls, decided before anything is timed.
+/// Plain frames only: the faults that change which draws are recorded
+/// (`drop-draw`, `slow-gpu`) have no floor.
+pub(crate) fn plan_floor(ctx: &DrawContext<'_>) -> Result<Vec<DrawCalls>> {
+    if ctx.dropped_draw.is_some() || ctx.redraw.is_some() {
+        return Err(RenderError::NotSupported(
+            "the recording floor measures plain frames, without injected faults".into(),
+        ));
+    }
+    let mut bound = Bound {
+        material: usize::MAX,
+        width: None,
+    };
+    Ok((0..ctx.draw_count())
+        .map(|i| plan_item(ctx, i, &mut bound))
+        .collect())
 }
 
 /// Begins a secondary that continues the render pass (or dynamic rendering).

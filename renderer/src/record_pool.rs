@@ -1,107 +1,244 @@
-//! A persistent pool of recording threads: the alternative to spawning
-//! scoped threads every frame. Each pool thread lives as long as the
-//! renderer and runs one job per frame: recording its worker's secondary.
+//! A persistent pool of recording threads that balance the load.
+//!
+//! What the H100 measured with the earlier pool (a channel per thread, one
+//! contiguous range each): at 16 threads equal ranges finished 0.9–2.3 ms
+//! apart, so the slowest range set the frame, and every frame paid a
+//! channel send and a wake-up per thread. Here:
+//!
+//! - the threads live as long as the renderer and wait for a frame by
+//!   watching one atomic word (the frame's generation and how many threads
+//!   it wants): they spin for a short while after a frame, so back-to-back
+//!   frames find them awake, then park, so that between frames they leave
+//!   the CPU to a software rasteriser such as lavapipe;
+//! - a frame is cut into pieces (`chunk::pieces`, contiguous and in draw
+//!   order); thread `t` records piece `t` first, which gives every thread a
+//!   secondary of its own whatever the timing, and the rest are claimed
+//!   from a shared counter, so a thread that starts late or runs slowly
+//!   leaves its share to the others;
+//! - the calling thread only publishes the frame and waits (spinning, then
+//!   parked) for the last thread to finish.
+//!
 //! The workers (and their command pools) stay owned by the renderer and are
-//! lent to exactly one thread per frame, as with scoped threads.
+//! lent each frame to exactly one pool thread; the secondaries come back in
+//! piece order, which the primary executes.
 
 use crate::error::{RenderError, Result};
-use crate::record::{record_range, DrawContext, ThreadSpan, Worker};
+use crate::record::{DrawContext, Recorded, Recording, Worker};
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, OnceLock};
 use std::thread::JoinHandle;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-type Job = Box<dyn FnOnce() + Send + 'static>;
+/// How long an idle thread spins before parking, and how long the caller
+/// spins for the last thread: long enough to cover the gap between two
+/// frames recorded back to back, short enough that a frame's GPU wait is
+/// not spent burning cores a CPU rasteriser needs.
+const SPIN: Duration = Duration::from_micros(200);
 
-struct PoolThread {
-    jobs: Option<mpsc::Sender<Job>>,
-    handle: Option<JoinHandle<()>>,
+/// The word the threads watch: generation in the high bits, the frame's
+/// thread count in the low 16 (read together, so a thread never pairs one
+/// frame's generation with another's count). Generation 0 is "stop".
+const COUNT_BITS: u32 = 16;
+const STOP: u64 = u64::MAX;
+
+/// What one frame asks of the pool. Lives on the caller's stack for the
+/// frame; the threads reach it through `Shared::job` only while `running`
+/// is non-zero.
+struct Job<'a> {
+    dev: &'a ash::Device,
+    /// `workers[t]` is lent to thread `t` alone.
+    workers: *mut Worker,
+    slot: usize,
+    pieces: &'a [Range<usize>],
+    ctx: &'a DrawContext<'a>,
+    epoch: Instant,
+    next: AtomicUsize,
+    out: Vec<OnceLock<Result<Recorded>>>,
+}
+
+#[derive(Default)]
+struct Shared {
+    /// See [`COUNT_BITS`].
+    frame: AtomicU64,
+    /// The current job, type-erased (`*const Job`), valid while `running > 0`.
+    job: AtomicUsize,
+    /// Threads of the current frame not yet done with it.
+    running: AtomicUsize,
+    /// Parking for idle threads (frame published) and for the caller (last
+    /// thread done).
+    idle: Mutex<()>,
+    wake: Condvar,
+    finished: Mutex<()>,
+    done: Condvar,
 }
 
 #[derive(Default)]
 pub(crate) struct RecordPool {
-    threads: Vec<PoolThread>,
+    shared: Arc<Shared>,
+    threads: Vec<JoinHandle<()>>,
+    generation: u64,
 }
 
 impl RecordPool {
-    /// Records every worker's secondary for `slot`, one worker per pool thread.
+    /// Records `pieces` of the frame with one pool thread per worker;
+    /// returns the secondaries in piece order.
     pub fn record(
         &mut self,
         dev: &ash::Device,
         workers: &mut [Worker],
         slot: usize,
-        ranges: &[Range<usize>],
+        pieces: &[Range<usize>],
         ctx: &DrawContext<'_>,
         epoch: Instant,
-    ) -> Result<Vec<ThreadSpan>> {
-        while self.threads.len() < workers.len() {
-            let (tx, rx) = mpsc::channel::<Job>();
+    ) -> Result<Vec<Recorded>> {
+        let threads = workers.len();
+        if threads == 0 || threads >= 1 << COUNT_BITS || pieces.len() < threads {
+            return Err(RenderError::Internal(format!(
+                "{} pieces for {threads} recording threads",
+                pieces.len()
+            )));
+        }
+        while self.threads.len() < threads {
+            let index = self.threads.len();
+            let shared = Arc::clone(&self.shared);
             let handle = std::thread::Builder::new()
-                .name(format!("vkgate-record-{}", self.threads.len()))
-                .spawn(move || {
-                    for job in rx {
-                        job();
-                    }
-                })
+                .name(format!("vkgate-record-{index}"))
+                .spawn(move || thread_loop(&shared, index))
                 .map_err(|e| {
                     RenderError::Internal(format!("cannot start a recording thread: {e}"))
                 })?;
-            self.threads.push(PoolThread {
-                jobs: Some(tx),
-                handle: Some(handle),
-            });
+            self.threads.push(handle);
         }
-        let (done_tx, done_rx) = mpsc::channel::<(usize, Result<ThreadSpan>)>();
-        let mut sent = 0;
-        for (i, (worker, range)) in workers.iter_mut().zip(ranges.iter().cloned()).enumerate() {
-            let done = done_tx.clone();
-            let job: Box<dyn FnOnce() + Send + '_> = Box::new(move || {
-                let r = catch_unwind(AssertUnwindSafe(|| {
-                    record_range(dev, worker, slot, range, ctx, epoch)
-                }))
-                .unwrap_or_else(|_| {
-                    Err(RenderError::Internal("a recording thread panicked".into()))
-                });
-                let _ = done.send((i, r));
-            });
-            // SAFETY: the job borrows `dev`, `worker` and `ctx`, which outlive
-            // this call, and this call does not return before every job it
-            // sent has finished: each job sends exactly one message (panics
-            // are caught), and a job dropped unrun drops its sender, so the
-            // wait below ends either way. Only the lifetime is erased.
-            let job: Job =
-                unsafe { std::mem::transmute::<Box<dyn FnOnce() + Send + '_>, Job>(job) };
-            if let Some(tx) = &self.threads[i].jobs {
-                if tx.send(job).is_ok() {
-                    sent += 1;
-                }
-            }
+        let job = Job {
+            dev,
+            workers: workers.as_mut_ptr(),
+            slot,
+            pieces,
+            ctx,
+            epoch,
+            next: AtomicUsize::new(threads),
+            out: (0..pieces.len()).map(|_| OnceLock::new()).collect(),
+        };
+        self.generation += 1;
+        let s = &*self.shared;
+        s.job.store(&job as *const Job as usize, Ordering::Relaxed);
+        s.running.store(threads, Ordering::Relaxed);
+        {
+            // Under the lock: a thread about to park checks the word while
+            // holding it, so it cannot miss this frame.
+            let _g = s.idle.lock().unwrap_or_else(|e| e.into_inner());
+            s.frame.store(
+                self.generation << COUNT_BITS | threads as u64,
+                Ordering::Release,
+            );
+            s.wake.notify_all();
         }
-        drop(done_tx);
-        let mut spans: Vec<Option<Result<ThreadSpan>>> = (0..workers.len()).map(|_| None).collect();
-        for _ in 0..sent {
-            match done_rx.recv() {
-                Ok((i, r)) => spans[i] = Some(r),
-                Err(_) => break,
-            }
-        }
-        spans
+        // SAFETY (of the lent `job`): this call does not return before
+        // `running` is zero, and a thread touches the job only between
+        // seeing this frame's word and decrementing `running` (panics in
+        // recording are caught, so every participating thread decrements).
+        wait_until_done(s);
+        s.job.store(0, Ordering::Relaxed);
+        job.out
             .into_iter()
-            .map(|s| {
-                s.unwrap_or_else(|| Err(RenderError::Internal("a recording thread is gone".into())))
+            .map(|o| {
+                o.into_inner().unwrap_or_else(|| {
+                    Err(RenderError::Internal("a piece was not recorded".into()))
+                })
             })
             .collect()
     }
 }
 
+fn wait_until_done(s: &Shared) {
+    let spin_until = Instant::now() + SPIN;
+    while s.running.load(Ordering::Acquire) != 0 {
+        if Instant::now() > spin_until {
+            let mut g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
+            while s.running.load(Ordering::Acquire) != 0 {
+                g = s.done.wait(g).unwrap_or_else(|e| e.into_inner());
+            }
+            return;
+        }
+        std::hint::spin_loop();
+    }
+}
+
+/// One pool thread: wait for a frame that includes it, record, repeat.
+fn thread_loop(s: &Shared, index: usize) {
+    let mut seen = 0u64;
+    loop {
+        let word = wait_for_frame(s, seen);
+        if word == STOP {
+            return;
+        }
+        seen = word;
+        let threads = (word & ((1 << COUNT_BITS) - 1)) as usize;
+        if index >= threads {
+            continue; // this frame uses fewer threads
+        }
+        // SAFETY: `running > 0` until this thread decrements it below, so
+        // the job is alive (the caller published it before the word).
+        let job = unsafe { &*(s.job.load(Ordering::Relaxed) as *const Job) };
+        // SAFETY: `index < threads = workers.len()`, and `workers[index]`
+        // is lent to this thread alone for the frame.
+        let worker = unsafe { &mut *job.workers.add(index) };
+        let _ = catch_unwind(AssertUnwindSafe(|| record_share(job, worker, index)));
+        if s.running.fetch_sub(1, Ordering::AcqRel) == 1 {
+            let _g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
+            s.done.notify_one();
+        }
+    }
+}
+
+/// Thread `index`'s share of a frame: its own piece, then whatever pieces
+/// are left. A failed piece is recorded as its error; the others go on.
+fn record_share(job: &Job<'_>, worker: &mut Worker, index: usize) {
+    let mut rec = Recording::new(worker, job.slot);
+    let mut piece = index;
+    while piece < job.pieces.len() {
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            rec.piece(job.dev, job.pieces[piece].clone(), job.ctx, job.epoch)
+        }))
+        .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
+        let _ = job.out[piece].set(r);
+        piece = job.next.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// Waits until the word differs from `seen` and returns it.
+fn wait_for_frame(s: &Shared, seen: u64) -> u64 {
+    let spin_until = Instant::now() + SPIN;
+    loop {
+        let word = s.frame.load(Ordering::Acquire);
+        if word != seen {
+            return word;
+        }
+        if Instant::now() > spin_until {
+            let mut g = s.idle.lock().unwrap_or_else(|e| e.into_inner());
+            loop {
+                let word = s.frame.load(Ordering::Acquire);
+                if word != seen {
+                    return word;
+                }
+                g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
+            }
+        }
+        std::hint::spin_loop();
+    }
+}
+
 impl Drop for RecordPool {
     fn drop(&mut self) {
-        for t in &mut self.threads {
-            t.jobs.take(); // closes the channel: the thread's loop ends
-            if let Some(h) = t.handle.take() {
-                let _ = h.join();
-            }
+        {
+            let _g = self.shared.idle.lock().unwrap_or_else(|e| e.into_inner());
+            self.shared.frame.store(STOP, Ordering::Release);
+            self.shared.wake.notify_all();
+        }
+        for h in self.threads.drain(..) {
+            let _ = h.join();
         }
     }
 }

@@ -4,7 +4,7 @@
 //! device idle (except in teardown).
 
 use crate::camera::Camera;
-use crate::chunk::thread_ranges;
+use crate::chunk::{pieces, thread_ranges};
 use crate::commands::{self, QUERIES};
 use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
 use crate::error::{vk_err, RenderError, Result};
@@ -14,7 +14,8 @@ use crate::pipeline::{
     create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
 };
 use crate::record::{
-    record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan, Worker, FRAMES_IN_FLIGHT,
+    plan_floor, record_parallel, DrawContext, Inheritance, Recording, Redraw, ThreadSpan, Worker,
+    FRAMES_IN_FLIGHT,
 };
 use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
 use crate::scene::Scene;
@@ -152,11 +153,20 @@ impl RenderConfig {
 /// How the worker threads that record secondaries are provided.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Recorder {
-    /// Threads that live as long as the renderer (no spawn per frame).
+    /// Threads that live as long as the renderer (no spawn per frame),
+    /// recording the frame in pieces: each its own first, the rest claimed
+    /// from a shared counter (`record_pool`).
     #[default]
     Pool,
-    /// `std::thread::scope` threads spawned and joined every frame.
+    /// `std::thread::scope` threads spawned and joined every frame, one
+    /// contiguous range each: the simplest correct recorder, kept as the
+    /// reference the pool is measured against.
     Scoped,
+    /// The floor of a draw's cost (`vkgate bench --floor`): one thread, the
+    /// calling one, issues every draw's calls from a plan made before the
+    /// timed part; the same calls, so the same picture, with nothing of the
+    /// recorder's own work inside the timing. One thread only.
+    Floor,
 }
 
 /// Timings of one frame, in milliseconds.
@@ -756,18 +766,34 @@ impl Renderer {
         if cfg.drop_middle_draw {
             ctx.dropped_draw = Some(ctx.draw_count() / 2);
         }
-        let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
+        let floor_plan = match cfg.recorder {
+            Recorder::Floor if cfg.threads != 1 => {
+                return Err(RenderError::NotSupported(
+                    "the recording floor runs on one thread".into(),
+                ))
+            }
+            Recorder::Floor => plan_floor(&ctx)?,
+            _ => vec![],
+        };
         let mut timings = FrameTimings::default();
         let rec_start = Instant::now();
         let workers = &mut self.workers[..cfg.threads];
-        timings.threads = match cfg.recorder {
+        let recorded = match cfg.recorder {
             Recorder::Scoped => {
+                let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
                 record_parallel(&self.dev.raw, workers, slot, &ranges, &ctx, epoch)?
             }
             Recorder::Pool => {
+                let pieces = pieces(ctx.draw_count(), cfg.threads);
                 self.pool
-                    .record(&self.dev.raw, workers, slot, &ranges, &ctx, epoch)?
+                    .record(&self.dev.raw, workers, slot, &pieces, &ctx, epoch)?
             }
+            Recorder::Floor => vec![Recording::new(&mut workers[0], slot).floor(
+                &self.dev.raw,
+                &floor_plan,
+                &ctx,
+                epoch,
+            )?],
         };
         timings.record_ms = rec_start.elapsed().as_secs_f64() * 1e3;
 
@@ -795,7 +821,8 @@ impl Renderer {
         if background {
             secondaries.push(background_cb);
         }
-        secondaries.extend(self.workers[..cfg.threads].iter().map(|w| w.buffer(slot)));
+        secondaries.extend(recorded.iter().map(|r| r.buffer));
+        timings.threads = recorded.into_iter().map(|r| r.span).collect();
         if cfg.drop_last_secondary && cfg.threads > 1 {
             secondaries.pop();
         }

@@ -1,46 +1,57 @@
 //! Thread-count invariance: the picture must not depend on how many threads
 //! record the draws, and the frame timings must show that the threads really
-//! did the recording (one span per thread, each on its own OS thread with its
-//! own pool, the draws split into contiguous, ordered, non-empty ranges).
+//! did the recording: the draws split into contiguous, ordered pieces (one
+//! span each), every one of the N threads recording at least one, each
+//! thread on its own OS thread with its own pool.
 
 mod common;
 
 use common::{assert_no_validation_errors, diff, load_scene, renderer};
-use vkgate_renderer::{Camera, PassKind, RenderConfig, ThreadSpan};
+use std::collections::{BTreeMap, BTreeSet};
+use vkgate_renderer::{Camera, PassKind, Recorder, RenderConfig, ThreadSpan};
 
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
 
-/// Checks one frame's spans for `threads` recording threads over `draws`
-/// draws; `caller` is the id of the thread that called `render`.
+/// Checks one frame's spans (one per piece) for `threads` recording threads
+/// over `draws` draws; `caller` is the id of the thread that called `render`.
 ///
 /// This fails if one thread recorded everything: either every span names the
-/// same thread (caught by "distinct threads"), or one span holds all the draws
-/// while the others are empty (caught by "non-empty whenever draws ≥ N"), or
-/// the recording ran on the calling thread (caught by "not the caller"). A
-/// shared pool, a gap, an overlap or an out-of-order range fails as well; the
-/// unit test below feeds such fabricated lists through this same function.
+/// same thread (caught by "threads recorded"), or one span holds all the
+/// draws while the others are empty (caught by "non-empty whenever draws ≥
+/// pieces"), or the recording ran on the calling thread (caught by "not the
+/// caller"). A pool shared between threads, a thread using two pools, a gap,
+/// an overlap or an out-of-order piece fails as well; the unit test below
+/// feeds such fabricated lists through this same function.
 fn check_spans(
     spans: &[ThreadSpan],
     threads: usize,
     draws: usize,
     caller: &str,
 ) -> Result<(), String> {
-    if spans.len() != threads {
+    if spans.len() < threads {
         return Err(format!("{} spans for {threads} threads", spans.len()));
     }
-    let distinct = |what: &str, keys: Vec<String>| {
-        let set: std::collections::HashSet<_> = keys.iter().collect();
-        if set.len() == keys.len() {
-            Ok(())
-        } else {
-            Err(format!(
-                "{} distinct {what} among {threads} spans: {keys:?}",
-                set.len()
-            ))
-        }
-    };
-    distinct("threads", spans.iter().map(|s| s.thread.clone()).collect())?;
-    distinct("pools", spans.iter().map(|s| s.pool.to_string()).collect())?;
+    let mut pools_of: BTreeMap<&str, BTreeSet<u64>> = BTreeMap::new();
+    for s in spans {
+        pools_of.entry(&s.thread).or_default().insert(s.pool);
+    }
+    if pools_of.len() != threads {
+        return Err(format!(
+            "{} threads recorded for {threads} threads: {:?}",
+            pools_of.len(),
+            pools_of.keys()
+        ));
+    }
+    if let Some((t, p)) = pools_of.iter().find(|(_, p)| p.len() != 1) {
+        return Err(format!("thread {t} recorded with {} pools: {p:?}", p.len()));
+    }
+    let pools: BTreeSet<u64> = pools_of.values().flatten().copied().collect();
+    if pools.len() != threads {
+        return Err(format!(
+            "{} distinct pools among {threads} threads",
+            pools.len()
+        ));
+    }
     if let Some(s) = spans.iter().find(|s| s.thread == caller) {
         return Err(format!(
             "span of draws {}..{} was recorded on the calling thread {caller}",
@@ -56,10 +67,11 @@ fn check_spans(
                 s.first_draw
             ));
         }
-        if draws >= threads && s.draws == 0 {
+        if draws >= spans.len() && s.draws == 0 {
             return Err(format!(
-                "span {i} ({}) is empty although {draws} draws ≥ {threads} threads",
-                s.thread
+                "span {i} ({}) is empty although {draws} draws ≥ {} pieces",
+                s.thread,
+                spans.len()
             ));
         }
         if !(s.start_ms <= s.end_ms && s.reset_ms >= 0.0) {
@@ -156,7 +168,14 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
     // Fewer draws than threads: empty ranges are allowed.
     let few = vec![span("ThreadId(7)", 10, 0, 1), span("ThreadId(8)", 11, 1, 0)];
     assert_eq!(check_spans(&few, 2, 1, caller), Ok(()));
-    let bad: [(&str, Vec<ThreadSpan>); 7] = [
+    // Pieces: a thread may record several, in any interleaving.
+    let pieces = vec![
+        span("ThreadId(7)", 10, 0, 2),
+        span("ThreadId(8)", 11, 2, 1),
+        span("ThreadId(7)", 10, 3, 2),
+    ];
+    assert_eq!(check_spans(&pieces, 2, 5, caller), Ok(()));
+    let bad: [(&str, Vec<ThreadSpan>); 8] = [
         (
             "one thread recorded every range",
             vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 11, 3, 2)],
@@ -182,11 +201,84 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
             vec![span("ThreadId(8)", 11, 3, 2), span("ThreadId(7)", 10, 0, 3)],
         ),
         ("too few spans", vec![span("ThreadId(7)", 10, 0, 5)]),
+        (
+            "a thread switched pools",
+            vec![
+                span("ThreadId(7)", 10, 0, 2),
+                span("ThreadId(8)", 11, 2, 2),
+                span("ThreadId(7)", 12, 4, 1),
+            ],
+        ),
     ];
     for (what, spans) in bad {
         assert!(
             check_spans(&spans, 2, 5, caller).is_err(),
             "the checker accepted: {what}"
         );
+    }
+}
+
+/// A frame large enough to be cut into several pieces per thread, claimed
+/// from the shared counter: the same picture, byte for byte, on any thread
+/// count and with every recorder (the persistent pool's pieces, the scoped
+/// threads' one range each, and the floor's calls planned beforehand), and
+/// the spans show the pieces.
+#[test]
+fn pieces_claimed_by_any_thread_give_the_same_picture() {
+    let mut r = renderer();
+    let scene = load_scene("mask/mask.gltf");
+    let size = glam::Vec3::from(scene.bounds.max) - glam::Vec3::from(scene.bounds.min);
+    let id = r.load(&scene).expect("upload the mask");
+    // 24 overlapping copies, each shifted a little, drawn without a depth
+    // test: the draw order alone decides what shows where, so a piece
+    // executed out of order changes the picture.
+    let instances: Vec<glam::Mat4> = (0..24)
+        .map(|i| glam::Mat4::from_translation(size * glam::Vec3::new(0.01, 0.004, 0.02) * i as f32))
+        .collect();
+    let draws = r.chunk_count(id) * instances.len();
+    let caller = format!("{:?}", std::thread::current().id());
+    let mut first: Option<image::RgbaImage> = None;
+    let runs = [Recorder::Scoped, Recorder::Pool]
+        .into_iter()
+        .flat_map(|r| [1, 2, 3, 8].map(|t| (r, t)))
+        .chain([(Recorder::Floor, 1)]);
+    {
+        for (recorder, threads) in runs {
+            let mut cfg = RenderConfig::new(160, 160);
+            cfg.samples = 4;
+            cfg.threads = threads;
+            cfg.recorder = recorder;
+            cfg.pass = PassKind::Tiled;
+            cfg.instances = instances.clone();
+            cfg.mesh_state.depth = vkgate_renderer::DepthTest::Off;
+            cfg.frames = 3;
+            let what = format!("{recorder:?}, {threads} threads");
+            let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_no_validation_errors(&r, &what);
+            for t in &frame.timings {
+                // The floor records on the calling thread by design.
+                let caller = if recorder == Recorder::Floor {
+                    "-"
+                } else {
+                    &caller
+                };
+                if let Err(e) = check_spans(&t.threads, threads, draws, caller) {
+                    panic!("{what}: {e}\nspans: {:#?}", t.threads);
+                }
+                let expected = match recorder {
+                    Recorder::Pool => vkgate_renderer::chunk::pieces(draws, threads).len(),
+                    Recorder::Scoped | Recorder::Floor => threads,
+                };
+                assert_eq!(t.threads.len(), expected, "{what}: pieces");
+            }
+            let pic = frame.picture().clone();
+            match &first {
+                None => first = Some(pic),
+                Some(one) => {
+                    let d = diff(&pic, one, 0, |_, _| true);
+                    assert_eq!(d.count, 0, "{what} vs Scoped, 1 thread: {d}");
+                }
+            }
+        }
     }
 }

@@ -152,24 +152,25 @@ pub(crate) fn line_chart(
 
 /// One bar of a Gantt chart.
 pub(crate) struct Span {
-    pub label: String,
+    /// Which row (`rows[row]`) the bar is drawn in.
+    pub row: usize,
     pub start: f64,
     pub end: f64,
 }
 
-/// One row per span (a recording thread), from `start` to `end` ms.
-pub(crate) fn gantt(title: &str, spans: &[Span]) -> String {
+/// One row per recording thread, a bar per piece it recorded, from `start`
+/// to `end` ms.
+pub(crate) fn gantt(title: &str, rows: &[String], spans: &[Span]) -> String {
     let x_max = upper(spans.iter().map(|s| s.end.max(s.start)));
-    let n = spans.len().max(1);
+    let n = rows.len().max(1);
     let h = (80 + 28 * n as u32).clamp(140, 900);
     draw(W, h, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(36)
-            .y_label_area_size(48)
+            .y_label_area_size(64)
             .build_cartesian_2d(0f64..x_max, slots(n).into_segmented())?;
-        let labels: Vec<String> = spans.iter().map(|s| s.label.clone()).collect();
         chart
             .configure_mesh()
             .disable_y_mesh()
@@ -177,20 +178,26 @@ pub(crate) fn gantt(title: &str, spans: &[Span]) -> String {
             .y_labels(n)
             .y_label_formatter(&|v| match v {
                 SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
-                    labels.get(*i).cloned().unwrap_or_default()
+                    rows.get(*i).cloned().unwrap_or_default()
                 }
                 SegmentValue::Last => String::new(),
             })
             .draw()?;
-        chart.draw_series(spans.iter().enumerate().map(|(i, s)| {
+        // Pieces of one row alternate in shade, so that two recorded back
+        // to back stay two bars.
+        chart.draw_series(spans.iter().enumerate().map(|(k, s)| {
             let (a, b) = if s.start.is_finite() && s.end.is_finite() {
                 (s.start.min(s.end), s.start.max(s.end))
             } else {
                 (0.0, 0.0)
             };
+            let shade = if k % 2 == 0 { 0.85 } else { 0.55 };
             Rectangle::new(
-                [(a, SegmentValue::Exact(i)), (b, SegmentValue::Exact(i + 1))],
-                colour(i).mix(0.8).filled(),
+                [
+                    (a, SegmentValue::Exact(s.row)),
+                    (b, SegmentValue::Exact(s.row + 1)),
+                ],
+                colour(s.row).mix(shade).filled(),
             )
         }))?;
         Ok(())
@@ -354,14 +361,15 @@ mod tests {
                 (0..n).map(|i| (format!("b{i}"), 1.0 + i as f64)).collect();
             let svg = super::bars("t", "ms", &bars);
             assert!(!svg.contains("width=\"-"), "{n} bars: negative width");
+            let rows: Vec<String> = (0..n).map(|i| format!("T{i}")).collect();
             let spans: Vec<super::Span> = (0..n)
                 .map(|i| super::Span {
-                    label: format!("T{i}"),
+                    row: i,
                     start: 0.0,
                     end: 1.0 + i as f64,
                 })
                 .collect();
-            let svg = super::gantt("t", &spans);
+            let svg = super::gantt("t", &rows, &spans);
             assert!(
                 !svg.contains("height=\"-") && !svg.contains("width=\"-"),
                 "{n} spans"

@@ -36,7 +36,7 @@ use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
 use crate::timing_compare::{change, num3};
 use charts::{Line, Point, Span};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::fmt::Write as _;
 
 /// The accuracy metrics of the speed-against-accuracy section, preferred
@@ -457,9 +457,47 @@ struct ThreadRow<'a> {
 /// Whether every recording thread of the case recorded at least one chunk
 /// (a case without per-thread timings has nothing to chart either).
 fn every_thread_had_work(c: &CaseResult) -> bool {
-    c.timings
-        .as_ref()
-        .is_some_and(|t| !t.threads.is_empty() && t.threads.iter().all(|s| s.chunks > 0))
+    c.timings.as_ref().is_some_and(|t| {
+        let mut chunks: HashMap<&str, u32> = HashMap::new();
+        for s in &t.threads {
+            *chunks.entry(&s.thread).or_default() += s.chunks;
+        }
+        !chunks.is_empty()
+            && chunks.len() as u32 == c.key.as_ref().map_or(0, |k| k.threads)
+            && chunks.values().all(|&n| n > 0)
+    })
+}
+
+/// The timeline's rows (a thread each, in the order they first appear,
+/// labelled with its chunk count) and its bars (a piece each).
+fn thread_rows(spans: &[crate::results::schema::ThreadSpan]) -> (Vec<String>, Vec<Span>) {
+    let mut order: Vec<&str> = vec![];
+    let mut chunks: Vec<u32> = vec![];
+    let bars = spans
+        .iter()
+        .map(|s| {
+            let row = order
+                .iter()
+                .position(|t| *t == s.thread)
+                .unwrap_or_else(|| {
+                    order.push(&s.thread);
+                    chunks.push(0);
+                    order.len() - 1
+                });
+            chunks[row] += s.chunks;
+            Span {
+                row,
+                start: s.start_ms,
+                end: s.end_ms,
+            }
+        })
+        .collect();
+    let rows = chunks
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("T{i} ({n} ch)"))
+        .collect();
+    (rows, bars)
 }
 
 fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
@@ -599,21 +637,11 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
         }
         // The recording timeline of the largest thread count.
         if let Some(last) = rows.last() {
-            let spans: Vec<Span> = last
+            let (rows, spans) = last
                 .case
                 .timings
                 .as_ref()
-                .map(|t| {
-                    t.threads
-                        .iter()
-                        .enumerate()
-                        .map(|(i, s)| Span {
-                            label: format!("T{i} ({} ch)", s.chunks),
-                            start: s.start_ms,
-                            end: s.end_ms,
-                        })
-                        .collect()
-                })
+                .map(|t| thread_rows(&t.threads))
                 .unwrap_or_default();
             if spans.is_empty() {
                 writeln!(
@@ -623,7 +651,12 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
                 )?;
             } else {
                 let chart = charts::gantt(
-                    &format!("recording threads at {} threads", last.threads),
+                    &format!(
+                        "recording threads at {} threads ({} pieces)",
+                        last.threads,
+                        spans.len()
+                    ),
+                    &rows,
                     &spans,
                 );
                 writeln!(out, "{chart}")?;

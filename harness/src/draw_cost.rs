@@ -1,0 +1,156 @@
+//! `vkgate bench --floor`: what one recorded draw costs, against the floor.
+//!
+//! The floor is the same calls (SPEC: a push constant and an indexed draw
+//! per draw, plus the binds where material or index width change) issued
+//! from a plan made before the timing starts (`Recorder::Floor` in the
+//! renderer), on the same device and the same thread count of one. What
+//! vkgate records above it is its own work around the calls. Both are
+//! measured in one process, interleaved round by round (floor, pool,
+//! scoped, floor, …) so that drift on a shared machine falls on all of them,
+//! and the pictures must be equal bit for bit: the floor draws what vkgate
+//! draws, or its timing means nothing.
+
+use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
+use crate::stats;
+use crate::suite::Case;
+use std::time::Duration;
+use vkgate_renderer::{Recorder, Renderer};
+
+/// Frames per recorder per round: a few, so that a round stays short and
+/// the recorders alternate often.
+const FRAMES_PER_ROUND: u32 = 5;
+
+/// One recorder's samples: record wall time per frame, in ms.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    pub recorder: Recorder,
+    pub record_ms: Vec<f64>,
+}
+
+/// The floor measurement of one case.
+#[derive(Clone, Debug)]
+pub struct DrawCost {
+    pub case: String,
+    pub draws: usize,
+    pub rounds: u32,
+    /// Floor first, then the recorders compared with it.
+    pub measured: Vec<Measured>,
+}
+
+const RECORDERS: [Recorder; 3] = [Recorder::Floor, Recorder::Pool, Recorder::Scoped];
+
+/// Measures `case` (a one-thread case) with every recorder, `frames` timed
+/// frames each, interleaved in rounds.
+pub fn measure(renderer: &mut Renderer, case: &Case, frames: u32) -> Result<DrawCost, String> {
+    if case.threads != 1 {
+        return Err(format!(
+            "{}: the floor is measured on one thread",
+            case.name
+        ));
+    }
+    let spec = SceneSpec::of(&case.fixture.source);
+    let (id, bounds) = SceneCache::default().upload(renderer, &spec)?;
+    let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
+    let mut measured: Vec<Measured> = RECORDERS
+        .iter()
+        .map(|&recorder| Measured {
+            recorder,
+            record_ms: vec![],
+        })
+        .collect();
+    let mut first: Option<image::RgbaImage> = None;
+    let mut draws = 0;
+    for _ in 0..rounds {
+        for m in &mut measured {
+            let mut cfg = render_config(case, &bounds, FRAMES_PER_ROUND, Duration::from_secs(60));
+            cfg.recorder = m.recorder;
+            let frame = renderer
+                .render(id, &cfg)
+                .map_err(|e| format!("{} ({:?} recorder): {e}", case.name, m.recorder))?;
+            draws = frame
+                .timings
+                .last()
+                .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
+            m.record_ms
+                .extend(frame.timings.iter().map(|t| t.record_ms));
+            let picture = frame.picture();
+            match &first {
+                None => first = Some(picture.clone()),
+                Some(p) if p != picture => {
+                    return Err(format!(
+                        "{}: the {:?} recorder drew a different picture than the floor: the floor does not record the same calls",
+                        case.name, m.recorder
+                    ))
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    Ok(DrawCost {
+        case: case.name.clone(),
+        draws,
+        rounds,
+        measured,
+    })
+}
+
+fn name(r: Recorder) -> &'static str {
+    match r {
+        Recorder::Floor => "floor (planned calls only)",
+        Recorder::Pool => "vkgate (pool, the default)",
+        Recorder::Scoped => "vkgate (scoped threads)",
+    }
+}
+
+/// The measurement as a markdown section: ns per draw and each recorder's
+/// ratio to the floor with a 95 % bootstrap interval.
+pub fn table(c: &DrawCost) -> String {
+    let mut s = format!(
+        "\n## The cost of a draw: {} ({} draws, 1 thread, {} rounds of {} frames per recorder, interleaved)\n\n| recorder | record ms (median) | ns per draw | against the floor (95 % CI) |\n|---|---:|---:|---:|\n",
+        c.case, c.draws, c.rounds, FRAMES_PER_ROUND
+    );
+    let floor = &c.measured[0].record_ms;
+    for m in &c.measured {
+        let med = stats::median(&m.record_ms).unwrap_or(f64::NAN);
+        let ns = med * 1e6 / c.draws.max(1) as f64;
+        let vs = if m.recorder == Recorder::Floor {
+            "1".to_string()
+        } else {
+            stats::ratio_ci(&m.record_ms, floor, 0.95, 2000, stats::DEFAULT_SEED)
+                .map_or("–".into(), |r| {
+                    format!("{:.2}× [{:.2}, {:.2}]", r.ratio, r.lo, r.hi)
+                })
+        };
+        s += &format!("| {} | {med:.3} | {ns:.1} | {vs} |\n", name(m.recorder));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_states_ns_per_draw_and_the_ratio_to_the_floor() {
+        let c = DrawCost {
+            case: "grid/top/512x512/threads-1/msaa-1/pass-tiled".into(),
+            draws: 20_000,
+            rounds: 4,
+            measured: vec![
+                Measured {
+                    recorder: Recorder::Floor,
+                    record_ms: vec![1.0, 1.0, 1.1, 0.9],
+                },
+                Measured {
+                    recorder: Recorder::Pool,
+                    record_ms: vec![1.2, 1.2, 1.3, 1.1],
+                },
+                Measured {
+                    recorder: Recorder::Scoped,
+                    record_ms: vec![2.0, 2.0, 2.0, 2.0],
+                },
+            ],
+        };
+        insta::assert_snapshot!(table(&c));
+    }
+}
