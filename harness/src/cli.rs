@@ -223,6 +223,24 @@ pub enum Command {
         #[arg(long, default_value_t = 4096)]
         texture_size: u32,
     },
+    /// Loads a large mesh side by side with tobj parsing the same file
+    /// alone, each phase in a process of its own (time and peak resident
+    /// memory): tobj, vkgate's load, the cached load, and load + upload +
+    /// first frame at 1920x1080.
+    LoadBench {
+        /// The mesh (an OBJ, for the tobj phase).
+        mesh: PathBuf,
+        /// Rounds of every phase, interleaved.
+        #[arg(long, default_value_t = 2)]
+        rounds: u32,
+        /// Device of the first-frame phase.
+        #[arg(long)]
+        device: Option<String>,
+        /// Run one phase in this process and print its report (used by the
+        /// benchmark for its children).
+        #[arg(long, hide = true)]
+        phase: Option<String>,
+    },
     #[command(name = "__worker", hide = true)]
     Worker(WorkerArgs),
 }
@@ -474,7 +492,7 @@ impl<E: std::error::Error> From<E> for CommandError {
     }
 }
 
-type CliResult = Result<i32, CommandError>;
+pub(crate) type CliResult = Result<i32, CommandError>;
 
 pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
@@ -561,6 +579,15 @@ pub fn main_with(cli: Cli) -> i32 {
             out,
             texture_size,
         } => gen_mesh(vertices, &out, texture_size),
+        Command::LoadBench {
+            mesh,
+            rounds,
+            device,
+            phase,
+        } => match phase {
+            Some(p) => crate::load_bench::run_phase(&mesh, &p, device.as_deref()),
+            None => crate::load_bench::run(&mesh, rounds, device.as_deref()),
+        },
         Command::Worker(a) => Ok(worker(a)),
     };
     match result {

@@ -44,6 +44,7 @@ pub mod exit;
 pub mod expectations;
 pub mod gen_mesh;
 pub mod html;
+pub mod load_bench;
 pub mod mesh_cache;
 pub mod outcome;
 pub mod outcome_diff;

@@ -37,6 +37,10 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // and the first material library that failed.
     let origins: RefCell<HashMap<String, PathBuf>> = RefCell::default();
     let mtl_failure: RefCell<Option<SceneErrorKind>> = RefCell::default();
+    // Textures start decoding as soon as their library is read (the
+    // `mtllib` line comes first), on threads of their own, while the
+    // faces are still being parsed.
+    let prefetch: RefCell<Prefetch> = RefCell::default();
     // Every field named (tobj's `merging`/`reordering` features, off here,
     // would add fields and make this fail to compile, which is wanted).
     let options = tobj::LoadOptions {
@@ -84,6 +88,9 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
                     origins
                         .entry(m.name.clone())
                         .or_insert_with(|| mtl_path.clone());
+                    prefetch
+                        .borrow_mut()
+                        .start(path, Some(&mtl_path), m, limits);
                 }
             }
             Err(e) => fail(format!("mtl parse error: {e}")),
@@ -112,7 +119,10 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         ));
     }
 
-    let mut builder = Builder::default();
+    let mut builder = Builder {
+        prefetch: prefetch.into_inner(),
+        ..Builder::default()
+    };
     for model in &models {
         let mesh = &model.mesh;
         let group = builder.group_for(path, mesh.material_id, &tobj_materials, &origins, limits)?;
@@ -193,6 +203,68 @@ struct Builder {
     by_material: HashMap<Option<usize>, usize>,
     /// Resolved texture path (and sampler-neutral) → index in `textures`.
     by_texture: HashMap<PathBuf, usize>,
+    prefetch: Prefetch,
+}
+
+type Decoded = Result<Texture, super::texture::TextureError>;
+
+/// Textures being decoded ahead, by resolved path. Each is the very call
+/// [`Builder::material`] would make, so its result (or error) is the same;
+/// one that no face's material uses is decoded for nothing and dropped.
+#[derive(Default)]
+struct Prefetch(HashMap<PathBuf, std::thread::JoinHandle<Decoded>>);
+
+impl Prefetch {
+    fn start(
+        &mut self,
+        path: &Path,
+        mtl: Option<&Path>,
+        m: &tobj::Material,
+        limits: &TextureLimits,
+    ) {
+        let Some(map_kd) = &m.diffuse_texture else {
+            return;
+        };
+        let Ok(file) = texture_path(path, mtl, map_kd) else {
+            return; // `material` reports it
+        };
+        if self.0.contains_key(&file) {
+            return;
+        }
+        let (f, limits) = (file.clone(), *limits);
+        let spawned = std::thread::Builder::new()
+            .name("vkgate-texture".into())
+            .spawn(move || load_texture_file(&f, &f.display().to_string(), &limits));
+        if let Ok(handle) = spawned {
+            self.0.insert(file, handle);
+        }
+    }
+
+    /// The texture at `file`: the prefetched result, else decoded now.
+    fn take(&mut self, file: &Path, limits: &TextureLimits) -> Decoded {
+        match self.0.remove(file).map(|h| h.join()) {
+            Some(Ok(decoded)) => decoded,
+            // Not prefetched, or its thread panicked: decode here (a panic
+            // in the decoder then shows where it belongs).
+            _ => load_texture_file(file, &file.display().to_string(), limits),
+        }
+    }
+}
+
+/// Where a `map_Kd` statement points: its file resolved against the MTL's
+/// folder (else the mesh's), confined to the mesh's folder.
+fn texture_path(
+    path: &Path,
+    mtl: Option<&Path>,
+    map_kd: &str,
+) -> Result<PathBuf, (String, String)> {
+    let map = parse_texture_map(map_kd).map_err(|p| (map_kd.to_string(), p))?;
+    let base = mtl
+        .and_then(|p| p.parent())
+        .or_else(|| path.parent())
+        .unwrap_or(Path::new(""));
+    let root = path.parent().unwrap_or(Path::new(""));
+    super::confine::resolve(root, base, &normalise(&map.file)).map_err(|p| (map.file.clone(), p))
 }
 
 impl Builder {
@@ -260,18 +332,15 @@ impl Builder {
             )
         };
         let map = parse_texture_map(map_kd).map_err(|p| tex_error(map_kd.clone(), p))?;
-        let base = mtl
-            .and_then(|p| p.parent())
-            .or_else(|| path.parent())
-            .unwrap_or(Path::new(""));
-        let root = path.parent().unwrap_or(Path::new(""));
-        let file = super::confine::resolve(root, base, &normalise(&map.file))
-            .map_err(|p| tex_error(map.file.clone(), p))?;
+        let file = texture_path(path, mtl.map(PathBuf::as_path), map_kd)
+            .map_err(|(what, p)| tex_error(what, p))?;
         let texture = match self.by_texture.get(&file) {
             Some(&t) => t,
             None => {
                 let name = file.display().to_string();
-                let tex = load_texture_file(&file, &name, limits)
+                let tex = self
+                    .prefetch
+                    .take(&file, limits)
                     .map_err(|e| tex_error(name, e.to_string()))?;
                 self.textures.push(tex);
                 self.by_texture.insert(file, self.textures.len() - 1);
