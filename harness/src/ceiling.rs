@@ -9,6 +9,7 @@
 //! the mesh pipeline has). No recording cost to speak of (one draw) and no
 //! overdraw beyond one layer: what is left is vertex and raster throughput.
 
+use crate::results::schema::Results;
 use crate::stats;
 use crate::suite::Suite;
 use std::path::PathBuf;
@@ -146,6 +147,7 @@ pub fn measure(
 pub fn bench(
     renderer: &mut Renderer,
     suite: &Suite,
+    results: &Results,
     triangles: Option<u64>,
     frames: u32,
 ) -> Result<String, String> {
@@ -179,7 +181,46 @@ pub fn bench(
         &levels,
         frames,
     )?;
-    Ok(table(drawn, first.width, first.height, &measured))
+    let mut s = table(drawn, first.width, first.height, &measured);
+    s += &against(results, &measured);
+    Ok(s)
+}
+
+/// Each case's GPU and frame time (medians) against the ceiling at its
+/// MSAA level: Table 1's frame times read against what the device can do.
+pub fn against(results: &Results, levels: &[Level]) -> String {
+    let mut s = String::from(
+        "\n| case | GPU ms | frame ms | ceiling ms | GPU / ceiling | frame / ceiling |\n|---|---:|---:|---:|---:|---:|\n",
+    );
+    let mut rows = 0;
+    for c in &results.cases {
+        let (Some(key), Some(t)) = (&c.key, &c.timings) else {
+            continue;
+        };
+        let Some(level) = levels.iter().find(|l| l.msaa == key.msaa) else {
+            continue;
+        };
+        let ceiling = stats::median(&level.ms).unwrap_or(f64::NAN);
+        let samples = t.samples.as_ref();
+        let gpu = samples.and_then(|s| stats::median(&s.gpu_ms)).or(t.gpu_ms);
+        let frame = samples.and_then(|s| stats::median(&s.frame_ms));
+        let cell = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
+        let ratio =
+            |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{:.2}×", v / ceiling));
+        s += &format!(
+            "| {} | {} | {} | {ceiling:.3} | {} | {} |\n",
+            c.name,
+            cell(gpu),
+            cell(frame),
+            ratio(gpu),
+            ratio(frame)
+        );
+        rows += 1;
+    }
+    if rows == 0 {
+        return String::new();
+    }
+    s
 }
 
 /// Triangles a case draws: its mesh's, times a grid fixture's instances.

@@ -416,9 +416,10 @@ pub struct BenchExtras {
     /// levels), at the suite's picture size.
     #[arg(long)]
     pub ceiling: bool,
-    /// The ceiling's triangle count (default: the suite's mesh's).
+    /// The ceiling's triangle count (default: the suite's mesh's);
+    /// repeatable, for one ceiling per count.
     #[arg(long, value_name = "N")]
-    pub ceiling_triangles: Option<u64>,
+    pub ceiling_triangles: Vec<u64>,
 }
 
 #[derive(Args, Debug)]
@@ -1246,13 +1247,21 @@ fn bench(
             table += &crate::draw_cost::table(&cost);
         }
         if extra.ceiling {
-            table += &crate::ceiling::bench(
-                &mut renderer,
-                &suite,
-                extra.ceiling_triangles,
-                runner.opts.repeat,
-            )
-            .map_err(CommandError::usage)?;
+            let counts: Vec<Option<u64>> = if extra.ceiling_triangles.is_empty() {
+                vec![None]
+            } else {
+                extra.ceiling_triangles.iter().copied().map(Some).collect()
+            };
+            for triangles in counts {
+                table += &crate::ceiling::bench(
+                    &mut renderer,
+                    &suite,
+                    &results,
+                    triangles,
+                    runner.opts.repeat,
+                )
+                .map_err(CommandError::usage)?;
+            }
         }
     }
     crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;
