@@ -4,7 +4,9 @@
 //! filtering with no LOD bias, so that each sample is filtered over its own
 //! footprint, box-downsampled 4x4 in linear light: supersampling, done
 //! once); then every knob that
-//! changes accuracy — MSAA × render scale × texture filtering — is rendered,
+//! changes accuracy — MSAA × render scale × texture filtering, and detail
+//! (the mesh simplified to a half, a quarter, or about one triangle per
+//! covered sample) — is rendered,
 //! timed (median GPU time of K frames) and scored by its mean FLIP error
 //! against the ground truth. The results feed report.html's scatter and
 //! Pareto front (metric `ground_truth_flip_mean`).
@@ -15,10 +17,13 @@ use crate::results::schema::{CaseResult, CaseTimings, Results, RunHeader, Sample
 use crate::suite::{Case, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::BTreeSet;
-use vkgate_renderer::scene::Scene;
+use vkgate_renderer::scene::detail::{self, Detail};
 use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
 
 pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
+/// Detail levels beside full (scale 1, mipmapped): a half, a quarter, and
+/// about one triangle per covered sample.
+pub const DETAILS: [Detail; 3] = [Detail::Ratio(0.5), Detail::Ratio(0.25), Detail::Auto];
 pub const FILTERS: [TextureFilter; 3] = [
     TextureFilter::Nearest,
     TextureFilter::Linear,
@@ -136,7 +141,7 @@ pub fn measure(
         if !seen.insert(group.clone()) {
             continue;
         }
-        let scene = Scene::load(mesh).map_err(|e| e.to_string())?;
+        let (scene, _) = crate::mesh_cache::load(mesh).map_err(|e| e.to_string())?;
         let id = renderer.load(&scene).map_err(|e| e.to_string())?;
         // The case as the run draws it; accuracy varies only its size,
         // sample count and texture filtering, on one thread and `tiled`.
@@ -160,6 +165,8 @@ pub fn measure(
             .render(id, &truth_cfg)
             .map_err(|e| format!("{group}: ground truth: {e}"))?;
         let truth = box_downsample(truth.picture(), 4);
+        let mut simplified: std::collections::HashMap<usize, vkgate_renderer::SceneId> =
+            Default::default();
         let _ = suite;
         for &msaa in &msaa_levels {
             for scale in SCALES {
@@ -179,46 +186,99 @@ pub fn measure(
                     });
                     let name =
                         format!("{group}/msaa-{msaa}/scale-{scale}/filter-{}", filter.name());
-                    let frame = renderer
-                        .render(id, &cfg)
-                        .map_err(|e| format!("{name}: {e}"))?;
-                    let picture = to_size(frame.picture(), case.width, case.height);
-                    let flip = Method::Flip(FlipParams {
-                        max_mean: 1.0,
-                        max_at_percentile: 1.0,
-                        percentile: 0.99,
-                    });
-                    let cmp = compare::compare(&flip, &picture, &truth);
-                    let error = cmp.metrics.get("flip_mean").copied().unwrap_or(f64::NAN);
-                    let gpu: Vec<f64> = frame.timings.iter().filter_map(|t| t.gpu_ms).collect();
-                    let frame_ms: Vec<f64> = frame.timings.iter().map(|t| t.frame_ms).collect();
-                    let gpu_ms = crate::stats::median(&gpu)
-                        .or_else(|| crate::stats::median(&frame_ms))
-                        .unwrap_or(f64::NAN);
-                    let mut r = CaseResult::new(&name, Outcome::Pass, Verdict::Pass);
-                    r.metrics.insert("ground_truth_flip_mean".into(), error);
-                    r.timings = Some(CaseTimings {
-                        gpu_ms: crate::stats::median(&gpu),
-                        samples: Some(Samples {
-                            gpu_ms: gpu,
-                            frame_ms,
-                            record_ms: vec![],
-                        }),
-                        ..CaseTimings::default()
-                    });
+                    let (r, p) = score(renderer, id, &cfg, &truth, &name, &group, case)?;
                     results.push(r);
-                    points.push(Point {
-                        name,
-                        group: group.clone(),
-                        error,
-                        gpu_ms,
-                    });
+                    points.push(p);
                 }
             }
+            // Detail: fewer triangles at scale 1 with mipmapping, each
+            // simplification uploaded once.
+            for detail in DETAILS {
+                let covered =
+                    detail::covered_fraction(&scene, &base.camera, case.width, case.height)
+                        * f64::from(case.width)
+                        * f64::from(case.height)
+                        * f64::from(msaa);
+                let Some(target) = detail::budget(detail, scene.triangle_count(), covered) else {
+                    continue;
+                };
+                let sid = match simplified.get(&target) {
+                    Some(&sid) => sid,
+                    None => {
+                        let s = detail::simplify(scene.clone(), target);
+                        let sid = renderer.load(&s.scene).map_err(|e| e.to_string())?;
+                        simplified.insert(target, sid);
+                        sid
+                    }
+                };
+                let mut cfg = base.clone();
+                cfg.samples = msaa;
+                cfg.frames = repeat.max(1);
+                cfg.warmup = 1;
+                cfg.texture_override = Some(TextureOverride {
+                    filter: TextureFilter::Mipmapped,
+                    lod_bias_milli: 0,
+                });
+                let name = format!("{group}/msaa-{msaa}/scale-1/filter-mipmapped/detail-{detail}");
+                let (mut r, p) = score(renderer, sid, &cfg, &truth, &name, &group, case)?;
+                r.metrics.insert("triangles".into(), target as f64);
+                results.push(r);
+                points.push(p);
+            }
+        }
+        for (_, sid) in simplified.drain() {
+            renderer.unload(sid);
         }
         renderer.unload(id);
     }
     Ok((results, points))
+}
+
+/// Renders `cfg`, scores it against `truth` (mean FLIP at the case's size)
+/// and times it: one result and one chart point.
+fn score(
+    renderer: &mut Renderer,
+    id: vkgate_renderer::SceneId,
+    cfg: &vkgate_renderer::RenderConfig,
+    truth: &RgbaImage,
+    name: &str,
+    group: &str,
+    case: &Case,
+) -> Result<(CaseResult, Point), String> {
+    let frame = renderer
+        .render(id, cfg)
+        .map_err(|e| format!("{name}: {e}"))?;
+    let picture = to_size(frame.picture(), case.width, case.height);
+    let flip = Method::Flip(FlipParams {
+        max_mean: 1.0,
+        max_at_percentile: 1.0,
+        percentile: 0.99,
+    });
+    let cmp = compare::compare(&flip, &picture, truth);
+    let error = cmp.metrics.get("flip_mean").copied().unwrap_or(f64::NAN);
+    let gpu: Vec<f64> = frame.timings.iter().filter_map(|t| t.gpu_ms).collect();
+    let frame_ms: Vec<f64> = frame.timings.iter().map(|t| t.frame_ms).collect();
+    let gpu_ms = crate::stats::median(&gpu)
+        .or_else(|| crate::stats::median(&frame_ms))
+        .unwrap_or(f64::NAN);
+    let mut r = CaseResult::new(name, Outcome::Pass, Verdict::Pass);
+    r.metrics.insert("ground_truth_flip_mean".into(), error);
+    r.timings = Some(CaseTimings {
+        gpu_ms: crate::stats::median(&gpu),
+        samples: Some(Samples {
+            gpu_ms: gpu,
+            frame_ms,
+            record_ms: vec![],
+        }),
+        ..CaseTimings::default()
+    });
+    let point = Point {
+        name: name.to_string(),
+        group: group.to_string(),
+        error,
+        gpu_ms,
+    };
+    Ok((r, point))
 }
 
 /// The table `vkgate accuracy` prints: per point, time, error, Pareto mark.

@@ -365,6 +365,12 @@ pub struct RenderArgs {
     /// Any mesh file (OBJ, glTF, GLB) instead of a case, framed from its bounds.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
+    /// How much of the mesh to draw: `full`, `auto` (at most about one
+    /// triangle per sample the mesh's bounding box covers at this size and
+    /// MSAA) or a fraction of the triangles in (0, 1], simplified with
+    /// meshoptimizer.
+    #[arg(long, default_value = "full")]
+    pub detail: String,
     /// Recording threads, each with its own command pool (1 to 64; default 1).
     /// With --mesh only: a case's name fixes its threads.
     #[arg(long)]
@@ -995,6 +1001,32 @@ fn gen_mesh(vertices: u64, out: &Path, texture_size: u32) -> CliResult {
     Ok(exit::SUCCESS)
 }
 
+/// `scene` at `detail` for the picture `cfg` draws, saying what was done.
+fn with_detail(
+    scene: vkgate_renderer::scene::Scene,
+    detail: vkgate_renderer::scene::detail::Detail,
+    cfg: &vkgate_renderer::RenderConfig,
+) -> vkgate_renderer::scene::Scene {
+    use vkgate_renderer::scene::detail;
+    let triangles = scene.triangle_count();
+    let covered = detail::covered_fraction(&scene, &cfg.camera, cfg.width, cfg.height)
+        * f64::from(cfg.width)
+        * f64::from(cfg.height)
+        * f64::from(cfg.samples);
+    let Some(target) = detail::budget(detail, triangles, covered) else {
+        return scene;
+    };
+    let t = Instant::now();
+    let s = detail::simplify(scene, target);
+    crate::errln!(
+        "note: detail {detail}: {triangles} triangles simplified to {} (budget {target}, about {covered:.0} covered samples; error {:.5} of the mesh's extent) in {:.0} ms",
+        s.scene.triangle_count(),
+        s.error,
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    s.scene
+}
+
 fn render(a: &RenderArgs) -> CliResult {
     let validation = if a.no_validation {
         Validation::Off
@@ -1016,6 +1048,10 @@ fn render(a: &RenderArgs) -> CliResult {
         }
     };
     let injections = parse_injections(&a.inject)?;
+    let detail: vkgate_renderer::scene::detail::Detail = a
+        .detail
+        .parse()
+        .map_err(|e| CommandError::usage(format!("--detail: {e}")))?;
     // Only a new file or a regular one is replaced: never a device node, a
     // FIFO, a directory or what a symlink points at.
     if let Ok(meta) = std::fs::symlink_metadata(&a.out) {
@@ -1129,6 +1165,7 @@ fn render(a: &RenderArgs) -> CliResult {
         }
         What::Mesh(cfg) => cfg.clone(),
     };
+    let scene = with_detail(scene, detail, &cfg);
     cfg.recorder = recorder;
     for i in &injections {
         i.apply(&mut cfg);

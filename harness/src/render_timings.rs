@@ -27,9 +27,12 @@ pub fn median_timings(frames: &[FrameTimings]) -> FrameTimings {
 
 pub fn format(load_ms: f64, upload_ms: f64, t: &FrameTimings, frames: usize) -> String {
     let mut s = format!("load {load_ms:.1} ms, upload {upload_ms:.1} ms");
+    let threads: std::collections::HashSet<&str> =
+        t.threads.iter().map(|p| p.thread.as_str()).collect();
     s += &format!(
-        "\nrecord {:.2} ms wall ({} threads), primary {:.3} ms, submit {:.3} ms, wait {:.2} ms, readback {:.2} ms, frame {:.2} ms",
+        "\nrecord {:.2} ms wall ({} threads, {} pieces), primary {:.3} ms, submit {:.3} ms, wait {:.2} ms, readback {:.2} ms, frame {:.2} ms",
         t.record_ms,
+        threads.len(),
         t.threads.len(),
         t.primary_ms,
         t.submit_ms,

@@ -6,6 +6,7 @@
 //! material. Node transforms are baked into the positions at load time.
 
 pub mod confine;
+pub mod detail;
 mod error;
 mod gltf_loader;
 mod gltf_refs;
