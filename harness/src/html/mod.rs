@@ -454,16 +454,17 @@ struct ThreadRow<'a> {
     frame: Option<f64>,
 }
 
-/// Whether every recording thread of the case recorded at least one chunk
-/// (a case without per-thread timings has nothing to chart either).
-fn every_thread_had_work(c: &CaseResult) -> bool {
+/// Whether every one of the case's `threads` recording threads recorded at
+/// least one chunk (a case without per-thread timings has nothing to chart
+/// either). Spans are pieces: a thread may have several.
+fn every_thread_had_work(c: &CaseResult, threads: u32) -> bool {
     c.timings.as_ref().is_some_and(|t| {
         let mut chunks: HashMap<&str, u32> = HashMap::new();
         for s in &t.threads {
             *chunks.entry(&s.thread).or_default() += s.chunks;
         }
         !chunks.is_empty()
-            && chunks.len() as u32 == c.key.as_ref().map_or(0, |k| k.threads)
+            && chunks.len() as u32 == threads
             && chunks.values().all(|&n| n > 0)
     })
 }
@@ -534,7 +535,7 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
     // of fewer chunks than threads leaves threads idle, and its "speedup"
     // measures dispatch, not recording.
     let total = groups.len();
-    groups.retain(|_, g| g.values().all(|c| every_thread_had_work(c)));
+    groups.retain(|_, g| g.iter().all(|(&t, c)| every_thread_had_work(c, t)));
     if groups.len() < total {
         writeln!(
             out,
