@@ -165,7 +165,8 @@ pub fn measure(
             .render(id, &truth_cfg)
             .map_err(|e| format!("{group}: ground truth: {e}"))?;
         let truth = box_downsample(truth.picture(), 4);
-        let mut simplified: std::collections::HashMap<usize, vkgate_renderer::SceneId> =
+        // Budget → the simplified scene's upload and its triangle count.
+        let mut simplified: std::collections::HashMap<usize, (vkgate_renderer::SceneId, usize)> =
             Default::default();
         let _ = suite;
         for &msaa in &msaa_levels {
@@ -202,15 +203,21 @@ pub fn measure(
                 let Some(target) = detail::budget(detail, scene.triangle_count(), covered) else {
                     continue;
                 };
-                let sid = match simplified.get(&target) {
-                    Some(&sid) => sid,
+                let (sid, drawn) = match simplified.get(&target) {
+                    Some(&known) => known,
                     None => {
                         let s = detail::simplify(scene.clone(), target);
+                        let drawn = s.scene.triangle_count();
                         let sid = renderer.load(&s.scene).map_err(|e| e.to_string())?;
-                        simplified.insert(target, sid);
-                        sid
+                        simplified.insert(target, (sid, drawn));
+                        (sid, drawn)
                     }
                 };
+                if drawn >= scene.triangle_count() {
+                    // Nothing could be dropped (a box of UV islands): the
+                    // point would repeat full detail's.
+                    continue;
+                }
                 let mut cfg = base.clone();
                 cfg.samples = msaa;
                 cfg.frames = repeat.max(1);
@@ -221,12 +228,12 @@ pub fn measure(
                 });
                 let name = format!("{group}/msaa-{msaa}/scale-1/filter-mipmapped/detail-{detail}");
                 let (mut r, p) = score(renderer, sid, &cfg, &truth, &name, &group, case)?;
-                r.metrics.insert("triangles".into(), target as f64);
+                r.metrics.insert("triangles".into(), drawn as f64);
                 results.push(r);
                 points.push(p);
             }
         }
-        for (_, sid) in simplified.drain() {
+        for (_, (sid, _)) in simplified.drain() {
             renderer.unload(sid);
         }
         renderer.unload(id);

@@ -307,12 +307,22 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cases = cases(&out);
-    // MSAA levels of the device that the suite sweeps (1 and 4 on lavapipe) x 3 scales x 3 filters.
-    assert!(
-        cases.len() % 9 == 0 && !cases.is_empty(),
-        "{} cases",
-        cases.len()
-    );
+    // MSAA levels of the device that the suite sweeps (1 and 4 on lavapipe)
+    // x 3 scales x 3 filters, and the detail levels that drop triangles.
+    let knobs = cases
+        .iter()
+        .filter(|c| !field(c, "name").contains("/detail-"))
+        .count();
+    assert!(knobs % 9 == 0 && knobs > 0, "{knobs} cases");
+    // The box's 12 triangles are six UV islands of two: no simplification
+    // can drop one, so no detail point repeats full detail's (the mask's
+    // are in docs/reports; simplifying is tested in the renderer).
+    let detail: Vec<&str> = cases
+        .iter()
+        .map(|c| field(c, "name"))
+        .filter(|n| n.contains("/detail-"))
+        .collect();
+    assert!(detail.is_empty(), "{detail:?}");
     let err = |name: &str| {
         let c = cases
             .iter()

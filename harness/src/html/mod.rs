@@ -463,9 +463,7 @@ fn every_thread_had_work(c: &CaseResult, threads: u32) -> bool {
         for s in &t.threads {
             *chunks.entry(&s.thread).or_default() += s.chunks;
         }
-        !chunks.is_empty()
-            && chunks.len() as u32 == threads
-            && chunks.values().all(|&n| n > 0)
+        !chunks.is_empty() && chunks.len() as u32 == threads && chunks.values().all(|&n| n > 0)
     })
 }
 
