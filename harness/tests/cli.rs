@@ -356,6 +356,50 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     assert!(html.contains("<svg") && !html.contains("No ground-truth error measured"));
 }
 
+/// The ground truth on a real textured scan: the mask's error falls with
+/// the render scale at every filter (supersampling approaches the truth;
+/// with the old +2 LOD bias 1x beat 2x on the H100), and with fewer
+/// triangles it rises (full, then a half, then a quarter).
+#[test]
+fn accuracy_ranks_the_mask_by_render_scale_and_detail() {
+    let out = tmp("accuracy-mask");
+    let o = vkgate(&[
+        "accuracy",
+        "mask/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--repeat",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases = cases(&out);
+    let err = |suffix: &str| {
+        cases
+            .iter()
+            .find(|c| field(c, "name").ends_with(suffix))
+            .and_then(|c| c["metrics"]["ground_truth_flip_mean"].as_f64())
+            .unwrap_or_else(|| panic!("no {suffix}"))
+    };
+    for filter in ["nearest", "linear", "mipmapped"] {
+        let e = |scale: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
+        assert!(
+            e("2") < e("1") && e("1") < e("0.5"),
+            "{filter}: errors at scale 0.5, 1, 2: {}, {}, {}",
+            e("0.5"),
+            e("1"),
+            e("2")
+        );
+    }
+    let d = |detail: &str| err(&format!("msaa-1/scale-1/filter-mipmapped{detail}"));
+    assert!(
+        d("") < d("/detail-0.5") && d("/detail-0.5") < d("/detail-0.25"),
+        "detail full, 0.5, 0.25: {}, {}, {}",
+        d(""),
+        d("/detail-0.5"),
+        d("/detail-0.25")
+    );
+}
+
 #[test]
 fn manifest_errors_exit_2_naming_the_file_and_problem() {
     let dir = tmp("manifests");

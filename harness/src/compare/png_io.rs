@@ -12,7 +12,7 @@ use std::io::{self, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use image::codecs::png::{PngDecoder, PngEncoder};
+use image::codecs::png::{CompressionType, FilterType, PngDecoder, PngEncoder};
 use image::{DynamicImage, ImageDecoder, ImageEncoder, ImageError, Limits, RgbaImage};
 
 /// The largest width or height accepted (as a PNG header states it).
@@ -187,6 +187,30 @@ pub fn load_reference(
 /// the next run, or an artifact a person opens). The parent directory must
 /// exist.
 pub fn save_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
+    save(path, image, Kept::Durable)
+}
+
+/// How a PNG is kept.
+#[derive(Clone, Copy, PartialEq)]
+enum Kept {
+    /// Best compression, and synced to disk before the rename: references,
+    /// the pictures bless takes references from, artifacts.
+    Durable,
+    /// Fast compression, left to the page cache (still written to a
+    /// temporary and renamed, so never half-written under its name): every
+    /// case's picture in `pictures/`, one per case, where the sync and the
+    /// slow compression were most of the harness's own time per case. The
+    /// journal, which holds the verdict, is still synced.
+    Working,
+}
+
+/// [`save_png`] for a case's working picture (`pictures/`): see
+/// [`Kept::Working`].
+pub fn save_working_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
+    save(path, image, Kept::Working)
+}
+
+fn save(path: &Path, image: &RgbaImage, kept: Kept) -> Result<(), ImageFileError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
@@ -200,7 +224,7 @@ pub fn save_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
-    let result = write_png(&temp, image).and_then(|()| {
+    let result = write_png(&temp, image, kept).and_then(|()| {
         std::fs::rename(&temp, path).map_err(|source| ImageFileError::Write {
             path: path.to_owned(),
             source,
@@ -224,14 +248,18 @@ pub fn save_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
     })
 }
 
-fn write_png(temp: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
+fn write_png(temp: &Path, image: &RgbaImage, kept: Kept) -> Result<(), ImageFileError> {
     let write_error = |source| ImageFileError::Write {
         path: temp.to_owned(),
         source,
     };
     let file = File::create(temp).map_err(write_error)?;
     let mut out = BufWriter::new(file);
-    PngEncoder::new(&mut out)
+    let compression = match kept {
+        Kept::Durable => CompressionType::Default,
+        Kept::Working => CompressionType::Fast,
+    };
+    PngEncoder::new_with_quality(&mut out, compression, FilterType::Adaptive)
         .write_image(
             image.as_raw(),
             image.width(),
@@ -247,7 +275,10 @@ fn write_png(temp: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
         })?;
     out.flush().map_err(write_error)?;
     let file = out.into_inner().map_err(|e| write_error(e.into_error()))?;
-    file.sync_all().map_err(write_error)
+    match kept {
+        Kept::Durable => file.sync_all().map_err(write_error),
+        Kept::Working => Ok(()),
+    }
 }
 
 /// Checks the signature and the IHDR chunk by hand, so that a file that is

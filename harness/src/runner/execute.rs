@@ -153,17 +153,70 @@ impl Executor {
         result.metrics.insert("render_ms".into(), render_ms);
 
         let picture = frame.picture().clone();
-        result.picture_digest = Some(compare::digest(&picture));
-        // Every picture is kept for the parent's equivalence check.
+        // Every picture is kept for the parent's equivalence check, and a
+        // canonical case's once more for bless. The PNGs are written while
+        // the picture is compared (the two were most of the harness's own
+        // time per case); the result is reported after both.
         let kept = self
             .opts
             .out
             .join("pictures")
             .join(format!("{}.png", case.name));
-        if let Some(dir) = kept.parent() {
-            let _ = std::fs::create_dir_all(dir);
-        }
-        match compare::save_png(&kept, &picture) {
+        let for_bless = (case.is_canonical() && fault.is_none())
+            .then(|| self.opts.out.join("actual").join(case.reference_path()));
+        let (kept_saved, bless_saved, outcome) = std::thread::scope(|s| {
+            let (kept, picture) = (&kept, &picture);
+            // The digest (what the parent's equivalence check compares)
+            // is taken on the same thread.
+            let saving = s.spawn(move || {
+                let digest = compare::digest(picture);
+                if let Some(dir) = kept.parent() {
+                    let _ = std::fs::create_dir_all(dir);
+                }
+                (digest, compare::save_working_png(kept, picture))
+            });
+            let unstable = frame
+                .pictures
+                .get(1..)
+                .unwrap_or_default()
+                .iter()
+                .map(|p| compare::differing_pixels(p, &frame.pictures[0]))
+                .max()
+                .unwrap_or(0);
+            if unstable > 0 {
+                write_artifacts(&self.opts.out, result, picture, None, None);
+                let failure = Failure::fail(format!(
+                    "unstable: {unstable} pixels differ between repeats"
+                ));
+                return (saving.join(), None, Err(failure));
+            }
+            let bless = for_bless.as_ref().map(|path| {
+                s.spawn(move || {
+                    if let Some(dir) = path.parent() {
+                        let _ = std::fs::create_dir_all(dir);
+                    }
+                    compare::save_png(path, picture)
+                })
+            });
+            let t1 = Instant::now();
+            let outcome = self.check(suite, case, picture, result);
+            if let Some(t) = result.timings.as_mut() {
+                t.compare_ms = ms(t1);
+            }
+            (saving.join(), bless.map(|h| h.join()), outcome)
+        });
+        let panicked = || compare::ImageFileError::Write {
+            path: kept.clone(),
+            source: std::io::Error::other("the writing thread panicked"),
+        };
+        let kept_saved = match kept_saved {
+            Ok((digest, saved)) => {
+                result.picture_digest = Some(digest);
+                saved
+            }
+            Err(_) => Err(panicked()),
+        };
+        match kept_saved {
             Ok(()) => result.images.picture = Some(rel(&self.opts.out, &kept)),
             // The verdict does not need the file (the digest travels in the
             // result), but a report without it must say why.
@@ -172,33 +225,11 @@ impl Executor {
                 crate::error_text::with_causes(&e)
             )),
         }
-        let unstable = frame
-            .pictures
-            .iter()
-            .map(|p| compare::differing_pixels(p, &frame.pictures[0]))
-            .max()
-            .unwrap_or(0);
-        if unstable > 0 {
-            write_artifacts(&self.opts.out, result, &picture, None, None);
-            return Err(Failure::fail(format!(
-                "unstable: {unstable} pixels differ between repeats"
-            )));
-        }
-
-        let t1 = Instant::now();
-        let outcome = self.check(suite, case, &picture, result);
-        if let Some(t) = result.timings.as_mut() {
-            t.compare_ms = ms(t1);
-        }
-        if case.is_canonical() && fault.is_none() {
-            // Bless takes each reference from its canonical case.
-            let path = self.opts.out.join("actual").join(case.reference_path());
-            if let Some(dir) = path.parent() {
-                let _ = std::fs::create_dir_all(dir);
-            }
-            match compare::save_png(&path, &picture) {
+        if let (Some(path), Some(saved)) = (&for_bless, bless_saved) {
+            match saved.unwrap_or_else(|_| Err(panicked())) {
+                // Bless takes each reference from its canonical case.
                 Ok(()) if result.images.actual.is_none() => {
-                    result.images.actual = Some(rel(&self.opts.out, &path));
+                    result.images.actual = Some(rel(&self.opts.out, path));
                 }
                 Ok(()) => {}
                 Err(e) => result.notes.push(format!(

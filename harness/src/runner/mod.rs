@@ -451,8 +451,35 @@ impl Runner {
         let _claim = claim::claim(&self.opts.out, self.opts.force)
             .map_err(|e| RunError::Worker(e.to_string()))?;
         let cases = self.selected();
-        let mut header = self.header();
-        header::record_inputs(self, &cases, &mut header);
+        let jobs = if self.opts.isolation {
+            self.opts.jobs.max(1).min(cases.len().max(1))
+        } else {
+            1
+        };
+        // The workers start (instance, device, validation layers) while the
+        // header's digests are computed: their start-up is the largest part
+        // of the harness's own time. They are started from this thread,
+        // which outlives the run: a worker dies with the thread that
+        // started it (PR_SET_PDEATHSIG). One that fails to start is started
+        // again, with its error reported, when a case needs it.
+        let header = std::thread::scope(|s| {
+            let digests = s.spawn(|| {
+                let mut header = self.header();
+                header::record_inputs(self, &cases, &mut header);
+                header
+            });
+            if self.opts.isolation {
+                for _ in 0..jobs {
+                    if let Ok(w) =
+                        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120))
+                    {
+                        self.release(Some(Slot::Process(w)));
+                    }
+                }
+            }
+            digests.join()
+        })
+        .map_err(|_| RunError::Worker("computing the run header panicked".into()))?;
         let journal = Journal::create(&self.opts.out, &header)?;
         let total = cases.len();
         // Dispatch the passes of one picture together so that a worker
@@ -470,11 +497,6 @@ impl Runner {
             }
         }
         let queue = Mutex::new(groups.into_iter().collect::<VecDeque<_>>());
-        let jobs = if self.opts.isolation {
-            self.opts.jobs.max(1)
-        } else {
-            1
-        };
         let (tx, rx) = mpsc::channel::<CaseResult>();
         let in_flight_at_stop = Mutex::new(Vec::<String>::new());
         let mut journal_failed: Option<String> = None;
