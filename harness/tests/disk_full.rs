@@ -126,7 +126,7 @@ fn a_full_tmpfs_stops_the_run_naming_enospc_and_keeps_whole_lines() {
     let _ = Command::new("umount").arg(&mount).output();
     std::fs::create_dir_all(&mount).unwrap();
     let mounted = Command::new("mount")
-        .args(["-t", "tmpfs", "-o", "size=200k", "tmpfs"])
+        .args(["-t", "tmpfs", "-o", "size=120k", "tmpfs"])
         .arg(&mount)
         .output();
     if !mounted.is_ok_and(|o| o.status.success()) {
