@@ -13,7 +13,7 @@ use crate::results::schema::Results;
 use crate::stats;
 use crate::suite::Suite;
 use std::path::PathBuf;
-use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
+use vkgate_renderer::scene::{Aabb, DrawGroup, Scene, Vertex};
 use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer};
 
 /// The camera sees ±tan(30°) = ±0.577 of the plane vertically at distance
@@ -48,6 +48,7 @@ pub fn grid_scene(triangles: u64, width: u32, height: u32) -> Scene {
             indices.extend([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
         }
     }
+    let (materials, textures) = crate::runner::render_config::flat_white();
     Scene {
         source: PathBuf::from("<ceiling grid>"),
         groups: vec![DrawGroup {
@@ -55,18 +56,8 @@ pub fn grid_scene(triangles: u64, width: u32, height: u32) -> Scene {
             vertices,
             indices,
         }],
-        materials: vec![Material {
-            name: "white".into(),
-            texture: 0,
-            sampler: SamplerDesc::DEFAULT,
-            untextured: false,
-        }],
-        textures: vec![Texture {
-            name: "white".into(),
-            width: 1,
-            height: 1,
-            mips: vec![vec![255; 4]],
-        }],
+        materials,
+        textures,
         bounds: Aabb {
             min: [-hw, -hh, 0.0],
             max: [hw, hh, 0.0],

@@ -294,19 +294,49 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
     );
 }
 
-#[test]
-fn accuracy_scores_every_knob_against_the_ground_truth() {
-    let out = tmp("accuracy");
+/// `vkgate accuracy CASE --repeat 1` into a fresh folder: its results'
+/// cases and the folder.
+fn accuracy_of(folder: &str, case: &str) -> (Vec<Value>, PathBuf) {
+    let out = tmp(folder);
     let o = vkgate(&[
         "accuracy",
-        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        case,
         "--repeat",
         "1",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let cases = cases(&out);
+    (cases(&out), out)
+}
+
+/// The mean FLIP against the ground truth of the point whose name ends
+/// with `suffix`.
+fn flip_of(cases: &[Value], suffix: &str) -> f64 {
+    cases
+        .iter()
+        .find(|c| field(c, "name").ends_with(suffix))
+        .and_then(|c| c["metrics"]["ground_truth_flip_mean"].as_f64())
+        .unwrap_or_else(|| panic!("no {suffix}"))
+}
+
+/// For every filter at MSAA 1: the error falls as the render scale grows.
+fn assert_monotone_in_scale(cases: &[Value]) {
+    for filter in ["nearest", "linear", "mipmapped"] {
+        let e = |scale: &str| flip_of(cases, &format!("msaa-1/scale-{scale}/filter-{filter}"));
+        assert!(
+            e("2") < e("1") && e("1") < e("0.5"),
+            "{filter}: errors at scale 0.5, 1, 2: {}, {}, {}",
+            e("0.5"),
+            e("1"),
+            e("2")
+        );
+    }
+}
+
+#[test]
+fn accuracy_scores_every_knob_against_the_ground_truth() {
+    let (cases, out) = accuracy_of("accuracy", "box/front/256x256/threads-1/msaa-1/pass-tiled");
     // MSAA levels of the device that the suite sweeps (1 and 4 on lavapipe)
     // x 3 scales x 3 filters, and the detail levels that drop triangles.
     let knobs = cases
@@ -316,20 +346,13 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     assert!(knobs % 9 == 0 && knobs > 0, "{knobs} cases");
     // The box's 12 triangles are six UV islands of two: no simplification
     // can drop one, so no detail point repeats full detail's (the mask's
-    // are in docs/reports; simplifying is tested in the renderer).
+    // are tested below; simplifying is tested in the renderer).
     let detail: Vec<&str> = cases
         .iter()
         .map(|c| field(c, "name"))
         .filter(|n| n.contains("/detail-"))
         .collect();
     assert!(detail.is_empty(), "{detail:?}");
-    let err = |name: &str| {
-        let c = cases
-            .iter()
-            .find(|c| field(c, "name").ends_with(name))
-            .unwrap_or_else(|| panic!("no {name}"));
-        c["metrics"]["ground_truth_flip_mean"].as_f64().unwrap()
-    };
     assert!(cases.iter().all(|c| c["metrics"]["ground_truth_flip_mean"]
         .as_f64()
         .is_some_and(f64::is_finite)));
@@ -338,18 +361,9 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     // approaches it: for every filter the error falls with the render scale
     // (with the old +2 LOD bias it rose from 1x to 2x). Bilinear filtering
     // beats nearest at every scale (nearest aliases).
-    for filter in ["nearest", "linear", "mipmapped"] {
-        let e = |scale: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
-        assert!(
-            e("2") < e("1") && e("1") < e("0.5"),
-            "{filter}: errors at scale 0.5, 1, 2: {}, {}, {}",
-            e("0.5"),
-            e("1"),
-            e("2")
-        );
-    }
+    assert_monotone_in_scale(&cases);
     for scale in ["0.5", "1", "2"] {
-        let e = |filter: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
+        let e = |filter: &str| flip_of(&cases, &format!("msaa-1/scale-{scale}/filter-{filter}"));
         assert!(e("linear") < e("nearest"), "scale {scale}");
     }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
@@ -362,35 +376,12 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
 /// triangles it rises (full, then a half, then a quarter).
 #[test]
 fn accuracy_ranks_the_mask_by_render_scale_and_detail() {
-    let out = tmp("accuracy-mask");
-    let o = vkgate(&[
-        "accuracy",
+    let (cases, _) = accuracy_of(
+        "accuracy-mask",
         "mask/front/256x256/threads-1/msaa-1/pass-tiled",
-        "--repeat",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let cases = cases(&out);
-    let err = |suffix: &str| {
-        cases
-            .iter()
-            .find(|c| field(c, "name").ends_with(suffix))
-            .and_then(|c| c["metrics"]["ground_truth_flip_mean"].as_f64())
-            .unwrap_or_else(|| panic!("no {suffix}"))
-    };
-    for filter in ["nearest", "linear", "mipmapped"] {
-        let e = |scale: &str| err(&format!("msaa-1/scale-{scale}/filter-{filter}"));
-        assert!(
-            e("2") < e("1") && e("1") < e("0.5"),
-            "{filter}: errors at scale 0.5, 1, 2: {}, {}, {}",
-            e("0.5"),
-            e("1"),
-            e("2")
-        );
-    }
-    let d = |detail: &str| err(&format!("msaa-1/scale-1/filter-mipmapped{detail}"));
+    );
+    assert_monotone_in_scale(&cases);
+    let d = |detail: &str| flip_of(&cases, &format!("msaa-1/scale-1/filter-mipmapped{detail}"));
     assert!(
         d("") < d("/detail-0.5") && d("/detail-0.5") < d("/detail-0.25"),
         "detail full, 0.5, 0.25: {}, {}, {}",

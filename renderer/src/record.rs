@@ -114,6 +114,47 @@ impl<'w> Recording<'w> {
         ctx: &DrawContext<'_>,
         epoch: Instant,
     ) -> Result<Recorded> {
+        let (first_draw, draws) = (range.start, range.len());
+        self.record(dev, ctx, epoch, first_draw, draws, |cb| {
+            // SAFETY: `cb` is recording in this thread only, set up by
+            // `record`; all handles in `ctx` stay alive until the frame's
+            // timeline value is reached.
+            unsafe { record_draws(dev, cb, range, ctx) }
+        })
+    }
+
+    /// The floor: the whole frame's calls, planned beforehand by
+    /// [`plan_floor`], issued into one secondary on the calling thread.
+    /// Only the issuing is timed, so the span is what the driver's own
+    /// calls cost on this device.
+    pub fn floor(
+        &mut self,
+        dev: &ash::Device,
+        plan: &[DrawCalls],
+        ctx: &DrawContext<'_>,
+        epoch: Instant,
+    ) -> Result<Recorded> {
+        self.record(dev, ctx, epoch, 0, plan.len(), |cb| {
+            for calls in plan {
+                // SAFETY: as in `piece`; the plan's handles are `ctx`'s.
+                unsafe { emit(dev, cb, ctx.layout, calls) };
+            }
+        })
+    }
+
+    /// This thread's next secondary, `body` recording its draws between
+    /// the setup every secondary needs (viewport, pipeline, vertex buffer,
+    /// the fragment push constants, which are not inherited) and its end;
+    /// the first one of the frame resets the slot's pool.
+    fn record(
+        &mut self,
+        dev: &ash::Device,
+        ctx: &DrawContext<'_>,
+        epoch: Instant,
+        first_draw: usize,
+        draws: usize,
+        body: impl FnOnce(vk::CommandBuffer),
+    ) -> Result<Recorded> {
         let start = Instant::now();
         let pool = self.worker.pools[self.slot];
         if self.used == 0 {
@@ -127,8 +168,24 @@ impl<'w> Recording<'w> {
         let reset_done = Instant::now();
         let cb = self.worker.buffer(dev, self.slot, self.used)?;
         self.used += 1;
-        let (first_draw, draws) = (range.start, range.len());
-        record_secondary(dev, cb, range, ctx)?;
+        begin_secondary(dev, cb, &ctx.inheritance)?;
+        // SAFETY: `cb` was just begun, on this thread only; the handles in
+        // `ctx` are alive.
+        unsafe {
+            set_viewport(dev, cb, ctx.extent);
+            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
+            dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
+            dev.cmd_push_constants(
+                cb,
+                ctx.layout,
+                vk::ShaderStageFlags::FRAGMENT,
+                MVP_BYTES,
+                &fragment_constants(ctx),
+            );
+        }
+        body(cb);
+        // SAFETY: `cb` is recording on this thread.
+        unsafe { dev.end_command_buffer(cb) }.map_err(vk_err("vkEndCommandBuffer"))?;
         let end = Instant::now();
         let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
         Ok(Recorded {
@@ -259,62 +316,6 @@ pub(crate) fn record_parallel(
     })
 }
 
-impl Recording<'_> {
-    /// The floor: the whole frame's calls, planned beforehand by
-    /// [`plan_floor`], issued into one secondary on the calling thread.
-    /// Only the issuing is timed, so the span is what the driver's own
-    /// calls cost on this device.
-    pub fn floor(
-        &mut self,
-        dev: &ash::Device,
-        plan: &[DrawCalls],
-        ctx: &DrawContext<'_>,
-        epoch: Instant,
-    ) -> Result<Recorded> {
-        let start = Instant::now();
-        let pool = self.worker.pools[self.slot];
-        // SAFETY: as in `piece`.
-        unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
-            .map_err(vk_err("vkResetCommandPool"))?;
-        let reset_done = Instant::now();
-        let cb = self.worker.buffer(dev, self.slot, 0)?;
-        self.used = 1;
-        begin_secondary(dev, cb, &ctx.inheritance)?;
-        // SAFETY: as in `record_secondary`.
-        unsafe {
-            set_viewport(dev, cb, ctx.extent);
-            dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
-            dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
-            dev.cmd_push_constants(
-                cb,
-                ctx.layout,
-                vk::ShaderStageFlags::FRAGMENT,
-                MVP_BYTES,
-                &fragment_constants(ctx),
-            );
-            for calls in plan {
-                emit(dev, cb, ctx.layout, calls);
-            }
-            dev.end_command_buffer(cb)
-                .map_err(vk_err("vkEndCommandBuffer"))?;
-        }
-        let end = Instant::now();
-        let ms = |t: Instant| t.duration_since(epoch).as_secs_f64() * 1e3;
-        Ok(Recorded {
-            buffer: cb,
-            span: ThreadSpan {
-                thread: self.thread.clone(),
-                pool: ash::vk::Handle::as_raw(pool),
-                first_draw: 0,
-                draws: plan.len(),
-                start_ms: ms(start),
-                end_ms: ms(end),
-                reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
-            },
-        })
-    }
-}
-
 /// The fragment push-constant range every secondary sets once (push
 /// constants are not inherited): texel offset, flags, draw id 0 (textured
 /// drawing), the projection's parameters.
@@ -336,31 +337,21 @@ fn fragment_constants(ctx: &DrawContext<'_>) -> [u8; MESH_FRAGMENT_BYTES as usiz
     out
 }
 
-/// Records the draws of `range` into `cb`, a reset secondary.
-fn record_secondary(
+/// Records the draws of `range` (and their `slow-gpu` redraws) into `cb`.
+/// SAFETY: `cb` must be recording, set up as `Recording::record` does;
+/// every handle in `ctx` alive.
+unsafe fn record_draws(
     dev: &ash::Device,
     cb: vk::CommandBuffer,
     range: Range<usize>,
     ctx: &DrawContext<'_>,
-) -> Result<()> {
-    begin_secondary(dev, cb, &ctx.inheritance)?;
-    // SAFETY: `cb` is recording in this thread only; all handles in `ctx`
-    // stay alive until the frame's timeline value is reached.
+) {
+    let mut bound = Bound {
+        material: usize::MAX,
+        width: None,
+    };
+    // SAFETY: per the function's contract.
     unsafe {
-        set_viewport(dev, cb, ctx.extent);
-        dev.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, ctx.pipeline);
-        dev.cmd_bind_vertex_buffers(cb, 0, &[ctx.vertices], &[0]);
-        dev.cmd_push_constants(
-            cb,
-            ctx.layout,
-            vk::ShaderStageFlags::FRAGMENT,
-            MVP_BYTES,
-            &fragment_constants(ctx),
-        );
-        let mut bound = Bound {
-            material: usize::MAX,
-            width: None,
-        };
         for item in range.clone().filter(|i| Some(*i) != ctx.dropped_draw) {
             draw_item(dev, cb, ctx, item, &mut bound);
         }
@@ -371,10 +362,7 @@ fn record_secondary(
                 draw_item(dev, cb, ctx, item, &mut bound);
             }
         }
-        dev.end_command_buffer(cb)
-            .map_err(vk_err("vkEndCommandBuffer"))?;
     }
-    Ok(())
 }
 
 /// What a secondary has bound so far.

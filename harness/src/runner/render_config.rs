@@ -184,6 +184,9 @@ fn builtin_scene() -> Scene {
         pos: [x, y, 0.0],
         uv: [x * 0.5 + 0.5, y * 0.5 + 0.5],
     };
+    // Flat white on purpose: the runner's fault fixtures test the runner,
+    // and their one picture must not depend on shading.
+    let (materials, textures) = flat_white();
     Scene {
         source: PathBuf::from("<built-in triangle>"),
         groups: vec![DrawGroup {
@@ -191,23 +194,30 @@ fn builtin_scene() -> Scene {
             vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(0.0, 1.0)],
             indices: vec![0, 1, 2],
         }],
-        materials: vec![Material {
-            name: "white".into(),
-            texture: 0,
-            sampler: SamplerDesc::DEFAULT,
-            // Flat white on purpose: the runner's fault fixtures test the
-            // runner, and their one picture must not depend on shading.
-            untextured: false,
-        }],
-        textures: vec![Texture {
-            name: "white".into(),
-            width: 1,
-            height: 1,
-            mips: vec![vec![255; 4]],
-        }],
+        materials,
+        textures,
         bounds: Aabb {
             min: [-1.0, -1.0, 0.0],
             max: [1.0, 1.0, 0.0],
         },
     }
+}
+
+/// One textured material sampling a 1x1 white texture: flat white, and the
+/// cheapest fragment work the mesh pipeline has (the built-in triangle,
+/// the raster ceiling's grid).
+pub fn flat_white() -> (Vec<Material>, Vec<Texture>) {
+    let material = Material {
+        name: "white".into(),
+        texture: 0,
+        sampler: SamplerDesc::DEFAULT,
+        untextured: false,
+    };
+    let texture = Texture {
+        name: "white".into(),
+        width: 1,
+        height: 1,
+        mips: vec![vec![255; 4]],
+    };
+    (vec![material], vec![texture])
 }
