@@ -216,7 +216,7 @@ pub fn against(results: &Results, levels: &[Level]) -> String {
 
 /// Triangles a case draws: its mesh's, times a grid fixture's instances.
 fn suite_triangles(case: &crate::suite::Case) -> Result<u64, String> {
-    let spec = crate::runner::render_config::SceneSpec::of(&case.fixture.source);
+    let spec = crate::runner::render_config::SceneSpec::of(case);
     let scene = spec.load()?;
     let instances = match &case.fixture.source {
         crate::suite::FixtureSource::Grid(g) => g.instances(),

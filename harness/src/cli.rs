@@ -1099,7 +1099,7 @@ fn render(a: &RenderArgs) -> CliResult {
                     "{name}: this fault case aborts its process on purpose and draws no picture"
                 )));
             }
-            let spec = runner::render_config::SceneSpec::of(&case.fixture.source);
+            let spec = runner::render_config::SceneSpec::of(case);
             let label = spec.mesh.as_ref().map_or_else(
                 || "<built-in triangle>".to_string(),
                 |p| p.display().to_string(),

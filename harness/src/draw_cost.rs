@@ -48,7 +48,7 @@ pub fn measure(renderer: &mut Renderer, case: &Case, frames: u32) -> Result<Draw
             case.name
         ));
     }
-    let spec = SceneSpec::of(&case.fixture.source);
+    let spec = SceneSpec::of(case);
     let (id, bounds) = SceneCache::default().upload(renderer, &spec)?;
     let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
     let mut measured: Vec<Measured> = RECORDERS

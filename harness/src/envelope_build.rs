@@ -148,7 +148,7 @@ pub fn build(
             out.insert(rel, Built::Refused(why));
             continue;
         }
-        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let base = render_config(case, &bounds, 1, case.timeout);
         let mut env: Option<Envelope> = None;
         let mut refused = None;
@@ -370,7 +370,7 @@ pub fn derive(
             continue;
         }
         // The coverage pass: which draw covers each of 4x4 sub-pixels.
-        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let mut cfg = render_config(case, &bounds, 1, case.timeout);
         (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
         cfg.samples = 1;

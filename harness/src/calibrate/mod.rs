@@ -210,7 +210,7 @@ pub fn calibrate(
             case.height,
         )
         .map_err(|e| e.to_string())?;
-        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(&case.fixture.source))?;
+        let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let base = render_config(case, &bounds, 1, case.timeout);
         let mut render = |cfg: &vkgate_renderer::RenderConfig| {
             renderer

@@ -113,7 +113,7 @@ impl Executor {
             }
             _ => {}
         }
-        let (scene, bounds, fresh) = self.scene(&case.fixture.source)?;
+        let (scene, bounds, fresh) = self.scene(case)?;
         if let Some(f) = render_config::injected_fault(case) {
             self.renderer.inject(f);
         }
@@ -381,8 +381,8 @@ impl Executor {
 
     /// The case's scene, uploaded once per worker; `true` when it was
     /// loaded for this call rather than taken from the cache.
-    fn scene(&mut self, source: &FixtureSource) -> Result<(SceneId, Aabb, bool), Failure> {
-        let spec = SceneSpec::of(source);
+    fn scene(&mut self, case: &Case) -> Result<(SceneId, Aabb, bool), Failure> {
+        let spec = SceneSpec::of(case);
         let fresh = !self.scenes.contains_key(&spec);
         if fresh {
             let uploaded = spec.load().and_then(|scene| {

@@ -19,34 +19,124 @@ pub struct SceneSpec {
     /// A grid fixture's fixed draw count per instance; `None` cuts the mesh
     /// into chunks of [`vkgate_renderer::chunk::CHUNK_TRIANGLES`].
     pub draws_per_instance: Option<u32>,
+    /// The fixture's `detail`, with what `auto`'s budget depends on.
+    pub detail: SpecDetail,
+}
+
+/// A fixture's detail as a scene's key: `auto` depends on the picture (its
+/// size, sample count and view), a ratio only on itself.
+#[derive(Clone, Debug)]
+pub enum SpecDetail {
+    Full,
+    Ratio(f64),
+    Auto {
+        width: u32,
+        height: u32,
+        msaa: u32,
+        view: std::sync::Arc<crate::suite::View>,
+    },
+}
+
+impl SpecDetail {
+    /// What is compared and hashed: a ratio by its bits, a view by identity
+    /// (the cases of one suite share their fixture's views).
+    fn key(&self) -> (u8, u64, u32, u32, usize) {
+        match self {
+            SpecDetail::Full => (0, 0, 0, 0, 0),
+            SpecDetail::Ratio(r) => (1, r.to_bits(), 0, 0, 0),
+            SpecDetail::Auto {
+                width,
+                height,
+                msaa,
+                view,
+            } => (
+                2,
+                u64::from(*msaa),
+                *width,
+                *height,
+                std::sync::Arc::as_ptr(view) as usize,
+            ),
+        }
+    }
+}
+
+impl PartialEq for SpecDetail {
+    fn eq(&self, other: &Self) -> bool {
+        self.key() == other.key()
+    }
+}
+
+impl Eq for SpecDetail {}
+
+impl std::hash::Hash for SpecDetail {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.key().hash(state);
+    }
 }
 
 impl SceneSpec {
-    pub fn of(source: &FixtureSource) -> SceneSpec {
-        match source {
+    pub fn of(case: &Case) -> SceneSpec {
+        use vkgate_renderer::scene::detail::Detail;
+        let detail = match case.fixture.detail {
+            Detail::Full => SpecDetail::Full,
+            Detail::Ratio(r) => SpecDetail::Ratio(r),
+            Detail::Auto => SpecDetail::Auto {
+                width: case.width,
+                height: case.height,
+                msaa: case.msaa,
+                view: case.view.clone(),
+            },
+        };
+        match &case.fixture.source {
             FixtureSource::Mesh(p) => SceneSpec {
                 mesh: Some(p.clone()),
                 draws_per_instance: None,
+                detail,
             },
             FixtureSource::Grid(g) => SceneSpec {
                 mesh: Some(g.mesh.clone()),
                 draws_per_instance: Some(g.draws_per_instance.max(1)),
+                detail: SpecDetail::Full,
             },
             FixtureSource::Fault { mesh, .. } => SceneSpec {
                 mesh: mesh.clone(),
                 draws_per_instance: None,
+                detail: SpecDetail::Full,
             },
         }
     }
 
-    /// Loads the scene (no device involved).
+    /// Loads the scene (no device involved), simplified to its detail.
     pub fn load(&self) -> Result<Scene, String> {
-        match &self.mesh {
-            None => Ok(builtin_scene()),
+        use vkgate_renderer::scene::detail::{self, Detail};
+        let scene = match &self.mesh {
+            None => return Ok(builtin_scene()),
             Some(p) => crate::mesh_cache::load(p)
                 .map(|(scene, _)| scene)
-                .map_err(|e| e.to_string()),
-        }
+                .map_err(|e| e.to_string())?,
+        };
+        let triangles = scene.triangle_count();
+        let budget = match &self.detail {
+            SpecDetail::Full => None,
+            SpecDetail::Ratio(r) => detail::budget(Detail::Ratio(*r), triangles, 0.0),
+            SpecDetail::Auto {
+                width,
+                height,
+                msaa,
+                view,
+            } => {
+                let covered =
+                    detail::covered_fraction(&scene, &camera(&view.camera), *width, *height)
+                        * f64::from(*width)
+                        * f64::from(*height)
+                        * f64::from(*msaa);
+                detail::budget(Detail::Auto, triangles, covered)
+            }
+        };
+        Ok(match budget {
+            Some(target) => detail::simplify(scene, target).scene,
+            None => scene,
+        })
     }
 
     /// Triangles per draw for `scene`.

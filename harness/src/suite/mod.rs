@@ -24,6 +24,9 @@
 //! name = "mask"                  # [A-Za-z0-9_-] segments joined by '/'
 //! mesh = "mask/mask.gltf"        # relative to the manifest's folder
 //! resolutions = ["384x384"]      # per-fixture override of any axis
+//! detail = "full"                # or "auto" (about one triangle per covered
+//!                                # sample) or a fraction in (0, 1]; mesh
+//!                                # fixtures only, simplified with meshoptimizer
 //! [[fixture.view]]               # optional: default one view "front", framed yaw 0 pitch 0
 //! name = "front"
 //! framed = { yaw = 0.0, pitch = 10.0 }      # degrees; optional fov (default 45)
@@ -401,9 +404,11 @@ impl Builder<'_> {
                     },
                 ));
             }
+            let detail = self.detail(f, &source)?;
             let fixture = Arc::new(Fixture {
                 name,
                 source,
+                detail,
                 compare: Arc::new(compare),
                 timeout,
                 line,
@@ -538,6 +543,24 @@ impl Builder<'_> {
             ));
         }
         Ok(resolved)
+    }
+
+    /// A fixture's `detail`: only a mesh fixture's mesh can be simplified.
+    fn detail(
+        &self,
+        f: &RawFixture,
+        source: &FixtureSource,
+    ) -> Result<vkgate_renderer::scene::detail::Detail> {
+        let Some(d) = &f.detail else {
+            return Ok(Default::default());
+        };
+        let invalid = |msg: String| self.err(Some(d.span()), ManifestErrorKind::Invalid(msg));
+        if !matches!(source, FixtureSource::Mesh(_)) {
+            return Err(invalid(
+                "detail applies to mesh fixtures only (not grids or faults)".into(),
+            ));
+        }
+        d.get_ref().parse().map_err(invalid)
     }
 
     fn source(&self, f: &RawFixture, name: &str, span: &Range<usize>) -> Result<FixtureSource> {

@@ -205,6 +205,9 @@ impl FixtureSource {
 pub struct Fixture {
     pub name: String,
     pub source: FixtureSource,
+    /// How much of the mesh is drawn (`detail = "auto"`, a fraction, or
+    /// `full`, the default): simplified with meshoptimizer before upload.
+    pub detail: vkgate_renderer::scene::detail::Detail,
     pub compare: Arc<Method>,
     pub timeout: Duration,
     /// Line of the manifest where the fixture is defined (1-based), for

@@ -62,6 +62,8 @@ pub(super) struct RawFixture {
     pub passes: Option<Passes>,
     pub resolutions: Option<Axis<Resolution>>,
     pub compare: Option<Method>,
+    /// `full` (the default), `auto` or a fraction of the triangles.
+    pub detail: Option<Spanned<String>>,
     #[serde(default, rename = "view")]
     pub views: Vec<Spanned<RawView>>,
 }

@@ -520,3 +520,42 @@ fn a_manifest_that_expands_past_the_cap_is_refused_before_expanding() {
     assert!(msg.contains("more than 1000000 cases"), "{msg}");
     assert!(msg.contains("adds 7168000"), "{msg}");
 }
+
+#[test]
+fn detail_is_a_mesh_fixtures_knob() {
+    use vkgate_renderer::scene::detail::Detail;
+    let src = |detail: &str, source: &str| {
+        format!(
+            "[defaults]\ncompare = {{ method = \"exact\" }}\n[[fixture]]\nname = \"t\"\n{source}\ndetail = \"{detail}\"\n"
+        )
+    };
+    let mesh = "mesh = \"meshes/tiny.obj\"";
+    let parse = |s: String| Suite::parse(&s, &data("inline.toml"), LoadOptions::default());
+    let suite = parse(src("0.25", mesh)).unwrap();
+    assert_eq!(suite.cases()[0].fixture.detail, Detail::Ratio(0.25));
+    assert_eq!(
+        parse(src("auto", mesh)).unwrap().cases()[0].fixture.detail,
+        Detail::Auto
+    );
+    let without = Suite::parse(
+        &format!(
+            "[defaults]\ncompare = {{ method = \"exact\" }}\n[[fixture]]\nname = \"t\"\n{mesh}\n"
+        ),
+        &data("inline.toml"),
+        LoadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        without.cases()[0].fixture.detail,
+        Detail::Full,
+        "suites stay at full"
+    );
+    let err = parse(src("2", mesh)).unwrap_err();
+    assert!(
+        err.to_string().contains("(0, 1]") && err.line == Some(6),
+        "{err}"
+    );
+    let grid = "grid = { mesh = \"meshes/tiny.obj\", columns = 2, rows = 2 }";
+    let err = parse(src("auto", grid)).unwrap_err();
+    assert!(err.to_string().contains("mesh fixtures only"), "{err}");
+}
