@@ -24,6 +24,8 @@ pub struct Row {
     pub start_skew_ms: f64,
     pub join_ms: f64,
     pub cv: Option<f64>,
+    /// Every timed frame's record time, for the speedup's interval.
+    pub record_samples: Vec<f64>,
 }
 
 fn median_of(
@@ -94,6 +96,11 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                 serial_ms: t.primary_record_ms + t.submit_ms,
                 slowest_thread_ms: b.slowest,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
+                record_samples: t
+                    .samples
+                    .as_ref()
+                    .map(|s| s.record_ms.clone())
+                    .unwrap_or_default(),
             })
         })
         .collect();
@@ -104,8 +111,12 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
 /// Table 2 as markdown, with the paper's numbers beside ours.
 pub fn table(rows: &[Row], cores: usize) -> String {
     let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
+    let base_samples = rows
+        .iter()
+        .find(|r| r.threads == 1)
+        .map_or(&[][..], |r| &r.record_samples[..]);
     let mut s = String::from(
-        "| threads | record ms (median) | speedup | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let (sp, eff, kf) = match base {
@@ -124,8 +135,19 @@ pub fn table(rows: &[Row], cores: usize) -> String {
             }
             _ => ("–".into(), "–".into(), "–".into()),
         };
+        // The speedup's bootstrap interval over the frames (t1 / tn with
+        // both resampled): the acceptance is judged on its lower end.
+        let lo = stats::ratio_ci(
+            base_samples,
+            &r.record_samples,
+            0.95,
+            2000,
+            stats::DEFAULT_SEED,
+        )
+        .filter(|_| r.threads != 1)
+        .map_or("–".into(), |e| format!("{:.2}×", e.lo));
         s += &format!(
-            "| {} | {:.3} | {sp} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
             r.threads,
             r.record_ms,
             r.dispatch_ms,
@@ -168,5 +190,49 @@ mod tests {
         assert!((b.slowest - 0.85).abs() < 1e-12, "{}", b.slowest);
         let none = breakdown(&[]);
         assert_eq!(none.slowest, 0.0);
+    }
+
+    /// The speedup's lower bound comes from the frames: two threads twice
+    /// as fast with a few percent of noise are at least 1.8x, and a row
+    /// without samples has no bound.
+    #[test]
+    fn table_gives_the_speedups_lower_bound() {
+        let row = |threads: u32, ms: f64, samples: Vec<f64>| Row {
+            threads,
+            record_ms: ms,
+            frame_ms: ms,
+            gpu_ms: None,
+            serial_ms: 0.0,
+            slowest_thread_ms: ms,
+            dispatch_ms: 0.0,
+            start_skew_ms: 0.0,
+            join_ms: 0.0,
+            cv: None,
+            record_samples: samples,
+        };
+        let noisy = |m: f64| {
+            (0..50)
+                .map(|i| m * (1.0 + 0.03 * ((i % 7) as f64 - 3.0) / 3.0))
+                .collect()
+        };
+        let t = table(
+            &[
+                row(1, 10.0, noisy(10.0)),
+                row(2, 5.0, noisy(5.0)),
+                row(4, 3.0, vec![]),
+            ],
+            4,
+        );
+        let line = |n: &str| {
+            t.lines()
+                .find(|l| l.starts_with(&format!("| {n} |")))
+                .unwrap()
+                .to_string()
+        };
+        let cell = |l: &str, i: usize| l.split('|').nth(i).unwrap().trim().to_string();
+        let lo: f64 = cell(&line("2"), 4).trim_end_matches('×').parse().unwrap();
+        assert!((1.8..=2.0).contains(&lo), "{t}");
+        assert_eq!(cell(&line("1"), 4), "–");
+        assert_eq!(cell(&line("4"), 4), "–");
     }
 }
