@@ -913,11 +913,9 @@ fn run(a: RunArgs) -> CliResult {
     let results = results?;
     progress.finish();
     let counts = results.counts();
-    let harness = results
-        .harness_ms
-        .map_or(0.0, |h| 100.0 * h / results.wall_ms.max(1e-9));
+    let harness = results.harness_percent().unwrap_or(0.0);
     crate::errln!(
-        "vkgate: {} in {:.1} s (harness {:.1} % of wall time): {}",
+        "vkgate: {} in {:.1} s (harness {:.1} % of the workers' time): {}",
         crate::count(counts.total, "case"),
         results.wall_ms / 1e3,
         harness,

@@ -489,7 +489,8 @@ pub struct Results {
     #[serde(default)]
     pub wall_ms: f64,
     /// Time the harness itself spent (everything but rendering and
-    /// comparing), when measured.
+    /// comparing), when measured: of the workers' time, `jobs` × wall time,
+    /// so that parallel cases do not hide it.
     #[serde(default)]
     pub harness_ms: Option<f64>,
     /// Rebuilt from `results.jsonl` because the run did not write
@@ -534,6 +535,15 @@ pub const VERDICTS: [Verdict; 7] = [
 ];
 
 impl Results {
+    /// The harness's share of the workers' time (`jobs` × wall time), in
+    /// percent.
+    pub fn harness_percent(&self) -> Option<f64> {
+        let capacity = self.wall_ms * self.header.jobs.max(1) as f64;
+        self.harness_ms
+            .filter(|_| capacity > 0.0)
+            .map(|h| 100.0 * h / capacity)
+    }
+
     pub fn new(header: RunHeader, cases: Vec<CaseResult>, wall_ms: f64) -> Self {
         Results {
             header,

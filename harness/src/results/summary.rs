@@ -339,11 +339,8 @@ fn write_summary(out: &mut String, r: &Results, options: &WriteOptions) -> std::
     writeln!(out)?;
     if r.wall_ms > 0.0 {
         let mut line = format!("wall time: {}", seconds(r.wall_ms));
-        if let Some(hm) = r.harness_ms {
-            line.push_str(&format!(
-                " · harness: {:.1} % of wall time",
-                100.0 * hm / r.wall_ms
-            ));
+        if let Some(share) = r.harness_percent() {
+            line.push_str(&format!(" · harness: {share:.1} % of the workers' time"));
         }
         writeln!(out, "- {line}")?;
     } else {
