@@ -86,7 +86,7 @@ pub fn box_downsample(img: &RgbaImage, f: u32) -> RgbaImage {
 fn to_size(img: &RgbaImage, w: u32, h: u32) -> RgbaImage {
     if img.width() == w && img.height() == h {
         img.clone()
-    } else if img.width() % w == 0 && img.width() > w {
+    } else if img.width().is_multiple_of(w) && img.width() > w {
         box_downsample(img, img.width() / w)
     } else {
         image::imageops::resize(img, w, h, image::imageops::FilterType::Triangle)

@@ -61,7 +61,7 @@ impl Progress {
                 bar.set_message(format!("{} · {}", self.counts(), r.name));
             }
             None => {
-                if notable || done % 50 == 0 || done == total {
+                if notable || done.is_multiple_of(50) || done == total {
                     crate::errln!("{line}");
                 }
             }

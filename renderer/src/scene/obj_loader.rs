@@ -139,7 +139,7 @@ fn append_mesh(
     group: &mut DrawGroup,
 ) -> Result<(), SceneError> {
     let count = mesh.positions.len() / 3;
-    if mesh.positions.len() % 3 != 0 {
+    if !mesh.positions.len().is_multiple_of(3) {
         return Err(SceneError::invalid(
             path,
             format!("object '{model}': position data is not xyz triples"),
@@ -153,7 +153,7 @@ fn append_mesh(
         ));
     }
     // tobj passes 1- and 2-corner faces through untriangulated.
-    if mesh.face_arities.iter().any(|&a| a < 3) || mesh.indices.len() % 3 != 0 {
+    if mesh.face_arities.iter().any(|&a| a < 3) || !mesh.indices.len().is_multiple_of(3) {
         return Err(SceneError::invalid(
             path,
             format!("object '{model}': face with fewer than 3 vertices"),
