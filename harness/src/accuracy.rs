@@ -194,12 +194,9 @@ pub fn measure(
             }
             // Detail: fewer triangles at scale 1 with mipmapping, each
             // simplification uploaded once.
+            let covered =
+                detail::covered_samples(&scene, &base.camera, case.width, case.height, msaa);
             for detail in DETAILS {
-                let covered =
-                    detail::covered_fraction(&scene, &base.camera, case.width, case.height)
-                        * f64::from(case.width)
-                        * f64::from(case.height)
-                        * f64::from(msaa);
                 let Some(target) = detail::budget(detail, scene.triangle_count(), covered) else {
                     continue;
                 };

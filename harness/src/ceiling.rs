@@ -129,6 +129,8 @@ pub fn measure(
             gpu_timed,
         });
     }
+    // Several --ceiling-triangles in one run: each grid goes once measured.
+    renderer.unload(id);
     Ok((drawn, out))
 }
 

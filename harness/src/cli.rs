@@ -1007,10 +1007,7 @@ fn with_detail(
 ) -> vkgate_renderer::scene::Scene {
     use vkgate_renderer::scene::detail;
     let triangles = scene.triangle_count();
-    let covered = detail::covered_fraction(&scene, &cfg.camera, cfg.width, cfg.height)
-        * f64::from(cfg.width)
-        * f64::from(cfg.height)
-        * f64::from(cfg.samples);
+    let covered = detail::covered_samples(&scene, &cfg.camera, cfg.width, cfg.height, cfg.samples);
     let Some(target) = detail::budget(detail, triangles, covered) else {
         return scene;
     };

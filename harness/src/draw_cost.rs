@@ -13,7 +13,6 @@
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::stats;
 use crate::suite::Case;
-use std::time::Duration;
 use vkgate_renderer::{Recorder, Renderer};
 
 /// Frames per recorder per round: a few, so that a round stays short and
@@ -58,11 +57,12 @@ pub fn measure(renderer: &mut Renderer, case: &Case, frames: u32) -> Result<Draw
             record_ms: vec![],
         })
         .collect();
+    let base = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
     let mut first: Option<image::RgbaImage> = None;
     let mut draws = 0;
     for _ in 0..rounds {
         for m in &mut measured {
-            let mut cfg = render_config(case, &bounds, FRAMES_PER_ROUND, Duration::from_secs(60));
+            let mut cfg = base.clone();
             cfg.recorder = m.recorder;
             let frame = renderer
                 .render(id, &cfg)

@@ -6,7 +6,8 @@
 //! interleaved round by round so that drift on a shared machine falls on
 //! all of them. The file is read once first, so no phase pays for the disk.
 //!
-//! Phases: `tobj` (tobj's parse alone, materials included, no textures
+//! Phases: `tobj` (tobj's parse alone with the loader's options,
+//! materials included, no textures
 //! decoded), `load` (vkgate's whole load: parse, texture decode and mips,
 //! the cache off), `cached` (the same through a warm mesh cache), and
 //! `first-frame` (load, upload, and the first frame at 1920x1080 MSAA 4).
@@ -52,14 +53,9 @@ pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> CliResult {
     match phase {
         "tobj" => {
             let t = Instant::now();
-            let options = tobj::LoadOptions {
-                triangulate: true,
-                single_index: true,
-                ignore_points: true,
-                ignore_lines: true,
-            };
-            let (models, materials) = tobj::load_obj(mesh, &options)
-                .map_err(|e| CommandError::usage(format!("{}: tobj: {e}", mesh.display())))?;
+            let (models, materials) =
+                tobj::load_obj(mesh, &vkgate_renderer::scene::TOBJ_OPTIONS)
+                    .map_err(|e| CommandError::usage(format!("{}: tobj: {e}", mesh.display())))?;
             let triangles: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
             parts.push(("parse".into(), ms(t)));
             std::hint::black_box((triangles, materials.map(|m| m.len()).ok()));

@@ -346,10 +346,7 @@ unsafe fn record_draws(
     range: Range<usize>,
     ctx: &DrawContext<'_>,
 ) {
-    let mut bound = Bound {
-        material: usize::MAX,
-        width: None,
-    };
+    let mut bound = Bound::NOTHING;
     // SAFETY: per the function's contract.
     unsafe {
         for item in range.clone().filter(|i| Some(*i) != ctx.dropped_draw) {
@@ -369,6 +366,14 @@ unsafe fn record_draws(
 struct Bound {
     material: usize,
     width: Option<IndexWidth>,
+}
+
+impl Bound {
+    /// A fresh secondary: nothing bound (no material has index `MAX`).
+    const NOTHING: Bound = Bound {
+        material: usize::MAX,
+        width: None,
+    };
 }
 
 /// The calls that draw one item: a material bind where the material changes
@@ -513,10 +518,7 @@ pub(crate) fn plan_floor(ctx: &DrawContext<'_>) -> Result<Vec<DrawCalls>> {
             "the recording floor measures plain frames, without injected faults".into(),
         ));
     }
-    let mut bound = Bound {
-        material: usize::MAX,
-        width: None,
-    };
+    let mut bound = Bound::NOTHING;
     Ok((0..ctx.draw_count())
         .map(|i| plan_item(ctx, i, &mut bound))
         .collect())

@@ -39,7 +39,7 @@ const SPIN: Duration = Duration::from_micros(200);
 
 /// The word the threads watch: generation in the high bits, the frame's
 /// thread count in the low 16 (read together, so a thread never pairs one
-/// frame's generation with another's count). Generation 0 is "stop".
+/// frame's generation with another's count). [`STOP`] ends the threads.
 const COUNT_BITS: u32 = 16;
 const STOP: u64 = u64::MAX;
 
@@ -152,18 +152,30 @@ impl RecordPool {
     }
 }
 
-fn wait_until_done(s: &Shared) {
+/// Spins for [`SPIN`] until `ready` gives a value, then waits on `cv`
+/// (whose notifier changes what `ready` reads while holding `lock`, so no
+/// wake-up is missed).
+fn spin_then_park<T>(lock: &Mutex<()>, cv: &Condvar, ready: impl Fn() -> Option<T>) -> T {
     let spin_until = Instant::now() + SPIN;
-    while s.running.load(Ordering::Acquire) != 0 {
-        if Instant::now() > spin_until {
-            let mut g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
-            while s.running.load(Ordering::Acquire) != 0 {
-                g = s.done.wait(g).unwrap_or_else(|e| e.into_inner());
-            }
-            return;
+    while Instant::now() <= spin_until {
+        if let Some(v) = ready() {
+            return v;
         }
         std::hint::spin_loop();
     }
+    let mut g = lock.lock().unwrap_or_else(|e| e.into_inner());
+    loop {
+        if let Some(v) = ready() {
+            return v;
+        }
+        g = cv.wait(g).unwrap_or_else(|e| e.into_inner());
+    }
+}
+
+fn wait_until_done(s: &Shared) {
+    spin_then_park(&s.finished, &s.done, || {
+        (s.running.load(Ordering::Acquire) == 0).then_some(())
+    })
 }
 
 /// One pool thread: wait for a frame that includes it, record, repeat.
@@ -210,24 +222,10 @@ fn record_share(job: &Job<'_>, worker: &mut Worker, index: usize) {
 
 /// Waits until the word differs from `seen` and returns it.
 fn wait_for_frame(s: &Shared, seen: u64) -> u64 {
-    let spin_until = Instant::now() + SPIN;
-    loop {
+    spin_then_park(&s.idle, &s.wake, || {
         let word = s.frame.load(Ordering::Acquire);
-        if word != seen {
-            return word;
-        }
-        if Instant::now() > spin_until {
-            let mut g = s.idle.lock().unwrap_or_else(|e| e.into_inner());
-            loop {
-                let word = s.frame.load(Ordering::Acquire);
-                if word != seen {
-                    return word;
-                }
-                g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
-            }
-        }
-        std::hint::spin_loop();
-    }
+        (word != seen).then_some(word)
+    })
 }
 
 impl Drop for RecordPool {

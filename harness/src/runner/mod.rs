@@ -415,7 +415,12 @@ impl Runner {
         if let Some(w) = self.idle.lock().unwrap_or_else(|e| e.into_inner()).pop() {
             return Ok(Slot::Process(w));
         }
-        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120)).map(Slot::Process)
+        self.spawn_worker().map(Slot::Process)
+    }
+
+    /// A fresh worker process, ready for cases.
+    fn spawn_worker(&self) -> Result<WorkerProcess, String> {
+        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120))
     }
 
     pub fn exec_options(&self) -> execute::ExecOptions {
@@ -469,12 +474,8 @@ impl Runner {
                 header
             });
             if self.opts.isolation {
-                for _ in 0..jobs {
-                    if let Ok(w) =
-                        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120))
-                    {
-                        self.release(Some(Slot::Process(w)));
-                    }
+                for w in (0..jobs).filter_map(|_| self.spawn_worker().ok()) {
+                    self.release(Some(Slot::Process(w)));
                 }
             }
             digests.join()

@@ -126,10 +126,7 @@ impl SceneSpec {
                 view,
             } => {
                 let covered =
-                    detail::covered_fraction(&scene, &camera(&view.camera), *width, *height)
-                        * f64::from(*width)
-                        * f64::from(*height)
-                        * f64::from(*msaa);
+                    detail::covered_samples(&scene, &camera(&view.camera), *width, *height, *msaa);
                 detail::budget(Detail::Auto, triangles, covered)
             }
         };

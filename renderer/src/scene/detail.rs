@@ -75,6 +75,21 @@ pub fn covered_fraction(scene: &Scene, camera: &Camera, width: u32, height: u32)
     f64::from((max[0] - min[0]) * (max[1] - min[1]) / 4.0).clamp(0.0, 1.0)
 }
 
+/// The samples of a `width`×`height` picture at `samples` per pixel that
+/// `scene`'s bounding box covers through `camera`: what `auto` budgets.
+pub fn covered_samples(
+    scene: &Scene,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    samples: u32,
+) -> f64 {
+    covered_fraction(scene, camera, width, height)
+        * f64::from(width)
+        * f64::from(height)
+        * f64::from(samples)
+}
+
 /// The triangle budget `detail` gives a mesh of `triangles` triangles
 /// covering `covered_samples` samples; `None` is every triangle.
 pub fn budget(detail: Detail, triangles: usize, covered_samples: f64) -> Option<usize> {

@@ -12,6 +12,7 @@ mod gltf_loader;
 mod gltf_refs;
 mod mip;
 mod obj_loader;
+pub use obj_loader::TOBJ_OPTIONS;
 mod texture;
 
 mod panic_guard;

@@ -7,7 +7,8 @@
 //!   Vulkan's (and glTF's) top-left; missing UVs are (0, 0);
 //! - one [`DrawGroup`] per material actually used (tobj's models, which it
 //!   splits at every `usemtl`, are merged by material), materials that no
-//!   face uses are dropped (their textures are not even read);
+//!   face uses are dropped (their textures may be decoded ahead, while the
+//!   faces parse, but are not kept);
 //! - a material's texture is its `map_Kd`, with `\` read as `/` (so
 //!   `.\SpiderTex.jpg` works on Linux) and resolved relative to the MTL file's
 //!   folder; without `map_Kd`, a 1x1 texture of `Kd` (taken as linear,
@@ -27,6 +28,17 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 use std::io::Read as _;
 
+/// How tobj parses for vkgate (and for `vkgate load-bench`'s tobj phase,
+/// so that the two parse alike). Every field named: tobj's
+/// `merging`/`reordering` features, off here, would add fields and make
+/// this fail to compile, which is wanted.
+pub const TOBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
+    triangulate: true,
+    single_index: true,
+    ignore_points: true,
+    ignore_lines: true,
+};
+
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // Streamed: the file is never in memory whole, only tobj's output is.
@@ -41,15 +53,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     // `mtllib` line comes first), on threads of their own, while the
     // faces are still being parsed.
     let prefetch: RefCell<Prefetch> = RefCell::default();
-    // Every field named (tobj's `merging`/`reordering` features, off here,
-    // would add fields and make this fail to compile, which is wanted).
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let result = tobj::load_obj_buf(&mut reader, &options, |mtl| {
+    let result = tobj::load_obj_buf(&mut reader, &TOBJ_OPTIONS, |mtl| {
         let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
         let what = format!("material library {}", mtl_path.display());
         if let Err(e) = super::confine::resolve(&dir, &dir, &normalise(&mtl.to_string_lossy())) {
@@ -225,7 +229,10 @@ impl Prefetch {
         let Some(map_kd) = &m.diffuse_texture else {
             return;
         };
-        let Ok(file) = texture_path(path, mtl, map_kd) else {
+        let Ok(file) = parse_texture_map(map_kd)
+            .map_err(|p| (map_kd.clone(), p))
+            .and_then(|map| texture_path(path, mtl, &map))
+        else {
             return; // `material` reports it
         };
         if self.0.contains_key(&file) {
@@ -251,14 +258,14 @@ impl Prefetch {
     }
 }
 
-/// Where a `map_Kd` statement points: its file resolved against the MTL's
-/// folder (else the mesh's), confined to the mesh's folder.
+/// Where a `map_Kd` statement's file is: resolved against the MTL's folder
+/// (else the mesh's), confined to the mesh's folder. The error names the
+/// file and the problem.
 fn texture_path(
     path: &Path,
     mtl: Option<&Path>,
-    map_kd: &str,
+    map: &TextureMap,
 ) -> Result<PathBuf, (String, String)> {
-    let map = parse_texture_map(map_kd).map_err(|p| (map_kd.to_string(), p))?;
     let base = mtl
         .and_then(|p| p.parent())
         .or_else(|| path.parent())
@@ -332,7 +339,7 @@ impl Builder {
             )
         };
         let map = parse_texture_map(map_kd).map_err(|p| tex_error(map_kd.clone(), p))?;
-        let file = texture_path(path, mtl.map(PathBuf::as_path), map_kd)
+        let file = texture_path(path, mtl.map(PathBuf::as_path), &map)
             .map_err(|(what, p)| tex_error(what, p))?;
         let texture = match self.by_texture.get(&file) {
             Some(&t) => t,
