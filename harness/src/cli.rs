@@ -25,8 +25,9 @@ pub struct Cli {
     /// naming it.
     #[arg(long, global = true)]
     pub allow_outside_paths: bool,
-    /// The largest mesh file read, in bytes (default: a sixth of this
-    /// machine's memory; loading an OBJ peaks at about 4.7 times its size).
+    /// The largest mesh file read, in bytes (default: a quarter of this
+    /// machine's memory; an OBJ's first frame on lavapipe peaks at about
+    /// 2.4 times its size).
     #[arg(long, global = true, value_name = "BYTES")]
     pub max_mesh_bytes: Option<u64>,
     /// The most cases a manifest may expand to (checked before expanding).

@@ -266,7 +266,7 @@ fn own_malformed_files_give_specific_errors() {
     );
     assert_rejected(
         &format!("{v}out-of-range-index.obj"),
-        &["index out of bounds"],
+        &["vertex 4 out of range (3 positions)"],
     );
     assert_rejected(
         &format!("{v}out-of-range-index.gltf"),

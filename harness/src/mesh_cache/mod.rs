@@ -134,8 +134,9 @@ fn key_of(path: &Path) -> std::io::Result<String> {
     // A scene loaded with --allow-outside-paths may hold files from outside
     // the mesh's folder: it is never served to a run without the flag.
     let mut key = format!(
-        "vkgate-mesh-cache {FORMAT} loader {} outside-paths {}\n",
+        "vkgate-mesh-cache {FORMAT} loader {} revision {} outside-paths {}\n",
         env!("CARGO_PKG_VERSION"),
+        vkgate_renderer::scene::LOADER_REVISION,
         vkgate_renderer::scene::confine::outside_allowed()
     );
     let stamp = |meta: &std::fs::Metadata| {

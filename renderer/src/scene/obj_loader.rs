@@ -1,8 +1,9 @@
-//! Wavefront OBJ + MTL through `tobj`.
+//! Wavefront OBJ + MTL: the OBJ through vkgate's streaming parser
+//! ([`super::obj_parse`], which reads as tobj does), the MTL through tobj.
 //!
 //! What the renderer gets from an OBJ:
-//! - faces triangulated (tobj fans polygons), one index per corner
-//!   (`single_index`); points and lines are ignored;
+//! - faces triangulated (polygons as fans), one index per corner; points
+//!   and lines are ignored;
 //! - UVs with V flipped (`v' = 1 - v`): OBJ's texture origin is bottom-left,
 //!   Vulkan's (and glTF's) top-left; missing UVs are (0, 0);
 //! - one [`DrawGroup`] per material actually used (tobj's models, which it
@@ -22,14 +23,14 @@
 //! A `mtllib` that cannot be read or parsed is an error, not a silent white
 //! mesh: a gate must not bless a picture of the wrong material.
 
+use super::obj_parse::ObjModel;
 use super::texture::{load_texture_file, open_mesh_file, read_regular_file, solid_texture};
 use super::*;
-use std::cell::RefCell;
 use std::collections::HashMap;
 use std::io::Read as _;
 
-/// How tobj parses for vkgate (and for `vkgate load-bench`'s tobj phase,
-/// so that the two parse alike). Every field named: tobj's
+/// How tobj parses as vkgate reads: what [`super::obj_parse`] reproduces,
+/// and how its oracle tests and `vkgate load-bench`'s tobj phase call tobj. Every field named: tobj's
 /// `merging`/`reordering` features, off here, would add fields and make
 /// this fail to compile, which is wanted.
 pub const TOBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
@@ -41,81 +42,66 @@ pub const TOBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
 
 /// Loads an OBJ file and the MTL files and textures it names.
 pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    // Streamed: the file is never in memory whole, only tobj's output is.
+    // Streamed: the file is never in memory whole (see `obj_parse`).
     let (file, len) = open_mesh_file(path)?;
-    let mut reader = ObjReader::new(std::io::BufReader::with_capacity(1 << 20, file.take(len)));
+    let reader = std::io::BufReader::with_capacity(1 << 20, file.take(len));
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from (for texture paths and messages),
     // and the first material library that failed.
-    let origins: RefCell<HashMap<String, PathBuf>> = RefCell::default();
-    let mtl_failure: RefCell<Option<SceneErrorKind>> = RefCell::default();
+    let mut origins: HashMap<String, PathBuf> = HashMap::new();
+    let mut mtl_failure: Option<SceneErrorKind> = None;
     // Textures start decoding as soon as their library is read (the
     // `mtllib` line comes first), on threads of their own, while the
     // faces are still being parsed.
-    let prefetch: RefCell<Prefetch> = RefCell::default();
-    let result = tobj::load_obj_buf(&mut reader, &TOBJ_OPTIONS, |mtl| {
-        let mtl_path = dir.join(normalise(&mtl.to_string_lossy()));
+    let mut prefetch = Prefetch::default();
+    let parsed = super::obj_parse::parse(reader, |mtl| {
+        let written = normalise(&mtl.to_string_lossy());
+        let mtl_path = dir.join(&written);
         let what = format!("material library {}", mtl_path.display());
-        if let Err(e) = super::confine::resolve(&dir, &dir, &normalise(&mtl.to_string_lossy())) {
-            mtl_failure.borrow_mut().get_or_insert(SceneErrorKind::Io {
-                what: what.clone(),
-                error: e,
-            });
-            return Err(tobj::LoadError::OpenFileFailed);
-        }
-        let fail = |error: String| {
-            mtl_failure.borrow_mut().get_or_insert(SceneErrorKind::Io {
+        let mut fail = |error: String, e: tobj::LoadError| {
+            mtl_failure.get_or_insert(SceneErrorKind::Io {
                 what: what.clone(),
                 error,
             });
+            Err(e)
         };
+        if let Err(e) = super::confine::resolve(&dir, &dir, &written) {
+            return fail(e, tobj::LoadError::OpenFileFailed);
+        }
         let text = match read_regular_file(&mtl_path) {
             Ok(bytes) => text_of(&bytes),
             Err(e) => Err(e.to_string()),
         };
         let text = match text {
             Ok(t) => t,
-            Err(e) => {
-                fail(e);
-                return Err(tobj::LoadError::OpenFileFailed);
-            }
+            Err(e) => return fail(e, tobj::LoadError::OpenFileFailed),
         };
         if let Err(e) = check_mtl_colours(&text) {
-            fail(e);
-            return Err(tobj::LoadError::MaterialParseError);
+            return fail(e, tobj::LoadError::MaterialParseError);
         }
-        let loaded = tobj::load_mtl_buf(&mut text.as_bytes());
-        match &loaded {
-            Ok((mats, _)) => {
-                let mut origins = origins.borrow_mut();
-                for m in mats {
+        match tobj::load_mtl_buf(&mut text.as_bytes()) {
+            Ok((mats, ids)) => {
+                for m in &mats {
                     origins
                         .entry(m.name.clone())
                         .or_insert_with(|| mtl_path.clone());
-                    prefetch
-                        .borrow_mut()
-                        .start(path, Some(&mtl_path), m, limits);
+                    prefetch.start(path, Some(&mtl_path), m, limits);
                 }
+                Ok((mats, ids))
             }
-            Err(e) => fail(format!("mtl parse error: {e}")),
+            Err(e) => fail(format!("mtl parse error: {e}"), e),
         }
-        loaded
     });
-    if let Some(e) = reader.error.take() {
-        return Err(SceneError::invalid(path, e));
-    }
-    if let Some(kind) = mtl_failure.into_inner() {
+    // A library that failed is named first: the faces' errors may follow
+    // from it.
+    if let Some(kind) = mtl_failure {
         return Err(SceneError::new(path, kind));
     }
-    let (models, tobj_materials) =
-        result.map_err(|e| SceneError::invalid(path, format!("obj parse error: {e}")))?;
-    // All libraries loaded (a failure returned above), so this is Ok.
-    let tobj_materials = tobj_materials.unwrap_or_default();
-    let origins = origins.into_inner();
-    if let Some((line, name)) = reader
+    let parsed = parsed.map_err(|e| SceneError::invalid(path, e.to_string()))?;
+    if let Some((line, name)) = parsed
         .usemtl
         .iter()
-        .find(|(_, name)| !name.is_empty() && !tobj_materials.iter().any(|m| &m.name == name))
+        .find(|(_, name)| !name.is_empty() && !parsed.materials.iter().any(|m| &m.name == name))
     {
         return Err(SceneError::invalid(
             path,
@@ -124,74 +110,61 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     }
 
     let mut builder = Builder {
-        prefetch: prefetch.into_inner(),
+        prefetch,
         ..Builder::default()
     };
-    for model in &models {
-        let mesh = &model.mesh;
-        let group = builder.group_for(path, mesh.material_id, &tobj_materials, &origins, limits)?;
-        append_mesh(path, &model.name, mesh, &mut builder.groups[group])?;
+    for model in parsed.models {
+        let group =
+            builder.group_for(path, model.material_id, &parsed.materials, &origins, limits)?;
+        append_model(path, model, &mut builder.groups[group])?;
     }
     Scene::validated(path, builder.groups, builder.materials, builder.textures)
 }
 
-/// Appends one tobj mesh (triangulated, single-indexed) to a group.
-fn append_mesh(
-    path: &Path,
-    model: &str,
-    mesh: &tobj::Mesh,
-    group: &mut DrawGroup,
-) -> Result<(), SceneError> {
-    let count = mesh.positions.len() / 3;
-    if !mesh.positions.len().is_multiple_of(3) {
+/// Appends one model (triangulated, single-indexed) to a group.
+fn append_model(path: &Path, model: ObjModel, group: &mut DrawGroup) -> Result<(), SceneError> {
+    let count = model.positions.len() / 3;
+    let has_uv = !model.texcoords.is_empty();
+    if has_uv && model.texcoords.len() != count * 2 {
         return Err(SceneError::invalid(
             path,
-            format!("object '{model}': position data is not xyz triples"),
-        ));
-    }
-    let has_uv = !mesh.texcoords.is_empty();
-    if has_uv && mesh.texcoords.len() != count * 2 {
-        return Err(SceneError::invalid(
-            path,
-            format!("object '{model}': texture coordinate count does not match vertex count"),
-        ));
-    }
-    // tobj passes 1- and 2-corner faces through untriangulated.
-    if mesh.face_arities.iter().any(|&a| a < 3) || !mesh.indices.len().is_multiple_of(3) {
-        return Err(SceneError::invalid(
-            path,
-            format!("object '{model}': face with fewer than 3 vertices"),
+            format!(
+                "object '{}': some corners have texture coordinates and some do not",
+                model.name
+            ),
         ));
     }
     let base = group.vertices.len();
-    let too_many = || {
-        SceneError::invalid(
-            path,
-            format!("object '{model}': more vertices than 32-bit indices can address"),
-        )
-    };
-    let base_u32 = u32::try_from(base + count).map_err(|_| too_many())?;
-    let base_u32 = base_u32 - count as u32;
+    let base = u32::try_from(base + count)
+        .map(|end| end - count as u32)
+        .map_err(|_| {
+            SceneError::invalid(
+                path,
+                format!(
+                    "object '{}': more vertices than 32-bit indices can address",
+                    model.name
+                ),
+            )
+        })?;
     group.vertices.extend((0..count).map(|i| Vertex {
         pos: [
-            mesh.positions[3 * i],
-            mesh.positions[3 * i + 1],
-            mesh.positions[3 * i + 2],
+            model.positions[3 * i],
+            model.positions[3 * i + 1],
+            model.positions[3 * i + 2],
         ],
         uv: if has_uv {
-            [mesh.texcoords[2 * i], 1.0 - mesh.texcoords[2 * i + 1]]
+            [model.texcoords[2 * i], 1.0 - model.texcoords[2 * i + 1]]
         } else {
             [0.0, 0.0]
         },
     }));
-    for &i in &mesh.indices {
-        if i as usize >= count {
-            return Err(SceneError::invalid(
-                path,
-                format!("object '{model}': vertex index {i} out of range ({count} vertices)"),
-            ));
-        }
-        group.indices.push(base_u32 + i);
+    // The parser's indices are its model's own, all below `count`.
+    if base == 0 && group.indices.is_empty() {
+        group.indices = model.indices;
+    } else {
+        group
+            .indices
+            .extend(model.indices.iter().map(|&i| base + i));
     }
     Ok(())
 }
@@ -402,97 +375,6 @@ fn check_mtl_colours(text: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// The OBJ as tobj reads it, one line at a time from the file: each line
-/// valid UTF-8 (invalid bytes become U+FFFD, the same way in `newmtl` and
-/// `usemtl`, so names still match), `l` (polyline) statements blanked
-/// (tobj parses `l` exactly like `f`, so a 3-point polyline would become a
-/// triangle; 1- and 2-corner faces it drops itself), and every `usemtl`
-/// noted with its line, to find one that no library defines (tobj would
-/// draw it silently in the default white). UTF-16 is refused.
-struct ObjReader<R> {
-    inner: R,
-    line: Vec<u8>,
-    raw: Vec<u8>,
-    pos: usize,
-    number: usize,
-    /// `usemtl` statements: (1-based line, material name).
-    usemtl: Vec<(usize, String)>,
-    /// Why the text cannot be read (UTF-16), reported after tobj stops.
-    error: Option<String>,
-}
-
-impl<R: std::io::BufRead> ObjReader<R> {
-    fn new(inner: R) -> Self {
-        ObjReader {
-            inner,
-            line: vec![],
-            raw: vec![],
-            pos: 0,
-            number: 0,
-            usemtl: vec![],
-            error: None,
-        }
-    }
-
-    /// The next line, processed; empty at the end.
-    fn next_line(&mut self) -> std::io::Result<()> {
-        self.raw.clear();
-        self.line.clear();
-        self.pos = 0;
-        if self.error.is_some() || self.inner.read_until(b'\n', &mut self.raw)? == 0 {
-            return Ok(());
-        }
-        self.number += 1;
-        if self.number == 1
-            && (self.raw.starts_with(&[0xFE, 0xFF]) || self.raw.starts_with(&[0xFF, 0xFE]))
-        {
-            self.error = Some("utf-16 text is not supported (save as ascii or utf-8)".into());
-            return Ok(());
-        }
-        let text = String::from_utf8_lossy(&self.raw);
-        let rest = text.trim_start();
-        let is_polyline =
-            rest.starts_with('l') && rest[1..].chars().next().is_none_or(char::is_whitespace);
-        if is_polyline {
-            // Blank, keeping the newline (tobj counts lines).
-            self.line
-                .extend(text.bytes().map(|b| if b == b'\n' { b'\n' } else { b' ' }));
-            return Ok(());
-        }
-        if let Some(name) = rest.strip_prefix("usemtl") {
-            if name.is_empty() || name.starts_with(char::is_whitespace) {
-                self.usemtl.push((self.number, name.trim().to_string()));
-            }
-        }
-        self.line.extend_from_slice(text.as_bytes());
-        Ok(())
-    }
-}
-
-impl<R: std::io::BufRead> std::io::Read for ObjReader<R> {
-    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        use std::io::BufRead;
-        let available = self.fill_buf()?;
-        let n = available.len().min(out.len());
-        out[..n].copy_from_slice(&available[..n]);
-        self.consume(n);
-        Ok(n)
-    }
-}
-
-impl<R: std::io::BufRead> std::io::BufRead for ObjReader<R> {
-    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        if self.pos >= self.line.len() {
-            self.next_line()?;
-        }
-        Ok(&self.line[self.pos..])
-    }
-
-    fn consume(&mut self, n: usize) {
-        self.pos = (self.pos + n).min(self.line.len());
-    }
-}
-
 /// Texture path separators as written on Windows → `/`.
 fn normalise(p: &str) -> String {
     p.replace('\\', "/")
@@ -579,36 +461,6 @@ fn parse_texture_map(statement: &str) -> Result<TextureMap, String> {
 mod tests {
     use super::*;
 
-    /// What tobj reads through the streaming reader.
-    fn streamed(obj: &[u8]) -> (String, ObjReader<&[u8]>) {
-        let mut r = ObjReader::new(obj);
-        let mut out = String::new();
-        r.read_to_string(&mut out).unwrap();
-        (out, r)
-    }
-
-    #[test]
-    fn every_usemtl_is_noted_with_its_line() {
-        let (_, r) = streamed(b"v 0 0 0\nusemtl red\nf 1 1 1\nusemtl  blue \nusemtlx\nusemtl\n");
-        assert_eq!(
-            r.usemtl,
-            [
-                (2, "red".to_string()),
-                (4, "blue".into()),
-                (6, String::new())
-            ]
-        );
-    }
-
-    #[test]
-    fn utf16_is_refused_and_invalid_utf8_replaced() {
-        let (_, r) = streamed(b"\xff\xfev\x000\x00");
-        assert!(r.error.unwrap().contains("utf-16"));
-        let (text, r) = streamed(b"newmtl caf\xe9\nusemtl caf\xe9\n");
-        assert_eq!(text, "newmtl caf\u{fffd}\nusemtl caf\u{fffd}\n");
-        assert_eq!(r.usemtl[0].1, "caf\u{fffd}");
-    }
-
     #[test]
     fn texture_options() {
         let t = |s: &str| parse_texture_map(s);
@@ -634,14 +486,6 @@ mod tests {
         assert!(check_mtl_colours("newmtl a\r\n  Kd 0.1 0.2\r\n")
             .is_err_and(|e| e.contains("line 2: Kd needs 3 values")));
         assert!(check_mtl_colours("Ke").is_err());
-    }
-
-    #[test]
-    fn polylines_are_dropped() {
-        assert_eq!(
-            streamed(b"v 1\nl 1 2 3\n  l\tx\nlx 1\nf 1\nl").0,
-            "v 1\n       \n     \nlx 1\nf 1\n "
-        );
     }
 
     #[test]

@@ -73,11 +73,10 @@ pub fn load_texture_file(
     decode_texture(&bytes, name, limits)
 }
 
-/// Reads a file that a mesh names, refusing devices and FIFOs (a texture
-/// path of `/dev/zero` would otherwise read forever).
-/// Reads the mesh file itself, as a scene error naming it.
-/// The largest mesh file read, in bytes; 0: a sixth of this machine's
-/// memory (loading an OBJ peaks at about 4.7 times its size).
+/// The largest mesh file read, in bytes; 0: a quarter of this machine's
+/// memory. Measured on the 890 MB seed-scale OBJ (`vkgate load-bench`):
+/// loading peaks at 0.63× the file, and the first frame on lavapipe, whose
+/// device memory is the host's, at 2.4×.
 static MAX_MESH_BYTES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Sets the largest mesh file read (`--max-mesh-bytes`; 0: from memory).
@@ -111,14 +110,15 @@ pub fn max_mesh_bytes() -> (u64, &'static str) {
             .map(|kb| kb * 1024);
         match total {
             Some(t) => (
-                (t / 6).max(256 << 20),
-                "a sixth of this machine's memory; --max-mesh-bytes sets it",
+                (t / 4).max(256 << 20),
+                "a quarter of this machine's memory; --max-mesh-bytes sets it",
             ),
             None => (4 << 30, "the default; --max-mesh-bytes sets it"),
         }
     })
 }
 
+/// Reads the mesh file itself (a glTF), as a scene error naming it.
 pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
     let (file, len) = open_mesh_file(path)?;
     let mut out = Vec::with_capacity(len.min(1 << 30) as usize);
@@ -171,6 +171,8 @@ pub(crate) fn open_mesh_file(path: &Path) -> Result<(std::fs::File, u64), super:
     Ok((file, meta.len()))
 }
 
+/// Reads a file that a mesh names, refusing devices and FIFOs (a texture
+/// path of `/dev/zero` would otherwise read forever).
 pub(crate) fn read_regular_file(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let meta = std::fs::metadata(path)?;
