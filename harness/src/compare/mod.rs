@@ -42,8 +42,8 @@ use image::RgbaImage;
 pub use heat::diff_heatmap;
 pub use method::{FlipParams, Method, SsimParams, ThresholdParams};
 pub use png_io::{
-    load_png, load_reference, save_png, save_working_png, ImageFileError, MAX_DECODED_BYTES,
-    MAX_DIMENSION,
+    link_picture, load_png, load_reference, save_png, save_working_png, ImageFileError,
+    MAX_DECODED_BYTES, MAX_DIMENSION,
 };
 
 /// The verdict of one comparison.

@@ -193,14 +193,16 @@ pub fn save_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileError> {
 /// How a PNG is kept.
 #[derive(Clone, Copy, PartialEq)]
 enum Kept {
-    /// Best compression, and synced to disk before the rename: references,
-    /// the pictures bless takes references from, artifacts.
+    /// Best compression, and synced to disk before the rename: references
+    /// and artifacts.
     Durable,
     /// Fast compression, left to the page cache (still written to a
     /// temporary and renamed, so never half-written under its name): every
-    /// case's picture in `pictures/`, one per case, where the sync and the
-    /// slow compression were most of the harness's own time per case. The
-    /// journal, which holds the verdict, is still synced.
+    /// case's picture in `pictures/` (and, linked, in `actual/`), one per
+    /// case, where the sync and the slow compression were most of the
+    /// harness's own time per case. The journal, which holds the verdict
+    /// and each picture's digest, is still synced; bless checks a picture
+    /// against its digest before it takes it.
     Working,
 }
 
@@ -210,7 +212,25 @@ pub fn save_working_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileE
     save(path, image, Kept::Working)
 }
 
-fn save(path: &Path, image: &RgbaImage, kept: Kept) -> Result<(), ImageFileError> {
+/// Puts the PNG at `from` also at `to`: a hard link where the file system
+/// allows (no second encoding), else a copy; replaced whole, as
+/// [`save_png`] does. Not synced: what reads it checks its digest.
+pub fn link_picture(from: &Path, to: &Path) -> Result<(), ImageFileError> {
+    let temp = temp_beside(to)?;
+    let linked = std::fs::hard_link(from, &temp)
+        .or_else(|_| std::fs::copy(from, &temp).map(|_| ()))
+        .and_then(|()| std::fs::rename(&temp, to));
+    linked.map_err(|source| {
+        let _ = std::fs::remove_file(&temp);
+        ImageFileError::Write {
+            path: to.to_owned(),
+            source,
+        }
+    })
+}
+
+/// A temporary name beside `path`, unique within this machine's run.
+fn temp_beside(path: &Path) -> Result<std::path::PathBuf, ImageFileError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
@@ -219,11 +239,15 @@ fn save(path: &Path, image: &RgbaImage, kept: Kept) -> Result<(), ImageFileError
             path: path.to_owned(),
             source: io::Error::new(io::ErrorKind::InvalidInput, "the path names no file"),
         })?;
-    let temp = path.with_file_name(format!(
+    Ok(path.with_file_name(format!(
         ".{name}.{}.{}.tmp",
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    )))
+}
+
+fn save(path: &Path, image: &RgbaImage, kept: Kept) -> Result<(), ImageFileError> {
+    let temp = temp_beside(path)?;
     let result = write_png(&temp, image, kept).and_then(|()| {
         std::fs::rename(&temp, path).map_err(|source| ImageFileError::Write {
             path: path.to_owned(),

@@ -120,9 +120,14 @@ impl Journal {
         self.write_line(&LineRef::Case(case))
     }
 
-    /// Appends the parent's judgement of a case appended earlier.
-    pub fn append_verdict(&self, verdict: &VerdictRecord) -> Result<(), ResultsError> {
-        self.write_line(&LineRef::Verdict(verdict))
+    /// Appends the parent's judgements of cases appended earlier, in one
+    /// write and one sync (the run's final checks may change hundreds).
+    pub fn append_verdicts(&self, verdicts: &[VerdictRecord]) -> Result<(), ResultsError> {
+        if verdicts.is_empty() {
+            return Ok(());
+        }
+        let lines: Vec<LineRef> = verdicts.iter().map(LineRef::Verdict).collect();
+        self.write_lines(&lines)
     }
 
     pub fn path(&self) -> &Path {
@@ -130,11 +135,20 @@ impl Journal {
     }
 
     fn write_line(&self, line: &LineRef<'_>) -> Result<(), ResultsError> {
-        let mut bytes = serde_json::to_vec(line).map_err(|source| ResultsError::Serialize {
-            path: self.path.clone(),
-            source,
-        })?;
-        bytes.push(b'\n');
+        self.write_lines(std::slice::from_ref(line))
+    }
+
+    /// Writes `lines` and syncs once; a failure cuts the file back to its
+    /// last whole line, so none of them is half there.
+    fn write_lines(&self, lines: &[LineRef<'_>]) -> Result<(), ResultsError> {
+        let mut bytes = vec![];
+        for line in lines {
+            serde_json::to_writer(&mut bytes, line).map_err(|source| ResultsError::Serialize {
+                path: self.path.clone(),
+                source,
+            })?;
+            bytes.push(b'\n');
+        }
         // A poisoned lock only means another thread panicked mid-append; the
         // file itself is still fine to write to.
         let mut guard = self.file.lock().unwrap_or_else(|p| p.into_inner());

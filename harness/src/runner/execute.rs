@@ -164,16 +164,28 @@ impl Executor {
             .join(format!("{}.png", case.name));
         let for_bless = (case.is_canonical() && fault.is_none())
             .then(|| self.opts.out.join("actual").join(case.reference_path()));
-        let (kept_saved, bless_saved, outcome) = std::thread::scope(|s| {
-            let (kept, picture) = (&kept, &picture);
+        let (saved, outcome) = std::thread::scope(|s| {
+            let (kept, picture, for_bless) = (&kept, &picture, &for_bless);
             // The digest (what the parent's equivalence check compares)
-            // is taken on the same thread.
+            // is taken on the same thread. Bless's copy of a canonical
+            // picture is a link to the same file, not a second encoding:
+            // bless checks the digest before it takes it.
             let saving = s.spawn(move || {
                 let digest = compare::digest(picture);
                 if let Some(dir) = kept.parent() {
                     let _ = std::fs::create_dir_all(dir);
                 }
-                (digest, compare::save_working_png(kept, picture))
+                let saved = compare::save_working_png(kept, picture);
+                let linked = for_bless.as_ref().map(|path| {
+                    if let Some(dir) = path.parent() {
+                        let _ = std::fs::create_dir_all(dir);
+                    }
+                    match &saved {
+                        Ok(()) => compare::link_picture(kept, path),
+                        Err(_) => compare::save_working_png(path, picture),
+                    }
+                });
+                (digest, saved, linked)
             });
             let unstable = frame
                 .pictures
@@ -188,33 +200,25 @@ impl Executor {
                 let failure = Failure::fail(format!(
                     "unstable: {unstable} pixels differ between repeats"
                 ));
-                return (saving.join(), None, Err(failure));
+                return (saving.join(), Err(failure));
             }
-            let bless = for_bless.as_ref().map(|path| {
-                s.spawn(move || {
-                    if let Some(dir) = path.parent() {
-                        let _ = std::fs::create_dir_all(dir);
-                    }
-                    compare::save_png(path, picture)
-                })
-            });
             let t1 = Instant::now();
             let outcome = self.check(suite, case, picture, result);
             if let Some(t) = result.timings.as_mut() {
                 t.compare_ms = ms(t1);
             }
-            (saving.join(), bless.map(|h| h.join()), outcome)
+            (saving.join(), outcome)
         });
         let panicked = || compare::ImageFileError::Write {
             path: kept.clone(),
             source: std::io::Error::other("the writing thread panicked"),
         };
-        let kept_saved = match kept_saved {
-            Ok((digest, saved)) => {
+        let (kept_saved, bless_saved) = match saved {
+            Ok((digest, saved, linked)) => {
                 result.picture_digest = Some(digest);
-                saved
+                (saved, linked)
             }
-            Err(_) => Err(panicked()),
+            Err(_) => (Err(panicked()), for_bless.as_ref().map(|_| Err(panicked()))),
         };
         match kept_saved {
             Ok(()) => result.images.picture = Some(rel(&self.opts.out, &kept)),
@@ -226,7 +230,7 @@ impl Executor {
             )),
         }
         if let (Some(path), Some(saved)) = (&for_bless, bless_saved) {
-            match saved.unwrap_or_else(|_| Err(panicked())) {
+            match saved {
                 // Bless takes each reference from its canonical case.
                 Ok(()) if result.images.actual.is_none() => {
                     result.images.actual = Some(rel(&self.opts.out, path));

@@ -604,13 +604,15 @@ impl Runner {
                 self.expectations.expected_failure(&c.name),
             )
         });
-        for &i in &changed {
-            if let Err(e) = journal.append_verdict(&verdict::VerdictRecord::of(&finished[i])) {
-                crate::errln!(
-                    "vkgate: cannot journal the verdict of {}: {e}",
-                    finished[i].name
-                );
-            }
+        let verdicts: Vec<_> = changed
+            .iter()
+            .map(|&i| verdict::VerdictRecord::of(&finished[i]))
+            .collect();
+        if let Err(e) = journal.append_verdicts(&verdicts) {
+            crate::errln!(
+                "vkgate: cannot journal the verdicts of {}: {e}",
+                crate::count(verdicts.len(), "case")
+            );
         }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
