@@ -548,6 +548,27 @@ mod tests {
     }
 
     #[test]
+    fn a_linked_picture_is_the_same_file_and_replaces_an_old_one() {
+        let dir = Scratch::new("link");
+        let (a, b) = (scene(9, 7), scene(7, 9));
+        let (kept, actual) = (dir.0.join("kept.png"), dir.0.join("actual.png"));
+        save_working_png(&kept, &a).unwrap();
+        dir.file("actual.png", b"stale");
+        link_picture(&kept, &actual).unwrap();
+        assert_eq!(load_png(&actual).unwrap(), a);
+        // A new picture under the kept name (a rerun) leaves the link
+        // alone until it is linked again.
+        save_working_png(&kept, &b).unwrap();
+        assert_eq!(load_png(&actual).unwrap(), a);
+        link_picture(&kept, &actual).unwrap();
+        assert_eq!(load_png(&actual).unwrap(), b);
+        let left: Vec<_> = std::fs::read_dir(&dir.0).unwrap().flatten().collect();
+        assert_eq!(left.len(), 2, "no temporaries left: {left:?}");
+        let e = link_picture(&dir.0.join("missing.png"), &actual).unwrap_err();
+        assert!(e.to_string().contains("actual.png"), "{e}");
+    }
+
+    #[test]
     fn crc_matches_the_png_specification() {
         // The IEND chunk's CRC is fixed: AE 42 60 82.
         assert_eq!(crc32(b"IEND"), 0xAE42_6082);
