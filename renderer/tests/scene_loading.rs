@@ -368,3 +368,37 @@ fn references_outside_the_mesh_folder_are_refused() {
         assert!(e.contains("--allow-outside-paths"), "{name}: {e}");
     }
 }
+
+/// A material name that two libraries define is the later library's, with
+/// its texture resolved against that library's folder; a `usemtl` before
+/// the library that defines its name is refused (tobj, and so the parser,
+/// leave such faces without a material: they would draw white).
+#[test]
+fn material_names_resolve_as_the_file_reads() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("material-order");
+    let _ = std::fs::remove_dir_all(&dir);
+    for sub in ["a", "b"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    std::fs::write(dir.join("a/x.mtl"), "newmtl red\nmap_Kd t.png\n").unwrap();
+    std::fs::write(dir.join("b/y.mtl"), "newmtl red\nmap_Kd t.png\n").unwrap();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([0, 255, 0, 255]))
+        .save(dir.join("b/t.png"))
+        .unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    let obj = dir.join("later.obj");
+    std::fs::write(
+        &obj,
+        format!("{tri}mtllib a/x.mtl\nmtllib b/y.mtl\nusemtl red\nf 1 2 3\n"),
+    )
+    .unwrap();
+    let s = Scene::load(&obj).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.textures[s.materials[0].texture].width, 2, "b/t.png");
+    let obj = dir.join("early.obj");
+    std::fs::write(&obj, format!("{tri}usemtl red\nmtllib b/y.mtl\nf 1 2 3\n")).unwrap();
+    let e = Scene::load(&obj).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        e.contains("line 4: usemtl red: its material library is named only after it"),
+        "{e}"
+    );
+}

@@ -15,8 +15,8 @@
 //!   folder; without `map_Kd`, a 1x1 texture of `Kd` (taken as linear,
 //!   sRGB-encoded; white when absent). With `map_Kd`, `Kd` is ignored (many
 //!   exporters write `Kd 0.8` beside a texture). `d`/`Tr` are ignored;
-//! - faces with no material, or a `usemtl` naming no known material, get a
-//!   default white material;
+//! - faces with no material get a default white material; a `usemtl`
+//!   naming no material of a library read before it is an error;
 //! - the sampler is always [`SamplerDesc::DEFAULT`] (linear, mipmapped,
 //!   repeat), as OBJ names none, except `-clamp on` which gives clamp-to-edge.
 //!
@@ -46,9 +46,11 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     let (file, len) = open_mesh_file(path)?;
     let reader = std::io::BufReader::with_capacity(1 << 20, file.take(len));
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
-    // Which MTL each material came from (for texture paths and messages),
-    // and the first material library that failed.
-    let mut origins: HashMap<String, PathBuf> = HashMap::new();
+    // Which MTL each material came from, by its index in the parser's list
+    // (for texture paths and messages; a name two libraries define is the
+    // later one's, as the parser resolves it), and the first material
+    // library that failed.
+    let mut origins: Vec<PathBuf> = vec![];
     let mut mtl_failure: Option<SceneErrorKind> = None;
     // Textures start decoding as soon as their library is read (the
     // `mtllib` line comes first), on threads of their own, while the
@@ -82,9 +84,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         match tobj::load_mtl_buf(&mut text.as_bytes()) {
             Ok((mats, ids)) => {
                 for m in &mats {
-                    origins
-                        .entry(m.name.clone())
-                        .or_insert_with(|| mtl_path.clone());
+                    origins.push(mtl_path.clone());
                     prefetch.start(path, Some(&mtl_path), m, limits);
                 }
                 Ok((mats, ids))
@@ -98,14 +98,18 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         return Err(SceneError::new(path, kind));
     }
     let parsed = parsed.map_err(|e| SceneError::invalid(path, e.to_string()))?;
-    if let Some((line, name)) = parsed
-        .usemtl
-        .iter()
-        .find(|(_, name)| !name.is_empty() && !parsed.materials.iter().any(|m| &m.name == name))
-    {
+    // A `usemtl` naming a material that no library read before it defines
+    // would draw its faces in the default white: refused.
+    if let Some(u) = parsed.usemtl.iter().find(|u| u.material_id.is_none()) {
+        let later = parsed.materials.iter().any(|m| m.name == u.name);
+        let why = if later {
+            "its material library is named only after it"
+        } else {
+            "no material library defines it"
+        };
         return Err(SceneError::invalid(
             path,
-            format!("line {line}: usemtl {name}: no material library defines it"),
+            format!("line {}: usemtl {}: {why}", u.line, u.name),
         ));
     }
 
@@ -253,7 +257,7 @@ impl Builder {
         path: &Path,
         id: Option<usize>,
         mats: &[tobj::Material],
-        origins: &HashMap<String, PathBuf>,
+        origins: &[PathBuf],
         limits: &TextureLimits,
     ) -> Result<usize, SceneError> {
         // An id tobj cannot resolve falls back to the default material.
@@ -268,7 +272,7 @@ impl Builder {
                 sampler: SamplerDesc::DEFAULT,
                 untextured: true,
             },
-            Some(m) => self.material(path, m, origins, limits)?,
+            Some(m) => self.material(path, m, id.and_then(|i| origins.get(i)), limits)?,
         };
         let index = self.materials.len();
         self.materials.push(material);
@@ -284,10 +288,9 @@ impl Builder {
         &mut self,
         path: &Path,
         m: &tobj::Material,
-        origins: &HashMap<String, PathBuf>,
+        mtl: Option<&PathBuf>,
         limits: &TextureLimits,
     ) -> Result<Material, SceneError> {
-        let mtl = origins.get(&m.name);
         let used_by = match mtl {
             Some(mtl) => format!("material '{}' in {}", m.name, mtl.display()),
             None => format!("material '{}'", m.name),

@@ -50,8 +50,19 @@ pub struct ObjModel {
 pub struct ParsedObj {
     pub models: Vec<ObjModel>,
     pub materials: Vec<tobj::Material>,
-    /// Every `usemtl` statement: (1-based line, the name it gives).
-    pub usemtl: Vec<(usize, String)>,
+    /// Every `usemtl` statement with a name, in file order.
+    pub usemtl: Vec<UseMaterial>,
+}
+
+/// A `usemtl` statement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UseMaterial {
+    /// 1-based.
+    pub line: usize,
+    pub name: String,
+    /// What the name resolved to when the line was read (the libraries
+    /// named before it); `None`: no such material yet.
+    pub material_id: Option<usize>,
 }
 
 /// Why an OBJ cannot be read.
@@ -250,11 +261,15 @@ impl<M: FnMut(&Path) -> tobj::MTLLoadResult> Parser<M> {
             }
             Some("usemtl") => {
                 let name = line["usemtl".len()..].trim();
-                s.usemtl.push((number, name.to_string()));
                 if name.is_empty() {
                     return Err(Problem::Text("usemtl names no material".into()));
                 }
                 let id = s.material_ids.get(name).copied();
+                s.usemtl.push(UseMaterial {
+                    line: number,
+                    name: name.to_string(),
+                    material_id: id,
+                });
                 // Each material's faces are a model of their own.
                 if s.material_id != id && s.has_faces {
                     s.end_model().map_err(Problem::Object)?;
@@ -333,7 +348,7 @@ struct State {
     materials: Vec<tobj::Material>,
     material_ids: HashMap<String, usize>,
     models: Vec<ObjModel>,
-    usemtl: Vec<(usize, String)>,
+    usemtl: Vec<UseMaterial>,
     /// The model being read: its name and material (both carry over to the
     /// next model, as in tobj), whether it has faces (points and lines
     /// count), its distinct corners in first-use order and its indices.
@@ -432,8 +447,7 @@ impl State {
             i => (i as u64 + 1).to_string(),
         };
         for &[v, vt, vn] in &corners {
-            let p = v as usize * 3;
-            let Some(xyz) = self.positions.get(p..p + 3) else {
+            let Some(xyz) = element(&self.positions, v, 3) else {
                 return Err(object(format!(
                     "vertex {} out of range ({} positions)",
                     written(v),
@@ -442,8 +456,7 @@ impl State {
             };
             positions.extend_from_slice(xyz);
             if with_uv && vt != MISSING {
-                let t = vt as usize * 2;
-                let Some(uv) = self.texcoords.get(t..t + 2) else {
+                let Some(uv) = element(&self.texcoords, vt, 2) else {
                     return Err(object(format!(
                         "texture coordinate {} out of range ({} texture coordinates)",
                         written(vt),
@@ -452,15 +465,14 @@ impl State {
                 };
                 texcoords.extend_from_slice(uv);
             }
-            if self.normal_floats > 0 && vn != MISSING && vn as usize * 3 + 2 >= self.normal_floats
-            {
+            if self.normal_floats > 0 && vn != MISSING && !fits(self.normal_floats, vn, 3) {
                 return Err(object(format!(
                     "normal {} out of range ({} normals)",
                     written(vn),
                     self.normal_floats / 3
                 )));
             }
-            if self.colour_floats > 0 && p + 2 >= self.colour_floats {
+            if self.colour_floats > 0 && !fits(self.colour_floats, v, 3) {
                 return Err(object(format!(
                     "vertex {} has no colour (the file gives some vertices colours)",
                     written(v)
@@ -478,6 +490,23 @@ impl State {
         self.dedup.next_model();
         Ok(())
     }
+}
+
+/// Whether element `index` of `width` floats lies within `len` floats
+/// (checked: an index near 2³² overflows a 32-bit `usize`).
+fn fits(len: usize, index: u32, width: usize) -> bool {
+    (index as usize)
+        .checked_mul(width)
+        .and_then(|start| start.checked_add(width))
+        .is_some_and(|end| end <= len)
+}
+
+/// Element `index` of `width` floats, if `data` holds it.
+fn element(data: &[f32], index: u32, width: usize) -> Option<&[f32]> {
+    fits(data.len(), index, width).then(|| {
+        let start = index as usize * width;
+        &data[start..start + width]
+    })
 }
 
 /// A face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`, as tobj reads it:

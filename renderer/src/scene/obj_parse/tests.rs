@@ -59,10 +59,35 @@ fn tobj_reads(text: &[u8], mtl: Mtl) -> Option<Result<ParsedObj, tobj::LoadError
     }))
 }
 
+/// A material as the comparison sees it: its Debug text, with the
+/// parameters vkgate does not read sorted (tobj keeps them in a HashMap,
+/// whose order differs between maps).
+fn material_text(m: &tobj::Material) -> String {
+    let mut m = m.clone();
+    let unknown: std::collections::BTreeMap<_, _> =
+        std::mem::take(&mut m.unknown_param).into_iter().collect();
+    format!("{m:?} {unknown:?}")
+}
+
 /// Parses `text` both ways; panics where they disagree. Returns ours.
 fn agree(what: &str, text: &[u8], mtl: Mtl) -> Result<ParsedObj, ObjError> {
     let ours = parse(text, |p| mtl(p));
     let theirs = tobj_reads(text, mtl);
+    let beyond_32_bits = |e: &ObjError| {
+        let ObjError::Deviation {
+            line,
+            what: Deviation::IndexBeyond32Bits,
+        } = e
+        else {
+            return false;
+        };
+        // The line must hold a relative index or one past 2^32 - 2.
+        let text = String::from_utf8_lossy(text);
+        let line = text.split('\n').nth(line - 1).unwrap_or_default();
+        line.split(|c: char| c.is_whitespace() || c == '/')
+            .filter_map(|w| w.parse::<i128>().ok())
+            .any(|i| i < 0 || i > i128::from(u32::MAX) - 1)
+    };
     match (&ours, theirs) {
         (Ok(a), Some(Ok(b))) => {
             // As Debug text: NaN equals NaN there, and -0 differs from 0.
@@ -71,21 +96,17 @@ fn agree(what: &str, text: &[u8], mtl: Mtl) -> Result<ParsedObj, ObjError> {
                 format!("{:?}", b.models),
                 "{what}: models differ"
             );
-            assert_eq!(
-                format!("{:?}", a.materials),
-                format!("{:?}", b.materials),
-                "{what}: materials differ"
+            let (ma, mb): (Vec<_>, Vec<_>) = (
+                a.materials.iter().map(material_text).collect(),
+                b.materials.iter().map(material_text).collect(),
             );
+            assert_eq!(ma, mb, "{what}: materials differ");
         }
-        (Err(_), Some(Err(_)) | None) => {}
-        // The one documented difference that tobj reads without an error.
-        (
-            Err(ObjError::Deviation {
-                what: Deviation::IndexBeyond32Bits,
-                ..
-            }),
-            Some(Ok(_)),
-        ) => {}
+        (Err(_), Some(Err(_))) => {}
+        // tobj panics only on an index overflow, which this parser refuses
+        // as beyond 32 bits; and that is the one documented difference that
+        // tobj may read without an error.
+        (Err(e), None | Some(Ok(_))) if beyond_32_bits(e) => {}
         (ours, theirs) => panic!(
             "{what}: vkgate {:?}, tobj {:?}\n{}",
             ours.as_ref().map(|p| p.models.len()),
@@ -215,7 +236,11 @@ fn models_split_at_objects_and_materials() {
             ("unnamed_object", None, 0),
         ]
     );
-    assert_eq!(p.usemtl.last(), Some(&(14, "zz".to_string())));
+    let last = p.usemtl.last().unwrap();
+    assert_eq!(
+        (last.line, last.name.as_str(), last.material_id),
+        (14, "zz", None)
+    );
 }
 
 #[test]
@@ -270,8 +295,8 @@ fn indented_and_tab_separated_names_read_as_meant() {
 
 #[test]
 fn utf16_long_lines_and_huge_indices_are_refused() {
-    assert!(parse(&b"\xff\xfev\x000\x00"[..], two_materials)
-        .is_err_and(|e| matches!(e, ObjError::Utf16)));
+    let utf16 = agree("utf-16", b"\xff\xfev\x000\x00", &two_materials);
+    assert!(utf16.is_err_and(|e| matches!(e, ObjError::Utf16)));
     assert!(refused("v 0 0 0\nf 1/4294967296 1 1\n").contains("beyond 32 bits"));
     let long = format!("# {}\n", "x".repeat(MAX_LINE_BYTES));
     assert!(parse(long.as_bytes(), two_materials)
@@ -283,7 +308,12 @@ fn invalid_utf8_and_unicode_spaces_take_the_slow_path_alike() {
     let p = parsed("v\u{a0}0 0 0\nv 1 0 0\nv 1 1 0\no caf\u{e9}\nf 1\u{2003}2 3\n");
     assert_eq!(p.models[0].indices, [0, 1, 2]);
     assert_eq!(p.models[0].name, "caf\u{e9}");
-    let p = parse(&b"o caf\xe9\n"[..], two_materials).unwrap();
+    let p = agree(
+        "latin-1",
+        b"o caf\xe9\r\r\nv 0 0 0\r\nf 1 1 1\r",
+        &two_materials,
+    )
+    .unwrap();
     assert_eq!(p.models[0].name, "caf\u{fffd}");
 }
 
@@ -396,17 +426,38 @@ proptest! {
             prop::collection::vec(line(1), 0..40),
             prop::collection::vec(line(10), 0..20),
         ],
-        crlf in any::<bool>(),
-        last_newline in any::<bool>(),
+        preamble in 0..3usize,
+        ends in prop::collection::vec(mostly(&["\n"], &["\r\n", "\r\r\n", "\r"], 20), 64),
+        last_end in any::<bool>(),
+        latin1 in any::<bool>(),
     ) {
-        // Elements first, so that most faces have something to name.
-        let start = ["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0", "vt 0 0", "vt 1 1", "vt 1 0", "vt 0 1", "vn 0 0 1", "vn 0 1 0", "vn 1 0 0"];
-        let mut text = [&start[..], &lines.iter().map(String::as_str).collect::<Vec<_>>()]
-            .concat()
-            .join(if crlf { "\r\n" } else { "\n" });
-        if last_newline {
-            text.push('\n');
+        // Elements first, so that most faces have something to name: all
+        // kinds, or positions and texture coordinates, or positions only
+        // (where tobj ignores a corner's vt and vn).
+        let v = ["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0"];
+        let vt = ["vt 0 0", "vt 1 1", "vt 1 0", "vt 0 1"];
+        let vn = ["vn 0 0 1", "vn 0 1 0", "vn 1 0 0"];
+        let start: Vec<&str> = match preamble {
+            0 => [&v[..], &vt, &vn].concat(),
+            1 => [&v[..], &vt].concat(),
+            _ => v.to_vec(),
+        };
+        let mut text = String::new();
+        for (i, l) in start.iter().copied().chain(lines.iter().map(String::as_str)).enumerate() {
+            text += l;
+            text += ends[i % ends.len()];
         }
-        agree("generated", text.as_bytes(), &two_materials).ok();
+        if !last_end {
+            text.truncate(text.trim_end_matches(['\r', '\n']).len());
+        }
+        let mut bytes = text.into_bytes();
+        if latin1 {
+            // é as Latin-1: invalid UTF-8.
+            let e = "\u{e9}".as_bytes();
+            while let Some(i) = bytes.windows(2).position(|w| w == e) {
+                bytes.splice(i..i + 2, [0xe9]);
+            }
+        }
+        agree("generated", &bytes, &two_materials).ok();
     }
 }
