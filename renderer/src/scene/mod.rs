@@ -15,8 +15,9 @@ mod obj_loader;
 pub mod obj_parse;
 pub use obj_loader::TOBJ_OPTIONS;
 /// Bumped whenever a loader may build a different [`Scene`] from the same
-/// files (part of the mesh cache's key). 2: vkgate's own OBJ parser.
-pub const LOADER_REVISION: u32 = 2;
+/// files (part of the mesh cache's key). 2: vkgate's own OBJ parser; 3: a
+/// material's MTL folder by its index, not its name.
+pub const LOADER_REVISION: u32 = 3;
 mod texture;
 
 mod panic_guard;
