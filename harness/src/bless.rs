@@ -112,7 +112,7 @@ fn verified_picture(
             picture.height()
         ));
     }
-    if compare::digest(&picture) != digest {
+    if compare::picture_digest(&picture) != digest {
         return Err(format!(
             "{}: not the picture the run recorded (its digest differs): a stale or replaced file",
             path.display()
@@ -305,7 +305,9 @@ Why this device family's legitimate differences exceed the tolerance:
         ));
     }
     let (mut new, mut changed, mut same) = (0, 0, 0);
-    for (rel, canonical, actual, digest) in plan {
+    for (rel, canonical, actual, _) in plan {
+        // Sidecars record the reference's own digest (`compare::digest`).
+        let digest = compare::digest(&actual);
         let dest = references.join(&rel);
         let status = match compare::load_png(&dest) {
             Ok(old) if old == actual => {

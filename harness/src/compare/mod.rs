@@ -89,15 +89,27 @@ pub fn compare(method: &Method, actual: &RgbaImage, reference: &RgbaImage) -> Co
     }
 }
 
-/// FNV-1a of the pixels and the size: lets the parent and bless see whether
-/// two pictures (cases sharing a reference, a reference and the envelope
-/// built around it) are the same without keeping or reading both.
+/// FNV-1a of the pixels and the size, as reference and envelope sidecars
+/// record it: lets a run see whether a reference is the picture bless took
+/// and the one an envelope was built around, without keeping both.
+/// Byte-serial (0.3 ms for 256x256): per reference, not per case.
 pub fn digest(img: &RgbaImage) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in img.as_raw() {
         h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
     }
     format!("{:016x}-{}x{}", h, img.width(), img.height())
+}
+
+/// A case's picture digest (`picture_digest` in the results): BLAKE3 of
+/// the pixels (truncated) and the size, in a form that cannot be taken for
+/// a [`digest`]. The parent's equivalence check and bless compare these;
+/// one is taken for every drawn case, where FNV-1a's 0.3 ms was a third of
+/// the harness's own time per case.
+pub fn picture_digest(img: &RgbaImage) -> String {
+    let hash = blake3::hash(img.as_raw());
+    let hex = hash.to_hex();
+    format!("b3-{}-{}x{}", &hex[..16], img.width(), img.height())
 }
 
 /// What a reference's provenance sidecar (`msaa-N.png.json`) says.

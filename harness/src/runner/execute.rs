@@ -171,7 +171,7 @@ impl Executor {
             // picture is a link to the same file, not a second encoding:
             // bless checks the digest before it takes it.
             let saving = s.spawn(move || {
-                let digest = compare::digest(picture);
+                let digest = compare::picture_digest(picture);
                 if let Some(dir) = kept.parent() {
                     let _ = std::fs::create_dir_all(dir);
                 }
