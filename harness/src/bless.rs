@@ -74,8 +74,9 @@ fn repository_of(dir: &Path) -> Option<PathBuf> {
 }
 
 /// Why a canonical case's picture may not become a reference, if it may
-/// not: a run that crashed, timed out or raised validation errors drew
-/// nothing trustworthy; a picture of one colour drew nothing.
+/// not: a run that crashed, timed out, raised validation errors or drew
+/// different pictures on its repeats drew nothing trustworthy; a picture
+/// of one colour drew nothing.
 fn unfit(r: &crate::results::schema::CaseResult) -> Option<String> {
     use crate::outcome::Outcome;
     match r.outcome {
@@ -83,6 +84,10 @@ fn unfit(r: &crate::results::schema::CaseResult) -> Option<String> {
         Outcome::Timeout => Some(format!("{} timed out", r.name)),
         _ if r.message.starts_with("validation:") => Some(format!(
             "{} raised validation errors: {}",
+            r.name, r.message
+        )),
+        _ if r.message.starts_with("unstable:") => Some(format!(
+            "{} drew different pictures on its repeats: {}",
             r.name, r.message
         )),
         _ => None,
@@ -112,7 +117,7 @@ fn verified_picture(
             picture.height()
         ));
     }
-    if compare::picture_digest(&picture) != digest {
+    if !compare::is_picture_digest_of(digest, &picture) {
         return Err(format!(
             "{}: not the picture the run recorded (its digest differs): a stale or replaced file",
             path.display()
@@ -142,6 +147,15 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
         allow_partial,
     } = opts;
     let results = results::load_results(dir).map_err(|e| e.to_string())?;
+    // A run with injected faults drew what the faults made of it (the
+    // gate's own tests use them): never a reference.
+    if !results.header.injected.is_empty() {
+        return Err(format!(
+            "{} ran with injected faults ({}): its pictures are never blessed",
+            dir.display(),
+            results.header.injected.join(", ")
+        ));
+    }
     if results.partial && !allow_partial {
         return Err(format!(
             "{} is an incomplete run ({} of {} cases): bless it only with --allow-partial",
@@ -396,4 +410,34 @@ fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String
         "validation": h.validation.layer_version,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::outcome::{Outcome, Verdict};
+    use crate::results::schema::CaseResult;
+
+    #[test]
+    fn unfit_cases_are_refused_with_their_reason() {
+        let case = |outcome, message: &str| {
+            let mut r = CaseResult::new("c", outcome, Verdict::Regression);
+            r.message = message.into();
+            r
+        };
+        let said = |r: &CaseResult| unfit(r).unwrap_or_default();
+        assert!(said(&case(Outcome::Crash, "boom")).contains("crashed: boom"));
+        assert!(said(&case(Outcome::Timeout, "")).contains("timed out"));
+        assert!(said(&case(Outcome::Fail, "validation: 1 error: x")).contains("validation"));
+        assert!(said(&case(
+            Outcome::Fail,
+            "unstable: 7 pixels differ between repeats"
+        ))
+        .contains("different pictures on its repeats"));
+        // A case that failed its comparison drew a picture worth blessing.
+        assert_eq!(
+            unfit(&case(Outcome::Fail, "envelope: 9 pixels outside")),
+            None
+        );
+    }
 }

@@ -619,6 +619,23 @@ fn bless_verifies_what_it_blesses() {
     v["partial"] = Value::Bool(true);
     std::fs::write(&results, v.to_string()).unwrap();
     refused(&bless(&with_refs), "incomplete run");
+    // A run with injected faults.
+    let mut injected = v.clone();
+    injected["header"]["injected"] = serde_json::json!(["swap-rb"]);
+    std::fs::write(&results, injected.to_string()).unwrap();
+    refused(
+        &bless(&["--references", refs.to_str().unwrap(), "--allow-partial"]),
+        "ran with injected faults (swap-rb)",
+    );
+    // A run folder from before the BLAKE3 picture digest (FNV-1a) still
+    // blesses.
+    let fnv = vkgate::compare::digest(&image::load_from_memory(&good).unwrap().to_rgba8());
+    for c in v["cases"].as_array_mut().unwrap() {
+        if c["picture_digest"].is_string() {
+            c["picture_digest"] = Value::String(fnv.clone());
+        }
+    }
+    std::fs::write(&results, v.to_string()).unwrap();
     let o = bless(&["--references", refs.to_str().unwrap(), "--allow-partial"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let sidecar_path = refs.join("box/front/256x256/msaa-1.png.json");

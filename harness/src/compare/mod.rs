@@ -112,6 +112,17 @@ pub fn picture_digest(img: &RgbaImage) -> String {
     format!("b3-{}-{}x{}", &hex[..16], img.width(), img.height())
 }
 
+/// Whether `recorded` (a case's `picture_digest`) is `img`'s, in the form it
+/// was recorded in: run folders written before the BLAKE3 digest hold
+/// [`digest`]s.
+pub fn is_picture_digest_of(recorded: &str, img: &RgbaImage) -> bool {
+    if recorded.starts_with("b3-") {
+        picture_digest(img) == recorded
+    } else {
+        digest(img) == recorded
+    }
+}
+
 /// What a reference's provenance sidecar (`msaa-N.png.json`) says.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Provenance {

@@ -218,7 +218,11 @@ pub fn save_working_png(path: &Path, image: &RgbaImage) -> Result<(), ImageFileE
 pub fn link_picture(from: &Path, to: &Path) -> Result<(), ImageFileError> {
     let temp = temp_beside(to)?;
     let linked = std::fs::hard_link(from, &temp)
-        .or_else(|_| std::fs::copy(from, &temp).map(|_| ()))
+        .or_else(|link| {
+            std::fs::copy(from, &temp)
+                .map(|_| ())
+                .map_err(|copy| io::Error::new(copy.kind(), format!("{copy} (linking: {link})")))
+        })
         .and_then(|()| std::fs::rename(&temp, to));
     linked.map_err(|source| {
         let _ = std::fs::remove_file(&temp);

@@ -234,8 +234,10 @@ pub struct CaseResult {
     /// configuration that must draw the same image.
     #[serde(default)]
     pub equivalence: Option<Equivalence>,
-    /// A digest of the picture (FNV-1a of the pixels and the size), so that
-    /// bless can check that the cases sharing a reference drew the same one.
+    /// A digest of the picture (`compare::picture_digest`: BLAKE3 of the
+    /// pixels and the size; FNV-1a in run folders written before it), so
+    /// that the equivalence check and bless can tell whether cases drew the
+    /// same picture without reading it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub picture_digest: Option<String>,
     /// The reference file the case was compared with, as the run named it

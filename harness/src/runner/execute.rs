@@ -164,6 +164,16 @@ impl Executor {
             .join(format!("{}.png", case.name));
         let for_bless = (case.is_canonical() && fault.is_none())
             .then(|| self.opts.out.join("actual").join(case.reference_path()));
+        let unstable = frame
+            .pictures
+            .get(1..)
+            .unwrap_or_default()
+            .iter()
+            .map(|p| compare::differing_pixels(p, &frame.pictures[0]))
+            .max()
+            .unwrap_or(0);
+        // An unstable picture is kept for the report, never for bless.
+        let for_bless = for_bless.filter(|_| unstable == 0);
         let (saved, outcome) = std::thread::scope(|s| {
             let (kept, picture, for_bless) = (&kept, &picture, &for_bless);
             // The digest (what the parent's equivalence check compares)
@@ -187,14 +197,6 @@ impl Executor {
                 });
                 (digest, saved, linked)
             });
-            let unstable = frame
-                .pictures
-                .get(1..)
-                .unwrap_or_default()
-                .iter()
-                .map(|p| compare::differing_pixels(p, &frame.pictures[0]))
-                .max()
-                .unwrap_or(0);
             if unstable > 0 {
                 write_artifacts(&self.opts.out, result, picture, None, None);
                 let failure = Failure::fail(format!(
@@ -209,8 +211,8 @@ impl Executor {
             }
             (saving.join(), outcome)
         });
-        let panicked = || compare::ImageFileError::Write {
-            path: kept.clone(),
+        let panicked = |path: &PathBuf| compare::ImageFileError::Write {
+            path: path.clone(),
             source: std::io::Error::other("the writing thread panicked"),
         };
         let (kept_saved, bless_saved) = match saved {
@@ -218,7 +220,10 @@ impl Executor {
                 result.picture_digest = Some(digest);
                 (saved, linked)
             }
-            Err(_) => (Err(panicked()), for_bless.as_ref().map(|_| Err(panicked()))),
+            Err(_) => (
+                Err(panicked(&kept)),
+                for_bless.as_ref().map(|p| Err(panicked(p))),
+            ),
         };
         match kept_saved {
             Ok(()) => result.images.picture = Some(rel(&self.opts.out, &kept)),

@@ -609,9 +609,14 @@ impl Runner {
             .map(|&i| verdict::VerdictRecord::of(&finished[i]))
             .collect();
         if let Err(e) = journal.append_verdicts(&verdicts) {
+            // results.json (written next) still holds them; a report
+            // rebuilt from the journal alone would not.
+            let names: Vec<&str> = changed.iter().map(|&i| finished[i].name.as_str()).collect();
             crate::errln!(
-                "vkgate: cannot journal the verdicts of {}: {e}",
-                crate::count(verdicts.len(), "case")
+                "vkgate: cannot journal the final verdicts of {} ({}{}): {e}; results.json holds them, the journal does not",
+                crate::count(names.len(), "case"),
+                names[..names.len().min(3)].join(", "),
+                if names.len() > 3 { ", …" } else { "" }
             );
         }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
