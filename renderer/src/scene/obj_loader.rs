@@ -125,50 +125,47 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     Scene::validated(path, builder.groups, builder.materials, builder.textures)
 }
 
-/// Appends one model (triangulated, single-indexed) to a group.
+/// Appends one model (triangulated, single-indexed) to a group: the first
+/// model of a group is moved in, not copied.
 fn append_model(path: &Path, model: ObjModel, group: &mut DrawGroup) -> Result<(), SceneError> {
-    let count = model.positions.len() / 3;
-    let has_uv = !model.texcoords.is_empty();
-    if has_uv && model.texcoords.len() != count * 2 {
+    let ObjModel {
+        name,
+        mut vertices,
+        has_texcoords,
+        uv_missing,
+        indices,
+        ..
+    } = model;
+    if has_texcoords && !uv_missing.is_empty() && uv_missing.len() < vertices.len() {
         return Err(SceneError::invalid(
             path,
-            format!(
-                "object '{}': some corners have texture coordinates and some do not",
-                model.name
-            ),
+            format!("object '{name}': some corners have texture coordinates and some do not"),
         ));
     }
-    let base = group.vertices.len();
-    let base = u32::try_from(base + count)
+    // UVs only where every corner named one (else all are (0, 0), as
+    // when no corner did), with V flipped: OBJ's texture origin is
+    // bottom-left, Vulkan's top-left.
+    if has_texcoords && uv_missing.is_empty() {
+        for v in &mut vertices {
+            v.uv[1] = 1.0 - v.uv[1];
+        }
+    }
+    let count = vertices.len();
+    let base = u32::try_from(group.vertices.len() + count)
         .map(|end| end - count as u32)
         .map_err(|_| {
             SceneError::invalid(
                 path,
-                format!(
-                    "object '{}': more vertices than 32-bit indices can address",
-                    model.name
-                ),
+                format!("object '{name}': more vertices than 32-bit indices can address"),
             )
         })?;
-    group.vertices.extend((0..count).map(|i| Vertex {
-        pos: [
-            model.positions[3 * i],
-            model.positions[3 * i + 1],
-            model.positions[3 * i + 2],
-        ],
-        uv: if has_uv {
-            [model.texcoords[2 * i], 1.0 - model.texcoords[2 * i + 1]]
-        } else {
-            [0.0, 0.0]
-        },
-    }));
     // The parser's indices are its model's own, all below `count`.
-    if base == 0 && group.indices.is_empty() {
-        group.indices = model.indices;
+    if group.vertices.is_empty() && group.indices.is_empty() {
+        group.vertices = vertices;
+        group.indices = indices;
     } else {
-        group
-            .indices
-            .extend(model.indices.iter().map(|&i| base + i));
+        group.vertices.extend(vertices);
+        group.indices.extend(indices.iter().map(|&i| base + i));
     }
     Ok(())
 }

@@ -29,19 +29,41 @@ const MISSING: u32 = u32::MAX;
 pub const MAX_LINE_BYTES: usize = 64 << 20;
 
 /// One tobj model: the faces between two `o`/`g`/`usemtl` boundaries, with
-/// its own vertices (positions and, where the file has them, texture
-/// coordinates, both as tobj lays them out) and triangle indices.
+/// its own vertices and triangle indices. The vertices are the renderer's
+/// (position and UV, the UV as the file writes it: V not yet flipped), so
+/// that the loader takes them without a copy; [`ObjModel::tobj_layout`]
+/// gives tobj's arrays.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjModel {
     pub name: String,
     /// Index into [`ParsedObj::materials`]; `None` for no (or an unknown)
     /// material.
     pub material_id: Option<usize>,
-    pub positions: Vec<f32>,
-    /// Two per vertex that has one (tobj's layout: only when the file has
-    /// texture coordinates, and only for corners that name one).
-    pub texcoords: Vec<f32>,
+    pub vertices: Vec<super::Vertex>,
+    /// Whether the file had texture coordinates when the model ended (else
+    /// every UV is (0, 0), as tobj gives none).
+    pub has_texcoords: bool,
+    /// With texture coordinates: the vertices whose corner named none
+    /// (their UV is (0, 0)). tobj leaves them out of its texcoords.
+    pub uv_missing: Vec<u32>,
     pub indices: Vec<u32>,
+}
+
+impl ObjModel {
+    /// tobj's `positions` and `texcoords` for this model.
+    pub fn tobj_layout(&self) -> (Vec<f32>, Vec<f32>) {
+        let positions = self.vertices.iter().flat_map(|v| v.pos).collect();
+        let texcoords = if self.has_texcoords {
+            let missing: std::collections::HashSet<u32> = self.uv_missing.iter().copied().collect();
+            (0..self.vertices.len() as u32)
+                .filter(|i| !missing.contains(i))
+                .flat_map(|i| self.vertices[i as usize].uv)
+                .collect()
+        } else {
+            vec![]
+        };
+        (positions, texcoords)
+    }
 }
 
 /// What an OBJ file gives: its models in file order and the materials of
@@ -440,30 +462,32 @@ impl State {
             problem,
         };
         let with_uv = !self.texcoords.is_empty();
-        let mut positions = Vec::with_capacity(corners.len() * 3);
-        let mut texcoords = Vec::with_capacity(if with_uv { corners.len() * 2 } else { 0 });
+        let mut vertices = Vec::with_capacity(corners.len());
+        let mut uv_missing = vec![];
         let written = |i: u32| match i {
             MISSING => "0".to_string(),
             i => (i as u64 + 1).to_string(),
         };
-        for &[v, vt, vn] in &corners {
-            let Some(xyz) = element(&self.positions, v, 3) else {
+        for (i, &[v, vt, vn]) in corners.iter().enumerate() {
+            let Some(&[x, y, z]) = element(&self.positions, v, 3) else {
                 return Err(object(format!(
                     "vertex {} out of range ({} positions)",
                     written(v),
                     self.positions.len() / 3
                 )));
             };
-            positions.extend_from_slice(xyz);
-            if with_uv && vt != MISSING {
-                let Some(uv) = element(&self.texcoords, vt, 2) else {
+            let mut uv = [0.0; 2];
+            if with_uv && vt == MISSING {
+                uv_missing.push(i as u32);
+            } else if with_uv {
+                let Some(&[u, v]) = element(&self.texcoords, vt, 2) else {
                     return Err(object(format!(
                         "texture coordinate {} out of range ({} texture coordinates)",
                         written(vt),
                         self.texcoords.len() / 2
                     )));
                 };
-                texcoords.extend_from_slice(uv);
+                uv = [u, v];
             }
             if self.normal_floats > 0 && vn != MISSING && !fits(self.normal_floats, vn, 3) {
                 return Err(object(format!(
@@ -478,12 +502,14 @@ impl State {
                     written(v)
                 )));
             }
+            vertices.push(super::Vertex { pos: [x, y, z], uv });
         }
         self.models.push(ObjModel {
             name: self.name.clone(),
             material_id: self.material_id,
-            positions,
-            texcoords,
+            vertices,
+            has_texcoords: with_uv,
+            uv_missing,
             indices: std::mem::take(&mut self.indices),
         });
         self.has_faces = false;

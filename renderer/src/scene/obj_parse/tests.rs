@@ -12,7 +12,7 @@ type Mtl<'a> = &'a dyn Fn(&Path) -> tobj::MTLLoadResult;
 /// the deliberate differences of [`Parser::statement`] applied to its input:
 /// lines unindented, `mtllib`/`usemtl` names after any white space.
 /// `None` where tobj panics (it overflows on some relative indices).
-fn tobj_reads(text: &[u8], mtl: Mtl) -> Option<Result<ParsedObj, tobj::LoadError>> {
+fn tobj_reads(text: &[u8], mtl: Mtl) -> Option<Result<Tobj, tobj::LoadError>> {
     // The loader has always refused UTF-16 before tobj (which reads it as
     // text with NULs between the letters).
     if text.starts_with(&[0xFE, 0xFF]) || text.starts_with(&[0xFF, 0xFE]) {
@@ -39,12 +39,12 @@ fn tobj_reads(text: &[u8], mtl: Mtl) -> Option<Result<ParsedObj, tobj::LoadError
     }))
     .ok()?;
     Some(result.map(|(models, materials)| {
-        ParsedObj {
+        Tobj {
             models: models
                 .into_iter()
                 .map(|m| {
                     assert!(m.mesh.face_arities.is_empty(), "tobj left a non-triangle");
-                    ObjModel {
+                    TobjModel {
                         name: m.name,
                         material_id: m.mesh.material_id,
                         positions: m.mesh.positions,
@@ -54,9 +54,37 @@ fn tobj_reads(text: &[u8], mtl: Mtl) -> Option<Result<ParsedObj, tobj::LoadError
                 })
                 .collect(),
             materials: materials.unwrap_or_default(),
-            usemtl: vec![],
         }
     }))
+}
+
+/// What tobj gives, as the comparison reads it.
+struct Tobj {
+    models: Vec<TobjModel>,
+    materials: Vec<tobj::Material>,
+}
+
+/// A model in tobj's layout (compared as Debug text).
+#[derive(Debug)]
+#[allow(dead_code)]
+struct TobjModel {
+    name: String,
+    material_id: Option<usize>,
+    positions: Vec<f32>,
+    texcoords: Vec<f32>,
+    indices: Vec<u32>,
+}
+
+/// A parsed model in tobj's layout.
+fn tobj_model(m: &ObjModel) -> TobjModel {
+    let (positions, texcoords) = m.tobj_layout();
+    TobjModel {
+        name: m.name.clone(),
+        material_id: m.material_id,
+        positions,
+        texcoords,
+        indices: m.indices.clone(),
+    }
 }
 
 /// A material as the comparison sees it: its Debug text, with the
@@ -92,7 +120,7 @@ fn agree(what: &str, text: &[u8], mtl: Mtl) -> Result<ParsedObj, ObjError> {
         (Ok(a), Some(Ok(b))) => {
             // As Debug text: NaN equals NaN there, and -0 differs from 0.
             assert_eq!(
-                format!("{:?}", a.models),
+                format!("{:?}", a.models.iter().map(tobj_model).collect::<Vec<_>>()),
                 format!("{:?}", b.models),
                 "{what}: models differ"
             );
@@ -192,12 +220,12 @@ fn quads_and_polygons_are_fans_and_corners_are_shared() {
     let p = parsed("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 2 0\nf 1 2 3 4\nf 1 3 5\n");
     let m = &p.models[0];
     assert_eq!(m.indices, [0, 1, 2, 0, 2, 3, 0, 2, 4]);
-    assert_eq!(m.positions.len(), 5 * 3);
+    assert_eq!(m.vertices.len(), 5);
     let p = parsed("v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 1\nf 1/1 2/1 3/1\nf 1/2 2/1 3/1\n");
     // A UV seam: position 1 with a second texture coordinate is a new vertex.
     assert_eq!(p.models[0].indices, [0, 1, 2, 3, 1, 2]);
     assert_eq!(
-        p.models[0].texcoords,
+        p.models[0].tobj_layout().1,
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]
     );
 }
@@ -253,7 +281,7 @@ fn a_later_library_overrides_a_name() {
 #[test]
 fn w_divides_and_colours_are_counted() {
     let p = parsed("v 2 4 6 2\nv 0 0 0\nv 1 1 1\nf 1 2 3\n");
-    assert_eq!(&p.models[0].positions[..3], &[1.0, 2.0, 3.0]);
+    assert_eq!(p.models[0].vertices[0].pos, [1.0, 2.0, 3.0]);
     parsed("v 2 4 6 1 1 1\nv 0 0 0 1 1 1\nv 1 1 1 0 0 0\nf 1 2 3\n");
     assert!(refused("v 1 2 3 0\n").contains("w is 0"));
     assert!(refused("v 1 2 3 4 5\n").contains("5 numbers"));
