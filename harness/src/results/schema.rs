@@ -537,10 +537,15 @@ pub const VERDICTS: [Verdict; 7] = [
 ];
 
 impl Results {
-    /// The harness's share of the workers' time (`jobs` × wall time), in
-    /// percent.
+    /// The workers' time: `jobs` × wall time (with several jobs the cases'
+    /// work adds up to more than the wall time).
+    pub fn workers_ms(&self) -> f64 {
+        self.wall_ms * self.header.jobs.max(1) as f64
+    }
+
+    /// The harness's share of the workers' time, in percent.
     pub fn harness_percent(&self) -> Option<f64> {
-        let capacity = self.wall_ms * self.header.jobs.max(1) as f64;
+        let capacity = self.workers_ms();
         self.harness_ms
             .filter(|_| capacity > 0.0)
             .map(|h| 100.0 * h / capacity)

@@ -621,10 +621,7 @@ impl Runner {
         }
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let mut results = Results::new(header, finished, wall_ms);
-        // Against the workers' time: with several jobs the cases' work
-        // adds up to more than the wall time.
-        let capacity = wall_ms * results.header.jobs.max(1) as f64;
-        results.harness_ms = Some((capacity - work_ms).max(0.0));
+        results.harness_ms = Some((results.workers_ms() - work_ms).max(0.0));
         results.partial = self.interrupted.load(Ordering::SeqCst);
         results.interrupted = in_flight_at_stop
             .into_inner()

@@ -12,7 +12,7 @@ mod gltf_loader;
 mod gltf_refs;
 mod mip;
 mod obj_loader;
-pub mod obj_parse;
+mod obj_parse;
 pub use obj_loader::TOBJ_OPTIONS;
 /// Bumped whenever a loader may build a different [`Scene`] from the same
 /// files (part of the mesh cache's key). 2: vkgate's own OBJ parser; 3: a

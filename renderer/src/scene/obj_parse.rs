@@ -31,8 +31,8 @@ pub const MAX_LINE_BYTES: usize = 64 << 20;
 /// One tobj model: the faces between two `o`/`g`/`usemtl` boundaries, with
 /// its own vertices and triangle indices. The vertices are the renderer's
 /// (position and UV, the UV as the file writes it: V not yet flipped), so
-/// that the loader takes them without a copy; [`ObjModel::tobj_layout`]
-/// gives tobj's arrays.
+/// that the loader takes them without a copy (the tests derive tobj's
+/// arrays from them).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjModel {
     pub name: String,
@@ -47,23 +47,6 @@ pub struct ObjModel {
     /// (their UV is (0, 0)). tobj leaves them out of its texcoords.
     pub uv_missing: Vec<u32>,
     pub indices: Vec<u32>,
-}
-
-impl ObjModel {
-    /// tobj's `positions` and `texcoords` for this model.
-    pub fn tobj_layout(&self) -> (Vec<f32>, Vec<f32>) {
-        let positions = self.vertices.iter().flat_map(|v| v.pos).collect();
-        let texcoords = if self.has_texcoords {
-            let missing: std::collections::HashSet<u32> = self.uv_missing.iter().copied().collect();
-            (0..self.vertices.len() as u32)
-                .filter(|i| !missing.contains(i))
-                .flat_map(|i| self.vertices[i as usize].uv)
-                .collect()
-        } else {
-            vec![]
-        };
-        (positions, texcoords)
-    }
 }
 
 /// What an OBJ file gives: its models in file order and the materials of
@@ -571,12 +554,22 @@ fn corner(word: &str, counts: [usize; 3]) -> Result<[u32; 3], Problem> {
 /// Corner deduplication within a model (tobj's `(v, vt, vn)` map): one
 /// slot per position holds the first corner that used it, a map holds the
 /// rest (UV seams, and corners naming positions not yet read).
-#[derive(Default)]
 struct Dedup {
-    /// The current model's number: slots of earlier models are free.
+    /// The current model's number, from 1: slots of earlier models (and
+    /// unused ones, 0) are free.
     model: u32,
     slots: Vec<Slot>,
     others: HashMap<[u32; 3], u32>,
+}
+
+impl Default for Dedup {
+    fn default() -> Self {
+        Dedup {
+            model: 1,
+            slots: vec![],
+            others: HashMap::new(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Default)]
@@ -592,9 +585,6 @@ impl Dedup {
     /// The vertex index of `corner` in this model: an earlier one's, or
     /// `next` (then `true`). `positions` is how many the file has so far.
     fn index_of(&mut self, corner: [u32; 3], next: u32, positions: usize) -> (u32, bool) {
-        if self.model == 0 {
-            self.model = 1;
-        }
         let v = corner[0] as usize;
         if v >= self.slots.len() && v < positions {
             self.slots.resize(positions, Slot::default());
@@ -625,7 +615,7 @@ impl Dedup {
     fn next_model(&mut self) {
         self.others.clear();
         self.model = match self.model.checked_add(1) {
-            Some(m) => m.max(1),
+            Some(m) => m,
             None => {
                 self.slots.fill(Slot::default());
                 1

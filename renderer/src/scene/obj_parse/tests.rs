@@ -75,9 +75,25 @@ struct TobjModel {
     indices: Vec<u32>,
 }
 
+/// A parsed model's `positions` and `texcoords` as tobj lays them out
+/// (texture coordinates only for the corners that named one).
+fn tobj_layout(m: &ObjModel) -> (Vec<f32>, Vec<f32>) {
+    let positions = m.vertices.iter().flat_map(|v| v.pos).collect();
+    let texcoords = if m.has_texcoords {
+        let missing: std::collections::HashSet<u32> = m.uv_missing.iter().copied().collect();
+        (0..m.vertices.len() as u32)
+            .filter(|i| !missing.contains(i))
+            .flat_map(|i| m.vertices[i as usize].uv)
+            .collect()
+    } else {
+        vec![]
+    };
+    (positions, texcoords)
+}
+
 /// A parsed model in tobj's layout.
 fn tobj_model(m: &ObjModel) -> TobjModel {
-    let (positions, texcoords) = m.tobj_layout();
+    let (positions, texcoords) = tobj_layout(m);
     TobjModel {
         name: m.name.clone(),
         material_id: m.material_id,
@@ -225,7 +241,7 @@ fn quads_and_polygons_are_fans_and_corners_are_shared() {
     // A UV seam: position 1 with a second texture coordinate is a new vertex.
     assert_eq!(p.models[0].indices, [0, 1, 2, 3, 1, 2]);
     assert_eq!(
-        p.models[0].tobj_layout().1,
+        tobj_layout(&p.models[0]).1,
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]
     );
 }
