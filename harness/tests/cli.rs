@@ -103,10 +103,24 @@ fn fault_suite_classifies_every_fault_and_passes_ordinary_cases() {
 fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
     let refs = tmp("refs");
     copy_dir(&root().join("reference-images"), &refs);
-    // Change a few pixels of the 4x box picture: a 5x8 block, more than the
-    // 16 failing pixels the box's tolerance allows.
+    // The reference is this machine's own 4x box picture with a 5x8 block
+    // changed, more than the 16 failing pixels the box's tolerance allows.
+    // (This machine's, not the committed one: lavapipe's pictures differ by
+    // one step in a few hundred pixels between host CPUs, which the
+    // envelopes allow and bless counts.)
+    let base = tmp("changed-base");
+    let o = vkgate(&[
+        "run",
+        "box/front/256x256/threads-1/msaa-4/pass-tiled",
+        "--exact",
+        "--out",
+        base.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let file = refs.join("box/front/256x256/msaa-4.png");
-    let mut img = image::open(&file).unwrap().to_rgba8();
+    let mut img = image::open(base.join("actual/box/front/256x256/msaa-4.png"))
+        .unwrap()
+        .to_rgba8();
     for x in 100..105 {
         for y in 120..128 {
             img.put_pixel(x, y, image::Rgba([255, 0, 255, 255]));
@@ -164,6 +178,11 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
         sidecar.contains("\"driver\"") && sidecar.contains("vkgate_commit"),
         "{sidecar}"
     );
+    // Bless says which envelopes are now stale (all of them where this
+    // machine's pictures differ from the committed ones); rebuild them as
+    // it tells.
+    let o = vkgate(&["envelope", "box/", "--references", refs.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let again = tmp("changed-again");
     let o = vkgate(&[
         "run",
