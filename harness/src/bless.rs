@@ -392,7 +392,7 @@ Why this device family's legitimate differences exceed the tolerance:
 }
 
 /// Where a reference came from: the run, its case and picture digest, the
-/// device, driver, vkgate version and commit, the date.
+/// device, driver, vkgate version and commit, the host's CPU, the date.
 fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String {
     let h = &results.header;
     let v = serde_json::json!({
@@ -408,6 +408,10 @@ fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String
         "run_started_at": h.started_at,
         "blessed_at": results::format_rfc3339(std::time::SystemTime::now()),
         "validation": h.validation.layer_version,
+        // A CPU implementation's pictures can follow the host's vector
+        // instructions (lavapipe's differ by one step between hosts).
+        "host_cpu": h.host.cpu,
+        "host_cpu_features": h.host.cpu_features,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
 }

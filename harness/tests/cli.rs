@@ -175,7 +175,9 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
     );
     let sidecar = std::fs::read_to_string(refs.join("box/front/256x256/msaa-4.png.json")).unwrap();
     assert!(
-        sidecar.contains("\"driver\"") && sidecar.contains("vkgate_commit"),
+        sidecar.contains("\"driver\"")
+            && sidecar.contains("vkgate_commit")
+            && sidecar.contains("\"host_cpu_features\""),
         "{sidecar}"
     );
     // Bless says which envelopes are now stale (all of them where this
@@ -1103,4 +1105,47 @@ fn accuracy_under_a_portability_profile_uses_no_lod_bias() {
         .collect();
     assert!(names.iter().all(|n| n.contains("/msaa-4/")), "{names:?}");
     assert_eq!(names.len(), 9);
+}
+
+#[test]
+fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
+    let refs = tmp("cpu-features-refs");
+    copy_dir(&root().join("reference-images"), &refs);
+    let sidecar = refs.join("box/front/256x256/msaa-1.png.json");
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+    v["host_cpu_features"] = "sse4_1 sse4_2".into();
+    std::fs::write(&sidecar, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let out = tmp("cpu-features");
+    let o = vkgate(&[
+        "run",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--exact",
+        "--device",
+        "lavapipe",
+        "--references",
+        refs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let case = &cases(&out)[0];
+    let notes = case["notes"].to_string();
+    assert!(
+        notes.contains("blessed on a host whose CPU offers [sse4_1 sse4_2]; this one offers [")
+            && notes.contains("lavapipe's pictures follow the host's vector instructions"),
+        "{notes}"
+    );
+    // The committed sidecars predate the field: no note from them.
+    let plain = tmp("cpu-features-plain");
+    let o = vkgate(&[
+        "run",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--exact",
+        "--device",
+        "lavapipe",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!cases(&plain)[0]["notes"].to_string().contains("CPU offers"));
 }

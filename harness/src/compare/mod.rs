@@ -132,6 +132,9 @@ pub struct Provenance {
     /// The picture's digest, as blessed (sidecars written before vkgate
     /// recorded it have none).
     pub picture_digest: Option<String>,
+    /// The blessing host's CPU vector features (`host_cpu_features`;
+    /// sidecars written before vkgate recorded them have none).
+    pub host_cpu_features: Option<String>,
 }
 
 /// The provenance sidecar of a reference; `None` when it has none.
@@ -142,6 +145,7 @@ pub fn provenance(reference: &std::path::Path) -> Option<Provenance> {
         driver: v["driver"].as_str()?.to_string(),
         driver_version: v["driver_version"].as_str().unwrap_or("").to_string(),
         picture_digest: v["picture_digest"].as_str().map(str::to_string),
+        host_cpu_features: v["host_cpu_features"].as_str().map(str::to_string),
     })
 }
 

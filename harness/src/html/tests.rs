@@ -33,6 +33,7 @@ fn header() -> RunHeader {
     };
     h.host = HostInfo {
         cpu: "Test CPU".into(),
+        cpu_features: String::new(),
         cores: 2,
         os: "linux".into(),
         hostname: "".into(),

@@ -171,6 +171,11 @@ impl ValidationInfo {
 #[non_exhaustive]
 pub struct HostInfo {
     pub cpu: String,
+    /// The vector instruction sets the CPU offers, of those a CPU Vulkan
+    /// implementation's code generation uses (`avx2 avx512f fma …`): its
+    /// rounding can follow them, so a reference says which it was made with.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub cpu_features: String,
     pub cores: u32,
     pub os: String,
     /// The machine's name (junit's `hostname`); empty when unknown.

@@ -62,6 +62,7 @@ fn header() -> RunHeader {
     };
     h.host = HostInfo {
         cpu: "Test CPU".into(),
+        cpu_features: String::new(),
         cores: 2,
         os: "linux".into(),
         hostname: "ci-runner-1".into(),

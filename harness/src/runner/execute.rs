@@ -463,7 +463,9 @@ fn render_failure(e: RenderError) -> Failure {
 /// driver version (the references are pinned to the blessing version, and
 /// a difference there is the first suspect of a failure), and that the
 /// picture is not the one its sidecar records (it was changed by hand; the
-/// next bless rewrites the sidecar).
+/// next bless rewrites the sidecar), and, for a CPU implementation, that
+/// this host's vector instructions are not the blessing host's (its
+/// pictures can differ by a step where they differ).
 fn provenance_notes(
     reference: &Path,
     picture: &RgbaImage,
@@ -479,6 +481,15 @@ fn provenance_notes(
             p.driver, p.driver_version, p.driver, device.driver_version
         ));
     }
+    if device.device_type == "cpu" && p.driver == device.driver {
+        let here = &host().cpu_features;
+        if let Some(there) = p.host_cpu_features.filter(|there| there != here) {
+            notes.push(format!(
+                "the references were blessed on a host whose CPU offers [{there}]; this one offers [{here}]: {}'s pictures follow the host's vector instructions and can differ by a step",
+                device.driver
+            ));
+        }
+    }
     if p.picture_digest
         .is_some_and(|d| d != compare::digest(picture))
     {
@@ -488,6 +499,12 @@ fn provenance_notes(
         ));
     }
     notes
+}
+
+/// This host, read once.
+fn host() -> &'static crate::results::schema::HostInfo {
+    static HOST: std::sync::OnceLock<crate::results::schema::HostInfo> = std::sync::OnceLock::new();
+    HOST.get_or_init(super::header::host_info)
 }
 
 /// Cases dispatched together to one worker, so that it loads their scene

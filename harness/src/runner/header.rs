@@ -75,16 +75,41 @@ pub fn device_info(d: &vkgate_renderer::DeviceInfo) -> DeviceInfo {
     }
 }
 
-pub fn host_info() -> HostInfo {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
+/// The vector instruction sets that llvmpipe and SwiftShader generate code
+/// for, as `/proc/cpuinfo` names them (x86 `flags`, Arm `Features`).
+const VECTOR_FEATURES: &[&str] = &[
+    "sse4_1", "sse4_2", "avx", "avx2", "fma", "f16c", "avx512f", "avx512bw", "avx512dq",
+    "avx512vl", "asimd", "sve", "sve2",
+];
+
+/// The CPU's model name and its vector features (see [`VECTOR_FEATURES`]),
+/// from the text of `/proc/cpuinfo`.
+pub fn cpu_from_cpuinfo(cpuinfo: &str) -> (Option<String>, String) {
+    let field = |name: &str| {
+        cpuinfo.lines().find_map(|l| {
+            let (key, value) = l.split_once(':')?;
+            (key.trim() == name).then(|| value.trim())
         })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    };
+    let model = field("model name").map(str::to_string);
+    let offered: Vec<&str> = field("flags")
+        .or_else(|| field("Features"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .collect();
+    let features = VECTOR_FEATURES
+        .iter()
+        .filter(|f| offered.contains(f))
+        .copied()
+        .collect::<Vec<_>>()
+        .join(" ");
+    (model, features)
+}
+
+pub fn host_info() -> HostInfo {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let (model, cpu_features) = cpu_from_cpuinfo(&cpuinfo);
+    let cpu = model.unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
     let os = std::fs::read_to_string("/etc/os-release")
         .ok()
@@ -101,6 +126,7 @@ pub fn host_info() -> HostInfo {
         .unwrap_or_default();
     HostInfo {
         cpu,
+        cpu_features,
         cores,
         os,
         hostname,
@@ -225,5 +251,20 @@ mod tests {
             format!("blake3:{}", blake3::hash(b"abc").to_hex())
         );
         let _ = std::fs::remove_file(&p);
+    }
+
+    #[test]
+    fn cpu_model_and_vector_features_from_cpuinfo() {
+        let x86 = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu sse2 sse4_1 sse4_2 fma avx avx2 avx512f avx512bw rdrand\n\nprocessor\t: 1\n";
+        assert_eq!(
+            cpu_from_cpuinfo(x86),
+            (
+                Some("AMD EPYC".to_string()),
+                "sse4_1 sse4_2 avx avx2 fma avx512f avx512bw".to_string()
+            )
+        );
+        let arm = "processor\t: 0\nBogoMIPS\t: 50.00\nFeatures\t: fp asimd evtstrm aes sve\n";
+        assert_eq!(cpu_from_cpuinfo(arm), (None, "asimd sve".to_string()));
+        assert_eq!(cpu_from_cpuinfo(""), (None, String::new()));
     }
 }
