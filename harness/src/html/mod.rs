@@ -328,6 +328,10 @@ fn write_header(out: &mut String, run: &Results) -> std::fmt::Result {
         "CPU",
         &format!("{} ({} cores, {})", h.host.cpu, h.host.cores, h.host.os),
     )?;
+    if !h.host.cpu_features.is_empty() {
+        // What a CPU implementation's pictures can follow (see bless).
+        row(out, "CPU vector features", &h.host.cpu_features)?;
+    }
     row(
         out,
         "vkgate",
