@@ -1115,37 +1115,30 @@ fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
     let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
     v["host_cpu_features"] = "sse4_1 sse4_2".into();
     std::fs::write(&sidecar, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-    let out = tmp("cpu-features");
-    let o = vkgate(&[
-        "run",
-        "box/front/256x256/threads-1/msaa-1/pass-tiled",
-        "--exact",
-        "--device",
-        "lavapipe",
-        "--references",
-        refs.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let case = &cases(&out)[0];
-    let notes = case["notes"].to_string();
+    // The one case's notes, compared with `references`.
+    let notes_with = |references: &Path, tag: &str| {
+        let out = tmp(tag);
+        let o = vkgate(&[
+            "run",
+            "box/front/256x256/threads-1/msaa-1/pass-tiled",
+            "--exact",
+            "--device",
+            "lavapipe",
+            "--references",
+            references.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        cases(&out)[0]["notes"].to_string()
+    };
+    let notes = notes_with(&refs, "cpu-features");
     assert!(
         notes.contains("blessed on a host whose CPU offers [sse4_1 sse4_2]; this one offers [")
             && notes.contains("lavapipe's pictures follow the host's vector instructions"),
         "{notes}"
     );
     // The committed sidecars predate the field: no note from them.
-    let plain = tmp("cpu-features-plain");
-    let o = vkgate(&[
-        "run",
-        "box/front/256x256/threads-1/msaa-1/pass-tiled",
-        "--exact",
-        "--device",
-        "lavapipe",
-        "--out",
-        plain.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(!cases(&plain)[0]["notes"].to_string().contains("CPU offers"));
+    let notes = notes_with(&root().join("reference-images"), "cpu-features-plain");
+    assert!(!notes.contains("CPU offers"), "{notes}");
 }
