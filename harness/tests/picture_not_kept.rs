@@ -1,7 +1,7 @@
-//! A case whose picture cannot be written (the worker writes each PNG
-//! beside the comparison): every case, the last one included, says so in a
-//! note and names no missing file, keeps its digest and its verdict, with
-//! worker processes and without.
+//! A run whose pictures cannot be written (the worker writes each PNG
+//! beside the comparison): every case says so in a note, names no missing
+//! file, and keeps its digest and its verdict, with worker processes and
+//! without.
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -1,9 +1,12 @@
 #!/bin/bash
-# On the lent NVIDIA host: #13's recording measurements (the first of two calls;
-# device-run-seed.sh is the second). Expects
+# On the lent NVIDIA host: #13's recording before and after the pool rework
+# (device-run-all.sh measures the rest), packed into $OUT/results-pool.tar.gz
+# (the device returns at most 8 files). Expects
 # .gl/bin/vkgate (this commit, release, stripped) and .gl/bin/vkgate-before
 # (3f26f7b: the channel-per-thread pool, one range per thread).
 set -uo pipefail
+REAL_OUT=$OUT
+OUT=/tmp/results-pool; rm -rf "$OUT"; mkdir -p "$OUT"
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 B=.gl/bin/vkgate; OLD=.gl/bin/vkgate-before
@@ -19,4 +22,5 @@ timeout 80 $B bench fixtures/bench-large.toml --device nvidia --repeat 40 --floo
 cp /tmp/blf/table2.md "$OUT/table2-large-floor.md"
 timeout 40 $B bench --device nvidia --repeat 40 --floor --out /tmp/bf > "$OUT/floor-small.log" 2>&1
 cp /tmp/bf/table2.md "$OUT/table2-small-floor.md"
-ls -la "$OUT"
+tar -czf "$REAL_OUT/results-pool.tar.gz" -C /tmp results-pool
+ls -la "$REAL_OUT"

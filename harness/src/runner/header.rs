@@ -84,7 +84,7 @@ const VECTOR_FEATURES: &[&str] = &[
 
 /// The CPU's model name and its vector features (see [`VECTOR_FEATURES`]),
 /// from the text of `/proc/cpuinfo`.
-pub fn cpu_from_cpuinfo(cpuinfo: &str) -> (Option<String>, String) {
+fn cpu_from_cpuinfo(cpuinfo: &str) -> (Option<String>, String) {
     let field = |name: &str| {
         cpuinfo.lines().find_map(|l| {
             let (key, value) = l.split_once(':')?;
