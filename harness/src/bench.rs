@@ -14,6 +14,9 @@ pub struct Row {
     pub gpu_ms: Option<f64>,
     /// The serial part: recording the primary plus submitting.
     pub serial_ms: f64,
+    /// After the frame's wait, outside the record time: the recording
+    /// threads resetting their pools (in parallel).
+    pub pool_reset_ms: f64,
     /// Slowest worker's own recording time (its span), median frame.
     pub slowest_thread_ms: f64,
     /// Where the record time goes outside the workers, from the frame whose
@@ -94,6 +97,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                     .and_then(|s| stats::median(&s.gpu_ms))
                     .or(t.gpu_ms),
                 serial_ms: t.primary_record_ms + t.submit_ms,
+                pool_reset_ms: t.pool_reset_ms,
                 slowest_thread_ms: b.slowest,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
                 record_samples: t
@@ -116,7 +120,7 @@ pub fn table(rows: &[Row], cores: usize) -> String {
         .find(|r| r.threads == 1)
         .map_or(&[][..], |r| &r.record_samples[..]);
     let mut s = String::from(
-        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let (sp, eff, kf) = match base {
@@ -147,7 +151,7 @@ pub fn table(rows: &[Row], cores: usize) -> String {
         .filter(|_| r.threads != 1)
         .map_or("–".into(), |e| format!("{:.2}×", e.lo));
         s += &format!(
-            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
             r.threads,
             r.record_ms,
             r.dispatch_ms,
@@ -155,6 +159,7 @@ pub fn table(rows: &[Row], cores: usize) -> String {
             r.slowest_thread_ms,
             r.join_ms,
             r.serial_ms,
+            r.pool_reset_ms,
             r.frame_ms,
             r.gpu_ms.map_or("n/a".into(), |g| format!("{g:.3}")),
             r.cv.map_or("–".into(), |c| format!("{:.1} %", c * 100.0)),
@@ -203,6 +208,7 @@ mod tests {
             frame_ms: ms,
             gpu_ms: None,
             serial_ms: 0.0,
+            pool_reset_ms: 0.25,
             slowest_thread_ms: ms,
             dispatch_ms: 0.0,
             start_skew_ms: 0.0,

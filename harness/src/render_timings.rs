@@ -18,6 +18,7 @@ pub fn median_timings(frames: &[FrameTimings]) -> FrameTimings {
     t.primary_ms = med(&|f| f.primary_ms);
     t.submit_ms = med(&|f| f.submit_ms);
     t.wait_ms = med(&|f| f.wait_ms);
+    t.reset_ms = med(&|f| f.reset_ms);
     t.readback_ms = med(&|f| f.readback_ms);
     t.frame_ms = med(&|f| f.frame_ms);
     let gpu: Vec<f64> = frames.iter().filter_map(|f| f.gpu_ms).collect();
@@ -30,13 +31,14 @@ pub fn format(load_ms: f64, upload_ms: f64, t: &FrameTimings, frames: usize) -> 
     let threads: std::collections::HashSet<&str> =
         t.threads.iter().map(|p| p.thread.as_str()).collect();
     s += &format!(
-        "\nrecord {:.2} ms wall ({} threads, {} pieces), primary {:.3} ms, submit {:.3} ms, wait {:.2} ms, readback {:.2} ms, frame {:.2} ms",
+        "\nrecord {:.2} ms wall ({} threads, {} pieces), primary {:.3} ms, submit {:.3} ms, wait {:.2} ms, pool reset {:.3} ms, readback {:.2} ms, frame {:.2} ms",
         t.record_ms,
         threads.len(),
         t.threads.len(),
         t.primary_ms,
         t.submit_ms,
         t.wait_ms,
+        t.reset_ms,
         t.readback_ms,
         t.frame_ms
     );

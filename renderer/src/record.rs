@@ -1,7 +1,7 @@
 //! Parallel recording of secondary command buffers, as in the multi-threaded
 //! viewer vkgate started from (README, "What vkgate is"): each
-//! worker thread owns its command pools (one per frame in flight, reset each
-//! frame, never freed) and records one secondary command buffer for its
+//! worker thread owns its command pools (one per frame in flight, reset once
+//! the GPU is done with their frame, never freed) and records one secondary command buffer for its
 //! contiguous range of draws inside the render pass. Nothing is shared
 //! between the threads but read-only handles: no lock, no shared pool.
 
@@ -24,6 +24,13 @@ pub(crate) struct Worker {
     /// uses as many as the thread records pieces (reset with the pool,
     /// never freed before the worker is destroyed).
     buffers: [Vec<vk::CommandBuffer>; FRAMES_IN_FLIGHT],
+    /// Per slot, whether its pool holds commands not yet reset. The
+    /// renderer resets a slot's pools as soon as its frame's wait returns
+    /// (`Worker::reset`), off the recording's critical path: on lavapipe
+    /// the reset frees every command one by one and took 40 % of a
+    /// 20,000-draw recording. A pool still holding commands (the frame
+    /// failed before its wait) is reset by the next frame's first piece.
+    recorded: [bool; FRAMES_IN_FLIGHT],
 }
 
 impl Worker {
@@ -31,6 +38,7 @@ impl Worker {
         let mut w = Worker {
             pools: [vk::CommandPool::null(); FRAMES_IN_FLIGHT],
             buffers: Default::default(),
+            recorded: [false; FRAMES_IN_FLIGHT],
         };
         for slot in 0..FRAMES_IN_FLIGHT {
             let info = vk::CommandPoolCreateInfo::default()
@@ -69,6 +77,23 @@ impl Worker {
         Ok(self.buffers[slot][n])
     }
 
+    /// Resets `slot`'s pool if it holds commands; says whether it did. The
+    /// caller guarantees that the GPU is done with them (the frame's
+    /// timeline value was reached) and that nothing else uses this worker
+    /// meanwhile (`&mut`).
+    pub fn reset(&mut self, dev: &ash::Device, slot: usize) -> Result<bool> {
+        if self.recorded[slot] {
+            // SAFETY: the pool is owned by this worker, externally
+            // synchronised by the `&mut` borrow; none of its buffers is
+            // pending (the caller's guarantee above).
+            unsafe { dev.reset_command_pool(self.pools[slot], vk::CommandPoolResetFlags::empty()) }
+                .map_err(vk_err("vkResetCommandPool"))?;
+            self.recorded[slot] = false;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
     pub fn destroy(&self, dev: &ash::Device) {
         // SAFETY: the GPU is done with these buffers (device idle); null
         // pools are ignored. Destroying a pool frees its buffers.
@@ -82,7 +107,7 @@ impl Worker {
 
 /// One thread's recording in one frame: the worker lent to it, the frame's
 /// slot, and how many of the slot's secondaries it has used. The first
-/// piece resets the slot's pool.
+/// piece resets the slot's pool if the last frame's wait did not.
 pub(crate) struct Recording<'w> {
     worker: &'w mut Worker,
     slot: usize,
@@ -145,7 +170,8 @@ impl<'w> Recording<'w> {
     /// This thread's next secondary, `body` recording its draws between
     /// the setup every secondary needs (viewport, pipeline, vertex buffer,
     /// the fragment push constants, which are not inherited) and its end;
-    /// the first one of the frame resets the slot's pool.
+    /// the first one of the frame resets the slot's pool if it still holds
+    /// commands (see `Worker::recorded`).
     fn record(
         &mut self,
         dev: &ash::Device,
@@ -157,17 +183,17 @@ impl<'w> Recording<'w> {
     ) -> Result<Recorded> {
         let start = Instant::now();
         let pool = self.worker.pools[self.slot];
-        if self.used == 0 {
-            // SAFETY: the pool is owned by this worker (`&mut`), externally
-            // synchronised by that borrow, and its last submission finished
-            // (the renderer waited on its timeline value before reusing the
-            // slot).
-            unsafe { dev.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()) }
-                .map_err(vk_err("vkResetCommandPool"))?;
-        }
-        let reset_done = Instant::now();
+        // The renderer waited on this slot's last timeline value before
+        // reusing the slot, so none of the pool's buffers is pending.
+        let reset = self.used == 0 && self.worker.reset(dev, self.slot)?;
+        let reset_ms = if reset {
+            start.elapsed().as_secs_f64() * 1e3
+        } else {
+            0.0
+        };
         let cb = self.worker.buffer(dev, self.slot, self.used)?;
         self.used += 1;
+        self.worker.recorded[self.slot] = true;
         begin_secondary(dev, cb, &ctx.inheritance)?;
         // SAFETY: `cb` was just begun, on this thread only; the handles in
         // `ctx` are alive.
@@ -197,7 +223,7 @@ impl<'w> Recording<'w> {
                 draws,
                 start_ms: ms(start),
                 end_ms: ms(end),
-                reset_ms: reset_done.duration_since(start).as_secs_f64() * 1e3,
+                reset_ms,
             },
         })
     }
@@ -281,7 +307,8 @@ pub struct ThreadSpan {
     /// Milliseconds since the frame's recording began.
     pub start_ms: f64,
     pub end_ms: f64,
-    /// Of which: resetting the pool.
+    /// Of which: resetting the pool, where the last frame's wait did not
+    /// (`Worker::recorded`); exactly zero when the pool came empty.
     pub reset_ms: f64,
 }
 

@@ -20,7 +20,10 @@
 //!
 //! The workers (and their command pools) stay owned by the renderer and are
 //! lent each frame to exactly one pool thread; the secondaries come back in
-//! piece order, which the primary executes.
+//! piece order, which the primary executes. Once the frame's wait returns,
+//! the same threads reset their pools for the slot in parallel
+//! ([`RecordPool::reset`]), so that the next recording starts from empty
+//! pools instead of paying the reset on its critical path.
 
 use crate::error::{RenderError, Result};
 use crate::record::{DrawContext, Recorded, Recording, Worker};
@@ -51,11 +54,22 @@ struct Job<'a> {
     /// `workers[t]` is lent to thread `t` alone.
     workers: *mut Worker,
     slot: usize,
-    pieces: &'a [Range<usize>],
-    ctx: &'a DrawContext<'a>,
-    epoch: Instant,
-    next: AtomicUsize,
-    out: Vec<OnceLock<Result<Recorded>>>,
+    task: Task<'a>,
+}
+
+enum Task<'a> {
+    /// Record the frame's pieces.
+    Record {
+        pieces: &'a [Range<usize>],
+        ctx: &'a DrawContext<'a>,
+        epoch: Instant,
+        /// The next piece to claim.
+        next: &'a AtomicUsize,
+        /// Per piece, its secondary (or error).
+        out: &'a [OnceLock<Result<Recorded>>],
+    },
+    /// Reset the slot's pool, each thread its own worker's.
+    Reset { out: &'a [OnceLock<Result<()>>] },
 }
 
 #[derive(Default)]
@@ -100,6 +114,59 @@ impl RecordPool {
                 pieces.len()
             )));
         }
+        let next = AtomicUsize::new(threads);
+        let out: Vec<OnceLock<Result<Recorded>>> =
+            (0..pieces.len()).map(|_| OnceLock::new()).collect();
+        let task = Task::Record {
+            pieces,
+            ctx,
+            epoch,
+            next: &next,
+            out: &out,
+        };
+        self.run(dev, workers, slot, task)?;
+        out.into_iter()
+            .map(|o| {
+                o.into_inner().unwrap_or_else(|| {
+                    Err(RenderError::Internal("a piece was not recorded".into()))
+                })
+            })
+            .collect()
+    }
+
+    /// Resets `slot`'s pool of every worker, each on the pool thread it is
+    /// lent to while recording, in parallel. The caller guarantees that the
+    /// GPU is done with the slot (its frame's wait returned).
+    pub fn reset(&mut self, dev: &ash::Device, workers: &mut [Worker], slot: usize) -> Result<()> {
+        if workers.is_empty() {
+            return Ok(());
+        }
+        let out: Vec<OnceLock<Result<()>>> = (0..workers.len()).map(|_| OnceLock::new()).collect();
+        self.run(dev, workers, slot, Task::Reset { out: &out })?;
+        out.into_iter()
+            .map(|o| {
+                o.into_inner()
+                    .unwrap_or_else(|| Err(RenderError::Internal("a pool was not reset".into())))
+            })
+            .collect()
+    }
+
+    /// Publishes `task` to one pool thread per worker (starting any not yet
+    /// running) and waits until each is done with it.
+    fn run(
+        &mut self,
+        dev: &ash::Device,
+        workers: &mut [Worker],
+        slot: usize,
+        task: Task<'_>,
+    ) -> Result<()> {
+        let threads = workers.len();
+        let job = Job {
+            dev,
+            workers: workers.as_mut_ptr(),
+            slot,
+            task,
+        };
         while self.threads.len() < threads {
             let index = self.threads.len();
             let shared = Arc::clone(&self.shared);
@@ -111,16 +178,6 @@ impl RecordPool {
                 })?;
             self.threads.push(handle);
         }
-        let job = Job {
-            dev,
-            workers: workers.as_mut_ptr(),
-            slot,
-            pieces,
-            ctx,
-            epoch,
-            next: AtomicUsize::new(threads),
-            out: (0..pieces.len()).map(|_| OnceLock::new()).collect(),
-        };
         self.generation += 1;
         let s = &*self.shared;
         s.job.store(&job as *const Job as usize, Ordering::Relaxed);
@@ -141,14 +198,7 @@ impl RecordPool {
         // recording are caught, so every participating thread decrements).
         wait_until_done(s);
         s.job.store(0, Ordering::Relaxed);
-        job.out
-            .into_iter()
-            .map(|o| {
-                o.into_inner().unwrap_or_else(|| {
-                    Err(RenderError::Internal("a piece was not recorded".into()))
-                })
-            })
-            .collect()
+        Ok(())
     }
 }
 
@@ -197,7 +247,12 @@ fn thread_loop(s: &Shared, index: usize) {
         // SAFETY: `index < threads = workers.len()`, and `workers[index]`
         // is lent to this thread alone for the frame.
         let worker = unsafe { &mut *job.workers.add(index) };
-        let _ = catch_unwind(AssertUnwindSafe(|| record_share(job, worker, index)));
+        let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
+            Task::Record { .. } => record_share(job, worker, index),
+            Task::Reset { out } => {
+                let _ = out[index].set(worker.reset(job.dev, job.slot).map(|_| ()));
+            }
+        }));
         if s.running.fetch_sub(1, Ordering::AcqRel) == 1 {
             let _g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
             s.done.notify_one();
@@ -208,15 +263,25 @@ fn thread_loop(s: &Shared, index: usize) {
 /// Thread `index`'s share of a frame: its own piece, then whatever pieces
 /// are left. A failed piece is recorded as its error; the others go on.
 fn record_share(job: &Job<'_>, worker: &mut Worker, index: usize) {
+    let Task::Record {
+        pieces,
+        ctx,
+        epoch,
+        next,
+        out,
+    } = &job.task
+    else {
+        return;
+    };
     let mut rec = Recording::new(worker, job.slot);
     let mut piece = index;
-    while piece < job.pieces.len() {
+    while piece < pieces.len() {
         let r = catch_unwind(AssertUnwindSafe(|| {
-            rec.piece(job.dev, job.pieces[piece].clone(), job.ctx, job.epoch)
+            rec.piece(job.dev, pieces[piece].clone(), ctx, *epoch)
         }))
         .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
-        let _ = job.out[piece].set(r);
-        piece = job.next.fetch_add(1, Ordering::Relaxed);
+        let _ = out[piece].set(r);
+        piece = next.fetch_add(1, Ordering::Relaxed);
     }
 }
 

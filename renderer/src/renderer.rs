@@ -180,6 +180,10 @@ pub struct FrameTimings {
     pub submit_ms: f64,
     /// Host wait on the frame's last timeline value.
     pub wait_ms: f64,
+    /// After the wait: resetting the recording threads' pools for the
+    /// frame's slot (in parallel on the pool's threads), so that the next
+    /// recording does not pay for it.
+    pub reset_ms: f64,
     /// Copying the mapped readback buffer into the picture.
     pub readback_ms: f64,
     /// The whole frame on the CPU, recording to picture.
@@ -856,6 +860,10 @@ impl Renderer {
         self.wait_value(done, cfg.frame_timeout, "the frame's readback")?;
         timings.wait_ms = wait_start.elapsed().as_secs_f64() * 1e3;
 
+        let reset_start = Instant::now();
+        self.reset_recording_pools(cfg, slot)?;
+        timings.reset_ms = reset_start.elapsed().as_secs_f64() * 1e3;
+
         let rb_start = Instant::now();
         let bytes = target
             .readback
@@ -870,6 +878,21 @@ impl Renderer {
                 Some(b.saturating_sub(a).as_secs_f64() * 1e3 / timings.frame_ms.max(1e-9));
         }
         Ok((picture, timings))
+    }
+
+    /// Resets the recording threads' pools of `slot`, whose frame the GPU
+    /// has finished: on the pool's threads in parallel (each its own), or
+    /// on this thread for the scoped recorder and the floor. The next frame
+    /// on this slot then records into empty pools, and its recording time
+    /// is recording alone.
+    fn reset_recording_pools(&mut self, cfg: &RenderConfig, slot: usize) -> Result<()> {
+        let workers = &mut self.workers[..cfg.threads];
+        match cfg.recorder {
+            Recorder::Pool => self.pool.reset(&self.dev.raw, workers, slot),
+            Recorder::Scoped | Recorder::Floor => workers
+                .iter_mut()
+                .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ())),
+        }
     }
 
     /// Submits `cb` waiting for timeline value `wait`; returns the value it

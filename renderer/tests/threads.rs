@@ -270,6 +270,14 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                     Recorder::Scoped | Recorder::Floor => threads,
                 };
                 assert_eq!(t.threads.len(), expected, "{what}: pieces");
+                // Each frame's wait reset the pools it recorded into (for
+                // the pool, on its threads), so no recording pays for a
+                // reset inside its own time.
+                assert!(
+                    t.threads.iter().all(|s| s.reset_ms == 0.0),
+                    "{what}: a pool was reset while recording: {:#?}",
+                    t.threads
+                );
             }
             let pic = frame.picture().clone();
             match &first {

@@ -423,6 +423,10 @@ pub struct CaseTimings {
     pub threads: Vec<ThreadSpan>,
     pub submit_ms: f64,
     pub wait_ms: f64,
+    /// After the wait, outside `record_ms`: resetting the recording
+    /// threads' command pools for the frame's slot, so that the next
+    /// frame records into empty pools.
+    pub pool_reset_ms: f64,
     pub readback_ms: f64,
     pub compare_ms: f64,
     /// GPU time of the whole frame, from timestamps; `None` where the queue

@@ -95,6 +95,7 @@ fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult
         threads: vec![ThreadSpan::new("4242", "0x5581a0", 0, 8, 0.0, 1.75)],
         submit_ms: 0.125,
         wait_ms: 3.0,
+        pool_reset_ms: 0.375,
         readback_ms: 0.5,
         compare_ms: 4.0,
         gpu_ms: Some(gpu_ms),

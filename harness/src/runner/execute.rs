@@ -573,6 +573,7 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTiming
         threads,
         submit_ms: last.submit_ms,
         wait_ms: last.wait_ms,
+        pool_reset_ms: last.reset_ms,
         readback_ms: last.readback_ms,
         gpu_ms: last.gpu_ms,
         gpu_segments: last.gpu_segments.iter().cloned().collect(),
