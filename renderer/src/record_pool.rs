@@ -143,12 +143,10 @@ impl RecordPool {
         }
         let out: Vec<OnceLock<Result<()>>> = (0..workers.len()).map(|_| OnceLock::new()).collect();
         self.run(dev, workers, slot, Task::Reset { out: &out })?;
-        out.into_iter()
-            .map(|o| {
-                o.into_inner()
-                    .unwrap_or_else(|| Err(RenderError::Internal("a pool was not reset".into())))
-            })
-            .collect()
+        out.into_iter().try_for_each(|o| {
+            o.into_inner()
+                .unwrap_or_else(|| Err(RenderError::Internal("a pool was not reset".into())))
+        })
     }
 
     /// Publishes `task` to one pool thread per worker (starting any not yet
