@@ -1250,19 +1250,35 @@ fn bench(
             over.len()
         );
     }
-    opts.skips = over;
+    let measurable: Vec<&crate::suite::Case> = suite
+        .cases()
+        .iter()
+        .filter(|c| !over.contains(&c.name))
+        .collect();
+    let interleaved = crate::scaling::groups(&measurable);
+    opts.skips = over.clone();
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
     let mut progress = crate::progress::Progress::new(runner.selected().len());
     let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
     progress.finish();
     let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
-    if extra.floor || extra.ceiling {
+    if !interleaved.is_empty() || extra.floor || extra.ceiling {
         let mut renderer = vkgate_renderer::Renderer::with_options(
             &DeviceChoice::Index(runner.device.index),
             Validation::Off,
             runner.device_options(),
         )?;
+        for cases in &interleaved {
+            crate::errln!(
+                "vkgate: measuring {} interleaved over {} thread counts",
+                crate::scaling::group_name(cases[0]),
+                cases.len()
+            );
+            let scaling = crate::scaling::measure(&mut renderer, cases, runner.opts.repeat)
+                .map_err(CommandError::usage)?;
+            table += &crate::scaling::table(&scaling);
+        }
         if extra.floor {
             let case = suite
                 .cases()

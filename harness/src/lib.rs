@@ -54,6 +54,7 @@ pub mod render_timings;
 pub mod results;
 pub mod run_folder;
 pub mod runner;
+pub mod scaling;
 pub mod signals;
 pub mod stats;
 pub mod suite;

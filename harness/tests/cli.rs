@@ -1142,3 +1142,41 @@ fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
     let notes = notes_with(&root().join("reference-images"), "cpu-features-plain");
     assert!(!notes.contains("CPU offers"), "{notes}");
 }
+
+/// `vkgate bench` prints Table 2 from the suite's cases and, beside it, the
+/// same thread counts measured interleaved in one process (where this
+/// machine has the cores for more than one thread count).
+#[test]
+fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
+    let out = tmp("bench-interleaved");
+    let o = vkgate(&[
+        "bench",
+        "fixtures/bench.toml",
+        "--device",
+        "lavapipe",
+        "--repeat",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
+    assert!(table.contains("| threads | record ms (median) | speedup |"), "{table}");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let section = "## Speedup, interleaved: grid/top/512x512/threads-*/msaa-1/pass-tiled (20000 draws, 2 rounds of 5 frames per thread count)";
+    if cores >= 2 {
+        assert!(table.contains(section), "{table}");
+        let rows: Vec<&str> = table
+            .split(section)
+            .nth(1)
+            .unwrap_or("")
+            .lines()
+            .filter(|l| l.starts_with("| 1 |") || l.starts_with("| 2 |"))
+            .collect();
+        assert_eq!(rows.len(), 2, "{table}");
+        assert!(rows[1].contains("× | ["), "a speedup with its interval: {table}");
+    } else {
+        assert!(!table.contains("Speedup, interleaved"), "{table}");
+    }
+}
