@@ -33,10 +33,8 @@ pub struct Scaling {
 
 /// `case`'s name with its thread count replaced by `*`.
 pub fn group_name(case: &Case) -> String {
-    case.name.replace(
-        &format!("/threads-{}/", case.threads),
-        "/threads-*/",
-    )
+    case.name
+        .replace(&format!("/threads-{}/", case.threads), "/threads-*/")
 }
 
 /// The configurations of `cases` that can be measured: those with a

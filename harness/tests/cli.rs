@@ -1162,7 +1162,10 @@ fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
-    assert!(table.contains("| threads | record ms (median) | speedup |"), "{table}");
+    assert!(
+        table.contains("| threads | record ms (median) | speedup |"),
+        "{table}"
+    );
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let section = "## Speedup, interleaved: grid/top/512x512/threads-*/msaa-1/pass-tiled (20000 draws, 2 rounds of 5 frames per thread count)";
     if cores >= 2 {
@@ -1175,7 +1178,10 @@ fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
             .filter(|l| l.starts_with("| 1 |") || l.starts_with("| 2 |"))
             .collect();
         assert_eq!(rows.len(), 2, "{table}");
-        assert!(rows[1].contains("× | ["), "a speedup with its interval: {table}");
+        assert!(
+            rows[1].contains("× | ["),
+            "a speedup with its interval: {table}"
+        );
     } else {
         assert!(!table.contains("Speedup, interleaved"), "{table}");
     }

@@ -181,8 +181,7 @@ pub struct FrameTimings {
     /// Host wait on the frame's last timeline value.
     pub wait_ms: f64,
     /// After the wait: resetting the recording threads' pools for the
-    /// frame's slot (in parallel on the pool's threads), so that the next
-    /// recording does not pay for it.
+    /// frame's slot, so that the next recording does not pay for it.
     pub reset_ms: f64,
     /// Copying the mapped readback buffer into the picture.
     pub readback_ms: f64,
@@ -289,6 +288,12 @@ pub struct Renderer {
 /// How long teardown waits for the last submission before giving up and
 /// leaking what the GPU may still use.
 const TEARDOWN_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Draws per recording thread from which the pool's threads reset their own
+/// pools in parallel after the wait; below it the caller resets them (see
+/// `Renderer::reset_recording_pools`). A thousand draws is about where a
+/// lavapipe reset (some 60 ns a draw) costs what waking a thread does.
+const PARALLEL_RESET_DRAWS: usize = 1000;
 
 impl Renderer {
     /// Creates the instance and device named by `choice`.
@@ -767,8 +772,9 @@ impl Renderer {
                 fraction,
             }),
         };
+        let draws = ctx.draw_count();
         if cfg.drop_middle_draw {
-            ctx.dropped_draw = Some(ctx.draw_count() / 2);
+            ctx.dropped_draw = Some(draws / 2);
         }
         let floor_plan = match cfg.recorder {
             Recorder::Floor if cfg.threads != 1 => {
@@ -861,7 +867,7 @@ impl Renderer {
         timings.wait_ms = wait_start.elapsed().as_secs_f64() * 1e3;
 
         let reset_start = Instant::now();
-        self.reset_recording_pools(cfg, slot)?;
+        self.reset_recording_pools(cfg, slot, draws)?;
         timings.reset_ms = reset_start.elapsed().as_secs_f64() * 1e3;
 
         let rb_start = Instant::now();
@@ -881,18 +887,27 @@ impl Renderer {
     }
 
     /// Resets the recording threads' pools of `slot`, whose frame the GPU
-    /// has finished: on the pool's threads in parallel (each its own), or
-    /// on this thread for the scoped recorder and the floor. The next frame
+    /// has finished, while the recording threads are idle; the next frame
     /// on this slot then records into empty pools, and its recording time
-    /// is recording alone.
-    fn reset_recording_pools(&mut self, cfg: &RenderConfig, slot: usize) -> Result<()> {
+    /// is recording alone. Large pools are reset on the pool's threads in
+    /// parallel, each its own: on lavapipe a reset frees every command,
+    /// 1–2 ms for 20,000 draws. Small ones are reset on this thread, one
+    /// after another: waking 8 threads for pools of a few commands cost
+    /// more than the resets (the default suite rendered 0.3–0.5 s slower
+    /// that way on 2 vCPUs).
+    fn reset_recording_pools(
+        &mut self,
+        cfg: &RenderConfig,
+        slot: usize,
+        draws: usize,
+    ) -> Result<()> {
         let workers = &mut self.workers[..cfg.threads];
-        match cfg.recorder {
-            Recorder::Pool => self.pool.reset(&self.dev.raw, workers, slot),
-            Recorder::Scoped | Recorder::Floor => workers
-                .iter_mut()
-                .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ())),
+        if cfg.recorder == Recorder::Pool && draws / cfg.threads >= PARALLEL_RESET_DRAWS {
+            return self.pool.reset(&self.dev.raw, workers, slot);
         }
+        workers
+            .iter_mut()
+            .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ()))
     }
 
     /// Submits `cb` waiting for timeline value `wait`; returns the value it

@@ -290,3 +290,52 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
         }
     }
 }
+
+/// Pools of many draws are reset after each frame's wait by the pool's own
+/// threads in parallel (`PARALLEL_RESET_DRAWS` a thread or more), small ones
+/// by the caller: either way, under the validation layers, no recording
+/// resets a pool inside its own time and the picture stays the same.
+#[test]
+fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
+    let mut r = renderer();
+    let scene = load_scene("box/glTF/BoxTextured.gltf");
+    let id = r.load(&scene).expect("upload the box");
+    let caller = format!("{:?}", std::thread::current().id());
+    let mut first: Option<image::RgbaImage> = None;
+    // 8 and 1,600 instances: a few draws per thread, and 1,600 a thread.
+    for copies in [8usize, 1600] {
+        let instances: Vec<glam::Mat4> = (0..copies)
+            .map(|i| glam::Mat4::from_translation(glam::Vec3::splat(0.0005 * i as f32)))
+            .collect();
+        let draws = r.chunk_count(id) * copies;
+        for threads in [1, 2] {
+            let mut cfg = RenderConfig::new(64, 64);
+            cfg.threads = threads;
+            cfg.instances = instances.clone();
+            cfg.frames = 3;
+            let what = format!("{copies} copies, {threads} threads");
+            let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_no_validation_errors(&r, &what);
+            for t in &frame.timings {
+                if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
+                    panic!("{what}: {e}");
+                }
+                assert!(
+                    t.threads.iter().all(|s| s.reset_ms == 0.0),
+                    "{what}: a pool was reset while recording: {:#?}",
+                    t.threads
+                );
+            }
+            if copies == 1600 {
+                let pic = frame.picture().clone();
+                match &first {
+                    None => first = Some(pic),
+                    Some(one) => {
+                        let d = diff(&pic, one, 0, |_, _| true);
+                        assert_eq!(d.count, 0, "{what} vs 1 thread: {d}");
+                    }
+                }
+            }
+        }
+    }
+}
