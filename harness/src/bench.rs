@@ -14,8 +14,9 @@ pub struct Row {
     pub gpu_ms: Option<f64>,
     /// The serial part: recording the primary plus submitting.
     pub serial_ms: f64,
-    /// After the frame's wait, outside the record time: the recording
-    /// threads resetting their pools (in parallel).
+    /// After the frame's wait, outside the record time: resetting the
+    /// recording threads' pools (median frame; by the pool's threads in
+    /// parallel for large pools, by the caller otherwise).
     pub pool_reset_ms: f64,
     /// Slowest worker's own recording time (its span), median frame.
     pub slowest_thread_ms: f64,

@@ -1,8 +1,8 @@
 //! Parallel recording of secondary command buffers, as in the multi-threaded
 //! viewer vkgate started from (README, "What vkgate is"): each
 //! worker thread owns its command pools (one per frame in flight, reset once
-//! the GPU is done with their frame, never freed) and records one secondary command buffer for its
-//! contiguous range of draws inside the render pass. Nothing is shared
+//! the GPU is done with their frame, never freed) and records one secondary
+//! command buffer for its contiguous range of draws inside the render pass. Nothing is shared
 //! between the threads but read-only handles: no lock, no shared pool.
 
 use crate::chunk::{slow_gpu_redraws, Chunk, IndexWidth};

@@ -21,9 +21,10 @@
 //! The workers (and their command pools) stay owned by the renderer and are
 //! lent each frame to exactly one pool thread; the secondaries come back in
 //! piece order, which the primary executes. Once the frame's wait returns,
-//! the same threads reset their pools for the slot in parallel
-//! ([`RecordPool::reset`]), so that the next recording starts from empty
-//! pools instead of paying the reset on its critical path.
+//! the same threads can reset their pools for the slot in parallel
+//! ([`RecordPool::reset`]; the renderer does so for large pools), so that
+//! the next recording starts from empty pools instead of paying the reset
+//! on its critical path.
 
 use crate::error::{RenderError, Result};
 use crate::record::{DrawContext, Recorded, Recording, Worker};
@@ -59,17 +60,19 @@ struct Job<'a> {
 
 enum Task<'a> {
     /// Record the frame's pieces.
-    Record {
-        pieces: &'a [Range<usize>],
-        ctx: &'a DrawContext<'a>,
-        epoch: Instant,
-        /// The next piece to claim.
-        next: &'a AtomicUsize,
-        /// Per piece, its secondary (or error).
-        out: &'a [OnceLock<Result<Recorded>>],
-    },
+    Record(RecordTask<'a>),
     /// Reset the slot's pool, each thread its own worker's.
     Reset { out: &'a [OnceLock<Result<()>>] },
+}
+
+struct RecordTask<'a> {
+    pieces: &'a [Range<usize>],
+    ctx: &'a DrawContext<'a>,
+    epoch: Instant,
+    /// The next piece to claim.
+    next: &'a AtomicUsize,
+    /// Per piece, its secondary (or error).
+    out: &'a [OnceLock<Result<Recorded>>],
 }
 
 #[derive(Default)]
@@ -117,13 +120,13 @@ impl RecordPool {
         let next = AtomicUsize::new(threads);
         let out: Vec<OnceLock<Result<Recorded>>> =
             (0..pieces.len()).map(|_| OnceLock::new()).collect();
-        let task = Task::Record {
+        let task = Task::Record(RecordTask {
             pieces,
             ctx,
             epoch,
             next: &next,
             out: &out,
-        };
+        });
         self.run(dev, workers, slot, task)?;
         out.into_iter()
             .map(|o| {
@@ -246,7 +249,7 @@ fn thread_loop(s: &Shared, index: usize) {
         // is lent to this thread alone for the frame.
         let worker = unsafe { &mut *job.workers.add(index) };
         let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
-            Task::Record { .. } => record_share(job, worker, index),
+            Task::Record(task) => record_share(job.dev, job.slot, task, worker, index),
             Task::Reset { out } => {
                 let _ = out[index].set(worker.reset(job.dev, job.slot).map(|_| ()));
             }
@@ -260,22 +263,25 @@ fn thread_loop(s: &Shared, index: usize) {
 
 /// Thread `index`'s share of a frame: its own piece, then whatever pieces
 /// are left. A failed piece is recorded as its error; the others go on.
-fn record_share(job: &Job<'_>, worker: &mut Worker, index: usize) {
-    let Task::Record {
+fn record_share(
+    dev: &ash::Device,
+    slot: usize,
+    task: &RecordTask<'_>,
+    worker: &mut Worker,
+    index: usize,
+) {
+    let RecordTask {
         pieces,
         ctx,
         epoch,
         next,
         out,
-    } = &job.task
-    else {
-        return;
-    };
-    let mut rec = Recording::new(worker, job.slot);
+    } = task;
+    let mut rec = Recording::new(worker, slot);
     let mut piece = index;
     while piece < pieces.len() {
         let r = catch_unwind(AssertUnwindSafe(|| {
-            rec.piece(job.dev, pieces[piece].clone(), ctx, *epoch)
+            rec.piece(dev, pieces[piece].clone(), ctx, *epoch)
         }))
         .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
         let _ = out[piece].set(r);

@@ -902,7 +902,11 @@ impl Renderer {
         draws: usize,
     ) -> Result<()> {
         let workers = &mut self.workers[..cfg.threads];
-        if cfg.recorder == Recorder::Pool && draws / cfg.threads >= PARALLEL_RESET_DRAWS {
+        // One pool is reset here: waking its thread would only add a wake-up.
+        if cfg.recorder == Recorder::Pool
+            && cfg.threads > 1
+            && draws / cfg.threads >= PARALLEL_RESET_DRAWS
+        {
             return self.pool.reset(&self.dev.raw, workers, slot);
         }
         workers

@@ -8,7 +8,10 @@ mod common;
 
 use common::{assert_no_validation_errors, diff, load_scene, renderer};
 use std::collections::{BTreeMap, BTreeSet};
-use vkgate_renderer::{Camera, PassKind, Recorder, RenderConfig, ThreadSpan};
+use vkgate_renderer::{
+    Camera, DeviceChoice, DeviceOptions, InjectedFault, PassKind, Recorder, RenderConfig, Renderer,
+    ThreadSpan, Validation,
+};
 
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
 
@@ -270,9 +273,10 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                     Recorder::Scoped | Recorder::Floor => threads,
                 };
                 assert_eq!(t.threads.len(), expected, "{what}: pieces");
-                // Each frame's wait reset the pools it recorded into (for
-                // the pool, on its threads), so no recording pays for a
-                // reset inside its own time.
+                // Each frame's wait reset the pools it recorded into (the
+                // mask's ~4,700 draws on the pool's threads at 2 and 3
+                // threads, on the caller otherwise), so no recording pays
+                // for a reset inside its own time.
                 assert!(
                     t.threads.iter().all(|s| s.reset_ms == 0.0),
                     "{what}: a pool was reset while recording: {:#?}",
@@ -302,8 +306,10 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
     let id = r.load(&scene).expect("upload the box");
     let caller = format!("{:?}", std::thread::current().id());
     let mut first: Option<image::RgbaImage> = None;
-    // 8 and 1,600 instances: a few draws per thread, and 1,600 a thread.
-    for copies in [8usize, 1600] {
+    // 8 and 2,400 instances of the one-chunk box: a few draws per thread
+    // (the caller resets), and 1,200 a thread at 2 threads (the pool's
+    // threads reset; at one thread the caller resets its one pool).
+    for copies in [8usize, 2400] {
         let instances: Vec<glam::Mat4> = (0..copies)
             .map(|i| glam::Mat4::from_translation(glam::Vec3::splat(0.0005 * i as f32)))
             .collect();
@@ -326,7 +332,7 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
                     t.threads
                 );
             }
-            if copies == 1600 {
+            if copies == 2400 {
                 let pic = frame.picture().clone();
                 match &first {
                     None => first = Some(pic),
@@ -338,4 +344,44 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
             }
         }
     }
+}
+
+/// A frame that fails after recording, before its wait, leaves its pools
+/// holding commands: the next frame on that slot must reset them itself
+/// (its first piece does, and its span says so), or it would begin command
+/// buffers that were never reset, which the validation layers report.
+#[test]
+fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
+    // Fences instead of a timeline: an injected GPU hang is then refused at
+    // submission, after the frame was recorded.
+    let options = DeviceOptions {
+        timeline_semaphore: false,
+        ..DeviceOptions::default()
+    };
+    let mut r = Renderer::with_options(&DeviceChoice::Default, Validation::OnWithSync, options)
+        .unwrap_or_else(|e| panic!("no Vulkan device: {e}"));
+    assert!(r.validation().is_some(), "tests need the validation layers");
+    let scene = load_scene("box/glTF/BoxTextured.gltf");
+    let id = r.load(&scene).expect("upload the box");
+    let mut cfg = RenderConfig::new(64, 64);
+    cfg.threads = 2;
+    cfg.instances = vec![glam::Mat4::IDENTITY; 4];
+    r.render(id, &cfg).expect("a first frame");
+    r.inject(InjectedFault::GpuHang);
+    let failed = r.render(id, &cfg);
+    assert!(failed.is_err(), "the injected hang is refused at submission");
+    assert!(!r.is_wedged(), "a refused submission does not wedge");
+    cfg.frames = 4;
+    let frame = r.render(id, &cfg).expect("frames after the failed one");
+    assert_no_validation_errors(&r, "after a frame that failed before its wait");
+    let resets = frame
+        .timings
+        .iter()
+        .filter(|t| t.threads.iter().any(|s| s.reset_ms > 0.0))
+        .count();
+    assert_eq!(
+        resets, 1,
+        "exactly the failed slot's next frame resets in its recording: {:#?}",
+        frame.timings.iter().map(|t| &t.threads).collect::<Vec<_>>()
+    );
 }

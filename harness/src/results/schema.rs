@@ -423,9 +423,11 @@ pub struct CaseTimings {
     pub threads: Vec<ThreadSpan>,
     pub submit_ms: f64,
     pub wait_ms: f64,
-    /// After the wait, outside `record_ms`: resetting the recording
-    /// threads' command pools for the frame's slot, so that the next
-    /// frame records into empty pools.
+    /// After the wait, outside `record_ms` (median frame): resetting the
+    /// recording threads' command pools for the frame's slot, so that the
+    /// next frame records into empty pools. Before this field existed the
+    /// reset was inside `record_ms`, so a base run without it records
+    /// slower by the reset's time.
     pub pool_reset_ms: f64,
     pub readback_ms: f64,
     pub compare_ms: f64,

@@ -573,7 +573,11 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTiming
         threads,
         submit_ms: last.submit_ms,
         wait_ms: last.wait_ms,
-        pool_reset_ms: last.reset_ms,
+        // The median frame's, like the record and frame times beside it.
+        pool_reset_ms: crate::stats::median(
+            &frame.timings.iter().map(|f| f.reset_ms).collect::<Vec<_>>(),
+        )
+        .unwrap_or(last.reset_ms),
         readback_ms: last.readback_ms,
         gpu_ms: last.gpu_ms,
         gpu_segments: last.gpu_segments.iter().cloned().collect(),
