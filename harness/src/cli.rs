@@ -427,6 +427,11 @@ pub struct BenchExtras {
     /// repeatable, for one ceiling per count.
     #[arg(long, value_name = "N")]
     pub ceiling_triangles: Vec<u64>,
+    /// Leave out the interleaved speedup (each configuration's thread counts
+    /// measured again in one process, in rounds), which renders as many
+    /// frames again as Table 2.
+    #[arg(long)]
+    pub no_interleaved: bool,
 }
 
 #[derive(Args, Debug)]
@@ -1250,34 +1255,56 @@ fn bench(
             over.len()
         );
     }
-    let measurable: Vec<&crate::suite::Case> = suite
-        .cases()
-        .iter()
-        .filter(|c| !over.contains(&c.name))
-        .collect();
-    let interleaved = crate::scaling::groups(&measurable);
-    opts.skips = over.clone();
+    opts.skips = over;
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
     let mut progress = crate::progress::Progress::new(runner.selected().len());
     let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
     progress.finish();
     let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
+    let mut code = results.exit_code(false);
+    // Interleaved: the cases the run drew (a skipped case, say an MSAA level
+    // the device lacks, would only fail again here).
+    let drawn: std::collections::HashSet<&str> = results
+        .cases
+        .iter()
+        .filter(|r| r.timings.is_some())
+        .map(|r| r.name.as_str())
+        .collect();
+    let measurable: Vec<&crate::suite::Case> = suite
+        .cases()
+        .iter()
+        .filter(|c| drawn.contains(c.name.as_str()))
+        .collect();
+    let interleaved = if extra.no_interleaved {
+        vec![]
+    } else {
+        crate::scaling::groups(&measurable)
+    };
     if !interleaved.is_empty() || extra.floor || extra.ceiling {
         let mut renderer = vkgate_renderer::Renderer::with_options(
             &DeviceChoice::Index(runner.device.index),
             Validation::Off,
             runner.device_options(),
         )?;
+        let mut scenes = crate::runner::render_config::SceneCache::default();
         for cases in &interleaved {
+            let group = crate::scaling::group_name(cases[0]);
             crate::errln!(
-                "vkgate: measuring {} interleaved over {} thread counts",
-                crate::scaling::group_name(cases[0]),
+                "vkgate: measuring {group} interleaved over {} thread counts",
                 cases.len()
             );
-            let scaling = crate::scaling::measure(&mut renderer, cases, runner.opts.repeat)
-                .map_err(CommandError::usage)?;
-            table += &crate::scaling::table(&scaling);
+            match crate::scaling::measure(&mut renderer, &mut scenes, cases, runner.opts.repeat) {
+                Ok(scaling) => table += &crate::scaling::table(&scaling),
+                Err(e) => {
+                    // These cases drew in the run: failing now (another
+                    // picture at some thread count, a lost device) fails
+                    // the bench, with Table 2 still written.
+                    crate::errln!("vkgate: {group}: interleaved speedup not measured: {e}");
+                    table += &format!("\n## Speedup, interleaved: {group}\n\nNot measured: {e}\n");
+                    code = code.max(crate::exit::REGRESSION);
+                }
+            }
         }
         if extra.floor {
             let case = suite
@@ -1324,7 +1351,7 @@ fn bench(
         runner.opts.out.display()
     );
     crate::outln!("{table}");
-    Ok(results.exit_code(false))
+    Ok(code)
 }
 
 fn envelope(

@@ -55,43 +55,45 @@ pub fn groups<'a>(cases: &[&'a Case]) -> Vec<Vec<&'a Case>> {
 }
 
 /// Measures one configuration's thread counts (`cases`, from [`groups`]),
-/// `frames` timed frames each, interleaved in rounds.
-pub fn measure(renderer: &mut Renderer, cases: &[&Case], frames: u32) -> Result<Scaling, String> {
+/// `frames` timed frames each, interleaved in rounds; `scenes` keeps the
+/// scenes uploaded for the next configuration (another MSAA level of the
+/// same mesh loads it once).
+pub fn measure(
+    renderer: &mut Renderer,
+    scenes: &mut SceneCache,
+    cases: &[&Case],
+    frames: u32,
+) -> Result<Scaling, String> {
     let first = cases.first().ok_or("no cases to measure")?;
     let spec = SceneSpec::of(first);
-    let (id, bounds) = SceneCache::default().upload(renderer, &spec)?;
+    let (id, bounds) = scenes.upload(renderer, &spec)?;
     let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
     let mut measured: Vec<(u32, Vec<f64>)> = cases.iter().map(|c| (c.threads, vec![])).collect();
     let mut picture: Option<image::RgbaImage> = None;
     let mut draws = 0;
-    let result = (|| {
-        for _ in 0..rounds {
-            for (case, (_, samples)) in cases.iter().zip(&mut measured) {
-                let cfg = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
-                let frame = renderer
-                    .render(id, &cfg)
-                    .map_err(|e| format!("{}: {e}", case.name))?;
-                draws = frame
-                    .timings
-                    .last()
-                    .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
-                samples.extend(frame.timings.iter().map(|t| t.record_ms));
-                match &picture {
-                    None => picture = Some(frame.picture().clone()),
-                    Some(p) if p != frame.picture() => {
-                        return Err(format!(
-                            "{}: the picture differs from {}'s: recording on {} threads changed what was drawn",
-                            case.name, first.name, case.threads
-                        ))
-                    }
-                    Some(_) => {}
+    for _ in 0..rounds {
+        for (case, (_, samples)) in cases.iter().zip(&mut measured) {
+            let cfg = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
+            let frame = renderer
+                .render(id, &cfg)
+                .map_err(|e| format!("{}: {e}", case.name))?;
+            draws = frame
+                .timings
+                .last()
+                .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
+            samples.extend(frame.timings.iter().map(|t| t.record_ms));
+            match &picture {
+                None => picture = Some(frame.picture().clone()),
+                Some(p) if p != frame.picture() => {
+                    return Err(format!(
+                        "{}: the picture differs from {}'s: recording on {} threads changed what was drawn",
+                        case.name, first.name, case.threads
+                    ))
                 }
+                Some(_) => {}
             }
         }
-        Ok(())
-    })();
-    renderer.unload(id);
-    result?;
+    }
     Ok(Scaling {
         group: group_name(first),
         draws,

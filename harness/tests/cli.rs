@@ -1186,3 +1186,66 @@ fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
         assert!(!table.contains("Speedup, interleaved"), "{table}");
     }
 }
+
+/// A case the run skipped (an MSAA level the device lacks, say) is not
+/// measured interleaved either: the bench still writes Table 2, with a
+/// section for each configuration that drew and none for the rest.
+#[test]
+fn bench_measures_interleaved_only_what_the_run_drew() {
+    let dir = tmp("bench-skipped");
+    let suite = dir.join("two-msaa.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            r#"description = "two MSAA levels, one of which a device may lack"
+[defaults]
+threads = [1, 2]
+msaa = [1, 2]
+passes = ["tiled"]
+resolutions = ["64x64"]
+compare = {{ method = "threshold", channel = 3, max_failing_pixels = 256 }}
+[[fixture]]
+name = "box"
+mesh = "{}/fixtures/box/glTF/BoxTextured.gltf"
+[[fixture.view]]
+name = "front"
+framed = {{ yaw = 0.0, pitch = 0.0 }}
+"#,
+            root().display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = vkgate(&[
+        "bench",
+        suite.to_str().unwrap(),
+        "--device",
+        "lavapipe",
+        "--repeat",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
+    let cases = cases(&out);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for msaa in [1, 2] {
+        let drew = cases.iter().any(|c| {
+            field(c, "name") == format!("box/front/64x64/threads-1/msaa-{msaa}/pass-tiled")
+                && field(c, "outcome") != "skip"
+        });
+        let section = format!(
+            "## Speedup, interleaved: box/front/64x64/threads-*/msaa-{msaa}/pass-tiled"
+        );
+        assert_eq!(
+            table.contains(&section),
+            drew && cores >= 2,
+            "msaa {msaa} (drawn: {drew}): {table}\n{stderr}"
+        );
+    }
+    assert!(!table.contains("Not measured"), "{table}");
+    // This suite has no references, so its cases are regressions (exit 1);
+    // a bench that stopped on the skipped configuration exited 2.
+    assert_eq!(o.status.code(), Some(1), "{stderr}\n{table}");
+}

@@ -369,7 +369,10 @@ fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
     r.render(id, &cfg).expect("a first frame");
     r.inject(InjectedFault::GpuHang);
     let failed = r.render(id, &cfg);
-    assert!(failed.is_err(), "the injected hang is refused at submission");
+    assert!(
+        failed.is_err(),
+        "the injected hang is refused at submission"
+    );
     assert!(!r.is_wedged(), "a refused submission does not wedge");
     cfg.frames = 4;
     let frame = r.render(id, &cfg).expect("frames after the failed one");
@@ -380,7 +383,8 @@ fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
         .filter(|t| t.threads.iter().any(|s| s.reset_ms > 0.0))
         .count();
     assert_eq!(
-        resets, 1,
+        resets,
+        1,
         "exactly the failed slot's next frame resets in its recording: {:#?}",
         frame.timings.iter().map(|t| &t.threads).collect::<Vec<_>>()
     );
