@@ -8,6 +8,9 @@ use crate::stats;
 /// One row of Table 2.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
+    /// The case's configuration: its name with `threads-*` for the thread
+    /// count (a speedup compares rows of one configuration only).
+    pub config: String,
     pub threads: u32,
     pub record_ms: f64,
     pub frame_ms: f64,
@@ -86,6 +89,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
             let b = breakdown(&t.threads);
             let finite = |v: f64| if v.is_finite() { v.max(0.0) } else { 0.0 };
             Some(Row {
+                config: crate::scaling::config_of(&r.name, threads),
                 dispatch_ms: finite(b.first_start),
                 start_skew_ms: finite(b.last_start - b.first_start),
                 join_ms: finite(t.record_ms - b.last_end),
@@ -109,12 +113,32 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
             })
         })
         .collect();
-    rows.sort_by_key(|r| r.threads);
+    rows.sort_by(|a, b| a.config.cmp(&b.config).then(a.threads.cmp(&b.threads)));
     rows
 }
 
-/// Table 2 as markdown, with the paper's numbers beside ours.
+/// Table 2 as markdown, with the paper's numbers beside ours: one table
+/// per configuration (a suite with several MSAA levels, say), each speedup
+/// against the one-thread row of its own configuration.
 pub fn table(rows: &[Row], cores: usize) -> String {
+    let mut configs: Vec<&str> = rows.iter().map(|r| r.config.as_str()).collect();
+    configs.dedup();
+    let mut s = String::new();
+    for config in &configs {
+        let group: Vec<&Row> = rows.iter().filter(|r| r.config == *config).collect();
+        if configs.len() > 1 {
+            s += &format!("\n### {config}\n\n");
+        }
+        s += &config_table(&group);
+    }
+    s += &format!(
+        "\nseed (Table 2, 4M-vertex mesh, time to first frame): 454.07 / 233.85 / 173.52 / 125.22 ms at 1–4 threads = 1.94× / 2.61× / 3.63×. Cores here: {cores}.\n"
+    );
+    s
+}
+
+/// One configuration's rows as a markdown table.
+fn config_table(rows: &[&Row]) -> String {
     let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
     let base_samples = rows
         .iter()
@@ -166,9 +190,6 @@ pub fn table(rows: &[Row], cores: usize) -> String {
             r.cv.map_or("–".into(), |c| format!("{:.1} %", c * 100.0)),
         );
     }
-    s += &format!(
-        "\nseed (Table 2, 4M-vertex mesh, time to first frame): 454.07 / 233.85 / 173.52 / 125.22 ms at 1–4 threads = 1.94× / 2.61× / 3.63×. Cores here: {cores}.\n"
-    );
     s
 }
 
@@ -204,6 +225,7 @@ mod tests {
     #[test]
     fn table_gives_the_speedups_lower_bound() {
         let row = |threads: u32, ms: f64, samples: Vec<f64>| Row {
+            config: "grid/top/512x512/threads-*/msaa-1/pass-tiled".into(),
             threads,
             record_ms: ms,
             frame_ms: ms,
@@ -241,5 +263,39 @@ mod tests {
         assert!((1.8..=2.0).contains(&lo), "{t}");
         assert_eq!(cell(&line("1"), 4), "–");
         assert_eq!(cell(&line("4"), 4), "–");
+        assert!(!t.contains("###"), "one configuration, no headings: {t}");
+    }
+
+    /// Two MSAA levels: each configuration's speedups are against its own
+    /// one-thread row (the second one-thread row was shown as 0.93x of the
+    /// first before), under a heading of its own.
+    #[test]
+    fn each_configuration_has_its_own_table_and_base() {
+        let row = |config: &str, threads: u32, ms: f64| Row {
+            config: config.into(),
+            threads,
+            record_ms: ms,
+            frame_ms: ms,
+            gpu_ms: None,
+            serial_ms: 0.0,
+            pool_reset_ms: 0.0,
+            slowest_thread_ms: ms,
+            dispatch_ms: 0.0,
+            start_skew_ms: 0.0,
+            join_ms: 0.0,
+            cv: None,
+            record_samples: vec![],
+        };
+        let (one, four) = ("seed/msaa-1", "seed/msaa-4");
+        let t = table(
+            &[
+                row(one, 1, 2.0),
+                row(one, 2, 1.0),
+                row(four, 1, 4.0),
+                row(four, 2, 1.0),
+            ],
+            16,
+        );
+        insta::assert_snapshot!(t);
     }
 }

@@ -33,8 +33,13 @@ pub struct Scaling {
 
 /// `case`'s name with its thread count replaced by `*`.
 pub fn group_name(case: &Case) -> String {
-    case.name
-        .replace(&format!("/threads-{}/", case.threads), "/threads-*/")
+    config_of(&case.name, case.threads)
+}
+
+/// A case name with its thread count (`threads`) replaced by `*`: its
+/// configuration.
+pub fn config_of(name: &str, threads: u32) -> String {
+    name.replace(&format!("/threads-{threads}/"), "/threads-*/")
 }
 
 /// The configurations of `cases` that can be measured: those with a

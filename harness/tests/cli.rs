@@ -1235,9 +1235,8 @@ framed = {{ yaw = 0.0, pitch = 0.0 }}
             field(c, "name") == format!("box/front/64x64/threads-1/msaa-{msaa}/pass-tiled")
                 && field(c, "outcome") != "skip"
         });
-        let section = format!(
-            "## Speedup, interleaved: box/front/64x64/threads-*/msaa-{msaa}/pass-tiled"
-        );
+        let section =
+            format!("## Speedup, interleaved: box/front/64x64/threads-*/msaa-{msaa}/pass-tiled");
         assert_eq!(
             table.contains(&section),
             drew && cores >= 2,
