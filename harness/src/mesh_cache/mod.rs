@@ -179,37 +179,57 @@ fn collect(dir: &Path, depth: u32, out: &mut Vec<PathBuf>) {
 }
 
 /// `Ok(None)`: no entry. `Err`: an entry that is not trusted, and why.
+///
+/// The payload is decoded as it is read, checksummed along the way, and
+/// the scene is returned only once the checksum matches: no buffer of the
+/// whole entry (551 MB for the seed's mesh), whose fresh pages the kernel
+/// zeroes, took most of a cached load's time.
 fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
-    let mut file = match std::fs::File::open(entry) {
+    let file = match std::fs::File::open(entry) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(format!("{}: {e}", entry.display())),
     };
-    let mut bytes = vec![];
-    file.read_to_end(&mut bytes)
-        .map_err(|e| format!("{}: {e}", entry.display()))?;
     let bad = |why: &str| format!("{}: {why}", entry.display());
-    let mut r = Reader(&bytes);
-    if r.take(8).ok() != Some(MAGIC.as_slice()) || r.u32().ok() != Some(FORMAT) {
+    let file_len = file
+        .metadata()
+        .map_err(|e| format!("{}: {e}", entry.display()))?
+        .len();
+    let mut src = std::io::BufReader::with_capacity(1 << 20, file);
+    let mut head = |n: usize| -> Result<Vec<u8>, String> {
+        let mut b = vec![0; n];
+        src.read_exact(&mut b)
+            .map(|()| b)
+            .map_err(|_| bad("truncated"))
+    };
+    if head(8).ok().as_deref() != Some(MAGIC.as_slice())
+        || head(4).ok().as_deref() != Some(FORMAT.to_le_bytes().as_slice())
+    {
         return Err(bad("not a cache entry of this vkgate"));
     }
-    let stored_key = r.bytes().map_err(|_| bad("truncated"))?;
-    if stored_key != key.as_bytes() {
+    let key_len = u32::from_le_bytes(head(4)?.try_into().expect("4 bytes")) as usize;
+    if key_len != key.len() || head(key_len)? != key.as_bytes() {
         return Err(bad("made for other file contents"));
     }
-    let len = r.u64().map_err(|_| bad("truncated"))?;
-    let sum = r.take(32).map_err(|_| bad("truncated"))?.to_vec();
-    let payload = r.0;
-    if payload.len() as u64 != len {
-        return Err(bad(&format!(
-            "truncated: {} of {len} payload bytes",
-            payload.len()
-        )));
+    let len = u64::from_le_bytes(head(8)?.try_into().expect("8 bytes"));
+    let sum = head(32)?;
+    let header = (8 + 4 + 4 + key_len + 8 + 32) as u64;
+    let payload = file_len.saturating_sub(header);
+    if payload != len {
+        return Err(bad(&format!("truncated: {payload} of {len} payload bytes")));
     }
-    if blake3::hash(payload).as_bytes().as_slice() != sum.as_slice() {
-        return Err(bad("its checksum does not match: corrupt"));
+    let mut r = Reader::new(src, len);
+    let decoded = decode(&mut r);
+    // A payload that does not decode is judged by its checksum first: a
+    // flipped byte is corruption, whatever it made the decoder say.
+    let sum_ok = r
+        .finish()
+        .is_ok_and(|h| h.as_bytes().as_slice() == sum.as_slice());
+    match decoded {
+        _ if !sum_ok => Err(bad("its checksum does not match: corrupt")),
+        Ok(scene) => Ok(Some(scene)),
+        Err(e) => Err(bad(&e)),
     }
-    decode(payload).map(Some).map_err(|e| bad(&e))
 }
 
 fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(), String> {
@@ -259,53 +279,94 @@ impl Writer {
     }
 }
 
-struct Reader<'a>(&'a [u8]);
+/// The payload as it is read: what is left of it, and its checksum so far.
+struct Reader<R> {
+    src: R,
+    left: u64,
+    hash: blake3::Hasher,
+}
 
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        if self.0.len() < n {
+impl<R: Read> Reader<R> {
+    fn new(src: R, len: u64) -> Reader<R> {
+        Reader {
+            src,
+            left: len,
+            hash: blake3::Hasher::new(),
+        }
+    }
+    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
+        if buf.len() as u64 > self.left {
             return Err("truncated".into());
         }
-        let (a, b) = self.0.split_at(n);
-        self.0 = b;
-        Ok(a)
+        self.src
+            .read_exact(buf)
+            .map_err(|_| "truncated".to_string())?;
+        self.hash.update(buf);
+        self.left -= buf.len() as u64;
+        Ok(())
+    }
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        let mut b = [0; N];
+        self.fill(&mut b)?;
+        Ok(b)
     }
     fn u8(&mut self) -> Result<u8, String> {
-        Ok(self.take(1)?[0])
+        Ok(self.array::<1>()?[0])
     }
     fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(
-            self.take(4)?.try_into().expect("4 bytes"),
-        ))
+        Ok(u32::from_le_bytes(self.array()?))
     }
     fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(
-            self.take(8)?.try_into().expect("8 bytes"),
-        ))
+        Ok(u64::from_le_bytes(self.array()?))
     }
     fn f32(&mut self) -> Result<f32, String> {
-        Ok(f32::from_le_bytes(
-            self.take(4)?.try_into().expect("4 bytes"),
-        ))
+        Ok(f32::from_le_bytes(self.array()?))
     }
-    fn len(&mut self) -> Result<usize, String> {
+    /// A count of `size`-byte items that the rest of the payload can hold.
+    fn count(&mut self, size: u64) -> Result<usize, String> {
         let n = self.u64()?;
         usize::try_from(n)
             .ok()
-            .filter(|&n| n <= self.0.len())
+            .filter(|_| n.checked_mul(size).is_some_and(|b| b <= self.left))
             .ok_or_else(|| "a length beyond the entry".to_string())
     }
-    /// The key is stored with a u32 length, everything else with a u64.
-    fn bytes(&mut self) -> Result<&'a [u8], String> {
-        let n = self.u32()? as usize;
-        self.take(n)
+    fn len(&mut self) -> Result<usize, String> {
+        self.count(1)
     }
-    fn blob(&mut self) -> Result<&'a [u8], String> {
-        let n = self.len()?;
-        self.take(n)
+    fn blob(&mut self) -> Result<Vec<u8>, String> {
+        let mut b = vec![0; self.len()?];
+        self.fill(&mut b)?;
+        Ok(b)
     }
     fn string(&mut self) -> Result<String, String> {
-        Ok(String::from_utf8_lossy(self.blob()?).into_owned())
+        Ok(String::from_utf8_lossy(&self.blob()?).into_owned())
+    }
+    /// `n` items of `SIZE` bytes, read a piece at a time (the pieces stay
+    /// in the cache) and converted by `item`.
+    fn items<const SIZE: usize, T>(
+        &mut self,
+        n: usize,
+        mut item: impl FnMut(&[u8; SIZE]) -> Result<T, String>,
+    ) -> Result<Vec<T>, String> {
+        let mut out = Vec::with_capacity(n);
+        let mut piece = vec![0u8; SIZE * 4096];
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(4096);
+            let bytes = &mut piece[..k * SIZE];
+            self.fill(bytes)?;
+            for c in bytes.chunks_exact(SIZE) {
+                out.push(item(c.try_into().expect("SIZE bytes"))?);
+            }
+            left -= k;
+        }
+        Ok(out)
+    }
+    /// The rest read (into the checksum) and the checksum of the whole.
+    fn finish(mut self) -> std::io::Result<blake3::Hash> {
+        let mut rest = (&mut self.src).take(self.left);
+        self.hash.update_reader(&mut rest)?;
+        Ok(self.hash.finalize())
     }
 }
 
@@ -406,8 +467,7 @@ fn encode(s: &Scene) -> Vec<u8> {
     w.0
 }
 
-fn decode(payload: &[u8]) -> Result<Scene, String> {
-    let mut r = Reader(payload);
+fn decode(r: &mut Reader<impl Read>) -> Result<Scene, String> {
     let mut b = [0f32; 6];
     for v in &mut b {
         *v = r.f32()?;
@@ -422,7 +482,7 @@ fn decode(payload: &[u8]) -> Result<Scene, String> {
         let (width, height) = (r.u32()?, r.u32()?);
         let mut mips = vec![];
         for _ in 0..r.len()? {
-            mips.push(r.blob()?.to_vec());
+            mips.push(r.blob()?);
         }
         textures.push(Texture {
             name,
@@ -456,27 +516,23 @@ fn decode(payload: &[u8]) -> Result<Scene, String> {
     let mut groups = vec![];
     for _ in 0..r.len()? {
         let material = r.u64()? as usize;
-        let n = r.len()?;
-        let mut vertices = Vec::with_capacity(n.min(r.0.len() / 20));
-        for _ in 0..n {
-            let mut x = [0f32; 5];
-            for v in &mut x {
-                *v = r.f32()?;
-            }
-            vertices.push(Vertex {
-                pos: [x[0], x[1], x[2]],
-                uv: [x[3], x[4]],
-            });
-        }
-        let n = r.len()?;
-        let mut indices = Vec::with_capacity(n.min(r.0.len() / 4));
-        for _ in 0..n {
-            let i = r.u32()?;
-            if i as usize >= vertices.len() {
+        let n = r.count(20)?;
+        let vertices = r.items::<20, _>(n, |b| {
+            let f = |i: usize| f32::from_le_bytes(b[i * 4..i * 4 + 4].try_into().expect("4 bytes"));
+            Ok(Vertex {
+                pos: [f(0), f(1), f(2)],
+                uv: [f(3), f(4)],
+            })
+        })?;
+        let n = r.count(4)?;
+        let count = vertices.len();
+        let indices = r.items::<4, _>(n, |b| {
+            let i = u32::from_le_bytes(*b);
+            if i as usize >= count {
                 return Err("an index beyond its vertices".into());
             }
-            indices.push(i);
-        }
+            Ok(i)
+        })?;
         if material >= materials.len() {
             return Err("a group names a material it does not hold".into());
         }
@@ -486,7 +542,7 @@ fn decode(payload: &[u8]) -> Result<Scene, String> {
             indices,
         });
     }
-    if !r.0.is_empty() {
+    if r.left != 0 {
         return Err("bytes after the scene".into());
     }
     Ok(Scene {

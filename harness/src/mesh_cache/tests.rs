@@ -16,7 +16,8 @@ fn every_fixture_round_trips_exactly() {
         "cornell/cornell_box.obj",
     ] {
         let scene = Scene::load(&fixture(rel)).unwrap();
-        let mut back = decode(&encode(&scene)).unwrap();
+        let payload = encode(&scene);
+        let mut back = decode(&mut Reader::new(&payload[..], payload.len() as u64)).unwrap();
         back.source = scene.source.clone();
         assert!(back == scene, "{rel}: the decoded scene differs");
     }
@@ -44,6 +45,20 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     bad[last] ^= 0x40;
     std::fs::write(&entry, &bad).unwrap();
     assert!(read_entry(&entry, &key).unwrap_err().contains("corrupt"));
+    // A byte flipped in the middle, where it still decodes (a vertex
+    // coordinate): the checksum, taken while decoding, refuses it.
+    let mut bad = good.clone();
+    let middle = bad.len() / 2;
+    bad[middle] ^= 0x01;
+    std::fs::write(&entry, &bad).unwrap();
+    assert!(read_entry(&entry, &key).unwrap_err().contains("corrupt"));
+    // Bytes appended after the payload.
+    let mut long = good.clone();
+    long.extend_from_slice(b"extra");
+    std::fs::write(&entry, &long).unwrap();
+    assert!(read_entry(&entry, &key)
+        .unwrap_err()
+        .contains("truncated: "));
     // Another file's entry.
     std::fs::write(&entry, &good).unwrap();
     assert!(read_entry(&entry, "another key")
