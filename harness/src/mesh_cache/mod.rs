@@ -215,8 +215,14 @@ fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
     let sum = head(32)?;
     let header = (8 + 4 + 4 + key_len + 8 + 32) as u64;
     let payload = file_len.saturating_sub(header);
-    if payload != len {
+    if payload < len {
         return Err(bad(&format!("truncated: {payload} of {len} payload bytes")));
+    }
+    if payload > len {
+        return Err(bad(&format!(
+            "{} bytes after its {len}-byte payload",
+            payload - len
+        )));
     }
     let mut r = Reader::new(src, len);
     let decoded = decode(&mut r);

@@ -56,9 +56,11 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     let mut long = good.clone();
     long.extend_from_slice(b"extra");
     std::fs::write(&entry, &long).unwrap();
-    assert!(read_entry(&entry, &key)
-        .unwrap_err()
-        .contains("truncated: "));
+    let why = read_entry(&entry, &key).unwrap_err();
+    assert!(
+        why.contains("5 bytes after its ") && why.ends_with("-byte payload"),
+        "{why}"
+    );
     // Another file's entry.
     std::fs::write(&entry, &good).unwrap();
     assert!(read_entry(&entry, "another key")
