@@ -11,13 +11,10 @@
 //! draws, or its timing means nothing.
 
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
+use crate::scaling::{interleave, FRAMES_PER_ROUND};
 use crate::stats;
 use crate::suite::Case;
-use vkgate_renderer::{Recorder, Renderer};
-
-/// Frames per recorder per round: a few, so that a round stays short and
-/// the recorders alternate often.
-const FRAMES_PER_ROUND: u32 = 5;
+use vkgate_renderer::{Recorder, RenderConfig, Renderer};
 
 /// One recorder's samples: record wall time per frame, in ms.
 #[derive(Clone, Debug)]
@@ -47,50 +44,40 @@ pub fn measure(renderer: &mut Renderer, case: &Case, frames: u32) -> Result<Draw
             case.name
         ));
     }
-    let spec = SceneSpec::of(case);
-    let (id, bounds) = SceneCache::default().upload(renderer, &spec)?;
-    let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
-    let mut measured: Vec<Measured> = RECORDERS
+    let (id, bounds) = SceneCache::default().upload(renderer, &SceneSpec::of(case))?;
+    let base = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
+    let mut configs: Vec<RenderConfig> = RECORDERS
         .iter()
-        .map(|&recorder| Measured {
+        .map(|&recorder| RenderConfig {
             recorder,
-            record_ms: vec![],
+            ..base.clone()
         })
         .collect();
-    let base = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
-    let mut first: Option<image::RgbaImage> = None;
-    let mut draws = 0;
-    for _ in 0..rounds {
-        for m in &mut measured {
-            let mut cfg = base.clone();
-            cfg.recorder = m.recorder;
-            let frame = renderer
-                .render(id, &cfg)
-                .map_err(|e| format!("{} ({:?} recorder): {e}", case.name, m.recorder))?;
-            draws = frame
-                .timings
-                .last()
-                .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
-            m.record_ms
-                .extend(frame.timings.iter().map(|t| t.record_ms));
-            let picture = frame.picture();
-            match &first {
-                None => first = Some(picture.clone()),
-                Some(p) if p != picture => {
-                    return Err(format!(
-                        "{}: the {:?} recorder drew a different picture than the floor: the floor does not record the same calls",
-                        case.name, m.recorder
-                    ))
-                }
-                Some(_) => {}
-            }
-        }
-    }
+    let r = interleave(
+        renderer,
+        id,
+        &mut configs,
+        frames,
+        |i| format!("{} ({:?} recorder)", case.name, RECORDERS[i]),
+        |i| {
+            format!(
+                "{}: the {:?} recorder drew a different picture than the floor: the floor does not record the same calls",
+                case.name, RECORDERS[i]
+            )
+        },
+    )?;
     Ok(DrawCost {
         case: case.name.clone(),
-        draws,
-        rounds,
-        measured,
+        draws: r.draws,
+        rounds: r.rounds,
+        measured: RECORDERS
+            .iter()
+            .zip(r.record_ms)
+            .map(|(&recorder, record_ms)| Measured {
+                recorder,
+                record_ms,
+            })
+            .collect(),
     })
 }
 

@@ -14,7 +14,7 @@
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::stats;
 use crate::suite::Case;
-use vkgate_renderer::Renderer;
+use vkgate_renderer::{RenderConfig, Renderer};
 
 /// Frames per thread count per round: a few, so that the thread counts
 /// alternate often.
@@ -59,6 +59,59 @@ pub fn groups<'a>(cases: &[&'a Case]) -> Vec<Vec<&'a Case>> {
         .collect()
 }
 
+/// What rounds of interleaved rendering measured.
+pub struct Rounds {
+    /// Per configuration, every timed frame's record time (ms).
+    pub record_ms: Vec<Vec<f64>>,
+    /// Draws per frame.
+    pub draws: usize,
+    pub rounds: u32,
+}
+
+/// Renders scene `id` with each of `configs` in turn, [`FRAMES_PER_ROUND`]
+/// frames each, round after round until about `frames` frames each are
+/// timed (two rounds at least). Every picture must equal the first one:
+/// `label(i)` names configuration `i` in a render error, `differs(i)` says
+/// what another picture from it means. `bench --floor` shares this.
+pub fn interleave(
+    renderer: &mut Renderer,
+    id: vkgate_renderer::SceneId,
+    configs: &mut [RenderConfig],
+    frames: u32,
+    label: impl Fn(usize) -> String,
+    differs: impl Fn(usize) -> String,
+) -> Result<Rounds, String> {
+    let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
+    let mut record_ms = vec![vec![]; configs.len()];
+    let mut picture: Option<image::RgbaImage> = None;
+    let mut draws = 0;
+    for cfg in configs.iter_mut() {
+        cfg.frames = FRAMES_PER_ROUND;
+    }
+    for _ in 0..rounds {
+        for (i, cfg) in configs.iter().enumerate() {
+            let frame = renderer
+                .render(id, cfg)
+                .map_err(|e| format!("{}: {e}", label(i)))?;
+            draws = frame
+                .timings
+                .last()
+                .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
+            record_ms[i].extend(frame.timings.iter().map(|t| t.record_ms));
+            match &picture {
+                None => picture = Some(frame.picture().clone()),
+                Some(p) if p != frame.picture() => return Err(differs(i)),
+                Some(_) => {}
+            }
+        }
+    }
+    Ok(Rounds {
+        record_ms,
+        draws,
+        rounds,
+    })
+}
+
 /// Measures one configuration's thread counts (`cases`, from [`groups`]),
 /// `frames` timed frames each, interleaved in rounds; `scenes` keeps the
 /// scenes uploaded for the next configuration (another MSAA level of the
@@ -70,40 +123,29 @@ pub fn measure(
     frames: u32,
 ) -> Result<Scaling, String> {
     let first = cases.first().ok_or("no cases to measure")?;
-    let spec = SceneSpec::of(first);
-    let (id, bounds) = scenes.upload(renderer, &spec)?;
-    let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
-    let mut measured: Vec<(u32, Vec<f64>)> = cases.iter().map(|c| (c.threads, vec![])).collect();
-    let mut picture: Option<image::RgbaImage> = None;
-    let mut draws = 0;
-    for _ in 0..rounds {
-        for (case, (_, samples)) in cases.iter().zip(&mut measured) {
-            let cfg = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
-            let frame = renderer
-                .render(id, &cfg)
-                .map_err(|e| format!("{}: {e}", case.name))?;
-            draws = frame
-                .timings
-                .last()
-                .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
-            samples.extend(frame.timings.iter().map(|t| t.record_ms));
-            match &picture {
-                None => picture = Some(frame.picture().clone()),
-                Some(p) if p != frame.picture() => {
-                    return Err(format!(
-                        "{}: the picture differs from {}'s: recording on {} threads changed what was drawn",
-                        case.name, first.name, case.threads
-                    ))
-                }
-                Some(_) => {}
-            }
-        }
-    }
+    let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(first))?;
+    let mut configs: Vec<RenderConfig> = cases
+        .iter()
+        .map(|c| render_config(c, &bounds, FRAMES_PER_ROUND, c.timeout))
+        .collect();
+    let r = interleave(
+        renderer,
+        id,
+        &mut configs,
+        frames,
+        |i| cases[i].name.clone(),
+        |i| {
+            format!(
+                "{}: the picture differs from {}'s: recording on {} threads changed what was drawn",
+                cases[i].name, first.name, cases[i].threads
+            )
+        },
+    )?;
     Ok(Scaling {
         group: group_name(first),
-        draws,
-        rounds,
-        measured,
+        draws: r.draws,
+        rounds: r.rounds,
+        measured: cases.iter().map(|c| c.threads).zip(r.record_ms).collect(),
     })
 }
 

@@ -1143,22 +1143,27 @@ fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
     assert!(!notes.contains("CPU offers"), "{notes}");
 }
 
-/// `vkgate bench` prints Table 2 from the suite's cases and, beside it, the
-/// same thread counts measured interleaved in one process (where this
-/// machine has the cores for more than one thread count).
-#[test]
-fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
-    let out = tmp("bench-interleaved");
-    let o = vkgate(&[
+/// `vkgate bench SUITE` on lavapipe, 3 timed frames a case, into `out`.
+fn bench_on_lavapipe(suite: &str, out: &Path) -> Output {
+    vkgate(&[
         "bench",
-        "fixtures/bench.toml",
+        suite,
         "--device",
         "lavapipe",
         "--repeat",
         "3",
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ])
+}
+
+/// `vkgate bench` prints Table 2 from the suite's cases and, beside it, the
+/// same thread counts measured interleaved in one process (where this
+/// machine has the cores for more than one thread count).
+#[test]
+fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
+    let out = tmp("bench-interleaved");
+    let o = bench_on_lavapipe("fixtures/bench.toml", &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
@@ -1216,16 +1221,7 @@ framed = {{ yaw = 0.0, pitch = 0.0 }}
     )
     .unwrap();
     let out = dir.join("out");
-    let o = vkgate(&[
-        "bench",
-        suite.to_str().unwrap(),
-        "--device",
-        "lavapipe",
-        "--repeat",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = bench_on_lavapipe(suite.to_str().unwrap(), &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
     let cases = cases(&out);

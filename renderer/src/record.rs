@@ -2,8 +2,9 @@
 //! viewer vkgate started from (README, "What vkgate is"): each
 //! worker thread owns its command pools (one per frame in flight, reset once
 //! the GPU is done with their frame, never freed) and records one secondary
-//! command buffer for its contiguous range of draws inside the render pass. Nothing is shared
-//! between the threads but read-only handles: no lock, no shared pool.
+//! command buffer for its contiguous range of draws inside the render pass.
+//! Nothing is shared between the threads but read-only handles: no lock, no
+//! shared pool.
 
 use crate::chunk::{slow_gpu_redraws, Chunk, IndexWidth};
 use crate::error::{vk_err, RenderError, Result};

@@ -275,13 +275,8 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                 assert_eq!(t.threads.len(), expected, "{what}: pieces");
                 // Each frame's wait reset the pools it recorded into (the
                 // mask's ~4,700 draws on the pool's threads at 2 and 3
-                // threads, on the caller otherwise), so no recording pays
-                // for a reset inside its own time.
-                assert!(
-                    t.threads.iter().all(|s| s.reset_ms == 0.0),
-                    "{what}: a pool was reset while recording: {:#?}",
-                    t.threads
-                );
+                // threads, on the caller otherwise).
+                assert_no_reset_while_recording(&t.threads, &what);
             }
             let pic = frame.picture().clone();
             match &first {
@@ -293,6 +288,15 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             }
         }
     }
+}
+
+/// No span reset its pool: the frame's wait before it had, so no recording
+/// paid for a reset inside its own time.
+fn assert_no_reset_while_recording(spans: &[ThreadSpan], what: &str) {
+    assert!(
+        spans.iter().all(|s| s.reset_ms == 0.0),
+        "{what}: a pool was reset while recording: {spans:#?}"
+    );
 }
 
 /// Pools of many draws are reset after each frame's wait by the pool's own
@@ -326,11 +330,7 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
                 if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
                     panic!("{what}: {e}");
                 }
-                assert!(
-                    t.threads.iter().all(|s| s.reset_ms == 0.0),
-                    "{what}: a pool was reset while recording: {:#?}",
-                    t.threads
-                );
+                assert_no_reset_while_recording(&t.threads, &what);
             }
             if copies == 2400 {
                 let pic = frame.picture().clone();
