@@ -18,7 +18,9 @@
 //! be this device's: the undisturbed render must equal each one bit for bit,
 //! or that file is refused. Never built from another device's pictures.
 
-use crate::compare::envelope::{hi_path, lo_path, sidecar_path, silhouette_path, Envelope};
+use crate::compare::envelope::{
+    background_path, hi_path, lo_path, sidecar_path, silhouette_path, Envelope,
+};
 use crate::compare::{self, load_png};
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::stats::SplitMix64;
@@ -279,6 +281,30 @@ pub fn interior_pixels(coverage: &image::RgbaImage, width: u32, height: u32) -> 
     out
 }
 
+/// The share of each pixel's 4x4 sub-pixels in a 4x-resolution coverage
+/// picture that show the clear colour, nothing drawn: grey `n * 255 / 16`
+/// for n of 16 (0 where a draw covers the whole pixel, 255 where none
+/// does), read back by [`crate::compare::envelope::background_count`].
+pub fn background_share(
+    coverage: &image::RgbaImage,
+    width: u32,
+    height: u32,
+    clear: [u8; 4],
+) -> image::RgbaImage {
+    let mut out = image::RgbaImage::from_pixel(width, height, image::Rgba([0, 0, 0, 255]));
+    for (x, y, p) in out.enumerate_pixels_mut() {
+        let mut n = 0u32;
+        for sy in 4 * y..(4 * y + 4).min(coverage.height()) {
+            for sx in 4 * x..(4 * x + 4).min(coverage.width()) {
+                n += u32::from(coverage.get_pixel(sx, sy).0 == clear);
+            }
+        }
+        let v = (n * 255 / 16) as u8;
+        *p = image::Rgba([v, v, v, 255]);
+    }
+    out
+}
+
 /// The bounds of an MSAA level the blessing device lacks, from the envelopes
 /// of levels it has. Interior pixels (one draw covers every sample) resolve
 /// to their one shaded colour: the union of the sources' bounds there.
@@ -380,6 +406,7 @@ pub fn derive(
             .render(id, &cfg)
             .map_err(|e| format!("{}: coverage pass: {e}", case.name))?;
         let interior = interior_pixels(coverage.picture(), case.width, case.height);
+        let background = background_share(coverage.picture(), case.width, case.height, cfg.clear);
         let Some(env) = derive_bounds(&envs, &interior) else {
             out.insert(rel, Built::Refused("no source envelope".into()));
             continue;
@@ -396,12 +423,13 @@ pub fn derive(
             compare::save_png(&lo_path(&target), &env.lo)
                 .and_then(|()| compare::save_png(&hi_path(&target), &env.hi))
                 .and_then(|()| compare::save_png(&silhouette_path(&target), &mask))
+                .and_then(|()| compare::save_png(&background_path(&target), &background))
                 .map_err(|e| e.to_string())?;
             let meta = serde_json::json!({
                 "derived": true,
                 "sources": digests,
                 "case": case.name,
-                "rule": "interior pixels (one draw at one depth over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels (white in the .silhouette.png): their hull over the 3x3 neighbourhood",
+                "rule": "interior pixels (one draw at one depth over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels (white in the .silhouette.png): their hull over the 3x3 neighbourhood; .background.png: the share of each pixel's 4x4 sub-pixels that show the clear colour (grey 0..255 for 0..16)",
                 "silhouette_pixels": silhouette,
                 "device": renderer.info().name,
                 "driver": renderer.info().driver,

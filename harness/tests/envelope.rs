@@ -224,14 +224,18 @@ fn copy_dir(from: &Path, to: &Path) {
 #[test]
 fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
     let refs = tmp("derived-refs");
-    let dirs = ["box/front/256x256", "cornell/front/256x256"];
+    let dirs = [
+        "box/front/256x256",
+        "cornell/front/256x256",
+        "mask/front/256x256",
+    ];
     for dir in dirs {
         copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
     }
     let o = vkgate(
         &[
             "envelope",
-            "re:^(box|cornell)/",
+            "re:^(box|cornell|mask)/",
             "--derive",
             "4",
             "--from",
@@ -252,10 +256,13 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
             std::fs::remove_file(refs.join(dir).join(f)).unwrap();
         }
     }
-    let filter = "re:^(box|cornell)/front/256x256/threads-1/msaa-4/";
+    let filter = "re:^(box|cornell|mask)/front/256x256/threads-1/msaa-4/";
     for (device, icd) in devices() {
         // A resolve that returns one sample leaves silhouettes inside their
-        // hull: only the share of blended silhouette pixels catches it.
+        // hull: only the share of blended silhouette pixels catches it on
+        // the boxes, and only the share of edge pixels left at the clear
+        // colour on the mask (whose silhouette pixels are mostly seams
+        // between draws of one textured surface).
         for inject in [
             None,
             Some("viewport-shift=0.5px"),
@@ -275,7 +282,7 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
             }
             vkgate(&args, icd);
             let c = cases(&out);
-            assert_eq!(c.len(), 14, "{device}");
+            assert_eq!(c.len(), 21, "{device}");
             let want = if inject.is_some() { "fail" } else { "pass" };
             for c in &c {
                 if c["verdict"] == "expected-fail" && inject.is_none() {
@@ -283,6 +290,21 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
                 }
                 assert_eq!(c["outcome"], want, "{device} {inject:?}: {c}");
                 assert!(c["notes"].to_string().contains("derived envelope"), "{c}");
+                let clear_edges = c["metrics"]["envelope_clear_edge_fraction"].as_f64();
+                assert!(clear_edges.is_some(), "{c}");
+                if inject.is_none() {
+                    assert!(clear_edges < Some(0.05), "{device}: {c}");
+                }
+                let mask = c["name"].as_str().unwrap().starts_with("mask/");
+                if mask && inject == Some("resolve-one-sample") {
+                    assert!(
+                        c["message"]
+                            .as_str()
+                            .unwrap()
+                            .contains("show only the clear colour"),
+                        "{device}: {c}"
+                    );
+                }
             }
         }
     }

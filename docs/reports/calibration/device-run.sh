@@ -33,16 +33,18 @@ for c in r["cases"]:
 print(k, " ".join(f"{f}/msaa-{m}:{a}/{b}" for (f, m), (a, b) in sorted(per.items())))
 if k in ("none", "resolve-one-sample"):
     for m, n in msgs.most_common(8): print("   ", n, m)
-    worst = {}
+    worst, low = {}, {}
     for c in r["cases"]:
         m = c.get("metrics", {})
         if "envelope_failing_pixels" in m:
             key = (c["key"]["fixture"], c["key"]["msaa"])
             v = (m["envelope_failing_pixels"], m["envelope_shifted_pixels"], m["envelope_max_excess"],
-                 -m.get("envelope_intermediate_fraction", -1.0))
-            worst[key] = tuple(max(a, b) for a, b in zip(worst.get(key, (0, 0, 0, -1.0)), v))
-    print("    worst (failing, shifted, excess, -lowest intermediate fraction):",
+                 -m.get("envelope_intermediate_fraction", -1.0), m.get("envelope_clear_edge_fraction", -1.0))
+            worst[key] = tuple(max(a, b) for a, b in zip(worst.get(key, (0, 0, 0, -1.0, -1.0)), v))
+            lo = low.get(key, 2.0); low[key] = min(lo, m.get("envelope_clear_edge_fraction", 2.0))
+    print("    worst (failing, shifted, excess, -lowest intermediate fraction, highest clear-edge fraction):",
           {f"{f}/msaa-{m}": v for (f, m), v in sorted(worst.items())})
+    print("    lowest clear-edge fraction:", {f"{f}/msaa-{m}": round(v, 4) for (f, m), v in sorted(low.items()) if v <= 1})
 PY
 done
 mkdir -p "$OUT/cornell"

@@ -268,6 +268,9 @@ pub fn proposal(
     let round4 = |x: f64| (x * 1e4).round() / 1e4;
     p.max_shifted_fraction = round4((current.max_shifted_fraction * s).min(1.0));
     p.min_intermediate_fraction = round4((current.min_intermediate_fraction / s).min(1.0));
+    if current.max_clear_edge_fraction < 1.0 {
+        p.max_clear_edge_fraction = round4((current.max_clear_edge_fraction * s).min(1.0));
+    }
     p.source = Some(format!(
         "vkgate calibrate on {device}: worst legal score {:.3}, weakest fault {:.3} ({}), balanced at {:.2}x the calibrated limits",
         m.worst_legal, m.weakest_fault, m.weakest_kind, s

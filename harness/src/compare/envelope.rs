@@ -55,6 +55,13 @@ pub struct EnvelopeParams {
     /// the ends of a silhouette's hull. Default 0 (not checked).
     #[serde(default)]
     pub min_intermediate_fraction: f64,
+    /// At 4 samples and more, on a derived envelope: the largest fraction
+    /// (0..=1) of the edge pixels (see [`clear_edge_fraction`]) whose value
+    /// is the clear colour. A resolve that returns one sample leaves the
+    /// clear colour wherever that sample missed the mesh: about half the
+    /// edge pixels. Default 1 (not checked).
+    #[serde(default = "default_one")]
+    pub max_clear_edge_fraction: f64,
     /// Where this tolerance came from (a calibration, a report): for the
     /// people who read the manifest, never read by the comparison.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -104,6 +111,81 @@ pub fn intermediate_fraction(actual: &RgbaImage, env: &Envelope) -> Option<(u64,
     Some((wide, fraction))
 }
 
+/// An *edge pixel* is one where the clear colour shows on this many of its
+/// 4x4 sub-pixels, at least and at most: the mesh and the background each
+/// cover about a third or more, so any resolve of 4 samples or more blends
+/// them.
+pub const EDGE_CLEAR_SUBPIXELS: std::ops::RangeInclusive<u8> = 5..=11;
+
+/// The clear-edge fraction is judged from this many samples a pixel:
+/// two samples may both miss a mesh edge that runs along their diagonal.
+pub const CLEAR_EDGE_MIN_SAMPLES: u32 = 4;
+
+/// The clear-edge fraction is judged only where there are at least this
+/// many edge pixels.
+pub const MIN_EDGE_PIXELS: u64 = 32;
+
+/// A neighbour's bounds hold the clear colour (or its post-processed
+/// value) when the clear colour covers all of it and its bounds span at
+/// most this much in every channel.
+const CLEAR_SPAN: u8 = 6;
+
+/// Of the edge pixels of a derived `env` (where the coverage pass saw the
+/// clear colour on [`EDGE_CLEAR_SUBPIXELS`] of 16 sub-pixels, with a pixel
+/// of clear colour within two pixels to take its bounds from): how many
+/// there are, and the fraction whose value lies within `slack` of that
+/// clear pixel's bounds, as if no sample had hit the mesh. None for an
+/// envelope without a background share (blessed from renders).
+pub fn clear_edge_fraction(actual: &RgbaImage, env: &Envelope, slack: u8) -> Option<(u64, f64)> {
+    let background = env.background.as_ref()?;
+    let (w, h) = background.dimensions();
+    if actual.dimensions() != (w, h) {
+        return None;
+    }
+    let count = |x: u32, y: u32| background_count(background.get_pixel(x, y).0[0]);
+    let is_clear = |x: u32, y: u32| {
+        let (lo, hi) = (env.lo.get_pixel(x, y).0, env.hi.get_pixel(x, y).0);
+        count(x, y) == 16 && (0..3).all(|c| hi[c] - lo[c] <= CLEAR_SPAN)
+    };
+    let (mut edges, mut clear) = (0u64, 0u64);
+    for y in 0..h {
+        for x in 0..w {
+            if !EDGE_CLEAR_SUBPIXELS.contains(&count(x, y)) {
+                continue;
+            }
+            let near = (y.saturating_sub(2)..(y + 3).min(h))
+                .flat_map(|ny| (x.saturating_sub(2)..(x + 3).min(w)).map(move |nx| (nx, ny)))
+                .filter(|&(nx, ny)| is_clear(nx, ny))
+                .min_by_key(|&(nx, ny)| nx.abs_diff(x) + ny.abs_diff(y));
+            let Some((nx, ny)) = near else { continue };
+            edges += 1;
+            let px = actual.get_pixel(x, y).0;
+            let (lo, hi) = (env.lo.get_pixel(nx, ny).0, env.hi.get_pixel(nx, ny).0);
+            if (0..3).all(|c| {
+                px[c] >= lo[c].saturating_sub(slack) && px[c] <= hi[c].saturating_add(slack)
+            }) {
+                clear += 1;
+            }
+        }
+    }
+    let fraction = if edges == 0 {
+        0.0
+    } else {
+        clear as f64 / edges as f64
+    };
+    Some((edges, fraction))
+}
+
+/// How many of 16 sub-pixels a grey level of `msaa-N.background.png`
+/// stands for (written by [`crate::envelope_build::background_share`]).
+pub fn background_count(grey: u8) -> u8 {
+    ((u32::from(grey) * 16 + 127) / 255) as u8
+}
+
+fn default_one() -> f64 {
+    1.0
+}
+
 fn default_max_excess() -> u8 {
     u8::MAX
 }
@@ -126,6 +208,15 @@ pub struct Envelope {
     /// a draw fold over itself, and a resolve must blend. None for an
     /// envelope blessed from renders, whose bounds hold the blends.
     pub silhouette: Option<RgbaImage>,
+    /// A derived envelope's share of clear colour per pixel
+    /// (`msaa-N.background.png`, see [`background_count`]). None for an
+    /// envelope blessed from renders.
+    pub background: Option<RgbaImage>,
+}
+
+/// `msaa-8.png` → `msaa-8.background.png` (derived envelopes).
+pub fn background_path(reference: &Path) -> PathBuf {
+    reference.with_extension("background.png")
 }
 
 /// `msaa-2.png` → `msaa-2.silhouette.png` (derived envelopes).
@@ -222,12 +313,13 @@ impl Envelope {
             }
         }
         let mut env = read_bounds(reference, width, height)?;
-        let path = silhouette_path(reference);
-        env.silhouette = Some(match super::load_reference(&path, width, height) {
-            Ok(img) => img,
-            Err(ImageFileError::Missing { .. }) => return Err(EnvelopeError::Missing(path)),
-            Err(e) => return Err(EnvelopeError::Bad(e)),
-        });
+        let read = |path: PathBuf| match super::load_reference(&path, width, height) {
+            Ok(img) => Ok(img),
+            Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(path)),
+            Err(e) => Err(EnvelopeError::Bad(e)),
+        };
+        env.silhouette = Some(read(silhouette_path(reference))?);
+        env.background = Some(read(background_path(reference))?);
         Ok(env)
     }
 
@@ -249,6 +341,7 @@ impl Envelope {
             lo,
             hi,
             silhouette: None,
+            background: None,
         })
     }
 
@@ -312,6 +405,7 @@ fn read_bounds(reference: &Path, width: u32, height: u32) -> Result<Envelope, En
         lo,
         hi,
         silhouette: None,
+        background: None,
     })
 }
 
@@ -387,6 +481,24 @@ pub fn compare(
             ));
         }
     }
+    // Recorded from 2 samples, judged from CLEAR_EDGE_MIN_SAMPLES.
+    if let Some((edges, fraction)) =
+        clear_edge_fraction(actual, env, params.slack).filter(|_| samples > 1)
+    {
+        metrics.insert("envelope_edge_pixels".to_owned(), edges as f64);
+        metrics.insert("envelope_clear_edge_fraction".to_owned(), fraction);
+        if too_pure.is_none()
+            && samples >= CLEAR_EDGE_MIN_SAMPLES
+            && edges >= MIN_EDGE_PIXELS
+            && fraction > params.max_clear_edge_fraction
+        {
+            too_pure = Some(format!(
+                "envelope: {:.0} % of {edges} edge pixels (the mesh over a third to two thirds of the pixel) show only the clear colour (at most {:.0} % at MSAA {samples}): the resolve did not blend the samples",
+                fraction * 100.0,
+                params.max_clear_edge_fraction * 100.0
+            ));
+        }
+    }
     let passed = failing <= params.max_failing_pixels
         && shifted <= max_shifted
         && worst <= params.max_excess
@@ -428,6 +540,7 @@ mod tests {
             allow_shift: true,
             max_shifted_fraction: 0.02,
             min_intermediate_fraction: 0.0,
+            max_clear_edge_fraction: 1.0,
             source: None,
         }
     }
@@ -478,5 +591,128 @@ mod tests {
         assert_eq!(c.metrics["envelope_shifted_pixels"], 16.0);
         p.allow_shift = false;
         assert!(!compare(&p, &a, &env, 1).passed);
+    }
+
+    /// A derived envelope of a 40x40 picture: the clear colour on the left
+    /// (x < 19), a mesh of one colour on the right (x > 19), column 19 the
+    /// edge, half covered, with the hull of both as its bounds.
+    fn edge_envelope() -> Envelope {
+        const CLEAR: [u8; 4] = [40, 44, 52, 255];
+        const MESH: [u8; 4] = [200, 100, 60, 255];
+        let mut env = Envelope::of([&solid(40, 40, CLEAR)]).unwrap();
+        let mut background = solid(40, 40, [255, 255, 255, 255]);
+        for y in 0..40 {
+            for x in 19..40 {
+                let grey = if x == 19 { 127 } else { 0 }; // 8 of 16
+                background.put_pixel(x, y, image::Rgba([grey, grey, grey, 255]));
+                env.hi.put_pixel(x, y, image::Rgba(MESH));
+                if x > 19 {
+                    env.lo.put_pixel(x, y, image::Rgba(MESH));
+                }
+            }
+        }
+        env.background = Some(background);
+        env
+    }
+
+    #[test]
+    fn background_shares_read_back_as_the_counts_written() {
+        let mut coverage = solid(4, 4, [40, 44, 52, 255]);
+        for n in 0..=16u32 {
+            for i in 0..16 {
+                let p = if i < n {
+                    [40, 44, 52, 255]
+                } else {
+                    [9, 9, 9, 255]
+                };
+                coverage.put_pixel(i % 4, i / 4, image::Rgba(p));
+            }
+            let share = crate::envelope_build::background_share(&coverage, 1, 1, [40, 44, 52, 255]);
+            assert_eq!(u32::from(background_count(share.get_pixel(0, 0).0[0])), n);
+        }
+    }
+
+    #[test]
+    fn an_edge_left_at_the_clear_colour_fails_from_four_samples() {
+        let env = edge_envelope();
+        let mut p = params(3, 0);
+        p.max_clear_edge_fraction = 0.1;
+        // A resolve that blends: the edge column half mesh, half clear.
+        let mut blended = env.lo.clone();
+        for y in 0..40 {
+            blended.put_pixel(19, y, image::Rgba([120, 72, 56, 255]));
+        }
+        let c = compare(&p, &blended, &env, 4);
+        assert!(c.passed, "{}", c.message);
+        assert_eq!(c.metrics["envelope_edge_pixels"], 40.0);
+        assert_eq!(c.metrics["envelope_clear_edge_fraction"], 0.0);
+        // One sample a pixel: the clear colour on 12 of the 40 edge pixels
+        // (within the slack of it), the mesh's colour on the rest. Every
+        // pixel lies inside its bounds.
+        let mut one_sample = blended.clone();
+        for y in 0..40 {
+            let v = if y < 12 {
+                [42, 45, 50, 255]
+            } else {
+                [200, 100, 60, 255]
+            };
+            one_sample.put_pixel(19, y, image::Rgba(v));
+        }
+        let c = compare(&p, &one_sample, &env, 4);
+        assert!(!c.passed);
+        assert_eq!(c.metrics["envelope_clear_edge_fraction"], 0.3);
+        assert!(
+            c.message.contains("30 % of 40 edge pixels"),
+            "{}",
+            c.message
+        );
+        assert!(
+            compare(&params(3, 0), &one_sample, &env, 4).passed,
+            "not checked by default"
+        );
+        // Two samples may both miss a mesh edge along their diagonal: not
+        // judged below four.
+        assert!(compare(&p, &one_sample, &env, 2).passed);
+        // Too few edge pixels say nothing: 12 clear of 30 is not judged.
+        let mut few = env.clone();
+        let bg = few.background.as_mut().unwrap();
+        for y in 12..22 {
+            bg.put_pixel(19, y, image::Rgba([0, 0, 0, 255]));
+        }
+        let c = compare(&p, &one_sample, &few, 4);
+        assert_eq!(c.metrics["envelope_edge_pixels"], 30.0);
+        assert!(c.passed, "{}", c.message);
+    }
+
+    #[test]
+    fn a_derived_envelope_without_its_background_share_is_missing_named() {
+        let dir = std::env::temp_dir().join(format!("vkgate-derived-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let source = solid(8, 8, [40, 44, 52, 255]);
+        super::super::save_png(&dir.join("msaa-1.png"), &source).unwrap();
+        let reference = dir.join("msaa-8.png");
+        for p in [
+            lo_path(&reference),
+            hi_path(&reference),
+            silhouette_path(&reference),
+        ] {
+            super::super::save_png(&p, &source).unwrap();
+        }
+        let meta = serde_json::json!({
+            "derived": true,
+            "sources": { "msaa-1.png": super::super::digest(&source) },
+        });
+        std::fs::write(sidecar_path(&reference), meta.to_string()).unwrap();
+        let err = Envelope::load_derived(&reference, 8, 8).unwrap_err();
+        assert!(
+            matches!(&err, EnvelopeError::Missing(p) if *p == background_path(&reference)),
+            "{err}"
+        );
+        assert!(err.to_string().contains("msaa-8.background.png"), "{err}");
+        super::super::save_png(&background_path(&reference), &source).unwrap();
+        let env = Envelope::load_derived(&reference, 8, 8).unwrap();
+        assert!(env.background.is_some() && env.silhouette.is_some());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -148,8 +148,8 @@ fn write_section(out: &mut String, cal: &Calibration) -> std::fmt::Result {
             .map(|t| analysis::proposal(t, &m, &cal.device))
             .map(|p| {
                 format!(
-                    "slack {}, max_failing_pixels {}, max_excess {}, max_shifted_fraction {:.4}, min_intermediate_fraction {:.2}",
-                    p.slack, p.max_failing_pixels, p.max_excess, p.max_shifted_fraction, p.min_intermediate_fraction
+                    "slack {}, max_failing_pixels {}, max_excess {}, max_shifted_fraction {:.4}, min_intermediate_fraction {:.2}, max_clear_edge_fraction {:.2}",
+                    p.slack, p.max_failing_pixels, p.max_excess, p.max_shifted_fraction, p.min_intermediate_fraction, p.max_clear_edge_fraction
                 )
             })
             .unwrap_or_default();
