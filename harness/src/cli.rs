@@ -414,7 +414,8 @@ pub struct BenchExtras {
     /// Also measure the floor of a draw's cost: the suite's one-thread case
     /// recorded from calls planned beforehand (the same push constants and
     /// draws, nothing else timed), interleaved with vkgate's recorders;
-    /// Table 2 gains ns per draw beside it.
+    /// Table 2 gains ns per draw beside it. Then the floor beside vkgate's
+    /// pool at every thread count of that configuration.
     #[arg(long)]
     pub floor: bool,
     /// Also measure the device's raster ceiling: the same number of
@@ -1321,6 +1322,22 @@ fn bench(
             let cost = crate::draw_cost::measure(&mut renderer, case, runner.opts.repeat)
                 .map_err(CommandError::usage)?;
             table += &crate::draw_cost::table(&cost);
+            // The same at every thread count of that configuration: whether
+            // the driver's own calls slow down as more threads issue them.
+            let all: Vec<&crate::suite::Case> = suite.cases().iter().collect();
+            let group = crate::scaling::groups(&all)
+                .into_iter()
+                .find(|g| g[0].name == case.name);
+            if let Some(cases) = group {
+                crate::errln!(
+                    "vkgate: measuring the floor at {} thread counts",
+                    cases.len()
+                );
+                let by =
+                    crate::draw_cost::measure_threads(&mut renderer, &cases, runner.opts.repeat)
+                        .map_err(CommandError::usage)?;
+                table += &crate::draw_cost::threads_table(&by);
+            }
         }
         if extra.ceiling {
             let counts: Vec<Option<u64>> = if extra.ceiling_triangles.is_empty() {

@@ -63,6 +63,11 @@ pub fn groups<'a>(cases: &[&'a Case]) -> Vec<Vec<&'a Case>> {
 pub struct Rounds {
     /// Per configuration, every timed frame's record time (ms).
     pub record_ms: Vec<Vec<f64>>,
+    /// Per configuration, every timed frame's thread time per draw (ns):
+    /// the recording threads' busy time (their spans, less any pool reset)
+    /// summed, over the draws. Equal across thread counts when the calls
+    /// cost the same however many threads issue them.
+    pub thread_ns_per_draw: Vec<Vec<f64>>,
     /// Draws per frame.
     pub draws: usize,
     pub rounds: u32,
@@ -83,6 +88,7 @@ pub fn interleave(
 ) -> Result<Rounds, String> {
     let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
     let mut record_ms = vec![vec![]; configs.len()];
+    let mut thread_ns_per_draw = vec![vec![]; configs.len()];
     let mut picture: Option<image::RgbaImage> = None;
     let mut draws = 0;
     for cfg in configs.iter_mut() {
@@ -98,6 +104,14 @@ pub fn interleave(
                 .last()
                 .map_or(0, |t| t.threads.iter().map(|s| s.draws).sum());
             record_ms[i].extend(frame.timings.iter().map(|t| t.record_ms));
+            thread_ns_per_draw[i].extend(frame.timings.iter().map(|t| {
+                let busy: f64 = t
+                    .threads
+                    .iter()
+                    .map(|s| s.end_ms - s.start_ms - s.reset_ms)
+                    .sum();
+                busy * 1e6 / draws.max(1) as f64
+            }));
             match &picture {
                 None => picture = Some(frame.picture().clone()),
                 Some(p) if p != frame.picture() => return Err(differs(i)),
@@ -107,6 +121,7 @@ pub fn interleave(
     }
     Ok(Rounds {
         record_ms,
+        thread_ns_per_draw,
         draws,
         rounds,
     })

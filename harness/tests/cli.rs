@@ -1192,6 +1192,49 @@ fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
     }
 }
 
+/// `vkgate bench --floor` measures the one-thread floor beside vkgate's
+/// recorders, then the floor beside vkgate's pool at every thread count of
+/// that configuration, each row with its thread time per draw.
+#[test]
+fn bench_floor_measures_the_floor_at_every_thread_count() {
+    let out = tmp("bench-floor");
+    let o = vkgate(&[
+        "bench",
+        "fixtures/bench.toml",
+        "--device",
+        "lavapipe",
+        "--repeat",
+        "2",
+        "--floor",
+        "--no-interleaved",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
+    assert!(table.contains("| floor (planned calls only) |"), "{table}");
+    let section = "## The cost of a draw by thread count: grid/top/512x512/threads-*/msaa-1/pass-tiled (20000 draws,";
+    let rows: Vec<&str> = table
+        .split(section)
+        .nth(1)
+        .unwrap_or_else(|| panic!("no by-thread section: {table}"))
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| threads"))
+        .collect();
+    let threads: Vec<&str> = rows
+        .iter()
+        .map(|r| r.split(" | ").next().unwrap())
+        .collect();
+    assert_eq!(threads, ["| 1", "| 2", "| 4", "| 8", "| 16"], "{table}");
+    for r in rows {
+        let cells: Vec<&str> = r.trim_matches('|').split('|').map(str::trim).collect();
+        for ns in &cells[1..3] {
+            assert!(ns.parse::<f64>().is_ok_and(|v| v > 0.0), "{r}");
+        }
+        assert!(cells[6].contains("× ["), "{r}");
+    }
+}
+
 /// A case the run skipped (an MSAA level the device lacks, say) is not
 /// measured interleaved either: the bench still writes Table 2, with a
 /// section for each configuration that drew and none for the rest.

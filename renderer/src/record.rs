@@ -149,19 +149,18 @@ impl<'w> Recording<'w> {
         })
     }
 
-    /// The floor: the whole frame's calls, planned beforehand by
-    /// [`plan_floor`], issued into one secondary on the calling thread.
-    /// Only the issuing is timed, so the span is what the driver's own
-    /// calls cost on this device.
+    /// The floor: one range's calls, planned beforehand by [`plan_floor`],
+    /// issued into one secondary. Only the issuing is timed, so the span is
+    /// what the driver's own calls cost on this device.
     pub fn floor(
         &mut self,
         dev: &ash::Device,
-        plan: &[DrawCalls],
+        plan: &FloorPlan,
         ctx: &DrawContext<'_>,
         epoch: Instant,
     ) -> Result<Recorded> {
-        self.record(dev, ctx, epoch, 0, plan.len(), |cb| {
-            for calls in plan {
+        self.record(dev, ctx, epoch, plan.first_draw, plan.calls.len(), |cb| {
+            for calls in &plan.calls {
                 // SAFETY: as in `piece`; the plan's handles are `ctx`'s.
                 unsafe { emit(dev, cb, ctx.layout, calls) };
             }
@@ -333,14 +332,7 @@ pub(crate) fn record_parallel(
                 s.spawn(move || Recording::new(worker, slot).piece(dev, range, ctx, epoch))
             })
             .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(RenderError::Internal("a recording thread panicked".into()))
-                })
-            })
-            .collect()
+        join_all(handles)
     })
 }
 
@@ -537,19 +529,79 @@ unsafe fn emit(
     }
 }
 
-/// The floor's plan: every item's calls, decided before anything is timed.
-/// Plain frames only: the faults that change which draws are recorded
-/// (`drop-draw`, `slow-gpu`) have no floor.
-pub(crate) fn plan_floor(ctx: &DrawContext<'_>) -> Result<Vec<DrawCalls>> {
+/// The floor's plan: every item's calls, decided before anything is timed,
+/// one plan per range (each a secondary of its own, so each starts with
+/// nothing bound). Plain frames only: the faults that change which draws
+/// are recorded (`drop-draw`, `slow-gpu`) have no floor.
+pub(crate) fn plan_floor(ctx: &DrawContext<'_>, ranges: &[Range<usize>]) -> Result<Vec<FloorPlan>> {
     if ctx.dropped_draw.is_some() || ctx.redraw.is_some() {
         return Err(RenderError::NotSupported(
             "the recording floor measures plain frames, without injected faults".into(),
         ));
     }
-    let mut bound = Bound::NOTHING;
-    Ok((0..ctx.draw_count())
-        .map(|i| plan_item(ctx, i, &mut bound))
+    Ok(ranges
+        .iter()
+        .map(|range| {
+            let mut bound = Bound::NOTHING;
+            FloorPlan {
+                first_draw: range.start,
+                calls: range
+                    .clone()
+                    .map(|i| plan_item(ctx, i, &mut bound))
+                    .collect(),
+            }
+        })
         .collect())
+}
+
+/// One secondary's planned calls (see [`plan_floor`]).
+pub(crate) struct FloorPlan {
+    first_draw: usize,
+    calls: Vec<DrawCalls>,
+}
+
+/// The floor on several threads: each worker issues one plan into its
+/// secondary on a scoped thread of its own. The threads' spans are what the
+/// driver's calls cost when that many threads issue them at once; the
+/// spawn and join fall outside the spans.
+pub(crate) fn record_floor(
+    dev: &ash::Device,
+    workers: &mut [Worker],
+    slot: usize,
+    plans: &[FloorPlan],
+    ctx: &DrawContext<'_>,
+    epoch: Instant,
+) -> Result<Vec<Recorded>> {
+    debug_assert_eq!(workers.len(), plans.len());
+    if let ([worker], [plan]) = (&mut *workers, plans) {
+        return Ok(vec![
+            Recording::new(worker, slot).floor(dev, plan, ctx, epoch)?
+        ]);
+    }
+    std::thread::scope(|s| {
+        let handles: Vec<_> = workers
+            .iter_mut()
+            .zip(plans)
+            .map(|(worker, plan)| {
+                s.spawn(move || Recording::new(worker, slot).floor(dev, plan, ctx, epoch))
+            })
+            .collect();
+        join_all(handles)
+    })
+}
+
+/// The scoped recording threads' results, in spawn order.
+fn join_all(
+    handles: Vec<std::thread::ScopedJoinHandle<'_, Result<Recorded>>>,
+) -> Result<Vec<Recorded>> {
+    handles
+        .into_iter()
+        .map(|h| {
+            h.join().unwrap_or_else(|_| {
+                Err(RenderError::Internal("a recording thread panicked".into()))
+            })
+        })
+        .collect()
 }
 
 /// Begins a secondary that continues the render pass (or dynamic rendering).

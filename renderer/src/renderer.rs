@@ -14,8 +14,8 @@ use crate::pipeline::{
     create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
 };
 use crate::record::{
-    plan_floor, record_parallel, DrawContext, Inheritance, Recording, Redraw, ThreadSpan, Worker,
-    FRAMES_IN_FLIGHT,
+    plan_floor, record_floor, record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan,
+    Worker, FRAMES_IN_FLIGHT,
 };
 use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
 use crate::scene::Scene;
@@ -162,10 +162,13 @@ pub enum Recorder {
     /// contiguous range each: the simplest correct recorder, kept as the
     /// reference the pool is measured against.
     Scoped,
-    /// The floor of a draw's cost (`vkgate bench --floor`): one thread, the
-    /// calling one, issues every draw's calls from a plan made before the
-    /// timed part; the same calls, so the same picture, with nothing of the
-    /// recorder's own work inside the timing. One thread only.
+    /// The floor of a draw's cost (`vkgate bench --floor`): the same calls
+    /// as the others, so the same picture, issued from a plan made before
+    /// the timed part, with nothing of the recorder's own work inside the
+    /// timing. One thread issues them on the calling thread; several issue
+    /// one contiguous range each (as `Scoped`) on scoped threads, whose
+    /// spans then say what the driver's calls cost with that many threads
+    /// issuing them at once.
     Floor,
 }
 
@@ -776,13 +779,8 @@ impl Renderer {
         if cfg.drop_middle_draw {
             ctx.dropped_draw = Some(draws / 2);
         }
-        let floor_plan = match cfg.recorder {
-            Recorder::Floor if cfg.threads != 1 => {
-                return Err(RenderError::NotSupported(
-                    "the recording floor runs on one thread".into(),
-                ))
-            }
-            Recorder::Floor => plan_floor(&ctx)?,
+        let floor_plans = match cfg.recorder {
+            Recorder::Floor => plan_floor(&ctx, &thread_ranges(draws, cfg.threads))?,
             _ => vec![],
         };
         let mut timings = FrameTimings::default();
@@ -798,12 +796,9 @@ impl Renderer {
                 self.pool
                     .record(&self.dev.raw, workers, slot, &pieces, &ctx, epoch)?
             }
-            Recorder::Floor => vec![Recording::new(&mut workers[0], slot).floor(
-                &self.dev.raw,
-                &floor_plan,
-                &ctx,
-                epoch,
-            )?],
+            Recorder::Floor => {
+                record_floor(&self.dev.raw, workers, slot, &floor_plans, &ctx, epoch)?
+            }
         };
         timings.record_ms = rec_start.elapsed().as_secs_f64() * 1e3;
 

@@ -224,7 +224,8 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
 /// A frame large enough to be cut into several pieces per thread, claimed
 /// from the shared counter: the same picture, byte for byte, on any thread
 /// count and with every recorder (the persistent pool's pieces, the scoped
-/// threads' one range each, and the floor's calls planned beforehand), and
+/// threads' one range each, and the floor's calls planned beforehand, one
+/// plan a thread), and
 /// the spans show the pieces.
 #[test]
 fn pieces_claimed_by_any_thread_give_the_same_picture() {
@@ -241,10 +242,9 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
     let draws = r.chunk_count(id) * instances.len();
     let caller = format!("{:?}", std::thread::current().id());
     let mut first: Option<image::RgbaImage> = None;
-    let runs = [Recorder::Scoped, Recorder::Pool]
+    let runs = [Recorder::Scoped, Recorder::Pool, Recorder::Floor]
         .into_iter()
-        .flat_map(|r| [1, 2, 3, 8].map(|t| (r, t)))
-        .chain([(Recorder::Floor, 1)]);
+        .flat_map(|r| [1, 2, 3, 8].map(|t| (r, t)));
     {
         for (recorder, threads) in runs {
             let mut cfg = RenderConfig::new(160, 160);
@@ -259,8 +259,9 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
             for t in &frame.timings {
-                // The floor records on the calling thread by design.
-                let caller = if recorder == Recorder::Floor {
+                // The floor records on the calling thread by design when
+                // it has one thread.
+                let caller = if recorder == Recorder::Floor && threads == 1 {
                     "-"
                 } else {
                     &caller
