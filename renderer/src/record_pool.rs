@@ -9,7 +9,9 @@
 //!   watching one atomic word (the frame's generation and how many threads
 //!   it wants): they spin for a short while after a frame, so back-to-back
 //!   frames find them awake, then park, so that between frames they leave
-//!   the CPU to a software rasteriser such as lavapipe;
+//!   the CPU to a software rasteriser such as lavapipe; on a GPU, threads
+//!   that leave cores to spare spin through the GPU's part of the frame
+//!   ([`RecordPool::set_spin_threads`]);
 //! - a frame is cut into pieces (`chunk::pieces`, contiguous and in draw
 //!   order); thread `t` records piece `t` first, which gives every thread a
 //!   secondary of its own whatever the timing, and the rest are claimed
@@ -40,6 +42,15 @@ use std::time::{Duration, Instant};
 /// frames recorded back to back, short enough that a frame's GPU wait is
 /// not spent burning cores a CPU rasteriser needs.
 const SPIN: Duration = Duration::from_micros(200);
+
+/// How long a thread that recorded the last frame spins for the next one
+/// where the pool may keep it busy ([`RecordPool::set_spin_threads`]):
+/// longer than a GPU frame's wait and readback, so that frames recorded
+/// back to back find their threads awake. Spinning 30 ms between frames on
+/// the H200 took 8 threads' recording of the seed mesh 1.5x faster; 16
+/// threads on its 16 cores starved the caller and ran 12x slower, hence
+/// the limit on the threads.
+const LONG_SPIN: Duration = Duration::from_millis(50);
 
 /// The word the threads watch: generation in the high bits, the frame's
 /// thread count in the low 16 (read together, so a thread never pairs one
@@ -89,6 +100,9 @@ struct Shared {
     wake: Condvar,
     finished: Mutex<()>,
     done: Condvar,
+    /// Frames of at most this many threads leave them spinning for
+    /// [`LONG_SPIN`] (see [`RecordPool::set_spin_threads`]).
+    spin_threads: AtomicUsize,
 }
 
 #[derive(Default)]
@@ -99,6 +113,17 @@ pub(crate) struct RecordPool {
 }
 
 impl RecordPool {
+    /// After a frame of at most `threads` threads, they spin for the next
+    /// frame for [`LONG_SPIN`] rather than [`SPIN`]: for as many threads as
+    /// there are cores to spare (0: never).
+    pub fn set_spin_threads(&mut self, threads: usize) {
+        self.shared.spin_threads.store(threads, Ordering::Relaxed);
+    }
+
+    pub fn spin_threads(&self) -> usize {
+        self.shared.spin_threads.load(Ordering::Relaxed)
+    }
+
     /// Records `pieces` of the frame with one pool thread per worker;
     /// returns the secondaries in piece order.
     pub fn record(
@@ -203,11 +228,16 @@ impl RecordPool {
     }
 }
 
-/// Spins for [`SPIN`] until `ready` gives a value, then waits on `cv`
+/// Spins for `spin` until `ready` gives a value, then waits on `cv`
 /// (whose notifier changes what `ready` reads while holding `lock`, so no
 /// wake-up is missed).
-fn spin_then_park<T>(lock: &Mutex<()>, cv: &Condvar, ready: impl Fn() -> Option<T>) -> T {
-    let spin_until = Instant::now() + SPIN;
+fn spin_then_park<T>(
+    lock: &Mutex<()>,
+    cv: &Condvar,
+    spin: Duration,
+    ready: impl Fn() -> Option<T>,
+) -> T {
+    let spin_until = Instant::now() + spin;
     while Instant::now() <= spin_until {
         if let Some(v) = ready() {
             return v;
@@ -224,7 +254,7 @@ fn spin_then_park<T>(lock: &Mutex<()>, cv: &Condvar, ready: impl Fn() -> Option<
 }
 
 fn wait_until_done(s: &Shared) {
-    spin_then_park(&s.finished, &s.done, || {
+    spin_then_park(&s.finished, &s.done, SPIN, || {
         (s.running.load(Ordering::Acquire) == 0).then_some(())
     })
 }
@@ -233,7 +263,15 @@ fn wait_until_done(s: &Shared) {
 fn thread_loop(s: &Shared, index: usize) {
     let mut seen = 0u64;
     loop {
-        let word = wait_for_frame(s, seen);
+        // Long only after a frame this thread recorded, of few enough
+        // threads to leave cores for the caller and the driver.
+        let last = (seen & ((1 << COUNT_BITS) - 1)) as usize;
+        let spin = if index < last && last <= s.spin_threads.load(Ordering::Relaxed) {
+            LONG_SPIN
+        } else {
+            SPIN
+        };
+        let word = wait_for_frame(s, seen, spin);
         if word == STOP {
             return;
         }
@@ -290,8 +328,8 @@ fn record_share(
 }
 
 /// Waits until the word differs from `seen` and returns it.
-fn wait_for_frame(s: &Shared, seen: u64) -> u64 {
-    spin_then_park(&s.idle, &s.wake, || {
+fn wait_for_frame(s: &Shared, seen: u64, spin: Duration) -> u64 {
+    spin_then_park(&s.idle, &s.wake, spin, || {
         let word = s.frame.load(Ordering::Acquire);
         (word != seen).then_some(word)
     })

@@ -315,6 +315,18 @@ impl Renderer {
         Renderer::with_device(Device::with_options(instance, index, options)?)
     }
 
+    /// Frames of at most this many recording threads leave them spinning
+    /// for the next frame (see [`crate::DeviceOptions::spin_cores`]).
+    pub fn spin_threads(&self) -> usize {
+        self.pool.spin_threads()
+    }
+
+    /// Overrides [`Renderer::spin_threads`], even on a CPU device (tests
+    /// and experiments: there it takes cores from the rasteriser).
+    pub fn set_spin_threads(&mut self, threads: usize) {
+        self.pool.set_spin_threads(threads);
+    }
+
     pub fn with_device(dev: Device) -> Result<Renderer> {
         let layouts = Layouts::new(&dev)?;
         let mut r = Renderer {
@@ -333,6 +345,15 @@ impl Renderer {
             hang: vk::Semaphore::null(),
             upload_ms: 0.0,
         };
+        // A CPU device's rasteriser needs every core while the recording
+        // threads wait for it: they never spin long there.
+        r.pool.set_spin_threads(if r.dev.info.device_type == "cpu" {
+            0
+        } else {
+            r.dev.spin_cores.unwrap_or_else(|| {
+                std::thread::available_parallelism().map_or(0, |n| n.get().saturating_sub(2))
+            })
+        });
         r.sync = crate::queue_sync::QueueSync::new(&r.dev)?;
         for _ in 0..FRAMES_IN_FLIGHT {
             let slot = r.new_slot()?;

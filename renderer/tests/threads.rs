@@ -300,6 +300,52 @@ fn assert_no_reset_while_recording(spans: &[ThreadSpan], what: &str) {
     );
 }
 
+/// Recording threads spin long between frames only where they leave cores
+/// to spare, never on a CPU device (whatever the options ask); spinning
+/// threads record the same picture, take the next frame however many
+/// threads it wants, and stop when the renderer is dropped.
+#[test]
+fn spinning_threads_record_the_same_picture_and_stop_with_the_renderer() {
+    let options = DeviceOptions {
+        spin_cores: Some(8),
+        ..DeviceOptions::default()
+    };
+    let mut r = Renderer::with_options(&DeviceChoice::Default, Validation::OnWithSync, options)
+        .expect("a device");
+    assert_eq!(r.info().device_type, "cpu", "the tests run on lavapipe");
+    assert_eq!(
+        r.spin_threads(),
+        0,
+        "a CPU device's rasteriser needs the cores"
+    );
+    r.set_spin_threads(8);
+    let scene = load_scene("mask/mask.gltf");
+    let id = r.load(&scene).expect("upload the mask");
+    let mut first: Option<image::RgbaImage> = None;
+    // 8 spins, then 3 (fewer threads than the last frame), 16 (more than
+    // may spin: they park), and 2 again.
+    for threads in [1, 8, 3, 16, 2] {
+        let mut cfg = RenderConfig::new(64, 64);
+        cfg.threads = threads;
+        cfg.frames = 2;
+        let what = format!("{threads} threads, spinning");
+        let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_no_validation_errors(&r, &what);
+        let pic = frame.picture().clone();
+        match &first {
+            None => first = Some(pic),
+            Some(one) => assert_eq!(diff(&pic, one, 0, |_, _| true).count, 0, "{what}"),
+        }
+    }
+    let dropped = std::time::Instant::now();
+    drop(r);
+    assert!(
+        dropped.elapsed() < std::time::Duration::from_secs(5),
+        "spinning threads held up the drop for {:?}",
+        dropped.elapsed()
+    );
+}
+
 /// Pools of many draws are reset after each frame's wait by the pool's own
 /// threads in parallel (`PARALLEL_RESET_DRAWS` a thread or more), small ones
 /// by the caller: either way, under the validation layers, no recording

@@ -68,6 +68,7 @@ pub fn device_options(p: Option<&TargetProfile>) -> vkgate_renderer::DeviceOptio
             timeline_semaphore: p.timeline_semaphore,
             depth_d16: !p.d32_depth_attachment,
             timestamps: p.timestamps,
+            ..Default::default()
         },
         None => vkgate_renderer::DeviceOptions::default(),
     }

@@ -246,7 +246,14 @@ impl Runner {
     /// The paths the target profile needs: no timeline semaphore, D16
     /// depth; the host's own without a profile.
     pub fn device_options(&self) -> vkgate_renderer::DeviceOptions {
-        crate::profile::intersect::device_options(self.opts.profile.as_ref())
+        let mut d = crate::profile::intersect::device_options(self.opts.profile.as_ref());
+        if self.opts.jobs > 1 {
+            // Each worker spins on its share of the cores only (the
+            // renderer's rule, the cores less the caller and the driver).
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            d.spin_cores = Some((cores / self.opts.jobs).saturating_sub(2));
+        }
+        d
     }
 
     fn timeout(&self, case: &Case) -> Duration {
@@ -291,6 +298,9 @@ impl Runner {
         }
         if !d.timestamps {
             args.push("--no-timestamps".into());
+        }
+        if let Some(n) = d.spin_cores {
+            args.extend(["--spin-cores".into(), n.to_string().into()]);
         }
         for i in &self.opts.inject {
             args.extend(["--inject".into(), i.to_string().into()]);
