@@ -21,18 +21,7 @@ fi
 export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 B=${B:-.gl/bin/vkgate}
 
-# step NAME MAX_S CMD...: runs CMD with stdout+stderr in $R/NAME.log, under
-# MAX_S or what is left of the budget (less 20 s to pack), whichever is less.
-step() {
-  local name=$1 max=$2; shift 2
-  local left=$((BUDGET_S - ($(date +%s) - START) - 20))
-  if ((left < 15)); then echo "$name: skipped, ${left}s left" >> "$R/steps.txt"; return; fi
-  ((max > left)) && max=$left
-  local t0=${EPOCHREALTIME/./}
-  timeout "$max" "$@" > "$R/$name.log" 2>&1
-  local rc=$? ms=$(((${EPOCHREALTIME/./} - t0) / 1000))
-  echo "$name: exit $rc in ${ms} ms (limit ${max} s)" >> "$R/steps.txt"
-}
+. docs/reports/scale/device-step.sh
 
 { lscpu; nvidia-smi -L; nvidia-smi --query-gpu=name,clocks.sm,clocks.max.sm --format=csv; $B devices; } > "$R/host.txt" 2>&1
 
