@@ -7,18 +7,18 @@
 //!
 //! - the threads live as long as the renderer and wait for a frame by
 //!   watching one atomic word (the frame's generation and how many threads
-//!   it wants): they spin for a short while after a frame, so back-to-back
-//!   frames find them awake, then park, so that between frames they leave
-//!   the CPU to a software rasteriser such as lavapipe; on a GPU, threads
-//!   that leave cores to spare spin through the GPU's part of the frame
-//!   ([`RecordPool::set_spin_threads`]);
+//!   it wants): on a GPU they spin for a short while after a frame, so
+//!   back-to-back frames find them awake, then park, and threads that
+//!   leave cores to spare spin through the GPU's part of the frame
+//!   ([`RecordPool::set_spin_threads`]); on a CPU device such as lavapipe
+//!   they park at once, leaving the cores to its rasteriser;
 //! - a frame is cut into pieces (`chunk::pieces`, contiguous and in draw
 //!   order); thread `t` records piece `t` first, which gives every thread a
 //!   secondary of its own whatever the timing, and the rest are claimed
 //!   from a shared counter, so a thread that starts late or runs slowly
 //!   leaves its share to the others;
-//! - the calling thread only publishes the frame and waits (spinning, then
-//!   parked) for the last thread to finish.
+//! - the calling thread only publishes the frame and waits (spinning while
+//!   a core is spare, then parked) for the last thread to finish.
 //!
 //! The workers (and their command pools) stay owned by the renderer and are
 //! lent each frame to exactly one pool thread; the secondaries come back in
@@ -32,7 +32,7 @@ use crate::error::{RenderError, Result};
 use crate::record::{DrawContext, Recorded, Recording, Worker};
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -103,13 +103,29 @@ struct Shared {
     /// Frames of at most this many threads leave them spinning for
     /// [`LONG_SPIN`] (see [`RecordPool::set_spin_threads`]).
     spin_threads: AtomicUsize,
+    /// Whether idle threads spin for [`SPIN`] before they park: not on a
+    /// CPU device (see [`RecordPool::set_idle_spin`]).
+    no_idle_spin: AtomicBool,
 }
 
-#[derive(Default)]
 pub(crate) struct RecordPool {
     shared: Arc<Shared>,
     threads: Vec<JoinHandle<()>>,
     generation: u64,
+    /// The host's cores: the caller spins for the last thread only while
+    /// it leaves one to the recording threads (fewer threads than cores).
+    cores: usize,
+}
+
+impl Default for RecordPool {
+    fn default() -> Self {
+        RecordPool {
+            shared: Default::default(),
+            threads: vec![],
+            generation: 0,
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        }
+    }
 }
 
 impl RecordPool {
@@ -122,6 +138,14 @@ impl RecordPool {
 
     pub fn spin_threads(&self) -> usize {
         self.shared.spin_threads.load(Ordering::Relaxed)
+    }
+
+    /// Whether idle threads spin for [`SPIN`] before they park. Off on a
+    /// CPU device: its rasteriser runs between frames, on every core, and
+    /// the spin only took cycles from it (1.7 % of the default suite's
+    /// samples on 2 vCPUs).
+    pub fn set_idle_spin(&mut self, on: bool) {
+        self.shared.no_idle_spin.store(!on, Ordering::Relaxed);
     }
 
     /// Records `pieces` of the frame with one pool thread per worker;
@@ -222,7 +246,15 @@ impl RecordPool {
         // `running` is zero, and a thread touches the job only between
         // seeing this frame's word and decrementing `running` (panics in
         // recording are caught, so every participating thread decrements).
-        wait_until_done(s);
+        // Spinning while every core records would take one from them.
+        wait_until_done(
+            s,
+            if threads < self.cores {
+                SPIN
+            } else {
+                Duration::ZERO
+            },
+        );
         s.job.store(0, Ordering::Relaxed);
         Ok(())
     }
@@ -253,8 +285,8 @@ fn spin_then_park<T>(
     }
 }
 
-fn wait_until_done(s: &Shared) {
-    spin_then_park(&s.finished, &s.done, SPIN, || {
+fn wait_until_done(s: &Shared, spin: Duration) {
+    spin_then_park(&s.finished, &s.done, spin, || {
         (s.running.load(Ordering::Acquire) == 0).then_some(())
     })
 }
@@ -268,6 +300,8 @@ fn thread_loop(s: &Shared, index: usize) {
         let last = (seen & ((1 << COUNT_BITS) - 1)) as usize;
         let spin = if index < last && last <= s.spin_threads.load(Ordering::Relaxed) {
             LONG_SPIN
+        } else if s.no_idle_spin.load(Ordering::Relaxed) {
+            Duration::ZERO
         } else {
             SPIN
         };

@@ -346,8 +346,10 @@ impl Renderer {
             upload_ms: 0.0,
         };
         // A CPU device's rasteriser needs every core while the recording
-        // threads wait for it: they never spin long there.
-        r.pool.set_spin_threads(if r.dev.info.device_type == "cpu" {
+        // threads wait for it: they do not spin there.
+        let cpu = r.dev.info.device_type == "cpu";
+        r.pool.set_idle_spin(!cpu);
+        r.pool.set_spin_threads(if cpu {
             0
         } else {
             r.dev.spin_cores.unwrap_or_else(|| {
