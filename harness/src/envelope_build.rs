@@ -431,6 +431,7 @@ pub fn derive(
                 "case": case.name,
                 "rule": "interior pixels (one draw at one depth over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels (white in the .silhouette.png): their hull over the 3x3 neighbourhood; .background.png: the share of each pixel's 4x4 sub-pixels that show the clear colour (grey 0..255 for 0..16)",
                 "silhouette_pixels": silhouette,
+                "background_digest": compare::digest(&background),
                 "device": renderer.info().name,
                 "driver": renderer.info().driver,
                 "driver_version": renderer.info().driver_version,

@@ -49,7 +49,9 @@ const SPIN: Duration = Duration::from_micros(200);
 /// back to back find their threads awake. Spinning 30 ms between frames on
 /// the H200 took 8 threads' recording of the seed mesh 1.5x faster; 16
 /// threads on its 16 cores starved the caller and ran 12x slower, hence
-/// the limit on the threads.
+/// the limit on the threads. 50 ms covers the seed mesh's 1080p MSAA 4
+/// frames (18 ms on the H200) with room; a thread whose last wait was
+/// longer does not spin long for the next.
 const LONG_SPIN: Duration = Duration::from_millis(50);
 
 /// The word the threads watch: generation in the high bits, the frame's
@@ -106,6 +108,11 @@ struct Shared {
     /// Whether idle threads spin for [`SPIN`] before they park: not on a
     /// CPU device (see [`RecordPool::set_idle_spin`]).
     no_idle_spin: AtomicBool,
+    /// Bumped by [`RecordPool::quiet`]: spinning threads park at once.
+    quiet: AtomicU64,
+    /// Nanoseconds the idle threads have spun, in all (for the frame's CPU
+    /// usage, which should count work, not waiting).
+    spun_ns: AtomicU64,
 }
 
 pub(crate) struct RecordPool {
@@ -138,6 +145,24 @@ impl RecordPool {
 
     pub fn spin_threads(&self) -> usize {
         self.shared.spin_threads.load(Ordering::Relaxed)
+    }
+
+    /// The cores the caller counts on: it spins for the last thread only
+    /// with fewer threads than these (a worker's share under `--jobs`).
+    pub fn set_cores(&mut self, cores: usize) {
+        self.cores = cores.max(1);
+    }
+
+    /// Makes spinning threads park now: before threads other than the
+    /// pool's record (the scoped recorder, the floor), so that those do not
+    /// share the cores with spinners.
+    pub fn quiet(&self) {
+        self.shared.quiet.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Nanoseconds the idle threads have spun so far.
+    pub fn spun_ns(&self) -> u64 {
+        self.shared.spun_ns.load(Ordering::Relaxed)
     }
 
     /// Whether idle threads spin for [`SPIN`] before they park. Off on a
@@ -260,54 +285,80 @@ impl RecordPool {
     }
 }
 
-/// Spins for `spin` until `ready` gives a value, then waits on `cv`
-/// (whose notifier changes what `ready` reads while holding `lock`, so no
-/// wake-up is missed).
+/// Spins for `spin` (or until `give_up` says so) until `ready` gives a
+/// value, then waits on `cv` (whose notifier changes what `ready` reads
+/// while holding `lock`, so no wake-up is missed). Returns the value and
+/// how long it spun.
 fn spin_then_park<T>(
     lock: &Mutex<()>,
     cv: &Condvar,
     spin: Duration,
+    give_up: impl Fn() -> bool,
     ready: impl Fn() -> Option<T>,
-) -> T {
-    let spin_until = Instant::now() + spin;
-    while Instant::now() <= spin_until {
+) -> (T, Duration) {
+    let start = Instant::now();
+    let spin_until = start + spin;
+    loop {
+        let now = Instant::now();
+        if now > spin_until || give_up() {
+            break;
+        }
         if let Some(v) = ready() {
-            return v;
+            return (v, now - start);
         }
         std::hint::spin_loop();
     }
+    let spun = start.elapsed().min(spin);
     let mut g = lock.lock().unwrap_or_else(|e| e.into_inner());
     loop {
         if let Some(v) = ready() {
-            return v;
+            return (v, spun);
         }
         g = cv.wait(g).unwrap_or_else(|e| e.into_inner());
     }
 }
 
 fn wait_until_done(s: &Shared, spin: Duration) {
-    spin_then_park(&s.finished, &s.done, spin, || {
-        (s.running.load(Ordering::Acquire) == 0).then_some(())
-    })
+    spin_then_park(
+        &s.finished,
+        &s.done,
+        spin,
+        || false,
+        || (s.running.load(Ordering::Acquire) == 0).then_some(()),
+    );
 }
 
 /// One pool thread: wait for a frame that includes it, record, repeat.
 fn thread_loop(s: &Shared, index: usize) {
     let mut seen = 0u64;
+    // How long the last wait for a frame took, from the end of this
+    // thread's previous frame: frames further apart than LONG_SPIN are not
+    // worth spinning for.
+    let mut last_gap = Duration::ZERO;
     loop {
         // Long only after a frame this thread recorded, of few enough
-        // threads to leave cores for the caller and the driver.
+        // threads to leave cores for the caller and the driver, when the
+        // frames come close enough together.
         let last = (seen & ((1 << COUNT_BITS) - 1)) as usize;
-        let spin = if index < last && last <= s.spin_threads.load(Ordering::Relaxed) {
+        let spin = if index < last
+            && last <= s.spin_threads.load(Ordering::Relaxed)
+            && last_gap <= LONG_SPIN
+        {
             LONG_SPIN
         } else if s.no_idle_spin.load(Ordering::Relaxed) {
             Duration::ZERO
         } else {
             SPIN
         };
-        let word = wait_for_frame(s, seen, spin);
+        let waited = Instant::now();
+        let (word, spun) = wait_for_frame(s, seen, spin);
+        s.spun_ns
+            .fetch_add(spun.as_nanos() as u64, Ordering::Relaxed);
         if word == STOP {
             return;
+        }
+        if index < last {
+            last_gap = waited.elapsed();
         }
         seen = word;
         let threads = (word & ((1 << COUNT_BITS) - 1)) as usize;
@@ -362,11 +413,18 @@ fn record_share(
 }
 
 /// Waits until the word differs from `seen` and returns it.
-fn wait_for_frame(s: &Shared, seen: u64, spin: Duration) -> u64 {
-    spin_then_park(&s.idle, &s.wake, spin, || {
-        let word = s.frame.load(Ordering::Acquire);
-        (word != seen).then_some(word)
-    })
+fn wait_for_frame(s: &Shared, seen: u64, spin: Duration) -> (u64, Duration) {
+    let quiet = s.quiet.load(Ordering::Relaxed);
+    spin_then_park(
+        &s.idle,
+        &s.wake,
+        spin,
+        || s.quiet.load(Ordering::Relaxed) != quiet,
+        || {
+            let word = s.frame.load(Ordering::Acquire);
+            (word != seen).then_some(word)
+        },
+    )
 }
 
 impl Drop for RecordPool {

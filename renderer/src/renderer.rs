@@ -195,7 +195,9 @@ pub struct FrameTimings {
     /// clear, pass, resolve, post (those the configuration has).
     pub gpu_segments: Vec<(String, f64)>,
     /// Process CPU time over wall time during the frame (1.0 = one core
-    /// busy): the "total CPU usage" of the paper's Table 1. `None` where not measurable.
+    /// busy), less the time idle recording threads spent spinning for the
+    /// next frame: the "total CPU usage" of the paper's Table 1. `None`
+    /// where not measurable.
     pub cpu_utilisation: Option<f64>,
 }
 
@@ -348,13 +350,13 @@ impl Renderer {
         // A CPU device's rasteriser needs every core while the recording
         // threads wait for it: they do not spin there.
         let cpu = r.dev.info.device_type == "cpu";
+        let host = std::thread::available_parallelism().map_or(1, |n| n.get());
         r.pool.set_idle_spin(!cpu);
+        r.pool.set_cores(r.dev.spin_cores.map_or(host, |n| n + 2));
         r.pool.set_spin_threads(if cpu {
             0
         } else {
-            r.dev.spin_cores.unwrap_or_else(|| {
-                std::thread::available_parallelism().map_or(0, |n| n.get().saturating_sub(2))
-            })
+            r.dev.spin_cores.unwrap_or(host.saturating_sub(2))
         });
         r.sync = crate::queue_sync::QueueSync::new(&r.dev)?;
         for _ in 0..FRAMES_IN_FLIGHT {
@@ -742,6 +744,7 @@ impl Renderer {
     ) -> Result<(RgbaImage, FrameTimings)> {
         let epoch = Instant::now();
         let cpu_start = process_cpu_time();
+        let spun_start = self.pool.spun_ns();
         let slot = self.frame_index % FRAMES_IN_FLIGHT;
         self.frame_index += 1;
         if let Some(Some(s)) = self.scenes.get_mut(id.0) {
@@ -809,6 +812,10 @@ impl Renderer {
         let mut timings = FrameTimings::default();
         let rec_start = Instant::now();
         let workers = &mut self.workers[..cfg.threads];
+        if cfg.recorder != Recorder::Pool {
+            // Threads of their own record: the pool's spinners park.
+            self.pool.quiet();
+        }
         let recorded = match cfg.recorder {
             Recorder::Scoped => {
                 let ranges = thread_ranges(ctx.draw_count(), cfg.threads);
@@ -898,8 +905,12 @@ impl Renderer {
         self.read_timestamps(cfg, target, &mut timings)?;
         timings.frame_ms = epoch.elapsed().as_secs_f64() * 1e3;
         if let (Some(a), Some(b)) = (cpu_start, process_cpu_time()) {
-            timings.cpu_utilisation =
-                Some(b.saturating_sub(a).as_secs_f64() * 1e3 / timings.frame_ms.max(1e-9));
+            // Less what the idle recording threads spun (waiting, not work;
+            // a spin that began in the last frame counts here, and the
+            // difference is clamped at zero).
+            let spun = Duration::from_nanos(self.pool.spun_ns().saturating_sub(spun_start));
+            let busy = b.saturating_sub(a).saturating_sub(spun);
+            timings.cpu_utilisation = Some(busy.as_secs_f64() * 1e3 / timings.frame_ms.max(1e-9));
         }
         Ok((picture, timings))
     }

@@ -323,12 +323,18 @@ fn spinning_threads_record_the_same_picture_and_stop_with_the_renderer() {
     let id = r.load(&scene).expect("upload the mask");
     let mut first: Option<image::RgbaImage> = None;
     // 8 spins, then 3 (fewer threads than the last frame), 16 (more than
-    // may spin: they park), and 2 again.
-    for threads in [1, 8, 3, 16, 2] {
+    // may spin: they park), 2 again, then scoped threads of their own
+    // (the spinners are told to park) and the pool once more.
+    let runs = [1, 8, 3, 16, 2]
+        .map(|t| (Recorder::Pool, t))
+        .into_iter()
+        .chain([(Recorder::Scoped, 8), (Recorder::Pool, 8)]);
+    for (recorder, threads) in runs {
         let mut cfg = RenderConfig::new(64, 64);
         cfg.threads = threads;
+        cfg.recorder = recorder;
         cfg.frames = 2;
-        let what = format!("{threads} threads, spinning");
+        let what = format!("{recorder:?}, {threads} threads, spinning");
         let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
         assert_no_validation_errors(&r, &what);
         let pic = frame.picture().clone();

@@ -255,7 +255,8 @@ pub fn defects(records: &[Record]) -> Vec<String> {
 
 /// The envelope tolerance proposed for a fixture: every count limit of the
 /// calibrated one scaled by the balanced factor (the slack stays: it is the
-/// rounding of filters and resolves, not a count).
+/// rounding of filters and resolves, not a count; so do the limits of
+/// derived levels, which calibrate does not score).
 pub fn proposal(
     current: &crate::compare::envelope::EnvelopeParams,
     m: &FixtureMargins,
@@ -265,12 +266,10 @@ pub fn proposal(
     let mut p = current.clone();
     p.max_failing_pixels = ((current.max_failing_pixels as f64) * s).round() as u64;
     p.max_excess = ((f64::from(current.max_excess) * s).round()).clamp(1.0, 255.0) as u8;
-    let round4 = |x: f64| (x * 1e4).round() / 1e4;
-    p.max_shifted_fraction = round4((current.max_shifted_fraction * s).min(1.0));
-    p.min_intermediate_fraction = round4((current.min_intermediate_fraction / s).min(1.0));
-    if current.max_clear_edge_fraction < 1.0 {
-        p.max_clear_edge_fraction = round4((current.max_clear_edge_fraction * s).min(1.0));
-    }
+    p.max_shifted_fraction = ((current.max_shifted_fraction * s).min(1.0) * 1e4).round() / 1e4;
+    // min_intermediate_fraction and max_clear_edge_fraction judge derived
+    // levels only, which calibrate does not score (they have no picture):
+    // what it measured says nothing about them, so they stay as they are.
     p.source = Some(format!(
         "vkgate calibrate on {device}: worst legal score {:.3}, weakest fault {:.3} ({}), balanced at {:.2}x the calibrated limits",
         m.worst_legal, m.weakest_fault, m.weakest_kind, s

@@ -139,45 +139,17 @@ pub fn margin(kind: &str, score: f64, limit: f64, invisible: bool) -> Option<f64
 }
 
 /// A method's measure of a comparison: for the envelope, the largest of its
-/// counts over their limits (1 is the limit; a derived level's share of
-/// blended silhouette pixels counts as its limit over it, its share of
-/// clear edge pixels as it over its limit); for the others
-/// their main metric.
-fn score_of(
-    method: &str,
-    env: &EnvelopeParams,
-    cmp: &compare::Comparison,
-    pixels: f64,
-    samples: u32,
-) -> f64 {
+/// counts over their limits (1 is the limit; the checks of derived levels
+/// do not enter: calibrate scores only levels with a picture); for the
+/// others their main metric.
+fn score_of(method: &str, env: &EnvelopeParams, cmp: &compare::Comparison, pixels: f64) -> f64 {
     let m = |k: &str| cmp.metrics.get(k).copied().unwrap_or(0.0);
     match method {
         "envelope" => {
             let shifted_limit = (env.max_shifted_fraction * pixels).floor().max(1.0);
-            let purity = match cmp.metrics.get("envelope_intermediate_fraction") {
-                Some(&f)
-                    if m("envelope_wide_pixels") >= envelope::MIN_WIDE_PIXELS as f64
-                        && env.min_intermediate_fraction > 0.0 =>
-                {
-                    env.min_intermediate_fraction / f.max(1e-3)
-                }
-                _ => 0.0,
-            };
-            let clear_edges = match cmp.metrics.get("envelope_clear_edge_fraction") {
-                Some(&f)
-                    if samples >= envelope::CLEAR_EDGE_MIN_SAMPLES
-                        && m("envelope_edge_pixels") >= envelope::MIN_EDGE_PIXELS as f64
-                        && env.max_clear_edge_fraction < 1.0 =>
-                {
-                    f / env.max_clear_edge_fraction.max(1e-3)
-                }
-                _ => 0.0,
-            };
             (m("envelope_failing_pixels") / (env.max_failing_pixels as f64).max(1.0))
                 .max(m("envelope_shifted_pixels") / shifted_limit)
                 .max(m("envelope_max_excess") / f64::from(env.max_excess).max(1.0))
-                .max(purity)
-                .max(clear_edges)
         }
         "threshold" => m("failing_pixels"),
         "exact" => m("differing_pixels"),
@@ -272,7 +244,7 @@ pub fn calibrate(
                     Method::Envelope(p) => envelope::compare(p, picture, &env, case.msaa),
                     m => compare::compare(m, picture, &reference),
                 };
-                let score = score_of(name, env_params, &cmp, pixels, case.msaa);
+                let score = score_of(name, env_params, &cmp, pixels);
                 out.push(Record {
                     case: case.name.clone(),
                     fixture: case.fixture.name.clone(),

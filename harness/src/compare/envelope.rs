@@ -130,12 +130,21 @@ pub const MIN_EDGE_PIXELS: u64 = 32;
 /// most this much in every channel.
 const CLEAR_SPAN: u8 = 6;
 
+/// An edge pixel is judged only where its own bounds (the hull of what
+/// the blessing device drew around it) reach at least this far outside
+/// the clear colour's bounds in some channel: where the mesh nearby is
+/// nearly as dark as the background, a correct blend may lie within the
+/// slack of the clear colour too. With 5 of 16 sub-pixels on a mesh 32
+/// levels away, a blend lies 10 levels off.
+pub const EDGE_CONTRAST: u8 = 32;
+
 /// Of the edge pixels of a derived `env` (where the coverage pass saw the
 /// clear colour on [`EDGE_CLEAR_SUBPIXELS`] of 16 sub-pixels, with a pixel
-/// of clear colour within two pixels to take its bounds from): how many
-/// there are, and the fraction whose value lies within `slack` of that
-/// clear pixel's bounds, as if no sample had hit the mesh. None for an
-/// envelope without a background share (blessed from renders).
+/// of clear colour within two pixels to take its bounds from, and its own
+/// bounds reaching [`EDGE_CONTRAST`] beyond them): how many there are, and
+/// the fraction whose value lies within `slack` of that clear pixel's
+/// bounds, as if no sample had hit the mesh. None for an envelope without
+/// a background share (blessed from renders).
 pub fn clear_edge_fraction(actual: &RgbaImage, env: &Envelope, slack: u8) -> Option<(u64, f64)> {
     let background = env.background.as_ref()?;
     let (w, h) = background.dimensions();
@@ -158,9 +167,21 @@ pub fn clear_edge_fraction(actual: &RgbaImage, env: &Envelope, slack: u8) -> Opt
                 .filter(|&(nx, ny)| is_clear(nx, ny))
                 .min_by_key(|&(nx, ny)| nx.abs_diff(x) + ny.abs_diff(y));
             let Some((nx, ny)) = near else { continue };
+            let (lo, hi) = (env.lo.get_pixel(nx, ny).0, env.hi.get_pixel(nx, ny).0);
+            let (own_lo, own_hi) = (env.lo.get_pixel(x, y).0, env.hi.get_pixel(x, y).0);
+            let contrast = (0..3)
+                .map(|c| {
+                    own_hi[c]
+                        .saturating_sub(hi[c])
+                        .max(lo[c].saturating_sub(own_lo[c]))
+                })
+                .max()
+                .unwrap_or(0);
+            if contrast < EDGE_CONTRAST {
+                continue;
+            }
             edges += 1;
             let px = actual.get_pixel(x, y).0;
-            let (lo, hi) = (env.lo.get_pixel(nx, ny).0, env.hi.get_pixel(nx, ny).0);
             if (0..3).all(|c| {
                 px[c] >= lo[c].saturating_sub(slack) && px[c] <= hi[c].saturating_add(slack)
             }) {
@@ -319,7 +340,16 @@ impl Envelope {
             Err(e) => Err(EnvelopeError::Bad(e)),
         };
         env.silhouette = Some(read(silhouette_path(reference))?);
-        env.background = Some(read(background_path(reference))?);
+        let background = read(background_path(reference))?;
+        // The share of clear colour decides which pixels are judged: a
+        // stale or blank one would silently judge none.
+        if meta["background_digest"].as_str() != Some(super::digest(&background).as_str()) {
+            return Err(EnvelopeError::Stale {
+                sidecar,
+                reference: background_path(reference),
+            });
+        }
+        env.background = Some(background);
         Ok(env)
     }
 
@@ -673,6 +703,16 @@ mod tests {
         // Two samples may both miss a mesh edge along their diagonal: not
         // judged below four.
         assert!(compare(&p, &one_sample, &env, 2).passed);
+        // A mesh as dark as the background is not judged: a blend there
+        // lies within the slack of the clear colour on any device.
+        let mut dark = env.clone();
+        for y in 0..40 {
+            // The hull reaches 20 levels from the clear colour.
+            dark.hi.put_pixel(19, y, image::Rgba([60, 60, 60, 255]));
+        }
+        let c = compare(&p, &one_sample, &dark, 4);
+        assert_eq!(c.metrics["envelope_edge_pixels"], 0.0);
+        assert!(c.passed, "{}", c.message);
         // Too few edge pixels say nothing: 12 clear of 30 is not judged.
         let mut few = env.clone();
         let bg = few.background.as_mut().unwrap();
@@ -685,7 +725,7 @@ mod tests {
     }
 
     #[test]
-    fn a_derived_envelope_without_its_background_share_is_missing_named() {
+    fn a_derived_envelope_without_its_own_background_share_is_refused_naming_it() {
         let dir = std::env::temp_dir().join(format!("vkgate-derived-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -699,9 +739,11 @@ mod tests {
         ] {
             super::super::save_png(&p, &source).unwrap();
         }
+        let background = solid(8, 8, [255, 255, 255, 255]);
         let meta = serde_json::json!({
             "derived": true,
             "sources": { "msaa-1.png": super::super::digest(&source) },
+            "background_digest": super::super::digest(&background),
         });
         std::fs::write(sidecar_path(&reference), meta.to_string()).unwrap();
         let err = Envelope::load_derived(&reference, 8, 8).unwrap_err();
@@ -710,7 +752,11 @@ mod tests {
             "{err}"
         );
         assert!(err.to_string().contains("msaa-8.background.png"), "{err}");
+        // Another share than the one built with the envelope is stale.
         super::super::save_png(&background_path(&reference), &source).unwrap();
+        let err = Envelope::load_derived(&reference, 8, 8).unwrap_err();
+        assert!(matches!(&err, EnvelopeError::Stale { .. }), "{err}");
+        super::super::save_png(&background_path(&reference), &background).unwrap();
         let env = Envelope::load_derived(&reference, 8, 8).unwrap();
         assert!(env.background.is_some() && env.silhouette.is_some());
         std::fs::remove_dir_all(&dir).unwrap();
