@@ -461,10 +461,10 @@ pub struct WorkerArgs {
     /// The target profile has no timestamps: CPU-side timings only.
     #[arg(long)]
     pub no_timestamps: bool,
-    /// The cores this worker's recording threads may keep spinning (its
-    /// share of the host when several workers run at once).
+    /// This worker's share of the host's cores (when several workers run
+    /// at once).
     #[arg(long)]
-    pub spin_cores: Option<usize>,
+    pub cores: Option<usize>,
     #[arg(long)]
     pub inject: Vec<String>,
 }
@@ -978,7 +978,7 @@ fn worker(a: WorkerArgs) -> i32 {
             timeline_semaphore: !a.no_timeline_semaphore,
             depth_d16: a.depth_d16,
             timestamps: !a.no_timestamps,
-            spin_cores: a.spin_cores,
+            cores: a.cores,
         },
         exec: runner::execute::ExecOptions {
             references: a.references,

@@ -375,8 +375,8 @@ pub struct Device {
     pub(crate) timeline: bool,
     /// Timestamp queries may be used (the queue has them and the target too).
     pub(crate) timestamps: bool,
-    /// See [`DeviceOptions::spin_cores`].
-    pub(crate) spin_cores: Option<usize>,
+    /// See [`DeviceOptions::cores`].
+    pub(crate) cores: Option<usize>,
     /// What samplers and image views were created with, of what a
     /// portability-subset target may lack (tests read it).
     pub(crate) created: std::sync::Mutex<CreatedObjects>,
@@ -443,13 +443,14 @@ pub struct DeviceOptions {
     /// Time the GPU work with timestamp queries where the queue has them
     /// (`false`: CPU-side timings only, as on a target without them).
     pub timestamps: bool,
-    /// On a GPU, the cores the recording threads may keep busy between
-    /// frames: a frame recorded on at most this many threads leaves them
-    /// spinning for the next one instead of parking (a parked thread woke
-    /// up to 1.5 ms late on the H200). None: the host's cores less two (the
-    /// caller and the driver). Never on a CPU device, whose rasteriser
-    /// needs the cores while the recording threads wait.
-    pub spin_cores: Option<usize>,
+    /// The host's cores this renderer may use (its share when several
+    /// workers run at once); None: all of them. On a GPU, a frame recorded
+    /// on at most half of them leaves its threads spinning for the next
+    /// frame instead of parking (a parked thread woke up to 1.5 ms late on
+    /// the H200, and 8 threads spinning on its 16 cores recorded 1.5x
+    /// faster, 16 starved the rest). Never on a CPU device, whose
+    /// rasteriser needs the cores while the recording threads wait.
+    pub cores: Option<usize>,
 }
 
 impl Default for DeviceOptions {
@@ -458,7 +459,7 @@ impl Default for DeviceOptions {
             timeline_semaphore: true,
             depth_d16: false,
             timestamps: true,
-            spin_cores: None,
+            cores: None,
         }
     }
 }
@@ -547,7 +548,7 @@ impl Device {
             },
             timeline: options.timeline_semaphore,
             timestamps: options.timestamps,
-            spin_cores: options.spin_cores,
+            cores: options.cores,
             created: Default::default(),
             wedged: AtomicU8::new(0),
         })

@@ -318,7 +318,7 @@ impl Renderer {
     }
 
     /// Frames of at most this many recording threads leave them spinning
-    /// for the next frame (see [`crate::DeviceOptions::spin_cores`]).
+    /// for the next frame (see [`crate::DeviceOptions::cores`]).
     pub fn spin_threads(&self) -> usize {
         self.pool.spin_threads()
     }
@@ -352,12 +352,9 @@ impl Renderer {
         let cpu = r.dev.info.device_type == "cpu";
         let host = std::thread::available_parallelism().map_or(1, |n| n.get());
         r.pool.set_idle_spin(!cpu);
-        r.pool.set_cores(r.dev.spin_cores.map_or(host, |n| n + 2));
-        r.pool.set_spin_threads(if cpu {
-            0
-        } else {
-            r.dev.spin_cores.unwrap_or(host.saturating_sub(2))
-        });
+        let cores = r.dev.cores.unwrap_or(host).clamp(1, host);
+        r.pool.set_cores(cores);
+        r.pool.set_spin_threads(if cpu { 0 } else { cores / 2 });
         r.sync = crate::queue_sync::QueueSync::new(&r.dev)?;
         for _ in 0..FRAMES_IN_FLIGHT {
             let slot = r.new_slot()?;

@@ -45,7 +45,7 @@ fn the_fence_path_draws_the_timeline_paths_picture() {
         timeline_semaphore: false,
         depth_d16: false,
         timestamps: false,
-        spin_cores: None,
+        cores: None,
     });
     for (samples, pass) in [
         (1, PassKind::Tiled),
@@ -79,7 +79,7 @@ fn d16_depth_draws_the_scene_without_validation_errors() {
         timeline_semaphore: false,
         depth_d16: true,
         timestamps: true,
-        spin_cores: None,
+        cores: None,
     });
     for samples in [1, 4] {
         let a = picture(&mut d32, samples, PassKind::Tiled);

@@ -307,7 +307,7 @@ fn assert_no_reset_while_recording(spans: &[ThreadSpan], what: &str) {
 #[test]
 fn spinning_threads_record_the_same_picture_and_stop_with_the_renderer() {
     let options = DeviceOptions {
-        spin_cores: Some(8),
+        cores: Some(16),
         ..DeviceOptions::default()
     };
     let mut r = Renderer::with_options(&DeviceChoice::Default, Validation::OnWithSync, options)

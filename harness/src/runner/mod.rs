@@ -248,10 +248,10 @@ impl Runner {
     pub fn device_options(&self) -> vkgate_renderer::DeviceOptions {
         let mut d = crate::profile::intersect::device_options(self.opts.profile.as_ref());
         if self.opts.jobs > 1 {
-            // Each worker spins on its share of the cores only (the
-            // renderer's rule, the cores less the caller and the driver).
+            // Each worker counts on its share of the cores only (its
+            // recording threads spin on half of it at most).
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            d.spin_cores = Some((cores / self.opts.jobs).saturating_sub(2));
+            d.cores = Some((cores / self.opts.jobs).max(1));
         }
         d
     }
@@ -299,8 +299,8 @@ impl Runner {
         if !d.timestamps {
             args.push("--no-timestamps".into());
         }
-        if let Some(n) = d.spin_cores {
-            args.extend(["--spin-cores".into(), n.to_string().into()]);
+        if let Some(n) = d.cores {
+            args.extend(["--cores".into(), n.to_string().into()]);
         }
         for i in &self.opts.inject {
             args.extend(["--inject".into(), i.to_string().into()]);
