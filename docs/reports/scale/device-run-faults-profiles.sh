@@ -10,7 +10,7 @@ START=$(date +%s)
 REAL_OUT=$OUT
 export OUT=/tmp/results-2; rm -rf "$OUT"; mkdir -p "$OUT"
 left() { echo $((BUDGET_S - ($(date +%s) - START) - 15)); }
-KINDS="none resolve-one-sample depth-off depth-reversed cull-wrong-face srgb-skip srgb-double material-swap" CALIBRATE=0 \
+KINDS=${KINDS:-"none resolve-one-sample depth-off depth-reversed cull-wrong-face srgb-skip srgb-double material-swap"} CALIBRATE=0 \
   timeout "$(( $(left) * 2 / 3 ))" bash docs/reports/calibration/device-run.sh > "$OUT/calibration.log" 2>&1
 echo "calibration exit $? at $(($(date +%s) - START)) s" >> "$OUT/steps.txt"
 if (($(left) > 30)); then

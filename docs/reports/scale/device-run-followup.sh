@@ -9,6 +9,7 @@
 #    alternated old, new, old, new.
 # 4. The cached load of the 4M-vertex mesh (load-bench, second round).
 # Results in $OUT/results.tar.gz. Expects .gl/bin/vkgate and vkgate-old.
+# FAULTS_S (default 190) bounds step 1; KINDS picks its faults.
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-560}
 START=$(date +%s)
@@ -19,7 +20,7 @@ export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 B=.gl/bin/vkgate OLD=.gl/bin/vkgate-old
 { lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
 
-step faults-profiles 200 env BUDGET_S=190 bash docs/reports/scale/device-run-faults-profiles.sh
+step faults-profiles 200 env BUDGET_S=${FAULTS_S:-190} bash docs/reports/scale/device-run-faults-profiles.sh
 step floor-large 90 $B bench fixtures/bench-large.toml --device nvidia --repeat 40 --floor --out /tmp/blf
 cp /tmp/blf/table2.md "$R/table2-large-floor.md" 2>/dev/null
 for round in 1 2; do
