@@ -1324,8 +1324,9 @@ fn bench(
                     ))
                 })?;
             crate::errln!("vkgate: measuring the floor of a draw on {}", case.name);
-            let cost = crate::draw_cost::measure(&mut renderer, case, runner.opts.repeat)
-                .map_err(CommandError::usage)?;
+            let cost =
+                crate::draw_cost::measure(&mut renderer, &mut scenes, case, runner.opts.repeat)
+                    .map_err(CommandError::usage)?;
             table += &crate::draw_cost::table(&cost);
             // The same at every thread count of that configuration: whether
             // the driver's own calls slow down as more threads issue them.
@@ -1338,9 +1339,13 @@ fn bench(
                     "vkgate: measuring the floor at {} thread counts",
                     cases.len()
                 );
-                let by =
-                    crate::draw_cost::measure_threads(&mut renderer, &cases, runner.opts.repeat)
-                        .map_err(CommandError::usage)?;
+                let by = crate::draw_cost::measure_threads(
+                    &mut renderer,
+                    &mut scenes,
+                    &cases,
+                    runner.opts.repeat,
+                )
+                .map_err(CommandError::usage)?;
                 table += &crate::draw_cost::threads_table(&by);
             }
         }

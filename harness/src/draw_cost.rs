@@ -36,15 +36,21 @@ pub struct DrawCost {
 const RECORDERS: [Recorder; 3] = [Recorder::Floor, Recorder::Pool, Recorder::Scoped];
 
 /// Measures `case` (a one-thread case) with every recorder, `frames` timed
-/// frames each, interleaved in rounds.
-pub fn measure(renderer: &mut Renderer, case: &Case, frames: u32) -> Result<DrawCost, String> {
+/// frames each, interleaved in rounds; `scenes` keeps the scene uploaded
+/// (bench's other measurements of the same mesh share it).
+pub fn measure(
+    renderer: &mut Renderer,
+    scenes: &mut SceneCache,
+    case: &Case,
+    frames: u32,
+) -> Result<DrawCost, String> {
     if case.threads != 1 {
         return Err(format!(
             "{}: the floor is measured on one thread",
             case.name
         ));
     }
-    let (id, bounds) = SceneCache::default().upload(renderer, &SceneSpec::of(case))?;
+    let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
     let base = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
     let mut configs: Vec<RenderConfig> = RECORDERS
         .iter()
@@ -112,11 +118,12 @@ pub struct ByThreads {
 /// scale past that.
 pub fn measure_threads(
     renderer: &mut Renderer,
+    scenes: &mut SceneCache,
     cases: &[&Case],
     frames: u32,
 ) -> Result<ByThreads, String> {
     let first = cases.first().ok_or("no cases to measure")?;
-    let (id, bounds) = SceneCache::default().upload(renderer, &SceneSpec::of(first))?;
+    let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(first))?;
     let mut configs: Vec<RenderConfig> = cases
         .iter()
         .flat_map(|c| {

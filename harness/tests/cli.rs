@@ -1143,9 +1143,10 @@ fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
     assert!(!notes.contains("CPU offers"), "{notes}");
 }
 
-/// `vkgate bench SUITE` on lavapipe, 3 timed frames a case, into `out`.
-fn bench_on_lavapipe(suite: &str, out: &Path) -> Output {
-    vkgate(&[
+/// `vkgate bench SUITE` on lavapipe, 3 timed frames a case, into `out`,
+/// with `extra` options.
+fn bench_on_lavapipe(suite: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
         "bench",
         suite,
         "--device",
@@ -1154,7 +1155,9 @@ fn bench_on_lavapipe(suite: &str, out: &Path) -> Output {
         "3",
         "--out",
         out.to_str().unwrap(),
-    ])
+    ];
+    args.extend(extra);
+    vkgate(&args)
 }
 
 /// `vkgate bench` prints Table 2 from the suite's cases and, beside it, the
@@ -1163,7 +1166,7 @@ fn bench_on_lavapipe(suite: &str, out: &Path) -> Output {
 #[test]
 fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
     let out = tmp("bench-interleaved");
-    let o = bench_on_lavapipe("fixtures/bench.toml", &out);
+    let o = bench_on_lavapipe("fixtures/bench.toml", &out, &[]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
@@ -1198,18 +1201,11 @@ fn bench_measures_the_thread_counts_interleaved_beside_table_2() {
 #[test]
 fn bench_floor_measures_the_floor_at_every_thread_count() {
     let out = tmp("bench-floor");
-    let o = vkgate(&[
-        "bench",
+    let o = bench_on_lavapipe(
         "fixtures/bench.toml",
-        "--device",
-        "lavapipe",
-        "--repeat",
-        "2",
-        "--floor",
-        "--no-interleaved",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &out,
+        &["--floor", "--no-interleaved"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
     assert!(table.contains("| floor (planned calls only) |"), "{table}");
@@ -1264,7 +1260,7 @@ framed = {{ yaw = 0.0, pitch = 0.0 }}
     )
     .unwrap();
     let out = dir.join("out");
-    let o = bench_on_lavapipe(suite.to_str().unwrap(), &out);
+    let o = bench_on_lavapipe(suite.to_str().unwrap(), &out, &[]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     let table = std::fs::read_to_string(out.join("table2.md")).expect("table2.md");
     let cases = cases(&out);

@@ -103,12 +103,7 @@ pub fn intermediate_fraction(actual: &RgbaImage, env: &Envelope) -> Option<(u64,
             between += 1;
         }
     }
-    let fraction = if wide == 0 {
-        0.0
-    } else {
-        between as f64 / wide as f64
-    };
-    Some((wide, fraction))
+    Some((wide, share(between, wide)))
 }
 
 /// An *edge pixel* is one where the clear colour shows on this many of its
@@ -189,12 +184,16 @@ pub fn clear_edge_fraction(actual: &RgbaImage, env: &Envelope, slack: u8) -> Opt
             }
         }
     }
-    let fraction = if edges == 0 {
+    Some((edges, share(clear, edges)))
+}
+
+/// `part` of `of` as a fraction, 0 of nothing.
+fn share(part: u64, of: u64) -> f64 {
+    if of == 0 {
         0.0
     } else {
-        clear as f64 / edges as f64
-    };
-    Some((edges, fraction))
+        part as f64 / of as f64
+    }
 }
 
 /// How many of 16 sub-pixels a grey level of `msaa-N.background.png`
