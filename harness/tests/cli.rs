@@ -702,6 +702,58 @@ fn bless_verifies_what_it_blesses() {
     );
 }
 
+/// The mesh cache as its user meets it: a second render loads from it, a
+/// corrupted entry is said, rebuilt and never trusted (the picture is the
+/// same), and the rebuilt entry serves the next render.
+#[test]
+fn a_corrupt_mesh_cache_entry_is_rebuilt_never_trusted() {
+    let dir = tmp("corrupt-cache");
+    let cache = dir.join("cache");
+    let render = |name: &str| {
+        let out = dir.join(name);
+        let o = vkgate(&[
+            "--cache",
+            cache.to_str().unwrap(),
+            "render",
+            "--mesh",
+            "fixtures/cornell/cornell_box.obj",
+            "--no-validation",
+            "--size",
+            "64x64",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+            std::fs::read(out).unwrap(),
+        )
+    };
+    let (said, first) = render("first.png");
+    assert!(!said.contains("from the cache"), "{said}");
+    let (said, _) = render("second.png");
+    assert!(said.contains("note: mesh loaded from the cache"), "{said}");
+    let entries: Vec<_> = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(entries.len(), 1, "{entries:?}");
+    let mut bytes = std::fs::read(&entries[0]).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle] ^= 0x01;
+    std::fs::write(&entries[0], &bytes).unwrap();
+    let (said, rebuilt) = render("rebuilt.png");
+    assert!(
+        said.contains("mesh cache entry not trusted")
+            && said.contains("corrupt")
+            && said.contains("rebuilt"),
+        "{said}"
+    );
+    assert!(rebuilt == first, "the rebuilt load drew another picture");
+    let (said, _) = render("after.png");
+    assert!(said.contains("note: mesh loaded from the cache"), "{said}");
+}
+
 /// A mesh above the size limit is refused before it is read.
 #[test]
 fn a_mesh_above_the_size_limit_is_refused_before_reading() {

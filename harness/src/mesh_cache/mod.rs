@@ -4,12 +4,14 @@
 //!
 //! An entry lives in the cache folder (`--cache DIR`, else
 //! `$XDG_CACHE_HOME/vkgate/meshes`, else `~/.cache/vkgate/meshes`;
-//! `--no-cache` turns it off) under the BLAKE3 of its key. The key is the
-//! loader version, whether meshes may read outside their folder
-//! (`--allow-outside-paths`), the mesh file's path, size, modification time
-//! and BLAKE3 of its content, and the path, size and modification time of
-//! every file beside it (its material libraries, buffers and textures,
-//! within two folder levels): any change to any of them is another key.
+//! `--no-cache` turns it off). Its key is the loader version, whether
+//! meshes may read outside their folder (`--allow-outside-paths`), the mesh
+//! file's path, size and modification time, the path, size and
+//! modification time of every file beside it (its material libraries,
+//! buffers and textures, within two folder levels), and last the BLAKE3 of
+//! the mesh's content: any change to any of them is another key. The entry
+//! is named by the BLAKE3 of the key without the content hash, so that the
+//! hash can be taken while the entry is read.
 //! An entry is
 //!
 //! ```text
@@ -86,30 +88,55 @@ pub enum Outcome {
 
 /// Loads `path` through the cache.
 pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
-    let Some(dir) = cache_dir() else {
-        return Ok((Scene::load(path)?, Outcome::Off));
-    };
+    match cache_dir() {
+        Some(dir) => load_in(&dir, path),
+        None => Ok((Scene::load(path)?, Outcome::Off)),
+    }
+}
+
+/// Loads `path` through the cache in `dir`.
+///
+/// The entry's name comes from the key's stamps alone, so that reading it
+/// need not wait for the mesh's content hash: the hash is taken on another
+/// thread while the entry is read and checksummed, and the entry is served
+/// only if the content hash it was made for is the one just taken. On the
+/// seed's mesh (890 MB, a 551 MB entry) the two in a row were most of a
+/// cached load.
+fn load_in(
+    dir: &Path,
+    path: &Path,
+) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
     // The cache serves only what loading would accept: a mesh above the
     // size limit goes to the loader, which refuses it.
     let (max, _) = vkgate_renderer::scene::max_mesh_bytes();
     if std::fs::metadata(path).is_ok_and(|m| m.len() > max) {
         return Ok((Scene::load(path)?, Outcome::Off));
     }
-    let Ok(key) = key_of(path) else {
+    let Ok(stamps) = stamps_of(path, dir) else {
         // The loader will say what is wrong with the file.
         return Ok((Scene::load(path)?, Outcome::Off));
     };
-    let entry = dir.join(format!("{}.bin", blake3::hash(key.as_bytes()).to_hex()));
-    let stale = match read_entry(&entry, &key) {
-        Ok(Some(mut scene)) => {
+    let entry = dir.join(format!("{}.bin", blake3::hash(stamps.as_bytes()).to_hex()));
+    let (content, read) = std::thread::scope(|s| {
+        let content = s.spawn(|| hash_file(path));
+        let read = read_entry(&entry, &stamps);
+        (content.join(), read)
+    });
+    let Ok(Ok(content)) = content else {
+        return Ok((Scene::load(path)?, Outcome::Off));
+    };
+    let key = full_key(&stamps, &content);
+    let stale = match read {
+        Ok(Some((mut scene, made_for))) if made_for == key => {
             scene.source = path.to_owned();
             return Ok((scene, Outcome::Hit));
         }
+        Ok(Some(_)) => Some(format!("{}: made for other file contents", entry.display())),
         Ok(None) => None,
         Err(why) => Some(why),
     };
     let scene = Scene::load(path)?;
-    let outcome = match write_entry(&dir, &entry, &key, &scene) {
+    let outcome = match write_entry(dir, &entry, &key, &scene) {
         Ok(()) => match stale {
             Some(why) => Outcome::Rebuilt(why),
             None => Outcome::Stored,
@@ -119,17 +146,25 @@ pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::Sce
     Ok((scene, outcome))
 }
 
-/// The key: loader version and settings, the mesh with its size, mtime and
-/// content hash, then every other file of its folder tree (two levels:
+/// The whole key: the stamps, then the mesh's content hash.
+fn full_key(stamps: &str, content: &blake3::Hash) -> String {
+    format!("{stamps}content {}\n", content.to_hex())
+}
+
+/// The key's stamps: loader version and settings, the mesh with its size
+/// and mtime, then every other file of its folder tree (two levels:
 /// material libraries, buffers, textures) with its size and mtime. Only the
-/// mesh is read: a mesh in a crowded folder (`/tmp`) must not read its
-/// neighbours, and a material file cannot change without its mtime.
-fn key_of(path: &Path) -> std::io::Result<String> {
+/// mesh is read (its content hash ends the key, [`full_key`]): a mesh in a
+/// crowded folder (`/tmp`) must not read its neighbours, and a material
+/// file cannot change without its mtime. The cache folder `cache` is left
+/// out, should it lie beside the mesh: its own entries are not the mesh's.
+fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
     let mesh = std::path::absolute(path)?;
     let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
     let mut files = vec![];
     collect(&folder, 2, &mut files);
-    files.retain(|f| f != &mesh);
+    let cache = std::path::absolute(cache)?;
+    files.retain(|f| f != &mesh && !f.starts_with(&cache));
     files.sort();
     // A scene loaded with --allow-outside-paths may hold files from outside
     // the mesh's folder: it is never served to a run without the flag.
@@ -147,13 +182,10 @@ fn key_of(path: &Path) -> std::io::Result<String> {
             .map_or(0, |d| d.as_nanos());
         format!("{} {mtime}", meta.len())
     };
-    let mut h = blake3::Hasher::new();
-    h.update_reader(std::fs::File::open(&mesh)?)?;
     key.push_str(&format!(
-        "{} {} {}\n",
+        "{} {}\n",
         mesh.display(),
-        stamp(&std::fs::metadata(&mesh)?),
-        h.finalize().to_hex()
+        stamp(&std::fs::metadata(&mesh)?)
     ));
     for f in files {
         // A file that vanished since the listing is not part of the mesh.
@@ -162,6 +194,13 @@ fn key_of(path: &Path) -> std::io::Result<String> {
         }
     }
     Ok(key)
+}
+
+/// The BLAKE3 of a file's content.
+fn hash_file(path: &Path) -> std::io::Result<blake3::Hash> {
+    let mut h = blake3::Hasher::new();
+    h.update_reader(std::fs::File::open(path)?)?;
+    Ok(h.finalize())
 }
 
 fn collect(dir: &Path, depth: u32, out: &mut Vec<PathBuf>) {
@@ -179,12 +218,14 @@ fn collect(dir: &Path, depth: u32, out: &mut Vec<PathBuf>) {
 }
 
 /// `Ok(None)`: no entry. `Err`: an entry that is not trusted, and why.
+/// `Ok(Some)`: the scene and the whole key the entry was made for, whose
+/// stamps are `stamps` (the caller compares its content hash).
 ///
 /// The payload is decoded as it is read, checksummed along the way, and
 /// the scene is returned only once the checksum matches: no buffer of the
 /// whole entry (551 MB for the seed's mesh), whose fresh pages the kernel
 /// zeroes, took most of a cached load's time.
-fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
+fn read_entry(entry: &Path, stamps: &str) -> Result<Option<(Scene, String)>, String> {
     let file = match std::fs::File::open(entry) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -208,7 +249,13 @@ fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
         return Err(bad("not a cache entry of this vkgate"));
     }
     let key_len = u32::from_le_bytes(head(4)?.try_into().expect("4 bytes")) as usize;
-    if key_len != key.len() || head(key_len)? != key.as_bytes() {
+    // A stamps line and a content line, no more: a length beyond that is
+    // not a key of this mesh (and is not allocated).
+    if key_len > stamps.len() + 128 {
+        return Err(bad("made for other file contents"));
+    }
+    let made_for = String::from_utf8(head(key_len)?).unwrap_or_default();
+    if !made_for.starts_with(stamps) {
         return Err(bad("made for other file contents"));
     }
     let len = u64::from_le_bytes(head(8)?.try_into().expect("8 bytes"));
@@ -233,7 +280,7 @@ fn read_entry(entry: &Path, key: &str) -> Result<Option<Scene>, String> {
         .is_ok_and(|h| h.as_bytes().as_slice() == sum.as_slice());
     match decoded {
         _ if !sum_ok => Err(bad("its checksum does not match: corrupt")),
-        Ok(scene) => Ok(Some(scene)),
+        Ok(scene) => Ok(Some((scene, made_for))),
         Err(e) => Err(bad(&e)),
     }
 }

@@ -28,11 +28,13 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     let dir = std::env::temp_dir().join(format!("vkgate-meshcache-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mesh = fixture("cornell/cornell_box.obj");
-    let key = key_of(&mesh).unwrap();
+    let key = stamps_of(&mesh, &dir).unwrap();
     let entry = dir.join("entry.bin");
     let scene = Scene::load(&mesh).unwrap();
-    write_entry(&dir, &entry, &key, &scene).unwrap();
-    let mut read = read_entry(&entry, &key).unwrap().unwrap();
+    let whole = full_key(&key, &hash_file(&mesh).unwrap());
+    write_entry(&dir, &entry, &whole, &scene).unwrap();
+    let (mut read, made_for) = read_entry(&entry, &key).unwrap().unwrap();
+    assert_eq!(made_for, whole);
     read.source = scene.source.clone();
     assert!(read == scene);
     let good = std::fs::read(&entry).unwrap();
@@ -81,10 +83,55 @@ fn the_key_changes_with_the_mesh_or_a_file_beside_it() {
         std::fs::copy(fixture("cornell").join(f), dir.join(f)).unwrap();
     }
     let mesh = dir.join("cornell_box.obj");
-    let k1 = key_of(&mesh).unwrap();
-    assert_eq!(key_of(&mesh).unwrap(), k1);
+    let k1 = stamps_of(&mesh, &dir.join("cache")).unwrap();
+    assert_eq!(stamps_of(&mesh, &dir.join("cache")).unwrap(), k1);
     let mtl = std::fs::read_to_string(dir.join("cornell_box.mtl")).unwrap();
     std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd ", 1)).unwrap();
-    assert_ne!(key_of(&mesh).unwrap(), k1);
+    assert_ne!(stamps_of(&mesh, &dir.join("cache")).unwrap(), k1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The stamps name the entry, the content hash decides whether it is
+/// served: a mesh edited in place with its size and mtime put back is
+/// loaded afresh, not served from the old entry.
+#[test]
+fn a_mesh_changed_under_the_same_size_and_mtime_is_rebuilt() {
+    let dir = std::env::temp_dir().join(format!("vkgate-meshsame-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cache = dir.join("cache");
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["cornell_box.obj", "cornell_box.mtl", "cornell_box2.mtl"] {
+        std::fs::copy(fixture("cornell").join(f), dir.join(f)).unwrap();
+    }
+    let mesh = dir.join("cornell_box.obj");
+    // The cache lies in the mesh's folder: its entries are not the mesh's.
+    let (first, outcome) = load_in(&cache, &mesh).unwrap();
+    assert_eq!(outcome, Outcome::Stored);
+    let (again, outcome) = load_in(&cache, &mesh).unwrap();
+    assert_eq!(outcome, Outcome::Hit);
+    assert!(again == first);
+    // Same length: one vertex coordinate's digit changed.
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    let at = text.find("\nv ").unwrap() + 3;
+    let line = &text[at..at + text[at..].find('\n').unwrap()];
+    let digit = line.find(|c: char| c.is_ascii_digit()).unwrap() + at;
+    let mut edited = text.into_bytes();
+    edited[digit] = if edited[digit] == b'9' {
+        b'8'
+    } else {
+        edited[digit] + 1
+    };
+    let mtime = std::fs::metadata(&mesh).unwrap().modified().unwrap();
+    std::fs::write(&mesh, &edited).unwrap();
+    let f = std::fs::File::options().write(true).open(&mesh).unwrap();
+    f.set_modified(mtime).unwrap();
+    drop(f);
+    let (changed, outcome) = load_in(&cache, &mesh).unwrap();
+    match &outcome {
+        Outcome::Rebuilt(why) => assert!(why.contains("other file contents"), "{why}"),
+        other => panic!("expected a rebuild, got {other:?}"),
+    }
+    assert!(changed != first, "the edited mesh loaded as before");
+    assert_eq!(load_in(&cache, &mesh).unwrap().1, Outcome::Hit);
     let _ = std::fs::remove_dir_all(&dir);
 }
