@@ -29,6 +29,9 @@ pub struct Row {
     /// end to the end of recording (join).
     pub dispatch_ms: f64,
     pub start_skew_ms: f64,
+    /// Between the first and the last worker's finish (same frame): the
+    /// load balance's loss, threads idle while the last piece records.
+    pub end_spread_ms: f64,
     pub join_ms: f64,
     pub cv: Option<f64>,
     /// Every timed frame's record time, for the speedup's interval.
@@ -55,6 +58,8 @@ struct Breakdown {
     /// When the last thread to start started its first piece.
     last_start: f64,
     last_end: f64,
+    /// When the first thread to finish finished its last piece.
+    first_end: f64,
     /// The longest a thread was recording: from its first piece's start to
     /// its last piece's end.
     slowest: f64,
@@ -74,6 +79,7 @@ fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
         first_start: starts.clone().fold(f64::INFINITY, f64::min),
         last_start: starts.fold(0.0, f64::max),
         last_end: per_thread.values().map(|p| p.1).fold(0.0, f64::max),
+        first_end: per_thread.values().map(|p| p.1).fold(f64::INFINITY, f64::min),
         slowest: per_thread.values().map(|p| p.1 - p.0).fold(0.0, f64::max),
     }
 }
@@ -92,6 +98,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                 config: crate::scaling::config_of(&r.name, threads),
                 dispatch_ms: finite(b.first_start),
                 start_skew_ms: finite(b.last_start - b.first_start),
+                end_spread_ms: finite(b.last_end - b.first_end),
                 join_ms: finite(t.record_ms - b.last_end),
                 threads,
                 record_ms: median_of(r, |s| &s.record_ms, t.record_ms),
@@ -145,7 +152,7 @@ fn config_table(rows: &[&Row]) -> String {
         .find(|r| r.threads == 1)
         .map_or(&[][..], |r| &r.record_samples[..]);
     let mut s = String::from(
-        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | end spread ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let (sp, eff, kf) = match base {
@@ -176,12 +183,13 @@ fn config_table(rows: &[&Row]) -> String {
         .filter(|_| r.threads != 1)
         .map_or("–".into(), |e| format!("{:.2}×", e.lo));
         s += &format!(
-            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
             r.threads,
             r.record_ms,
             r.dispatch_ms,
             r.start_skew_ms,
             r.slowest_thread_ms,
+            r.end_spread_ms,
             r.join_ms,
             r.serial_ms,
             r.pool_reset_ms,
@@ -211,8 +219,8 @@ mod tests {
         ];
         let b = breakdown(&spans);
         assert_eq!(
-            (b.first_start, b.last_start, b.last_end),
-            (0.05, 0.12, 0.90)
+            (b.first_start, b.last_start, b.first_end, b.last_end),
+            (0.05, 0.12, 0.70, 0.90)
         );
         assert!((b.slowest - 0.85).abs() < 1e-12, "{}", b.slowest);
         let none = breakdown(&[]);
@@ -235,6 +243,7 @@ mod tests {
             slowest_thread_ms: ms,
             dispatch_ms: 0.0,
             start_skew_ms: 0.0,
+            end_spread_ms: 0.0,
             join_ms: 0.0,
             cv: None,
             record_samples: samples,
@@ -282,6 +291,7 @@ mod tests {
             slowest_thread_ms: ms,
             dispatch_ms: 0.0,
             start_skew_ms: 0.0,
+            end_spread_ms: 0.0,
             join_ms: 0.0,
             cv: None,
             record_samples: vec![],

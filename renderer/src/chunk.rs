@@ -103,29 +103,60 @@ pub fn thread_ranges(chunks: usize, threads: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
-/// Pieces per recording thread, at most: enough that a thread which starts
-/// late or records slowly leaves its remaining pieces to the others (on the
-/// 16-vCPU NVIDIA host equal ranges finished 0.9–2.3 ms apart), few enough
-/// that the per-secondary cost (begin, viewport, binds, end) stays small.
-pub const PIECES_PER_THREAD: usize = 4;
+/// The most rounds of pieces (see [`pieces`]): each round cuts half of
+/// what is left, so the last pieces are at most 1/2^ROUNDS of a thread's
+/// share, and a thread has at most this many pieces.
+pub const MAX_PIECE_ROUNDS: usize = 8;
 
 /// The fewest draws worth a secondary of their own when load balancing: a
-/// piece's fixed cost is a few draws' worth, so smaller scenes keep one
-/// piece per thread.
+/// piece's fixed cost (begin, viewport, binds, end) is a few draws' worth,
+/// so smaller scenes keep one piece per thread.
 pub const MIN_PIECE_DRAWS: usize = 256;
 
 /// The pieces `draws` draws are recorded in by `threads` threads: contiguous
 /// ranges in draw order (so the primary executes them in chunk order and the
-/// picture cannot depend on who recorded what). One piece per thread for
-/// small scenes, up to [`PIECES_PER_THREAD`] per thread for large ones;
-/// never fewer than `threads`, so every thread has a first piece of its own.
+/// picture cannot depend on who recorded what), claimed in that order.
+///
+/// Guided: the first round cuts half the draws into `threads` pieces, each
+/// later round half of what is left, down to pieces of
+/// [`MIN_PIECE_DRAWS`]; the last round takes the rest. Threads finish
+/// within about one last piece of each other, whoever started late or ran
+/// slowly. Equal quarters of a thread's share (the H200, 180,000 draws at
+/// 16 threads) left threads idle at the end for up to a quarter: 0.35 ms
+/// of the 1.83 ms frame outside any thread's work. One piece per thread for
+/// small scenes; never fewer pieces than threads, so every thread has a
+/// first piece of its own.
 pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
     let threads = threads.max(1);
     if threads == 1 {
         return thread_ranges(draws, 1);
     }
-    let count = (draws / MIN_PIECE_DRAWS).clamp(threads, threads * PIECES_PER_THREAD);
-    thread_ranges(draws, count)
+    let mut out: Vec<Range<usize>> = vec![];
+    let mut start = 0;
+    let mut left = draws;
+    for round in 0..MAX_PIECE_ROUNDS {
+        let half = left / 2;
+        let last = half / threads < MIN_PIECE_DRAWS || round + 1 == MAX_PIECE_ROUNDS;
+        let (take, count) = if last {
+            // The rest, in as many pieces as it has draws for (every
+            // thread one at least when this is the only round).
+            let floor = if out.is_empty() { threads } else { 1 };
+            (left, (left / MIN_PIECE_DRAWS).clamp(floor, threads))
+        } else {
+            (half, threads)
+        };
+        out.extend(
+            thread_ranges(take, count)
+                .into_iter()
+                .map(|r| start + r.start..start + r.end),
+        );
+        start += take;
+        left -= take;
+        if last {
+            break;
+        }
+    }
+    out
 }
 
 /// Whether draw item `index` is redrawn by the `slow-gpu` fault at
@@ -218,9 +249,21 @@ mod tests {
     fn pieces_balance_large_scenes_and_keep_small_ones_whole() {
         assert_eq!(pieces(196, 1), vec![0..196]);
         assert_eq!(pieces(196, 8).len(), 8, "small scene: one piece per thread");
-        assert_eq!(pieces(20_000, 2).len(), 8);
-        assert_eq!(pieces(180_000, 16).len(), 64);
         assert_eq!(pieces(3, 4), vec![0..1, 1..2, 2..3, 3..3]);
+        // Guided: halves, quarters, … of the draws, each round cut in
+        // `threads` pieces, until a piece would fall below the minimum.
+        let sizes = |draws, threads| -> Vec<usize> {
+            pieces(draws, threads).iter().map(|r| r.len()).collect()
+        };
+        assert_eq!(
+            sizes(20_000, 2),
+            [5000, 5000, 2500, 2500, 1250, 1250, 625, 625, 313, 312, 313, 312]
+        );
+        let large = sizes(180_000, 16);
+        assert_eq!(large.len(), 6 * 16);
+        assert_eq!((large[0], large[16], *large.last().unwrap()), (5625, 2813, 351));
+        // One round when halving would leave pieces below the minimum.
+        assert_eq!(sizes(6_000, 16), [375; 16]);
     }
 
     proptest! {
@@ -230,7 +273,11 @@ mod tests {
         fn pieces_cover_every_draw_once_in_order(draws in 0usize..200_000, threads in 1usize..64) {
             let p = pieces(draws, threads);
             prop_assert!(p.len() >= threads);
-            prop_assert!(p.len() <= threads * PIECES_PER_THREAD);
+            prop_assert!(p.len() <= threads * MAX_PIECE_ROUNDS);
+            // Never larger than an earlier piece: the last are the smallest.
+            for w in p.windows(2) {
+                prop_assert!(w[1].len() <= w[0].len() + 1, "{:?}", p);
+            }
             let mut next = 0;
             for r in &p {
                 prop_assert_eq!(r.start, next);
