@@ -79,7 +79,10 @@ fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
         first_start: starts.clone().fold(f64::INFINITY, f64::min),
         last_start: starts.fold(0.0, f64::max),
         last_end: per_thread.values().map(|p| p.1).fold(0.0, f64::max),
-        first_end: per_thread.values().map(|p| p.1).fold(f64::INFINITY, f64::min),
+        first_end: per_thread
+            .values()
+            .map(|p| p.1)
+            .fold(f64::INFINITY, f64::min),
         slowest: per_thread.values().map(|p| p.1 - p.0).fold(0.0, f64::max),
     }
 }

@@ -261,7 +261,10 @@ mod tests {
         );
         let large = sizes(180_000, 16);
         assert_eq!(large.len(), 6 * 16);
-        assert_eq!((large[0], large[16], *large.last().unwrap()), (5625, 2813, 351));
+        assert_eq!(
+            (large[0], large[16], *large.last().unwrap()),
+            (5625, 2813, 351)
+        );
         // One round when halving would leave pieces below the minimum.
         assert_eq!(sizes(6_000, 16), [375; 16]);
     }

@@ -769,6 +769,9 @@ impl Renderer {
                 framebuffer: target.framebuffer,
             },
         };
+        // A grid of instances is framed by its own bounds (it was framed by
+        // the one mesh it repeats: four boxes of a 300x300 grid in view).
+        let framed = cfg.bounds.as_ref().unwrap_or(&scene.bounds);
         let mut ctx = DrawContext {
             pipeline: passes.meshes[&cfg.mesh_state],
             layout: self.layouts.mesh,
@@ -779,15 +782,11 @@ impl Renderer {
             chunks: &scene.mesh.chunks,
             instances: &cfg.instances,
             view_projection: jitter(cfg)
-                * cfg
-                    .camera
-                    .view_projection(&scene.bounds, cfg.width, cfg.height),
+                * cfg.camera.view_projection(framed, cfg.width, cfg.height),
             texel_offset: cfg.texel_offset,
             flags: mesh_fragment_flags(cfg),
             untextured: &scene.untextured,
-            projection: cfg
-                .camera
-                .projection_params(&scene.bounds, cfg.width, cfg.height),
+            projection: cfg.camera.projection_params(framed, cfg.width, cfg.height),
             dropped_draw: None,
             swap_materials: cfg.swap_materials,
             draw_ids: cfg.draw_ids,

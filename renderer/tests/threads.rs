@@ -442,3 +442,54 @@ fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
         frame.timings.iter().map(|t| &t.threads).collect::<Vec<_>>()
     );
 }
+
+/// A grid of instances is framed by its bounds (`RenderConfig::bounds`):
+/// every instance is in the picture, so that a piece a thread dropped
+/// shows. The renderer framed the one mesh a grid repeats, and the bench
+/// grids showed four boxes of their 10,000 or 90,000.
+#[test]
+fn a_grid_is_framed_by_its_bounds_so_every_instance_shows() {
+    let mut r = renderer();
+    let scene = load_scene("box/glTF/BoxTextured.gltf");
+    let id = r.load(&scene).expect("upload the box");
+    let step = 1.5
+        * (0..3)
+            .map(|i| scene.bounds.max[i] - scene.bounds.min[i])
+            .fold(0.0f32, f32::max);
+    let grid: Vec<glam::Mat4> = (0..9)
+        .map(|i| {
+            let (c, r) = ((i % 3) as f32 - 1.0, (i / 3) as f32 - 1.0);
+            glam::Mat4::from_translation(glam::Vec3::new(c * step, 0.0, r * step))
+        })
+        .collect();
+    let mut bounds = scene.bounds;
+    for m in &grid {
+        for i in 0..3 {
+            bounds.min[i] = bounds.min[i].min(scene.bounds.min[i] + m.w_axis[i]);
+            bounds.max[i] = bounds.max[i].max(scene.bounds.max[i] + m.w_axis[i]);
+        }
+    }
+    let draw = |r: &mut Renderer, instances: &[glam::Mat4]| {
+        let mut cfg = RenderConfig::new(96, 96);
+        cfg.threads = 2;
+        cfg.camera = Camera::Framed {
+            yaw_deg: 0.0,
+            pitch_deg: 60.0,
+            fov_deg: 45.0,
+        };
+        cfg.instances = instances.to_vec();
+        cfg.bounds = Some(bounds);
+        let frame = r.render(id, &cfg).expect("render the grid");
+        frame.picture().clone()
+    };
+    let all = draw(&mut r, &grid);
+    assert_no_validation_errors(&r, "the grid");
+    // Each corner instance, left out, leaves its own mark on the picture.
+    for corner in [0, 2, 6, 8] {
+        let mut some = grid.clone();
+        some.remove(corner);
+        let d = diff(&draw(&mut r, &some), &all, 0, |_, _| true);
+        assert!(d.count > 20, "instance {corner} left out changed {d}");
+    }
+    assert_no_validation_errors(&r, "the grid less a corner");
+}

@@ -16,7 +16,8 @@ pub enum Injection {
     /// mask is full). Calibrates the timing gate: B runs with it, A without.
     SlowGpu { fraction: f32 },
     /// `drop-secondary`: with more than one recording thread, the last
-    /// thread's secondary command buffer is not executed, so its range of
+    /// secondary command buffer (the last piece of the draw order, the
+    /// smallest where pieces are guided) is not executed, so its range of
     /// draws is missing. One thread draws correctly: only the comparison
     /// across thread counts (equivalence) or the reference can see it.
     DropSecondary,
