@@ -121,7 +121,8 @@ pub const MIN_PIECE_DRAWS: usize = 256;
 /// later round half of what is left, down to pieces of
 /// [`MIN_PIECE_DRAWS`]; the last round takes the rest. Threads finish
 /// within about one last piece of each other, whoever started late or ran
-/// slowly. Equal quarters of a thread's share (the H200, 180,000 draws at
+/// slowly. The last round always has one piece a thread (the smallest):
+/// the recording pool gives each thread one of them as its own. Equal quarters of a thread's share (the H200, 180,000 draws at
 /// 16 threads) left threads idle at the end for up to a quarter: 0.35 ms
 /// of the 1.83 ms frame outside any thread's work. One piece per thread for
 /// small scenes; never fewer pieces than threads, so every thread has a
@@ -137,14 +138,10 @@ pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
     for round in 0..MAX_PIECE_ROUNDS {
         let half = left / 2;
         let last = half / threads < MIN_PIECE_DRAWS || round + 1 == MAX_PIECE_ROUNDS;
-        let (take, count) = if last {
-            // The rest, in as many pieces as it has draws for (every
-            // thread one at least when this is the only round).
-            let floor = if out.is_empty() { threads } else { 1 };
-            (left, (left / MIN_PIECE_DRAWS).clamp(floor, threads))
-        } else {
-            (half, threads)
-        };
+        // The last round, the rest, is one piece a thread too: the pool
+        // gives each thread one of these as its own (`record_pool`).
+        let take = if last { left } else { half };
+        let count = threads;
         out.extend(
             thread_ranges(take, count)
                 .into_iter()

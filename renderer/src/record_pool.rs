@@ -13,10 +13,13 @@
 //!   ([`RecordPool::set_spin_threads`]); on a CPU device such as lavapipe
 //!   they park at once, leaving the cores to its rasteriser;
 //! - a frame is cut into pieces (`chunk::pieces`, contiguous and in draw
-//!   order); thread `t` records piece `t` first, which gives every thread a
+//!   order, the largest first); thread `t` records the `t`-th of the last
+//!   `threads` pieces (the smallest) first, which gives every thread a
 //!   secondary of its own whatever the timing, and the rest are claimed
-//!   from a shared counter, so a thread that starts late or runs slowly
-//!   leaves its share to the others;
+//!   from a shared counter in order, so a thread that starts late or runs
+//!   slowly leaves its share to the others. Its own piece is a small one:
+//!   on the H200 the 16th of 16 threads started up to 1.3 ms late, and
+//!   with a large piece of its own the frame waited for it;
 //! - the calling thread only publishes the frame and waits (spinning while
 //!   a core is spare, then parked) for the last thread to finish.
 //!
@@ -80,6 +83,8 @@ enum Task<'a> {
 
 struct RecordTask<'a> {
     pieces: &'a [Range<usize>],
+    /// The frame's threads: the last `threads` pieces are theirs, one each.
+    threads: usize,
     ctx: &'a DrawContext<'a>,
     epoch: Instant,
     /// The next piece to claim.
@@ -191,11 +196,12 @@ impl RecordPool {
                 pieces.len()
             )));
         }
-        let next = AtomicUsize::new(threads);
+        let next = AtomicUsize::new(0);
         let out: Vec<OnceLock<Result<Recorded>>> =
             (0..pieces.len()).map(|_| OnceLock::new()).collect();
         let task = Task::Record(RecordTask {
             pieces,
+            threads,
             ctx,
             epoch,
             next: &next,
@@ -384,8 +390,9 @@ fn thread_loop(s: &Shared, index: usize) {
     }
 }
 
-/// Thread `index`'s share of a frame: its own piece, then whatever pieces
-/// are left. A failed piece is recorded as its error; the others go on.
+/// Thread `index`'s share of a frame: its own piece (the `index`-th of the
+/// last `threads`), then whatever pieces before those are left, claimed in
+/// order. A failed piece is recorded as its error; the others go on.
 fn record_share(
     dev: &ash::Device,
     slot: usize,
@@ -395,20 +402,26 @@ fn record_share(
 ) {
     let RecordTask {
         pieces,
+        threads,
         ctx,
         epoch,
         next,
         out,
     } = task;
     let mut rec = Recording::new(worker, slot);
-    let mut piece = index;
-    while piece < pieces.len() {
+    // The pieces claimed from the counter; the threads' own follow them.
+    let shared = pieces.len() - threads;
+    let mut piece = shared + index;
+    loop {
         let r = catch_unwind(AssertUnwindSafe(|| {
             rec.piece(dev, pieces[piece].clone(), ctx, *epoch)
         }))
         .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
         let _ = out[piece].set(r);
         piece = next.fetch_add(1, Ordering::Relaxed);
+        if piece >= shared {
+            break;
+        }
     }
 }
 

@@ -7,7 +7,7 @@
 #    .gl/bin/vkgate (guided), alternated ec, new, ec, new; then the new
 #    binary at 1, 2, 4, 8, 12, 14, 15 and 16 threads (is the 16th core the
 #    driver's and the caller's?); the seed mesh, ec then new.
-# Results in $OUT/results.tar.gz.
+# LOAD=0 leaves out step 1. Results in $OUT/results.tar.gz.
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-560}
 START=$(date +%s)
@@ -19,7 +19,9 @@ B=.gl/bin/vkgate EC=.gl/bin/vkgate-ec
 { lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
 
 step gen-mesh 60 $B gen-mesh --vertices 4000000 --out fixtures/seed-scale
-step load-bench 120 $B load-bench fixtures/seed-scale/seed.obj --rounds 2 --device nvidia
+if [ "${LOAD:-1}" = 1 ]; then
+  step load-bench 120 $B load-bench fixtures/seed-scale/seed.obj --rounds 2 --device nvidia
+fi
 for round in 1 2; do
   for who in ec new; do
     bin=$B; [ $who = ec ] && bin=$EC
