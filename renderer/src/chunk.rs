@@ -103,9 +103,10 @@ pub fn thread_ranges(chunks: usize, threads: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
-/// The most rounds of pieces (see [`pieces`]): each round cuts half of
-/// what is left, so the last pieces are at most 1/2^ROUNDS of a thread's
-/// share, and a thread has at most this many pieces.
+/// The most rounds of pieces (see [`pieces`]): each round but the last
+/// cuts half of what is left, so a frame has at most `threads` times this
+/// many pieces, and the last round's are no smaller than 1/2^(ROUNDS-1)
+/// of a thread's share.
 pub const MAX_PIECE_ROUNDS: usize = 8;
 
 /// The fewest draws worth a secondary of their own when load balancing: a
@@ -115,14 +116,16 @@ pub const MIN_PIECE_DRAWS: usize = 256;
 
 /// The pieces `draws` draws are recorded in by `threads` threads: contiguous
 /// ranges in draw order (so the primary executes them in chunk order and the
-/// picture cannot depend on who recorded what), claimed in that order.
+/// picture cannot depend on who recorded what). The recording pool hands
+/// each thread one of the last round's as its own and the rest out in
+/// order.
 ///
 /// Guided: the first round cuts half the draws into `threads` pieces, each
 /// later round half of what is left, down to pieces of
 /// [`MIN_PIECE_DRAWS`]; the last round takes the rest. Threads finish
 /// within about one last piece of each other, whoever started late or ran
-/// slowly. The last round always has one piece a thread (the smallest):
-/// the recording pool gives each thread one of them as its own. Equal quarters of a thread's share (the H200, 180,000 draws at
+/// slowly. The last round always has one piece a thread, no larger than
+/// the round before's (within a draw). Equal quarters of a thread's share (the H200, 180,000 draws at
 /// 16 threads) left threads idle at the end for up to a quarter: 0.35 ms
 /// of the 1.83 ms frame outside any thread's work. One piece per thread for
 /// small scenes; never fewer pieces than threads, so every thread has a

@@ -118,11 +118,16 @@ fn load_in(
     };
     let entry = dir.join(format!("{}.bin", blake3::hash(stamps.as_bytes()).to_hex()));
     let (content, read) = std::thread::scope(|s| {
-        let content = s.spawn(|| hash_file(path));
+        // A thread that cannot be started leaves the hash to this one.
+        let hashing = std::thread::Builder::new().spawn_scoped(s, || hash_file(path));
         let read = read_entry(&entry, &stamps);
-        (content.join(), read)
+        let content = match hashing {
+            Ok(h) => h.join().ok().and_then(|r| r.ok()),
+            Err(_) => hash_file(path).ok(),
+        };
+        (content, read)
     });
-    let Ok(Ok(content)) = content else {
+    let Some(content) = content else {
         return Ok((Scene::load(path)?, Outcome::Off));
     };
     let key = full_key(&stamps, &content);
@@ -156,15 +161,16 @@ fn full_key(stamps: &str, content: &blake3::Hash) -> String {
 /// material libraries, buffers, textures) with its size and mtime. Only the
 /// mesh is read (its content hash ends the key, [`full_key`]): a mesh in a
 /// crowded folder (`/tmp`) must not read its neighbours, and a material
-/// file cannot change without its mtime. The cache folder `cache` is left
-/// out, should it lie beside the mesh: its own entries are not the mesh's.
+/// file cannot change without its mtime. The cache's own entries are left
+/// out, should the cache folder `cache` lie beside the mesh (or be its
+/// folder): each store would change the key.
 fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
     let mesh = std::path::absolute(path)?;
     let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
     let mut files = vec![];
     collect(&folder, 2, &mut files);
     let cache = std::path::absolute(cache)?;
-    files.retain(|f| f != &mesh && !f.starts_with(&cache));
+    files.retain(|f| f != &mesh && !is_entry_of(f, &cache));
     files.sort();
     // A scene loaded with --allow-outside-paths may hold files from outside
     // the mesh's folder: it is never served to a run without the flag.
@@ -194,6 +200,17 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
         }
     }
     Ok(key)
+}
+
+/// Whether `file` is an entry of the cache in `cache` (or one being
+/// written): `<64 hex digits>.bin` or `.tmp.…` directly in that folder.
+fn is_entry_of(file: &Path, cache: &Path) -> bool {
+    let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let (stem, rest) = name.split_at(name.len().min(64));
+    file.parent() == Some(cache)
+        && stem.len() == 64
+        && stem.bytes().all(|b| b.is_ascii_hexdigit())
+        && (rest == ".bin" || rest.starts_with(".tmp."))
 }
 
 /// The BLAKE3 of a file's content.

@@ -63,8 +63,14 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
         why.contains("5 bytes after its ") && why.ends_with("-byte payload"),
         "{why}"
     );
-    // Another file's entry.
+    // Another file's entry: other stamps of the same length (the prefix
+    // check), and stamps too short to hold the stored key (the length cap).
     std::fs::write(&entry, &good).unwrap();
+    let other = key.replacen("cornell_box", "cornell_bot", 1);
+    assert_eq!(other.len(), key.len());
+    assert!(read_entry(&entry, &other)
+        .unwrap_err()
+        .contains("other file contents"));
     assert!(read_entry(&entry, "another key")
         .unwrap_err()
         .contains("other file contents"));
@@ -75,7 +81,7 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
 }
 
 #[test]
-fn the_key_changes_with_the_mesh_or_a_file_beside_it() {
+fn the_stamps_change_with_a_file_beside_the_mesh_not_with_cache_entries() {
     let dir = std::env::temp_dir().join(format!("vkgate-meshkey-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -87,7 +93,19 @@ fn the_key_changes_with_the_mesh_or_a_file_beside_it() {
     assert_eq!(stamps_of(&mesh, &dir.join("cache")).unwrap(), k1);
     let mtl = std::fs::read_to_string(dir.join("cornell_box.mtl")).unwrap();
     std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd ", 1)).unwrap();
-    assert_ne!(stamps_of(&mesh, &dir.join("cache")).unwrap(), k1);
+    let k2 = stamps_of(&mesh, &dir.join("cache")).unwrap();
+    assert_ne!(k2, k1);
+    // The mesh's own folder as the cache: its entries are not part of the
+    // key, its material libraries still are.
+    let name = format!("{}.bin", "a".repeat(64));
+    std::fs::write(dir.join(&name), b"entry").unwrap();
+    std::fs::write(dir.join(format!("{}.tmp.1.0", "b".repeat(64))), b"x").unwrap();
+    assert_eq!(stamps_of(&mesh, &dir).unwrap(), k2);
+    std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd  ", 1)).unwrap();
+    assert_ne!(stamps_of(&mesh, &dir).unwrap(), k2);
+    // Any other file beside the mesh is part of the key.
+    std::fs::write(dir.join("notes.bin"), b"x").unwrap();
+    assert!(stamps_of(&mesh, &dir).unwrap().contains("notes.bin"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
