@@ -207,10 +207,12 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
 fn is_entry_of(file: &Path, cache: &Path) -> bool {
     let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
     let (stem, rest) = name.split_at(name.len().min(64));
-    file.parent() == Some(cache)
-        && stem.len() == 64
+    let named_so = stem.len() == 64
         && stem.bytes().all(|b| b.is_ascii_hexdigit())
-        && (rest == ".bin" || rest.starts_with(".tmp."))
+        && (rest == ".bin" || rest.starts_with(".tmp."));
+    // The same folder however spelt (`a/../cache`, a symbolic link).
+    let real = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_owned());
+    named_so && file.parent().is_some_and(|dir| real(dir) == real(cache))
 }
 
 /// The BLAKE3 of a file's content.

@@ -101,6 +101,8 @@ fn the_stamps_change_with_a_file_beside_the_mesh_not_with_cache_entries() {
     std::fs::write(dir.join(&name), b"entry").unwrap();
     std::fs::write(dir.join(format!("{}.tmp.1.0", "b".repeat(64))), b"x").unwrap();
     assert_eq!(stamps_of(&mesh, &dir).unwrap(), k2);
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    assert_eq!(stamps_of(&mesh, &dir.join("sub").join("..")).unwrap(), k2);
     std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd  ", 1)).unwrap();
     assert_ne!(stamps_of(&mesh, &dir).unwrap(), k2);
     // Any other file beside the mesh is part of the key.
