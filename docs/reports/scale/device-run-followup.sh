@@ -13,12 +13,9 @@
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-560}
 START=$(date +%s)
-R=/tmp/results; rm -rf "$R"; mkdir -p "$R"
-for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
-export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 . docs/reports/scale/device-step.sh
-B=.gl/bin/vkgate OLD=.gl/bin/vkgate-old
-{ lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
+device_setup
+OLD=.gl/bin/vkgate-old
 
 step faults-profiles 200 env BUDGET_S=${FAULTS_S:-190} bash docs/reports/scale/device-run-faults-profiles.sh
 step floor-large 90 $B bench fixtures/bench-large.toml --device nvidia --repeat 40 --floor --out /tmp/blf

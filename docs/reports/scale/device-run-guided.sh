@@ -11,12 +11,9 @@
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-560}
 START=$(date +%s)
-R=/tmp/results; rm -rf "$R"; mkdir -p "$R"
-for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
-export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 . docs/reports/scale/device-step.sh
-B=.gl/bin/vkgate EC=.gl/bin/vkgate-ec
-{ lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
+device_setup
+EC=.gl/bin/vkgate-ec
 
 step gen-mesh 60 $B gen-mesh --vertices 4000000 --out fixtures/seed-scale
 if [ "${LOAD:-1}" = 1 ]; then

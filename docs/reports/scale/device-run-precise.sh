@@ -6,12 +6,8 @@
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-300}
 START=$(date +%s)
-R=/tmp/results; rm -rf "$R"; mkdir -p "$R"
-for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
-export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
 . docs/reports/scale/device-step.sh
-B=.gl/bin/vkgate
-{ lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
+device_setup
 sed 's/^threads = .*/threads = [1, 2, 4]/' fixtures/bench-large.toml > fixtures/bench-large-124.toml
 for run in a b; do
   step "precise-$run" 80 $B bench fixtures/bench-large-124.toml --device nvidia --repeat 200 --out "/tmp/p-$run"

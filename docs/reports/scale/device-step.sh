@@ -13,3 +13,14 @@ step() {
   local rc=$? ms=$(((${EPOCHREALTIME/./} - t0) / 1000))
   echo "$name: exit $rc in ${ms} ms (limit ${max} s)" >> "$R/steps.txt"
 }
+
+# `device_setup`: the Vulkan loader unpacked from .gl/*.deb, the
+# environment, $R made empty, B=.gl/bin/vkgate, and the host described in
+# $R/host.txt (lscpu, the GPU, vkgate's device list).
+device_setup() {
+  R=/tmp/results; rm -rf "$R"; mkdir -p "$R"
+  for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
+  export XDG_RUNTIME_DIR=/tmp XDG_CACHE_HOME=/tmp/cache
+  B=.gl/bin/vkgate
+  { lscpu; nvidia-smi -L; $B devices; } > "$R/host.txt" 2>&1
+}
