@@ -122,14 +122,14 @@ pub const MIN_PIECE_DRAWS: usize = 256;
 ///
 /// Guided: the first round cuts half the draws into `threads` pieces, each
 /// later round half of what is left, down to pieces of
-/// [`MIN_PIECE_DRAWS`]; the last round takes the rest. Threads finish
-/// within about one last piece of each other, whoever started late or ran
-/// slowly. The last round always has one piece a thread, no larger than
-/// the round before's (within a draw). Equal quarters of a thread's share (the H200, 180,000 draws at
-/// 16 threads) left threads idle at the end for up to a quarter: 0.35 ms
-/// of the 1.83 ms frame outside any thread's work. One piece per thread for
-/// small scenes; never fewer pieces than threads, so every thread has a
-/// first piece of its own.
+/// [`MIN_PIECE_DRAWS`]; the last round takes the rest, also in one piece a
+/// thread, no larger than the round before's (within a draw). Threads
+/// finish within about one last piece of each other, whoever started late
+/// or ran slowly. Equal quarters of a thread's share (the H200, 180,000
+/// draws at 16 threads) left threads idle at the end for up to a quarter:
+/// 0.35 ms of the 1.83 ms frame outside any thread's work. One piece per
+/// thread for small scenes; never fewer pieces than threads, so every
+/// thread has a piece of its own.
 pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
     let threads = threads.max(1);
     if threads == 1 {
@@ -144,9 +144,8 @@ pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
         // The last round, the rest, is one piece a thread too: the pool
         // gives each thread one of these as its own (`record_pool`).
         let take = if last { left } else { half };
-        let count = threads;
         out.extend(
-            thread_ranges(take, count)
+            thread_ranges(take, threads)
                 .into_iter()
                 .map(|r| start + r.start..start + r.end),
         );

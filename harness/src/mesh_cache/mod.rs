@@ -169,7 +169,7 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
     let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
     let mut files = vec![];
     collect(&folder, 2, &mut files);
-    let cache = std::path::absolute(cache)?;
+    let cache = real_path(&std::path::absolute(cache)?);
     files.retain(|f| f != &mesh && !is_entry_of(f, &cache));
     files.sort();
     // A scene loaded with --allow-outside-paths may hold files from outside
@@ -202,17 +202,21 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
     Ok(key)
 }
 
-/// Whether `file` is an entry of the cache in `cache` (or one being
-/// written): `<64 hex digits>.bin` or `.tmp.…` directly in that folder.
+/// Whether `file` is an entry of the cache in `cache` (a [`real_path`]),
+/// or one being written: `<64 hex digits>.bin` or `.tmp.…` directly in
+/// that folder, however the folder is spelt.
 fn is_entry_of(file: &Path, cache: &Path) -> bool {
     let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
     let (stem, rest) = name.split_at(name.len().min(64));
     let named_so = stem.len() == 64
         && stem.bytes().all(|b| b.is_ascii_hexdigit())
         && (rest == ".bin" || rest.starts_with(".tmp."));
-    // The same folder however spelt (`a/../cache`, a symbolic link).
-    let real = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_owned());
-    named_so && file.parent().is_some_and(|dir| real(dir) == real(cache))
+    named_so && file.parent().is_some_and(|dir| real_path(dir) == cache)
+}
+
+/// `p` with `..` and symbolic links resolved, where it exists.
+fn real_path(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_owned())
 }
 
 /// The BLAKE3 of a file's content.
