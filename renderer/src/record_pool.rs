@@ -20,11 +20,13 @@
 //!   slowly leaves its share to the others. Its own piece is a small one:
 //!   on the H200 the 16th of 16 threads started up to 1.3 ms late, and
 //!   with a large piece of its own the frame waited for it;
-//! - the calling thread only publishes the frame and waits (spinning while
-//!   a core is spare, then parked) for the last thread to finish.
+//! - the calling thread is thread 0: it publishes the frame, records its
+//!   share like the others, then waits (spinning while a core is spare,
+//!   then parked) for the last pool thread to finish. A frame of N threads
+//!   wakes N - 1 pool threads, and a frame of one wakes none.
 //!
 //! The workers (and their command pools) stay owned by the renderer and are
-//! lent each frame to exactly one pool thread; the secondaries come back in
+//! lent each frame to exactly one thread; the secondaries come back in
 //! piece order, which the primary executes. Once the frame's wait returns,
 //! the same threads can reset their pools for the slot in parallel
 //! ([`RecordPool::reset`]; the renderer does so for large pools), so that
@@ -232,8 +234,9 @@ impl RecordPool {
         })
     }
 
-    /// Publishes `task` to one pool thread per worker (starting any not yet
-    /// running) and waits until each is done with it.
+    /// Runs `task` on one thread per worker: the calling thread takes
+    /// worker 0's part, and pool threads 1.. (started here if not yet
+    /// running) take the others'; returns once each is done with it.
     fn run(
         &mut self,
         dev: &ash::Device,
@@ -248,8 +251,9 @@ impl RecordPool {
             slot,
             task,
         };
-        while self.threads.len() < threads {
-            let index = self.threads.len();
+        // The pool holds threads 1.., the caller is thread 0.
+        while self.threads.len() + 1 < threads {
+            let index = self.threads.len() + 1;
             let shared = Arc::clone(&self.shared);
             let handle = std::thread::Builder::new()
                 .name(format!("vkgate-record-{index}"))
@@ -259,10 +263,15 @@ impl RecordPool {
                 })?;
             self.threads.push(handle);
         }
+        if threads == 1 {
+            // No other thread to wake: record on this one.
+            take_part(&job, 0);
+            return Ok(());
+        }
         self.generation += 1;
         let s = &*self.shared;
         s.job.store(&job as *const Job as usize, Ordering::Relaxed);
-        s.running.store(threads, Ordering::Relaxed);
+        s.running.store(threads - 1, Ordering::Relaxed);
         {
             // Under the lock: a thread about to park checks the word while
             // holding it, so it cannot miss this frame.
@@ -273,11 +282,16 @@ impl RecordPool {
             );
             s.wake.notify_all();
         }
+        // The caller is already on a core: recording here saves a wake-up
+        // and leaves one core fewer to find for the pool (on the H200 the
+        // 16th of 16 pool threads started 0.7-1.5 ms late).
+        take_part(&job, 0);
         // SAFETY (of the lent `job`): this call does not return before
         // `running` is zero, and a thread touches the job only between
         // seeing this frame's word and decrementing `running` (panics in
         // recording are caught, so every participating thread decrements).
-        // Spinning while every core records would take one from them.
+        // Spinning while every core records would keep a late thread,
+        // whose own piece the frame waits for, from a core.
         wait_until_done(
             s,
             if threads < self.cores {
@@ -289,6 +303,19 @@ impl RecordPool {
         s.job.store(0, Ordering::Relaxed);
         Ok(())
     }
+}
+
+/// Thread `index`'s part of the job, with its worker.
+fn take_part(job: &Job<'_>, index: usize) {
+    // SAFETY: `index < workers.len()`, and `workers[index]` is lent to
+    // thread `index` alone for the job.
+    let worker = unsafe { &mut *job.workers.add(index) };
+    let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
+        Task::Record(task) => record_share(job.dev, job.slot, task, worker, index),
+        Task::Reset { out } => {
+            let _ = out[index].set(worker.reset(job.dev, job.slot).map(|_| ()));
+        }
+    }));
 }
 
 /// Spins for `spin` (or until `give_up` says so) until `ready` gives a
@@ -334,7 +361,8 @@ fn wait_until_done(s: &Shared, spin: Duration) {
     );
 }
 
-/// One pool thread: wait for a frame that includes it, record, repeat.
+/// Pool thread `index` (1..; the caller is thread 0): wait for a frame
+/// that includes it, record, repeat.
 fn thread_loop(s: &Shared, index: usize) {
     let mut seen = 0u64;
     // How long the last wait for a frame took, from the end of this
@@ -372,17 +400,12 @@ fn thread_loop(s: &Shared, index: usize) {
             continue; // this frame uses fewer threads
         }
         // SAFETY: `running > 0` until this thread decrements it below, so
-        // the job is alive (the caller published it before the word).
-        let job = unsafe { &*(s.job.load(Ordering::Relaxed) as *const Job) };
-        // SAFETY: `index < threads = workers.len()`, and `workers[index]`
-        // is lent to this thread alone for the frame.
-        let worker = unsafe { &mut *job.workers.add(index) };
-        let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
-            Task::Record(task) => record_share(job.dev, job.slot, task, worker, index),
-            Task::Reset { out } => {
-                let _ = out[index].set(worker.reset(job.dev, job.slot).map(|_| ()));
-            }
-        }));
+        // the job is alive (the caller published it before the word), and
+        // `index < threads = workers.len()`.
+        take_part(
+            unsafe { &*(s.job.load(Ordering::Relaxed) as *const Job) },
+            index,
+        );
         if s.running.fetch_sub(1, Ordering::AcqRel) == 1 {
             let _g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
             s.done.notify_one();

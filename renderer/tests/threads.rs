@@ -16,21 +16,16 @@ use vkgate_renderer::{
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
 
 /// Checks one frame's spans (one per piece) for `threads` recording threads
-/// over `draws` draws; `caller` is the id of the thread that called `render`.
+/// over `draws` draws.
 ///
 /// This fails if one thread recorded everything: either every span names the
 /// same thread (caught by "threads recorded"), or one span holds all the
 /// draws while the others are empty (caught by "non-empty whenever draws ≥
-/// pieces"), or the recording ran on the calling thread (caught by "not the
-/// caller"). A pool shared between threads, a thread using two pools, a gap,
+/// pieces"). (The calling thread may be one of them: the pool's thread 0.)
+/// A pool shared between threads, a thread using two pools, a gap,
 /// an overlap or an out-of-order piece fails as well; the unit test below
 /// feeds such fabricated lists through this same function.
-fn check_spans(
-    spans: &[ThreadSpan],
-    threads: usize,
-    draws: usize,
-    caller: &str,
-) -> Result<(), String> {
+fn check_spans(spans: &[ThreadSpan], threads: usize, draws: usize) -> Result<(), String> {
     if spans.len() < threads {
         return Err(format!("{} spans for {threads} threads", spans.len()));
     }
@@ -53,13 +48,6 @@ fn check_spans(
         return Err(format!(
             "{} distinct pools among {threads} threads",
             pools.len()
-        ));
-    }
-    if let Some(s) = spans.iter().find(|s| s.thread == caller) {
-        return Err(format!(
-            "span of draws {}..{} was recorded on the calling thread {caller}",
-            s.first_draw,
-            s.first_draw + s.draws
         ));
     }
     let mut next = 0;
@@ -102,7 +90,6 @@ fn mask_renders_identically_on_any_thread_count() {
         draws >= *THREADS.iter().max().unwrap(),
         "the mask has only {draws} draws; the test needs at least one per thread"
     );
-    let caller = format!("{:?}", std::thread::current().id());
     for samples in [4, 1] {
         let mut first: Option<image::RgbaImage> = None;
         for threads in THREADS {
@@ -122,7 +109,7 @@ fn mask_renders_identically_on_any_thread_count() {
                 .unwrap_or_else(|e| panic!("x{samples}, {threads} threads: {e}"));
             assert_no_validation_errors(&r, &format!("x{samples}, {threads} threads"));
             for t in &frame.timings {
-                if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
+                if let Err(e) = check_spans(&t.threads, threads, draws) {
                     panic!(
                         "x{samples}, {threads} threads: {e}\nspans: {:#?}",
                         t.threads
@@ -165,20 +152,19 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         end_ms: 0.2,
         reset_ms: 0.01,
     };
-    let caller = "ThreadId(1)";
     let good = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(8)", 11, 3, 2)];
-    assert_eq!(check_spans(&good, 2, 5, caller), Ok(()));
+    assert_eq!(check_spans(&good, 2, 5), Ok(()));
     // Fewer draws than threads: empty ranges are allowed.
     let few = vec![span("ThreadId(7)", 10, 0, 1), span("ThreadId(8)", 11, 1, 0)];
-    assert_eq!(check_spans(&few, 2, 1, caller), Ok(()));
+    assert_eq!(check_spans(&few, 2, 1), Ok(()));
     // Pieces: a thread may record several, in any interleaving.
     let pieces = vec![
         span("ThreadId(7)", 10, 0, 2),
         span("ThreadId(8)", 11, 2, 1),
         span("ThreadId(7)", 10, 3, 2),
     ];
-    assert_eq!(check_spans(&pieces, 2, 5, caller), Ok(()));
-    let bad: [(&str, Vec<ThreadSpan>); 8] = [
+    assert_eq!(check_spans(&pieces, 2, 5), Ok(()));
+    let bad: [(&str, Vec<ThreadSpan>); 7] = [
         (
             "one thread recorded every range",
             vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 11, 3, 2)],
@@ -186,10 +172,6 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         (
             "one range holds every draw",
             vec![span("ThreadId(7)", 10, 0, 5), span("ThreadId(8)", 11, 5, 0)],
-        ),
-        (
-            "recorded on the caller",
-            vec![span(caller, 10, 0, 3), span("ThreadId(8)", 11, 3, 2)],
         ),
         (
             "shared pool",
@@ -215,7 +197,7 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
     ];
     for (what, spans) in bad {
         assert!(
-            check_spans(&spans, 2, 5, caller).is_err(),
+            check_spans(&spans, 2, 5).is_err(),
             "the checker accepted: {what}"
         );
     }
@@ -259,16 +241,19 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
             for t in &frame.timings {
-                // The floor records on the calling thread by design when
-                // it has one thread.
-                let caller = if recorder == Recorder::Floor && threads == 1 {
-                    "-"
-                } else {
-                    &caller
-                };
-                if let Err(e) = check_spans(&t.threads, threads, draws, caller) {
+                if let Err(e) = check_spans(&t.threads, threads, draws) {
                     panic!("{what}: {e}\nspans: {:#?}", t.threads);
                 }
+                // Who records: the pool's thread 0 is the caller (a wake-up
+                // saved), scoped threads are spawned for every range, and
+                // the floor of one thread issues its calls on the caller.
+                let caller_records = t.threads.iter().any(|s| s.thread == caller);
+                let by_design = match recorder {
+                    Recorder::Pool => true,
+                    Recorder::Scoped => false,
+                    Recorder::Floor => threads == 1,
+                };
+                assert_eq!(caller_records, by_design, "{what}: the caller records");
                 let expected = match recorder {
                     Recorder::Pool => vkgate_renderer::chunk::pieces(draws, threads).len(),
                     Recorder::Scoped | Recorder::Floor => threads,
@@ -361,7 +346,6 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
     let mut r = renderer();
     let scene = load_scene("box/glTF/BoxTextured.gltf");
     let id = r.load(&scene).expect("upload the box");
-    let caller = format!("{:?}", std::thread::current().id());
     let mut first: Option<image::RgbaImage> = None;
     // 8 and 2,400 instances of the one-chunk box: a few draws per thread
     // (the caller resets), and 1,200 a thread at 2 threads (the pool's
@@ -380,7 +364,7 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
             for t in &frame.timings {
-                if let Err(e) = check_spans(&t.threads, threads, draws, &caller) {
+                if let Err(e) = check_spans(&t.threads, threads, draws) {
                     panic!("{what}: {e}");
                 }
                 assert_no_reset_while_recording(&t.threads, &what);
