@@ -116,9 +116,8 @@ pub const MIN_PIECE_DRAWS: usize = 256;
 
 /// The pieces `draws` draws are recorded in by `threads` threads: contiguous
 /// ranges in draw order (so the primary executes them in chunk order and the
-/// picture cannot depend on who recorded what). The recording pool hands
-/// each thread one of the last round's as its own and the rest out in
-/// order.
+/// picture cannot depend on who recorded what). The recording pool's
+/// threads claim them in order.
 ///
 /// Guided: the first round cuts half the draws into `threads` pieces, each
 /// later round half of what is left, down to pieces of
@@ -128,8 +127,7 @@ pub const MIN_PIECE_DRAWS: usize = 256;
 /// or ran slowly. Equal quarters of a thread's share (the H200, 180,000
 /// draws at 16 threads) left threads idle at the end for up to a quarter:
 /// 0.35 ms of the 1.83 ms frame outside any thread's work. One piece per
-/// thread for small scenes; never fewer pieces than threads, so every
-/// thread has a piece of its own.
+/// thread for small scenes; never fewer pieces than threads.
 pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
     let threads = threads.max(1);
     if threads == 1 {
@@ -141,8 +139,7 @@ pub fn pieces(draws: usize, threads: usize) -> Vec<Range<usize>> {
     for round in 0..MAX_PIECE_ROUNDS {
         let half = left / 2;
         let last = half / threads < MIN_PIECE_DRAWS || round + 1 == MAX_PIECE_ROUNDS;
-        // The last round, the rest, is one piece a thread too: the pool
-        // gives each thread one of these as its own (`record_pool`).
+        // The last round, the rest, is one piece a thread too.
         let take = if last { left } else { half };
         out.extend(
             thread_ranges(take, threads)

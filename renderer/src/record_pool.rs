@@ -13,22 +13,27 @@
 //!   ([`RecordPool::set_spin_threads`]); on a CPU device such as lavapipe
 //!   they park at once, leaving the cores to its rasteriser;
 //! - a frame is cut into pieces (`chunk::pieces`, contiguous and in draw
-//!   order, the largest first); thread `t` records the `t`-th of the last
-//!   `threads` pieces (the smallest) first, which gives every thread a
-//!   secondary of its own whatever the timing, and the rest are claimed
-//!   from a shared counter in order, so a thread that starts late or runs
-//!   slowly leaves its share to the others. Its own piece is a small one:
-//!   on the H200 the 16th of 16 threads started up to 1.3 ms late, and
-//!   with a large piece of its own the frame waited for it;
-//! - the calling thread is thread 0: it publishes the frame, records its
-//!   share like the others, then waits (spinning while a core is spare,
-//!   then parked) for the last pool thread to finish. A frame of N threads
-//!   wakes N - 1 pool threads, and a frame of one wakes none.
+//!   order, the largest first), which the frame's threads claim from a
+//!   shared counter in order, each recording what it claims into its own
+//!   pool, so a thread that starts late or runs slowly leaves its share to
+//!   the others;
+//! - the calling thread is thread 0: it publishes the frame and claims
+//!   pieces like the others. A frame of N threads wakes N - 1 pool threads,
+//!   and a frame of one wakes none;
+//! - once every piece is claimed the caller closes the frame: it waits
+//!   (spinning while a core is spare, then parked) for the threads that
+//!   entered it, and a thread that comes later leaves it alone. Nothing
+//!   waits for a thread that has not started: on the H200 the 16th of 16
+//!   threads started 0.7-1.5 ms late, and with a piece reserved for each
+//!   thread every frame waited for it. A frame may so be recorded by fewer
+//!   threads than it was given (all of it by the caller, if the others
+//!   wake after it is done); the picture is the same.
 //!
-//! The workers (and their command pools) stay owned by the renderer and are
-//! lent each frame to exactly one thread; the secondaries come back in
-//! piece order, which the primary executes. Once the frame's wait returns,
-//! the same threads can reset their pools for the slot in parallel
+//! The workers (and their command pools) stay owned by the renderer and
+//! are lent each frame to exactly one thread (worker `t` to thread `t`);
+//! the secondaries come back in piece order, which the primary executes.
+//! Once the frame's wait returns, the threads can reset the pools for the
+//! slot in parallel, each claiming workers from a counter
 //! ([`RecordPool::reset`]; the renderer does so for large pools), so that
 //! the next recording starts from empty pools instead of paying the reset
 //! on its critical path.
@@ -65,9 +70,18 @@ const LONG_SPIN: Duration = Duration::from_millis(50);
 const COUNT_BITS: u32 = 16;
 const STOP: u64 = u64::MAX;
 
+/// The frame's entry word (`Shared::entry`): the generation's low 32 bits
+/// above [`CLOSED`], and below it how many pool threads are inside.
+const CLOSED: u64 = 1 << 31;
+const INSIDE: u64 = CLOSED - 1;
+
+fn entry_generation(generation: u64) -> u64 {
+    generation << 32
+}
+
 /// What one frame asks of the pool. Lives on the caller's stack for the
-/// frame; the threads reach it through `Shared::job` only while `running`
-/// is non-zero.
+/// frame; a pool thread reaches it through `Shared::job` only between
+/// entering the frame and leaving it (`Shared::entry`).
 struct Job<'a> {
     dev: &'a ash::Device,
     /// `workers[t]` is lent to thread `t` alone.
@@ -79,14 +93,15 @@ struct Job<'a> {
 enum Task<'a> {
     /// Record the frame's pieces.
     Record(RecordTask<'a>),
-    /// Reset the slot's pool, each thread its own worker's.
-    Reset { out: &'a [OnceLock<Result<()>>] },
+    /// Reset the slot's pool of every worker, claimed from `next`.
+    Reset {
+        next: &'a AtomicUsize,
+        out: &'a [OnceLock<Result<()>>],
+    },
 }
 
 struct RecordTask<'a> {
     pieces: &'a [Range<usize>],
-    /// The frame's threads: the last `threads` pieces are theirs, one each.
-    threads: usize,
     ctx: &'a DrawContext<'a>,
     epoch: Instant,
     /// The next piece to claim.
@@ -99,12 +114,16 @@ struct RecordTask<'a> {
 struct Shared {
     /// See [`COUNT_BITS`].
     frame: AtomicU64,
-    /// The current job, type-erased (`*const Job`), valid while `running > 0`.
+    /// The current job, type-erased (`*const Job`), valid for a thread
+    /// inside the frame.
     job: AtomicUsize,
-    /// Threads of the current frame not yet done with it.
-    running: AtomicUsize,
+    /// The frame's generation, whether it is closed and the pool threads
+    /// inside it (see [`CLOSED`]): a thread enters only an open frame of
+    /// the generation it saw, and the caller returns only once the frame
+    /// is closed and empty.
+    entry: AtomicU64,
     /// Parking for idle threads (frame published) and for the caller (last
-    /// thread done).
+    /// thread out).
     idle: Mutex<()>,
     wake: Condvar,
     finished: Mutex<()>,
@@ -203,7 +222,6 @@ impl RecordPool {
             (0..pieces.len()).map(|_| OnceLock::new()).collect();
         let task = Task::Record(RecordTask {
             pieces,
-            threads,
             ctx,
             epoch,
             next: &next,
@@ -219,24 +237,34 @@ impl RecordPool {
             .collect()
     }
 
-    /// Resets `slot`'s pool of every worker, each on the pool thread it is
-    /// lent to while recording, in parallel. The caller guarantees that the
+    /// Resets `slot`'s pool of every worker, in parallel on the frame's
+    /// threads. The caller guarantees that the
     /// GPU is done with the slot (its frame's wait returned).
     pub fn reset(&mut self, dev: &ash::Device, workers: &mut [Worker], slot: usize) -> Result<()> {
         if workers.is_empty() {
             return Ok(());
         }
+        let next = AtomicUsize::new(0);
         let out: Vec<OnceLock<Result<()>>> = (0..workers.len()).map(|_| OnceLock::new()).collect();
-        self.run(dev, workers, slot, Task::Reset { out: &out })?;
+        self.run(
+            dev,
+            workers,
+            slot,
+            Task::Reset {
+                next: &next,
+                out: &out,
+            },
+        )?;
         out.into_iter().try_for_each(|o| {
             o.into_inner()
                 .unwrap_or_else(|| Err(RenderError::Internal("a pool was not reset".into())))
         })
     }
 
-    /// Runs `task` on one thread per worker: the calling thread takes
-    /// worker 0's part, and pool threads 1.. (started here if not yet
-    /// running) take the others'; returns once each is done with it.
+    /// Runs `task` on as many threads as there are workers: the calling
+    /// thread (thread 0) and pool threads 1.. (started here if not yet
+    /// running), each taking part from when it enters until nothing is
+    /// left to claim; returns once every thread that entered has left.
     fn run(
         &mut self,
         dev: &ash::Device,
@@ -251,7 +279,6 @@ impl RecordPool {
             slot,
             task,
         };
-        // The pool holds threads 1.., the caller is thread 0.
         while self.threads.len() + 1 < threads {
             let index = self.threads.len() + 1;
             let shared = Arc::clone(&self.shared);
@@ -271,7 +298,8 @@ impl RecordPool {
         self.generation += 1;
         let s = &*self.shared;
         s.job.store(&job as *const Job as usize, Ordering::Relaxed);
-        s.running.store(threads - 1, Ordering::Relaxed);
+        s.entry
+            .store(entry_generation(self.generation), Ordering::Relaxed);
         {
             // Under the lock: a thread about to park checks the word while
             // holding it, so it cannot miss this frame.
@@ -282,40 +310,78 @@ impl RecordPool {
             );
             s.wake.notify_all();
         }
-        // The caller is already on a core: recording here saves a wake-up
-        // and leaves one core fewer to find for the pool (on the H200 the
-        // 16th of 16 pool threads started 0.7-1.5 ms late).
+        // The caller is already on a core: taking part here saves a
+        // wake-up and leaves one core fewer to find for the pool.
         take_part(&job, 0);
-        // SAFETY (of the lent `job`): this call does not return before
-        // `running` is zero, and a thread touches the job only between
-        // seeing this frame's word and decrementing `running` (panics in
-        // recording are caught, so every participating thread decrements).
-        // Spinning while every core records would keep a late thread,
-        // whose own piece the frame waits for, from a core.
-        wait_until_done(
-            s,
-            if threads < self.cores {
-                SPIN
-            } else {
-                Duration::ZERO
-            },
-        );
+        // Everything is claimed: a thread that has not entered yet would
+        // find nothing to do, so it is not waited for.
+        let inside = s.entry.fetch_or(CLOSED, Ordering::AcqRel) & INSIDE;
+        // SAFETY (of the lent `job`): a pool thread touches it only between
+        // entering this open frame and leaving it (panics in recording are
+        // caught, so every thread that enters leaves), and this call does
+        // not return before the closed frame is empty. Spinning while
+        // every core records would take one from them.
+        if inside > 0 {
+            wait_until_empty(
+                s,
+                if threads < self.cores {
+                    SPIN
+                } else {
+                    Duration::ZERO
+                },
+            );
+        }
         s.job.store(0, Ordering::Relaxed);
         Ok(())
     }
 }
 
-/// Thread `index`'s part of the job, with its worker.
+/// Thread `index`'s part of the job: claims from the job's counter until
+/// nothing is left.
 fn take_part(job: &Job<'_>, index: usize) {
-    // SAFETY: `index < workers.len()`, and `workers[index]` is lent to
-    // thread `index` alone for the job.
-    let worker = unsafe { &mut *job.workers.add(index) };
     let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
-        Task::Record(task) => record_share(job.dev, job.slot, task, worker, index),
-        Task::Reset { out } => {
-            let _ = out[index].set(worker.reset(job.dev, job.slot).map(|_| ()));
+        Task::Record(task) => {
+            // SAFETY: `index < workers.len()`, and `workers[index]` is lent
+            // to thread `index` alone for the frame.
+            let worker = unsafe { &mut *job.workers.add(index) };
+            record_share(job.dev, job.slot, task, worker);
         }
+        Task::Reset { next, out } => loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(done) = out.get(i) else { break };
+            // SAFETY: `i < out.len() = workers.len()`, and the counter
+            // hands worker `i` to this thread alone.
+            let worker = unsafe { &mut *job.workers.add(i) };
+            let _ = done.set(worker.reset(job.dev, job.slot).map(|_| ()));
+        },
     }));
+}
+
+/// Enters the frame of `generation` if it is still open.
+fn enter(s: &Shared, generation: u64) -> bool {
+    let mut e = s.entry.load(Ordering::Acquire);
+    loop {
+        if e & !(CLOSED | INSIDE) != entry_generation(generation) || e & CLOSED != 0 {
+            return false;
+        }
+        match s
+            .entry
+            .compare_exchange_weak(e, e + 1, Ordering::AcqRel, Ordering::Acquire)
+        {
+            Ok(_) => return true,
+            Err(now) => e = now,
+        }
+    }
+}
+
+/// Leaves the frame; the last thread out of a closed frame wakes the
+/// caller.
+fn leave(s: &Shared) {
+    let before = s.entry.fetch_sub(1, Ordering::AcqRel);
+    if before & CLOSED != 0 && before & INSIDE == 1 {
+        let _g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
+        s.done.notify_one();
+    }
 }
 
 /// Spins for `spin` (or until `give_up` says so) until `ready` gives a
@@ -351,13 +417,13 @@ fn spin_then_park<T>(
     }
 }
 
-fn wait_until_done(s: &Shared, spin: Duration) {
+fn wait_until_empty(s: &Shared, spin: Duration) {
     spin_then_park(
         &s.finished,
         &s.done,
         spin,
         || false,
-        || (s.running.load(Ordering::Acquire) == 0).then_some(()),
+        || (s.entry.load(Ordering::Acquire) & INSIDE == 0).then_some(()),
     );
 }
 
@@ -396,55 +462,45 @@ fn thread_loop(s: &Shared, index: usize) {
         }
         seen = word;
         let threads = (word & ((1 << COUNT_BITS) - 1)) as usize;
-        if index >= threads {
-            continue; // this frame uses fewer threads
+        // A frame of fewer threads, or one done before this thread came.
+        if index >= threads || !enter(s, word >> COUNT_BITS) {
+            continue;
         }
-        // SAFETY: `running > 0` until this thread decrements it below, so
-        // the job is alive (the caller published it before the word), and
+        // SAFETY: inside the open frame the job is alive (the caller
+        // published it before the entry word and the frame word), and
         // `index < threads = workers.len()`.
         take_part(
             unsafe { &*(s.job.load(Ordering::Relaxed) as *const Job) },
             index,
         );
-        if s.running.fetch_sub(1, Ordering::AcqRel) == 1 {
-            let _g = s.finished.lock().unwrap_or_else(|e| e.into_inner());
-            s.done.notify_one();
-        }
+        leave(s);
     }
 }
 
-/// Thread `index`'s share of a frame: its own piece (the `index`-th of the
-/// last `threads`), then whatever pieces before those are left, claimed in
-/// order. A failed piece is recorded as its error; the others go on.
-fn record_share(
-    dev: &ash::Device,
-    slot: usize,
-    task: &RecordTask<'_>,
-    worker: &mut Worker,
-    index: usize,
-) {
+/// A thread's share of a frame: the pieces it claims, in order, recorded
+/// into its own worker's pool. A failed piece is recorded as its error; the
+/// others go on.
+fn record_share(dev: &ash::Device, slot: usize, task: &RecordTask<'_>, worker: &mut Worker) {
     let RecordTask {
         pieces,
-        threads,
         ctx,
         epoch,
         next,
         out,
     } = task;
+    let claim = || next.fetch_add(1, Ordering::Relaxed);
+    let mut piece = claim();
+    if piece >= pieces.len() {
+        return; // came after everything was claimed
+    }
     let mut rec = Recording::new(worker, slot);
-    // The pieces claimed from the counter; the threads' own follow them.
-    let shared = pieces.len() - threads;
-    let mut piece = shared + index;
-    loop {
+    while let Some(range) = pieces.get(piece) {
         let r = catch_unwind(AssertUnwindSafe(|| {
-            rec.piece(dev, pieces[piece].clone(), ctx, *epoch)
+            rec.piece(dev, range.clone(), ctx, *epoch)
         }))
         .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
         let _ = out[piece].set(r);
-        piece = next.fetch_add(1, Ordering::Relaxed);
-        if piece >= shared {
-            break;
-        }
+        piece = claim();
     }
 }
 

@@ -153,9 +153,10 @@ impl RenderConfig {
 /// How the worker threads that record secondaries are provided.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Recorder {
-    /// Threads that live as long as the renderer (no spawn per frame),
-    /// recording the frame in pieces: each its own first, the rest claimed
-    /// from a shared counter (`record_pool`).
+    /// Threads that live as long as the renderer (no spawn per frame), the
+    /// calling thread among them, recording the frame in pieces claimed
+    /// from a shared counter; a thread that comes after every piece is
+    /// claimed is not waited for (`record_pool`).
     #[default]
     Pool,
     /// `std::thread::scope` threads spawned and joined every frame, one

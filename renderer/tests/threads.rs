@@ -15,17 +15,34 @@ use vkgate_renderer::{
 
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
 
+/// Who records a frame of N threads.
+#[derive(Clone, Copy, PartialEq)]
+enum Threads {
+    /// Every one of the N (scoped threads, the floor): one range each.
+    Every,
+    /// Between 1 and N: the pool's threads claim pieces, and one that comes
+    /// after everything is claimed is not waited for.
+    AtMost,
+}
+
 /// Checks one frame's spans (one per piece) for `threads` recording threads
 /// over `draws` draws.
 ///
-/// This fails if one thread recorded everything: either every span names the
-/// same thread (caught by "threads recorded"), or one span holds all the
-/// draws while the others are empty (caught by "non-empty whenever draws ≥
-/// pieces"). (The calling thread may be one of them: the pool's thread 0.)
-/// A pool shared between threads, a thread using two pools, a gap,
-/// an overlap or an out-of-order piece fails as well; the unit test below
-/// feeds such fabricated lists through this same function.
-fn check_spans(spans: &[ThreadSpan], threads: usize, draws: usize) -> Result<(), String> {
+/// With [`Threads::Every`] this fails if one thread recorded everything:
+/// either every span names the same thread (caught by "threads recorded"),
+/// or one span holds all the draws while the others are empty (caught by
+/// "non-empty whenever draws ≥ pieces"). (The calling thread may be one of
+/// them: the pool's thread 0.) A pool shared between threads, a thread
+/// using two pools, more threads than asked for, a gap, an overlap or an
+/// out-of-order piece fails either way; the unit test below feeds such
+/// fabricated lists through this same function. That the pool's frames do
+/// use several threads is checked across frames (`pieces_claimed_...`).
+fn check_spans(
+    spans: &[ThreadSpan],
+    threads: usize,
+    draws: usize,
+    who: Threads,
+) -> Result<(), String> {
     if spans.len() < threads {
         return Err(format!("{} spans for {threads} threads", spans.len()));
     }
@@ -33,7 +50,8 @@ fn check_spans(spans: &[ThreadSpan], threads: usize, draws: usize) -> Result<(),
     for s in spans {
         pools_of.entry(&s.thread).or_default().insert(s.pool);
     }
-    if pools_of.len() != threads {
+    let recorded_by = pools_of.len();
+    if recorded_by > threads || (who == Threads::Every && recorded_by != threads) {
         return Err(format!(
             "{} threads recorded for {threads} threads: {:?}",
             pools_of.len(),
@@ -44,9 +62,9 @@ fn check_spans(spans: &[ThreadSpan], threads: usize, draws: usize) -> Result<(),
         return Err(format!("thread {t} recorded with {} pools: {p:?}", p.len()));
     }
     let pools: BTreeSet<u64> = pools_of.values().flatten().copied().collect();
-    if pools.len() != threads {
+    if pools.len() != recorded_by {
         return Err(format!(
-            "{} distinct pools among {threads} threads",
+            "{} distinct pools among {recorded_by} threads",
             pools.len()
         ));
     }
@@ -109,7 +127,7 @@ fn mask_renders_identically_on_any_thread_count() {
                 .unwrap_or_else(|e| panic!("x{samples}, {threads} threads: {e}"));
             assert_no_validation_errors(&r, &format!("x{samples}, {threads} threads"));
             for t in &frame.timings {
-                if let Err(e) = check_spans(&t.threads, threads, draws) {
+                if let Err(e) = check_spans(&t.threads, threads, draws, Threads::AtMost) {
                     panic!(
                         "x{samples}, {threads} threads: {e}\nspans: {:#?}",
                         t.threads
@@ -153,18 +171,22 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         reset_ms: 0.01,
     };
     let good = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(8)", 11, 3, 2)];
-    assert_eq!(check_spans(&good, 2, 5), Ok(()));
+    assert_eq!(check_spans(&good, 2, 5, Threads::Every), Ok(()));
     // Fewer draws than threads: empty ranges are allowed.
     let few = vec![span("ThreadId(7)", 10, 0, 1), span("ThreadId(8)", 11, 1, 0)];
-    assert_eq!(check_spans(&few, 2, 1), Ok(()));
+    assert_eq!(check_spans(&few, 2, 1, Threads::Every), Ok(()));
     // Pieces: a thread may record several, in any interleaving.
     let pieces = vec![
         span("ThreadId(7)", 10, 0, 2),
         span("ThreadId(8)", 11, 2, 1),
         span("ThreadId(7)", 10, 3, 2),
     ];
-    assert_eq!(check_spans(&pieces, 2, 5), Ok(()));
-    let bad: [(&str, Vec<ThreadSpan>); 7] = [
+    assert_eq!(check_spans(&pieces, 2, 5, Threads::Every), Ok(()));
+    // The pool: one thread may have claimed every piece, with one pool.
+    let alone = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 10, 3, 2)];
+    assert_eq!(check_spans(&alone, 2, 5, Threads::AtMost), Ok(()));
+    assert!(check_spans(&alone, 2, 5, Threads::Every).is_err());
+    let bad: [(&str, Vec<ThreadSpan>); 8] = [
         (
             "one thread recorded every range",
             vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 11, 3, 2)],
@@ -187,6 +209,14 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         ),
         ("too few spans", vec![span("ThreadId(7)", 10, 0, 5)]),
         (
+            "three threads for two",
+            vec![
+                span("ThreadId(7)", 10, 0, 2),
+                span("ThreadId(8)", 11, 2, 2),
+                span("ThreadId(9)", 12, 4, 1),
+            ],
+        ),
+        (
             "a thread switched pools",
             vec![
                 span("ThreadId(7)", 10, 0, 2),
@@ -196,10 +226,15 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         ),
     ];
     for (what, spans) in bad {
-        assert!(
-            check_spans(&spans, 2, 5).is_err(),
-            "the checker accepted: {what}"
-        );
+        let every = check_spans(&spans, 2, 5, Threads::Every);
+        assert!(every.is_err(), "the checker accepted: {what}");
+        if what != "one thread recorded every range" {
+            let at_most = check_spans(&spans, 2, 5, Threads::AtMost);
+            assert!(
+                at_most.is_err(),
+                "the checker accepted for the pool: {what}"
+            );
+        }
     }
 }
 
@@ -240,20 +275,32 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             let what = format!("{recorder:?}, {threads} threads");
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
+            let mut most_threads = 0;
             for t in &frame.timings {
-                if let Err(e) = check_spans(&t.threads, threads, draws) {
+                let who = match recorder {
+                    Recorder::Pool => Threads::AtMost,
+                    Recorder::Scoped | Recorder::Floor => Threads::Every,
+                };
+                if let Err(e) = check_spans(&t.threads, threads, draws, who) {
                     panic!("{what}: {e}\nspans: {:#?}", t.threads);
                 }
-                // Who records: the pool's thread 0 is the caller (a wake-up
-                // saved), scoped threads are spawned for every range, and
-                // the floor of one thread issues its calls on the caller.
+                let recorded_by: BTreeSet<&str> =
+                    t.threads.iter().map(|s| s.thread.as_str()).collect();
+                most_threads = most_threads.max(recorded_by.len());
+                // Who records: the pool's thread 0 is the caller (a frame
+                // of one thread wakes no other), scoped threads are spawned
+                // for every range, and the floor of one thread issues its
+                // calls on the caller.
                 let caller_records = t.threads.iter().any(|s| s.thread == caller);
                 let by_design = match recorder {
-                    Recorder::Pool => true,
-                    Recorder::Scoped => false,
-                    Recorder::Floor => threads == 1,
+                    Recorder::Pool if threads > 1 => None, // whoever claims first
+                    Recorder::Pool => Some(true),
+                    Recorder::Scoped => Some(false),
+                    Recorder::Floor => Some(threads == 1),
                 };
-                assert_eq!(caller_records, by_design, "{what}: the caller records");
+                if let Some(expected) = by_design {
+                    assert_eq!(caller_records, expected, "{what}: the caller records");
+                }
                 let expected = match recorder {
                     Recorder::Pool => vkgate_renderer::chunk::pieces(draws, threads).len(),
                     Recorder::Scoped | Recorder::Floor => threads,
@@ -264,6 +311,14 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                 // threads, on the caller otherwise).
                 assert_no_reset_while_recording(&t.threads, &what);
             }
+            // The pool may leave a late thread out of a frame, but frames
+            // this long (tens of milliseconds under the validation layers)
+            // are not all recorded by one thread: a pool that never woke
+            // its threads would pass every per-frame check above.
+            assert!(
+                threads == 1 || most_threads >= 2,
+                "{what}: every frame was recorded by {most_threads} thread(s)"
+            );
             let pic = frame.picture().clone();
             match &first {
                 None => first = Some(pic),
@@ -364,7 +419,7 @@ fn pools_are_reset_after_the_wait_however_many_draws_they_hold() {
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
             for t in &frame.timings {
-                if let Err(e) = check_spans(&t.threads, threads, draws) {
+                if let Err(e) = check_spans(&t.threads, threads, draws, Threads::AtMost) {
                     panic!("{what}: {e}");
                 }
                 assert_no_reset_while_recording(&t.threads, &what);

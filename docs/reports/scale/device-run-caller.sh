@@ -1,11 +1,13 @@
 #!/bin/bash
-# On the lent NVIDIA host, in one call: session 11's change (the calling
-# thread records as the pool's thread 0, so a frame of N threads wakes N - 1)
-# measured, and the threads checked under the validation layers on a real
-# driver for the first time.
-# 1. A/B on the 180,000-draw grid: .gl/bin/vkgate-guided (cc60890: guided
-#    pieces, the caller only waits) against .gl/bin/vkgate, alternated,
-#    three rounds of 100 frames.
+# On the lent NVIDIA host, in one call: session 11's two changes to the
+# recording pool measured, and the threads checked under the validation
+# layers on a real driver for the first time.
+# 1. On the 180,000-draw grid, alternated, three rounds of 100 frames:
+#    .gl/bin/vkgate-guided (cc60890: guided pieces, a small piece reserved
+#    for each pool thread, the caller only waits), .gl/bin/vkgate-caller
+#    (d557be7: the caller records as thread 0) and .gl/bin/vkgate (no
+#    piece reserved: a thread that comes after every piece is claimed is
+#    not waited for).
 # 2. The new binary: 1, 2 and 4 threads over 200 frames, twice (A/A); the
 #    floor twice; the sweep 1-16 threads (start skew at 14, 15, 16).
 # 3. The default suite under Debian's validation layers (1.3.239, unpacked
@@ -18,11 +20,12 @@ START=$(date +%s)
 . docs/reports/scale/device-step.sh
 device_setup
 OLD=.gl/bin/vkgate-guided
+CALLER=.gl/bin/vkgate-caller
 
 for round in 1 2 3; do
-  for who in guided new; do
-    bin=$B; [ $who = guided ] && bin=$OLD
-    step "bench-large-$who-$round" 60 $bin bench fixtures/bench-large.toml --device nvidia --repeat 100 --out "/tmp/bl-$who-$round"
+  for who in guided caller new; do
+    bin=$B; [ $who = guided ] && bin=$OLD; [ $who = caller ] && bin=$CALLER
+    step "bench-large-$who-$round" 40 $bin bench fixtures/bench-large.toml --device nvidia --repeat 100 --out "/tmp/bl-$who-$round"
     cp "/tmp/bl-$who-$round/table2.md" "$R/table2-large-$who-$round.md" 2>/dev/null
   done
 done
