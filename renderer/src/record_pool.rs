@@ -70,13 +70,16 @@ const LONG_SPIN: Duration = Duration::from_millis(50);
 const COUNT_BITS: u32 = 16;
 const STOP: u64 = u64::MAX;
 
-/// The frame's entry word (`Shared::entry`): the generation's low 32 bits
-/// above [`CLOSED`], and below it how many pool threads are inside.
-const CLOSED: u64 = 1 << 31;
+/// The frame's entry word (`Shared::entry`): the generation's low 47 bits
+/// above [`CLOSED`], and below it how many pool threads are inside (fewer
+/// than 2^16, as the frame word's count). 47 bits do not wrap in any run,
+/// so a thread that stalled between seeing a frame and entering it cannot
+/// enter a later frame of another thread count.
+const CLOSED: u64 = 1 << COUNT_BITS;
 const INSIDE: u64 = CLOSED - 1;
 
 fn entry_generation(generation: u64) -> u64 {
-    generation << 32
+    (generation & ((1 << 47) - 1)) << (COUNT_BITS + 1)
 }
 
 /// What one frame asks of the pool. Lives on the caller's stack for the
@@ -291,7 +294,9 @@ impl RecordPool {
             self.threads.push(handle);
         }
         if threads == 1 {
-            // No other thread to wake: record on this one.
+            // No other thread to wake: record on this one, and let threads
+            // spinning after an earlier frame park.
+            self.quiet();
             take_part(&job, 0);
             return Ok(());
         }
@@ -339,7 +344,7 @@ impl RecordPool {
 /// Thread `index`'s part of the job: claims from the job's counter until
 /// nothing is left.
 fn take_part(job: &Job<'_>, index: usize) {
-    let _ = catch_unwind(AssertUnwindSafe(|| match &job.task {
+    catching(|| match &job.task {
         Task::Record(task) => {
             // SAFETY: `index < workers.len()`, and `workers[index]` is lent
             // to thread `index` alone for the frame.
@@ -354,7 +359,16 @@ fn take_part(job: &Job<'_>, index: usize) {
             let worker = unsafe { &mut *job.workers.add(i) };
             let _ = done.set(worker.reset(job.dev, job.slot).map(|_| ()));
         },
-    }));
+    });
+}
+
+/// Runs `f`, catching a panic. Its payload is leaked, not dropped: a
+/// payload whose drop panicked would unwind out of the guard, past the
+/// caller's wait or a thread's `leave`, with threads still inside.
+fn catching<T>(f: impl FnOnce() -> T) -> Option<T> {
+    catch_unwind(AssertUnwindSafe(f))
+        .map_err(std::mem::forget)
+        .ok()
 }
 
 /// Enters the frame of `generation` if it is still open.
@@ -431,6 +445,8 @@ fn wait_until_empty(s: &Shared, spin: Duration) {
 /// that includes it, record, repeat.
 fn thread_loop(s: &Shared, index: usize) {
     let mut seen = 0u64;
+    // The thread count of the last frame this thread saw, if it took part.
+    let mut took_part: Option<usize> = None;
     // How long the last wait for a frame took, from the end of this
     // thread's previous frame: frames further apart than LONG_SPIN are not
     // worth spinning for.
@@ -439,16 +455,14 @@ fn thread_loop(s: &Shared, index: usize) {
         // Long only after a frame this thread recorded, of few enough
         // threads to leave cores for the caller and the driver, when the
         // frames come close enough together.
-        let last = (seen & ((1 << COUNT_BITS) - 1)) as usize;
-        let spin = if index < last
-            && last <= s.spin_threads.load(Ordering::Relaxed)
-            && last_gap <= LONG_SPIN
-        {
-            LONG_SPIN
-        } else if s.no_idle_spin.load(Ordering::Relaxed) {
-            Duration::ZERO
-        } else {
-            SPIN
+        let spin = match took_part {
+            Some(last)
+                if last <= s.spin_threads.load(Ordering::Relaxed) && last_gap <= LONG_SPIN =>
+            {
+                LONG_SPIN
+            }
+            _ if s.no_idle_spin.load(Ordering::Relaxed) => Duration::ZERO,
+            _ => SPIN,
         };
         let waited = Instant::now();
         let (word, spun) = wait_for_frame(s, seen, spin);
@@ -457,10 +471,11 @@ fn thread_loop(s: &Shared, index: usize) {
         if word == STOP {
             return;
         }
-        if index < last {
+        if took_part.is_some() {
             last_gap = waited.elapsed();
         }
         seen = word;
+        took_part = None;
         let threads = (word & ((1 << COUNT_BITS) - 1)) as usize;
         // A frame of fewer threads, or one done before this thread came.
         if index >= threads || !enter(s, word >> COUNT_BITS) {
@@ -474,6 +489,7 @@ fn thread_loop(s: &Shared, index: usize) {
             index,
         );
         leave(s);
+        took_part = Some(threads);
     }
 }
 
@@ -495,10 +511,8 @@ fn record_share(dev: &ash::Device, slot: usize, task: &RecordTask<'_>, worker: &
     }
     let mut rec = Recording::new(worker, slot);
     while let Some(range) = pieces.get(piece) {
-        let r = catch_unwind(AssertUnwindSafe(|| {
-            rec.piece(dev, range.clone(), ctx, *epoch)
-        }))
-        .unwrap_or_else(|_| Err(RenderError::Internal("a recording thread panicked".into())));
+        let r = catching(|| rec.piece(dev, range.clone(), ctx, *epoch))
+            .unwrap_or_else(|| Err(RenderError::Internal("a recording thread panicked".into())));
         let _ = out[piece].set(r);
         piece = claim();
     }

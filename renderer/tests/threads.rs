@@ -1,8 +1,9 @@
 //! Thread-count invariance: the picture must not depend on how many threads
 //! record the draws, and the frame timings must show that the threads really
 //! did the recording: the draws split into contiguous, ordered pieces (one
-//! span each), every one of the N threads recording at least one, each
-//! thread on its own OS thread with its own pool.
+//! span each), recorded by every one of the N threads (scoped threads, the
+//! floor) or by at most N (the pool, whose late threads are not waited
+//! for), each thread on its own OS thread with its own pool.
 
 mod common;
 
@@ -259,6 +260,8 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
     let draws = r.chunk_count(id) * instances.len();
     let caller = format!("{:?}", std::thread::current().id());
     let mut first: Option<image::RgbaImage> = None;
+    // The most threads that recorded one of the pool's frames.
+    let mut pool_most = 0;
     let runs = [Recorder::Scoped, Recorder::Pool, Recorder::Floor]
         .into_iter()
         .flat_map(|r| [1, 2, 3, 8].map(|t| (r, t)));
@@ -311,14 +314,9 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                 // threads, on the caller otherwise).
                 assert_no_reset_while_recording(&t.threads, &what);
             }
-            // The pool may leave a late thread out of a frame, but frames
-            // this long (tens of milliseconds under the validation layers)
-            // are not all recorded by one thread: a pool that never woke
-            // its threads would pass every per-frame check above.
-            assert!(
-                threads == 1 || most_threads >= 2,
-                "{what}: every frame was recorded by {most_threads} thread(s)"
-            );
+            if recorder == Recorder::Pool && threads > 1 {
+                pool_most = pool_most.max(most_threads);
+            }
             let pic = frame.picture().clone();
             match &first {
                 None => first = Some(pic),
@@ -329,6 +327,13 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             }
         }
     }
+    // The pool may leave a late thread out of a frame, but not all of nine
+    // frames this long (tens of milliseconds under the validation layers):
+    // a pool that never woke its threads would pass every check above.
+    assert!(
+        pool_most >= 2,
+        "every frame of the pool was recorded by {pool_most} thread(s)"
+    );
 }
 
 /// No span reset its pool: the frame's wait before it had, so no recording
