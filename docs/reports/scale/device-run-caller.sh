@@ -15,7 +15,7 @@
 # 4. The seed mesh (15,610 draws), guided then new.
 # Results in $OUT/results.tar.gz.
 set -uo pipefail
-BUDGET_S=${BUDGET_S:-540}
+BUDGET_S=${BUDGET_S:-400}
 START=$(date +%s)
 . docs/reports/scale/device-step.sh
 device_setup
@@ -43,10 +43,10 @@ step bench-sweep 90 $B bench fixtures/bench-large-sweep.toml --device nvidia --r
 cp /tmp/sweep/table2.md "$R/table2-sweep.md" 2>/dev/null
 
 dpkg -x .gl/extra/vulkan-validationlayers_*.deb /tmp/vvl
-step validated 150 env VK_ADD_LAYER_PATH=/tmp/vvl/usr/share/vulkan/explicit_layer.d \
+step validated 120 env VK_ADD_LAYER_PATH=/tmp/vvl/usr/share/vulkan/explicit_layer.d \
   LD_LIBRARY_PATH=/tmp/vvl/usr/lib/x86_64-linux-gnu \
   $B run --device nvidia --reruns 0 --out /tmp/validated
-for f in summary.md failures.csv; do cp "/tmp/validated/$f" "$R/validated-$f" 2>/dev/null; done
+for f in summary.md failures.csv results.jsonl; do cp "/tmp/validated/$f" "$R/validated-$f" 2>/dev/null; done
 python3 - > "$R/validated-header.txt" 2>&1 <<'PY'
 import json
 r = json.load(open("/tmp/validated/results.json"))
