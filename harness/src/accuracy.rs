@@ -273,6 +273,7 @@ fn score(
             gpu_ms: gpu,
             frame_ms,
             record_ms: vec![],
+            ..Samples::default()
         }),
         ..CaseTimings::default()
     });

@@ -34,6 +34,9 @@ pub struct Row {
     pub end_spread_ms: f64,
     pub join_ms: f64,
     pub cv: Option<f64>,
+    /// How many threads recorded a frame (the median frame; the pool does
+    /// not wait for a thread that comes after every piece is claimed).
+    pub recording_threads: f64,
     /// Every timed frame's record time, for the speedup's interval.
     pub record_samples: Vec<f64>,
 }
@@ -63,6 +66,8 @@ struct Breakdown {
     /// The longest a thread was recording: from its first piece's start to
     /// its last piece's end.
     slowest: f64,
+    /// The threads that recorded.
+    threads: usize,
 }
 
 fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
@@ -84,6 +89,7 @@ fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
             .map(|p| p.1)
             .fold(f64::INFINITY, f64::min),
         slowest: per_thread.values().map(|p| p.1 - p.0).fold(0.0, f64::max),
+        threads: per_thread.len(),
     }
 }
 
@@ -115,6 +121,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                 pool_reset_ms: t.pool_reset_ms,
                 slowest_thread_ms: b.slowest,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
+                recording_threads: median_of(r, |s| &s.recording_threads, b.threads as f64),
                 record_samples: t
                     .samples
                     .as_ref()
@@ -155,7 +162,7 @@ fn config_table(rows: &[&Row]) -> String {
         .find(|r| r.threads == 1)
         .map_or(&[][..], |r| &r.record_samples[..]);
     let mut s = String::from(
-        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | end spread ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | end spread ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV | threads that recorded (median frame) |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let (sp, eff, kf) = match base {
@@ -186,7 +193,7 @@ fn config_table(rows: &[&Row]) -> String {
         .filter(|_| r.threads != 1)
         .map_or("–".into(), |e| format!("{:.2}×", e.lo));
         s += &format!(
-            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
             r.threads,
             r.record_ms,
             r.dispatch_ms,
@@ -199,6 +206,7 @@ fn config_table(rows: &[&Row]) -> String {
             r.frame_ms,
             r.gpu_ms.map_or("n/a".into(), |g| format!("{g:.3}")),
             r.cv.map_or("–".into(), |c| format!("{:.1} %", c * 100.0)),
+            r.recording_threads,
         );
     }
     s
@@ -226,6 +234,7 @@ mod tests {
             (0.05, 0.12, 0.70, 0.90)
         );
         assert!((b.slowest - 0.85).abs() < 1e-12, "{}", b.slowest);
+        assert_eq!(b.threads, 2);
         let none = breakdown(&[]);
         assert_eq!(none.slowest, 0.0);
     }
@@ -249,6 +258,7 @@ mod tests {
             end_spread_ms: 0.0,
             join_ms: 0.0,
             cv: None,
+            recording_threads: f64::from(threads),
             record_samples: samples,
         };
         let noisy = |m: f64| {
@@ -297,6 +307,7 @@ mod tests {
             end_spread_ms: 0.0,
             join_ms: 0.0,
             cv: None,
+            recording_threads: f64::from(threads),
             record_samples: vec![],
         };
         let (one, four) = ("seed/msaa-1", "seed/msaa-4");

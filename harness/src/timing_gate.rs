@@ -172,6 +172,7 @@ mod tests {
                 gpu_ms: gpu.clone(),
                 frame_ms: gpu,
                 record_ms: vec![],
+                ..Samples::default()
             }),
             ..CaseTimings::default()
         });

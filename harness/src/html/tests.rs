@@ -59,6 +59,7 @@ fn timed(name: &str, gpu: Vec<f64>, frame: Vec<f64>, record: Vec<f64>) -> CaseRe
             gpu_ms: gpu,
             frame_ms: frame,
             record_ms: record,
+            ..Samples::default()
         }),
         ..CaseTimings::default()
     });

@@ -490,6 +490,11 @@ pub struct Samples {
     pub gpu_ms: Vec<f64>,
     pub frame_ms: Vec<f64>,
     pub record_ms: Vec<f64>,
+    /// How many threads recorded each frame: the pool's frames may be
+    /// recorded by fewer than the case's thread count, a late thread not
+    /// being waited for. Empty in runs from before it was kept.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub recording_threads: Vec<f64>,
 }
 
 /// A whole run: `results.json`.

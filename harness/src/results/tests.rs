@@ -105,6 +105,7 @@ fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult
             gpu_ms: vec![gpu_ms, gpu_ms + 0.25],
             frame_ms: vec![9.0, 9.5],
             record_ms: vec![2.0, 2.25],
+            ..Samples::default()
         }),
         stats: BTreeMap::from([("median".into(), gpu_ms)]),
     });
@@ -683,6 +684,7 @@ fn timings() -> impl Strategy<Value = CaseTimings> {
                 gpu_ms: s.clone(),
                 frame_ms: s.clone(),
                 record_ms: s,
+                ..Samples::default()
             }),
             stats: segments,
             ..CaseTimings::default()

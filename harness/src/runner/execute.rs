@@ -552,6 +552,13 @@ pub fn override_dir(driver: &str) -> PathBuf {
     Path::new("overrides").join(driver)
 }
 
+/// How many threads recorded a frame: the distinct threads of its spans.
+fn recording_threads(spans: &[vkgate_renderer::ThreadSpan]) -> usize {
+    let threads: std::collections::HashSet<&str> =
+        spans.iter().map(|s| s.thread.as_str()).collect();
+    threads.len()
+}
+
 fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTimings {
     let last = frame.timings.last().cloned().unwrap_or_default();
     let threads = last
@@ -589,6 +596,11 @@ fn timings(frame: &vkgate_renderer::Frame, upload_ms: Option<f64>) -> CaseTiming
             gpu_ms: frame.timings.iter().filter_map(|f| f.gpu_ms).collect(),
             frame_ms: frame.timings.iter().map(|f| f.frame_ms).collect(),
             record_ms: frame.timings.iter().map(|f| f.record_ms).collect(),
+            recording_threads: frame
+                .timings
+                .iter()
+                .map(|f| recording_threads(&f.threads) as f64)
+                .collect(),
         };
         for (name, xs) in [
             ("gpu_ms", &s.gpu_ms),
