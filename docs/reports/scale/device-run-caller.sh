@@ -13,7 +13,8 @@
 # 3. The default suite under Debian's validation layers (1.3.239, unpacked
 #    from .gl/extra/ into /tmp/vvl).
 # 4. The seed mesh (15,610 draws), guided then new.
-# Results in $OUT/results.tar.gz.
+# ROUNDS (3) sets step 1's rounds; PRECISE=0, SEED=0 leave out step 2's
+# 200-frame runs and step 4. Results in $OUT/results.tar.gz.
 set -uo pipefail
 BUDGET_S=${BUDGET_S:-400}
 START=$(date +%s)
@@ -22,7 +23,7 @@ device_setup
 OLD=.gl/bin/vkgate-guided
 CALLER=.gl/bin/vkgate-caller
 
-for round in 1 2 3; do
+for round in $(seq "${ROUNDS:-3}"); do
   for who in guided caller new; do
     bin=$B; [ $who = guided ] && bin=$OLD; [ $who = caller ] && bin=$CALLER
     step "bench-large-$who-$round" 40 $bin bench fixtures/bench-large.toml --device nvidia --repeat 100 --out "/tmp/bl-$who-$round"
@@ -31,6 +32,7 @@ for round in 1 2 3; do
 done
 sed 's/^threads = .*/threads = [1, 2, 4]/' fixtures/bench-large.toml > fixtures/bench-large-124.toml
 for run in a b; do
+  [ "${PRECISE:-1}" = 1 ] || break
   step "precise-$run" 80 $B bench fixtures/bench-large-124.toml --device nvidia --repeat 200 --out "/tmp/p-$run"
   cp "/tmp/p-$run/table2.md" "$R/table2-precise-$run.md" 2>/dev/null
 done
@@ -56,8 +58,9 @@ print(Counter(c["outcome"] for c in r["cases"]))
 print(sum("validation" in (c.get("message") or "") for c in r["cases"]), "cases say validation")
 PY
 
-step gen-mesh 60 $B gen-mesh --vertices 4000000 --out fixtures/seed-scale
+[ "${SEED:-1}" = 1 ] && step gen-mesh 60 $B gen-mesh --vertices 4000000 --out fixtures/seed-scale
 for who in guided new; do
+  [ "${SEED:-1}" = 1 ] || break
   bin=$B; [ $who = guided ] && bin=$OLD
   step "seed-bench-$who" 60 $bin bench fixtures/seed-scale.toml --device nvidia --repeat 20 --out "/tmp/seed-$who"
   cp "/tmp/seed-$who/table2.md" "$R/table2-seed-$who.md" 2>/dev/null
