@@ -460,31 +460,38 @@ fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
     assert!(r.validation().is_some(), "tests need the validation layers");
     let scene = load_scene("box/glTF/BoxTextured.gltf");
     let id = r.load(&scene).expect("upload the box");
-    let mut cfg = RenderConfig::new(64, 64);
-    cfg.threads = 2;
-    cfg.instances = vec![glam::Mat4::IDENTITY; 4];
-    r.render(id, &cfg).expect("a first frame");
-    r.inject(InjectedFault::GpuHang);
-    let failed = r.render(id, &cfg);
-    assert!(
-        failed.is_err(),
-        "the injected hang is refused at submission"
-    );
-    assert!(!r.is_wedged(), "a refused submission does not wedge");
-    cfg.frames = 4;
-    let frame = r.render(id, &cfg).expect("frames after the failed one");
-    assert_no_validation_errors(&r, "after a frame that failed before its wait");
-    let resets = frame
-        .timings
-        .iter()
-        .filter(|t| t.threads.iter().any(|s| s.reset_ms > 0.0))
-        .count();
-    assert_eq!(
-        resets,
-        1,
-        "exactly the failed slot's next frame resets in its recording: {:#?}",
-        frame.timings.iter().map(|t| &t.threads).collect::<Vec<_>>()
-    );
+    // One thread: the same worker records every frame, so the failed
+    // slot's next frame is the one that finds its pool unreset. With two,
+    // whichever thread claims first records these four draws; a worker
+    // that sits the next frames out has its pool reset after a wait,
+    // outside any recording, and the layers check every reuse either way.
+    for threads in [1, 2] {
+        let mut cfg = RenderConfig::new(64, 64);
+        cfg.threads = threads;
+        cfg.instances = vec![glam::Mat4::IDENTITY; 4];
+        r.render(id, &cfg).expect("a first frame");
+        r.inject(InjectedFault::GpuHang);
+        let failed = r.render(id, &cfg);
+        assert!(
+            failed.is_err(),
+            "the injected hang is refused at submission"
+        );
+        assert!(!r.is_wedged(), "a refused submission does not wedge");
+        cfg.frames = 4;
+        let frame = r.render(id, &cfg).expect("frames after the failed one");
+        assert_no_validation_errors(&r, "after a frame that failed before its wait");
+        let resets = frame
+            .timings
+            .iter()
+            .filter(|t| t.threads.iter().any(|s| s.reset_ms > 0.0))
+            .count();
+        let expected = if threads == 1 { 1..=1 } else { 0..=1 };
+        assert!(
+            expected.contains(&resets),
+            "{threads} thread(s): {resets} frames reset in their recording, not {expected:?}: {:#?}",
+            frame.timings.iter().map(|t| &t.threads).collect::<Vec<_>>()
+        );
+    }
 }
 
 /// A grid of instances is framed by its bounds (`RenderConfig::bounds`):
