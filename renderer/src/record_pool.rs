@@ -202,8 +202,9 @@ impl RecordPool {
         self.shared.no_idle_spin.store(!on, Ordering::Relaxed);
     }
 
-    /// Records `pieces` of the frame with one pool thread per worker;
-    /// returns the secondaries in piece order.
+    /// Records `pieces` of the frame on up to one thread per worker (the
+    /// caller and pool threads, see [`RecordPool::run`]); returns the
+    /// secondaries in piece order.
     pub fn record(
         &mut self,
         dev: &ash::Device,
@@ -240,9 +241,9 @@ impl RecordPool {
             .collect()
     }
 
-    /// Resets `slot`'s pool of every worker, in parallel on the frame's
-    /// threads. The caller guarantees that the
-    /// GPU is done with the slot (its frame's wait returned).
+    /// Resets `slot`'s pool of every worker, in parallel on the caller and
+    /// the pool's threads. The caller guarantees that the GPU is done with
+    /// the slot (its frame's wait returned).
     pub fn reset(&mut self, dev: &ash::Device, workers: &mut [Worker], slot: usize) -> Result<()> {
         if workers.is_empty() {
             return Ok(());

@@ -915,12 +915,12 @@ impl Renderer {
     /// Resets the recording threads' pools of `slot`, whose frame the GPU
     /// has finished, while the recording threads are idle; the next frame
     /// on this slot then records into empty pools, and its recording time
-    /// is recording alone. Large pools are reset on the pool's threads in
-    /// parallel, each its own: on lavapipe a reset frees every command,
-    /// 1–2 ms for 20,000 draws. Small ones are reset on this thread, one
-    /// after another: waking 8 threads for pools of a few commands cost
-    /// more than the resets (the default suite rendered 0.3–0.5 s slower
-    /// that way on 2 vCPUs).
+    /// is recording alone. Large pools are reset in parallel, on this
+    /// thread and the pool's, each claiming the next: on lavapipe a reset
+    /// frees every command, 1–2 ms for 20,000 draws. Small ones are reset
+    /// on this thread, one after another: waking 8 threads for pools of a
+    /// few commands cost more than the resets (the default suite rendered
+    /// 0.3–0.5 s slower that way on 2 vCPUs).
     fn reset_recording_pools(
         &mut self,
         cfg: &RenderConfig,

@@ -27,7 +27,7 @@ enum Threads {
 }
 
 /// Checks one frame's spans (one per piece) for `threads` recording threads
-/// over `draws` draws.
+/// over `draws` draws; returns how many threads recorded.
 ///
 /// With [`Threads::Every`] this fails if one thread recorded everything:
 /// either every span names the same thread (caught by "threads recorded"),
@@ -43,7 +43,7 @@ fn check_spans(
     threads: usize,
     draws: usize,
     who: Threads,
-) -> Result<(), String> {
+) -> Result<usize, String> {
     if spans.len() < threads {
         return Err(format!("{} spans for {threads} threads", spans.len()));
     }
@@ -54,8 +54,7 @@ fn check_spans(
     let recorded_by = pools_of.len();
     if recorded_by > threads || (who == Threads::Every && recorded_by != threads) {
         return Err(format!(
-            "{} threads recorded for {threads} threads: {:?}",
-            pools_of.len(),
+            "{recorded_by} threads recorded for {threads} threads: {:?}",
             pools_of.keys()
         ));
     }
@@ -95,7 +94,7 @@ fn check_spans(
     if next != draws {
         return Err(format!("spans cover {next} of {draws} draws"));
     }
-    Ok(())
+    Ok(recorded_by)
 }
 
 #[test]
@@ -172,20 +171,20 @@ fn span_checker_rejects_single_threaded_or_broken_recordings() {
         reset_ms: 0.01,
     };
     let good = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(8)", 11, 3, 2)];
-    assert_eq!(check_spans(&good, 2, 5, Threads::Every), Ok(()));
+    assert_eq!(check_spans(&good, 2, 5, Threads::Every), Ok(2));
     // Fewer draws than threads: empty ranges are allowed.
     let few = vec![span("ThreadId(7)", 10, 0, 1), span("ThreadId(8)", 11, 1, 0)];
-    assert_eq!(check_spans(&few, 2, 1, Threads::Every), Ok(()));
+    assert_eq!(check_spans(&few, 2, 1, Threads::Every), Ok(2));
     // Pieces: a thread may record several, in any interleaving.
     let pieces = vec![
         span("ThreadId(7)", 10, 0, 2),
         span("ThreadId(8)", 11, 2, 1),
         span("ThreadId(7)", 10, 3, 2),
     ];
-    assert_eq!(check_spans(&pieces, 2, 5, Threads::Every), Ok(()));
+    assert_eq!(check_spans(&pieces, 2, 5, Threads::Every), Ok(2));
     // The pool: one thread may have claimed every piece, with one pool.
     let alone = vec![span("ThreadId(7)", 10, 0, 3), span("ThreadId(7)", 10, 3, 2)];
-    assert_eq!(check_spans(&alone, 2, 5, Threads::AtMost), Ok(()));
+    assert_eq!(check_spans(&alone, 2, 5, Threads::AtMost), Ok(1));
     assert!(check_spans(&alone, 2, 5, Threads::Every).is_err());
     let bad: [(&str, Vec<ThreadSpan>); 8] = [
         (
@@ -278,18 +277,16 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             let what = format!("{recorder:?}, {threads} threads");
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_no_validation_errors(&r, &what);
-            let mut most_threads = 0;
+            let who = match recorder {
+                Recorder::Pool => Threads::AtMost,
+                Recorder::Scoped | Recorder::Floor => Threads::Every,
+            };
             for t in &frame.timings {
-                let who = match recorder {
-                    Recorder::Pool => Threads::AtMost,
-                    Recorder::Scoped | Recorder::Floor => Threads::Every,
-                };
-                if let Err(e) = check_spans(&t.threads, threads, draws, who) {
-                    panic!("{what}: {e}\nspans: {:#?}", t.threads);
+                let recorded_by = check_spans(&t.threads, threads, draws, who)
+                    .unwrap_or_else(|e| panic!("{what}: {e}\nspans: {:#?}", t.threads));
+                if recorder == Recorder::Pool && threads > 1 {
+                    pool_most = pool_most.max(recorded_by);
                 }
-                let recorded_by: BTreeSet<&str> =
-                    t.threads.iter().map(|s| s.thread.as_str()).collect();
-                most_threads = most_threads.max(recorded_by.len());
                 // Who records: the pool's thread 0 is the caller (a frame
                 // of one thread wakes no other), scoped threads are spawned
                 // for every range, and the floor of one thread issues its
@@ -313,9 +310,6 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
                 // mask's ~4,700 draws on the pool's threads at 2 and 3
                 // threads, on the caller otherwise).
                 assert_no_reset_while_recording(&t.threads, &what);
-            }
-            if recorder == Recorder::Pool && threads > 1 {
-                pool_most = pool_most.max(most_threads);
             }
             let pic = frame.picture().clone();
             match &first {
