@@ -57,9 +57,9 @@ fn run(runner: &Runner, name: &str) -> Result<(), Failed> {
         .suite
         .case(name)
         .ok_or_else(|| Failed::from(format!("no case {name}")))?;
-    let mut slot = None;
-    let r = runner.run_case(case, &mut slot);
-    runner.release(slot);
+    let mut caller = vkgate::runner::Caller::default();
+    let r = runner.run_case(case, &mut caller, None);
+    runner.release(caller);
     match r.verdict {
         Verdict::Regression | Verdict::UnexpectedPass => Err(format!(
             "{} ({}, expected {}): {}",

@@ -4,6 +4,7 @@
 //! device's expectations, and journal every finished case as it finishes.
 
 pub mod bounds;
+pub mod caller;
 pub mod claim;
 pub mod execute;
 pub mod header;
@@ -15,11 +16,12 @@ pub mod verdict;
 pub mod worker;
 
 use crate::expectations::Expectations;
-use crate::outcome::{Outcome, Verdict};
+use crate::outcome::Outcome;
 use crate::results::schema::{CaseResult, Results, RunHeader};
 use crate::results::{self, journal::Journal};
 use crate::suite::{Case, Filter, LoadOptions, Shard, Suite};
-use process::{Answer, WorkerCommand, WorkerProcess};
+pub use caller::Caller;
+use process::{WorkerCommand, WorkerProcess};
 use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -332,83 +334,6 @@ impl Runner {
         }
     }
 
-    /// Runs one case to its verdict: the first attempt, then reruns of a
-    /// failure its expectation does not explain. `slot` holds this caller's
-    /// worker between cases; a worker that crashed or hung is replaced.
-    pub fn run_case(&self, case: &Case, slot: &mut Option<Slot>) -> CaseResult {
-        let start = Instant::now();
-        if let Some(why) = self.skip_reason(case) {
-            let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
-            r.key = Some(case.key());
-            r.message = why;
-            return r;
-        }
-        let mut first = self.attempt(case, 0, slot);
-        let mut attempts = vec![first.outcome];
-        let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
-        if first.outcome.is_failure() && !explained {
-            for n in 1..=self.opts.reruns {
-                if self.interrupted.load(Ordering::SeqCst) {
-                    break; // a stopped run reruns nothing
-                }
-                let again = self.attempt(case, n, slot);
-                attempts.push(again.outcome);
-                if again.outcome == Outcome::Pass {
-                    first.message = format!("{} (attempt {} passed)", first.message, n + 1);
-                    break;
-                }
-            }
-        }
-        first.verdict = self.expectations.verdict(&case.name, &attempts);
-        first.expected = self.expectations.expected_failure(&case.name);
-        first.attempts = attempts;
-        first.duration_ms = start.elapsed().as_secs_f64() * 1e3;
-        first.key = Some(case.key());
-        first
-    }
-
-    fn attempt(&self, case: &Case, attempt: u32, slot: &mut Option<Slot>) -> CaseResult {
-        if slot.is_none() {
-            match self.start_slot() {
-                Ok(s) => *slot = Some(s),
-                Err(why) => {
-                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
-                    r.message = format!("no worker: {why}");
-                    return r;
-                }
-            }
-        }
-        let Some(s) = slot.as_mut() else {
-            unreachable!("slot was just filled")
-        };
-        match s {
-            Slot::InProcess(exec) => exec.run(&self.suite, case, attempt).0,
-            Slot::Process(w) => match w.run(&case.name, attempt, self.kill_after(case)) {
-                Answer::Done(r) => {
-                    if matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
-                        *slot = None; // the worker exits after losing its device
-                    }
-                    *r
-                }
-                Answer::Died(how) => {
-                    *slot = None;
-                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
-                    r.message = how;
-                    r
-                }
-                Answer::TimedOut => {
-                    *slot = None;
-                    let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
-                    r.message = format!(
-                        "no result within {:?}; the worker was killed",
-                        self.kill_after(case)
-                    );
-                    r
-                }
-            },
-        }
-    }
-
     fn start_slot(&self) -> Result<Slot, String> {
         if !self.opts.isolation {
             let renderer = vkgate_renderer::Renderer::with_options(
@@ -443,10 +368,13 @@ impl Runner {
         }
     }
 
-    /// Returns a caller's worker to the pool for the next caller.
-    pub fn release(&self, slot: Option<Slot>) {
-        if let Some(Slot::Process(w)) = slot {
-            self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
+    /// Returns a caller's worker to the pool for the next caller; one that
+    /// still has cases to answer is let go.
+    pub fn release(&self, caller: Caller) {
+        if let Some(Slot::Process(w)) = caller.slot {
+            if w.sent().next().is_none() {
+                self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
+            }
         }
     }
 
@@ -485,7 +413,7 @@ impl Runner {
             });
             if self.opts.isolation {
                 for w in (0..jobs).filter_map(|_| self.spawn_worker().ok()) {
-                    self.release(Some(Slot::Process(w)));
+                    self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
                 }
             }
             digests.join()
@@ -519,36 +447,48 @@ impl Runner {
                 let queue = &queue;
                 let in_flight_at_stop = &in_flight_at_stop;
                 s.spawn(move || {
-                    let mut slot = None;
+                    let mut caller = Caller::default();
+                    // This caller's cases, in order, and whether each needs
+                    // the worker (a skip does not). Groups are taken until
+                    // one case beyond the current one needs the worker: that
+                    // case is sent ahead.
+                    let mut mine: VecDeque<(&Case, bool)> = VecDeque::new();
                     loop {
-                        if self.interrupted.load(Ordering::SeqCst) {
-                            break;
+                        let stopped = self.interrupted.load(Ordering::SeqCst);
+                        while !stopped && mine.iter().skip(1).all(|(_, w)| !w) {
+                            let Some(group) =
+                                queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front()
+                            else {
+                                break;
+                            };
+                            mine.extend(
+                                group
+                                    .into_iter()
+                                    .map(|c| (c, self.skip_reason(c).is_none())),
+                            );
                         }
-                        let Some(group) =
-                            queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front()
-                        else {
+                        let Some((case, _)) = mine.pop_front() else {
                             break;
                         };
-                        for case in group {
-                            if self.interrupted.load(Ordering::SeqCst) {
-                                break;
-                            }
-                            let r = self.run_case(case, &mut slot);
-                            if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass
-                            {
-                                // Killed by the stop, not a result.
-                                in_flight_at_stop
-                                    .lock()
-                                    .unwrap_or_else(|e| e.into_inner())
-                                    .push(r.name);
-                                break;
-                            }
-                            if tx.send(r).is_err() {
-                                return;
-                            }
+                        // A stopped run finishes only what its worker has.
+                        if stopped && !caller.holds(case) {
+                            break;
+                        }
+                        let next = mine.iter().find(|(_, w)| *w).map(|(c, _)| *c);
+                        let r = self.run_case(case, &mut caller, next.filter(|_| !stopped));
+                        if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass {
+                            // Killed by the stop, not a result.
+                            in_flight_at_stop
+                                .lock()
+                                .unwrap_or_else(|e| e.into_inner())
+                                .push(r.name);
+                            continue; // the case sent ahead is in flight too
+                        }
+                        if tx.send(r).is_err() {
+                            return;
                         }
                     }
-                    drop(slot);
+                    drop(caller);
                 });
             }
             drop(tx);

@@ -1,6 +1,7 @@
-//! The parent's side of a worker process: spawn, send a case, wait for its
-//! result within the case's timeout, and tell a crash (the process died) from
-//! a timeout (no answer in time; the process is killed).
+//! The parent's side of a worker process: spawn, send cases (the next one
+//! while the last runs), wait for each result within its case's timeout,
+//! and tell a crash (the process died) from a timeout (no answer in time;
+//! the process is killed).
 
 use super::protocol::{encode, Reply, Request, PREFIX};
 use crate::results::schema::CaseResult;
@@ -35,6 +36,8 @@ pub struct WorkerProcess {
     stdin: ChildStdin,
     lines: Receiver<String>,
     stderr: Arc<Mutex<VecDeque<u8>>>,
+    /// Cases sent and not answered yet, in the order sent.
+    sent: VecDeque<(String, u32)>,
 }
 
 impl WorkerProcess {
@@ -107,6 +110,7 @@ impl WorkerProcess {
             stdin,
             lines,
             stderr,
+            sent: VecDeque::new(),
         };
         match worker.lines.recv_timeout(startup) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
@@ -131,21 +135,45 @@ impl WorkerProcess {
         }
     }
 
-    /// Sends one case and waits for its result.
-    pub fn run(&mut self, case: &str, attempt: u32, timeout: Duration) -> Answer {
+    /// Queues a case. The worker runs the cases it is sent one after the
+    /// other, in the order sent, so a case sent while another runs starts
+    /// the moment that one's result is written: the worker does not wait
+    /// for the parent between the two. A closed pipe (the worker is gone)
+    /// is left for [`WorkerProcess::answer`] to report.
+    pub fn send(&mut self, case: &str, attempt: u32) {
         let req = encode(&Request {
             case: case.to_string(),
             attempt,
         });
-        if writeln!(self.stdin, "{req}")
-            .and_then(|()| self.stdin.flush())
-            .is_err()
-        {
-            return Answer::Died(self.reap());
-        }
+        let _ = writeln!(self.stdin, "{req}").and_then(|()| self.stdin.flush());
+        self.sent.push_back((case.to_string(), attempt));
+    }
+
+    /// The cases sent and not answered yet, oldest (the one running) first.
+    pub fn sent(&self) -> impl Iterator<Item = (&str, u32)> {
+        self.sent.iter().map(|(c, a)| (c.as_str(), *a))
+    }
+
+    /// Waits up to `timeout` for the result of the oldest case sent, the
+    /// one the worker is running: a death or a hang is that case's. A
+    /// worker that died or was killed has run none of the cases queued
+    /// behind it.
+    pub fn answer(&mut self, timeout: Duration) -> Answer {
+        let Some((case, attempt)) = self.sent.pop_front() else {
+            return Answer::Died(
+                "internal error: waited for a worker that was sent nothing".into(),
+            );
+        };
         match self.lines.recv_timeout(timeout) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
-                Ok(Reply::Result(r)) => Answer::Done(r),
+                Ok(Reply::Result(r)) if r.name == case => Answer::Done(r),
+                Ok(Reply::Result(r)) => {
+                    self.kill();
+                    Answer::Died(format!(
+                        "the worker answered for {} while {case} (attempt {attempt}) was running",
+                        r.name
+                    ))
+                }
                 Ok(Reply::Fatal(why)) => {
                     self.kill();
                     Answer::Died(format!("worker gave up: {why}"))
@@ -223,5 +251,98 @@ fn describe_exit(s: ExitStatus) -> String {
         Some(3) => "worker exited after losing the device".to_string(),
         Some(c) => format!("worker exited with status {c}"),
         None => "worker ended".to_string(),
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+    use crate::outcome::{Outcome, Verdict};
+
+    fn line(reply: &Reply) -> String {
+        format!("{PREFIX}{}", encode(reply))
+    }
+
+    fn result(case: &str) -> String {
+        line(&Reply::Result(Box::new(CaseResult::new(
+            case,
+            Outcome::Pass,
+            Verdict::Pass,
+        ))))
+    }
+
+    /// A worker played by the shell: ready at once, then for each request
+    /// the reply `answers` gives in turn (`die` exits instead).
+    fn worker(answers: &[&str]) -> WorkerProcess {
+        let ready = line(&Reply::Ready {
+            device: "script".into(),
+            validation: None,
+            sync_validation: false,
+        });
+        let mut script = format!("echo '{ready}'\n");
+        for a in answers {
+            script.push_str("read -r request || exit 0\n");
+            match *a {
+                "die" => script.push_str("exit 9\n"),
+                case => script.push_str(&format!("echo '{}'\n", result(case))),
+            }
+        }
+        script.push_str("sleep 5\n");
+        let cmd = WorkerCommand {
+            exe: "sh".into(),
+            args: vec!["-c".into(), script.into()],
+        };
+        WorkerProcess::spawn(&cmd, Duration::from_secs(10)).expect("the script starts")
+    }
+
+    fn name(a: Answer) -> String {
+        match a {
+            Answer::Done(r) => r.name,
+            Answer::Died(how) => format!("died: {how}"),
+            Answer::TimedOut => "timed out".into(),
+        }
+    }
+
+    #[test]
+    fn cases_sent_ahead_are_answered_in_the_order_sent() {
+        let mut w = worker(&["a", "b", "c"]);
+        w.send("a", 0);
+        w.send("b", 0);
+        assert_eq!(w.sent().collect::<Vec<_>>(), [("a", 0), ("b", 0)]);
+        assert_eq!(name(w.answer(Duration::from_secs(5))), "a");
+        w.send("c", 1);
+        assert_eq!(name(w.answer(Duration::from_secs(5))), "b");
+        assert_eq!(name(w.answer(Duration::from_secs(5))), "c");
+        assert_eq!(w.sent().count(), 0);
+    }
+
+    #[test]
+    fn a_death_is_the_running_case_s_and_leaves_the_queued_one_unanswered() {
+        let mut w = worker(&["a", "die"]);
+        w.send("a", 0);
+        w.send("b", 0);
+        w.send("c", 0);
+        assert_eq!(name(w.answer(Duration::from_secs(5))), "a");
+        let b = name(w.answer(Duration::from_secs(5)));
+        assert!(b.starts_with("died: worker exited with status 9"), "{b}");
+        // c never ran: the caller sends it again, to a fresh worker.
+        assert_eq!(w.sent().collect::<Vec<_>>(), [("c", 0)]);
+    }
+
+    #[test]
+    fn an_answer_for_another_case_is_not_taken_for_the_running_one() {
+        let mut w = worker(&["b"]);
+        w.send("a", 0);
+        let a = name(w.answer(Duration::from_secs(5)));
+        assert!(a.contains("answered for b while a (attempt 0) was running"), "{a}");
+    }
+
+    #[test]
+    fn a_hang_is_the_running_case_s() {
+        let mut w = worker(&["a"]);
+        w.send("a", 0);
+        w.send("b", 0);
+        assert_eq!(name(w.answer(Duration::from_secs(5))), "a");
+        assert_eq!(name(w.answer(Duration::from_millis(300))), "timed out");
     }
 }

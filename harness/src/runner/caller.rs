@@ -1,0 +1,189 @@
+//! One caller's side of running cases: its worker, the case it has sent
+//! that worker ahead of the one running, and reruns.
+//!
+//! A worker is sent the next case while it runs the current one, so that it
+//! goes from one case to the next without waiting for the parent: the
+//! round trip (four thread wake-ups across two processes, about 0.2 ms a
+//! case on a 2-vCPU VM) and the parent's own handling of each result
+//! happen while the worker renders. What a worker was sent ahead is never
+//! lost or misjudged: a worker that dies or hangs has run none of the cases
+//! queued behind the one running, which are sent again to its successor,
+//! and a rerun that must wait behind a case sent ahead reads that case's
+//! answer first and keeps it for the case's turn.
+
+use super::process::Answer;
+use super::{Runner, Slot};
+use crate::outcome::{Outcome, Verdict};
+use crate::results::schema::CaseResult;
+use crate::suite::Case;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+/// A caller's worker between cases, and what it was sent ahead.
+#[derive(Default)]
+pub struct Caller {
+    pub(super) slot: Option<Slot>,
+    /// The first attempt of a case sent ahead, read before its turn (a
+    /// rerun of the case before it had to wait behind it), with the time it
+    /// took.
+    early: Option<(CaseResult, Duration)>,
+}
+
+impl Caller {
+    /// Whether `case`'s first attempt is already with this caller's worker
+    /// or answered: a stopped run still finishes it, as a case in flight.
+    pub fn holds(&self, case: &Case) -> bool {
+        self.early
+            .as_ref()
+            .is_some_and(|(r, _)| r.name == case.name)
+            || self.sent(case, 0)
+    }
+
+    fn sent(&self, case: &Case, attempt: u32) -> bool {
+        match &self.slot {
+            Some(Slot::Process(w)) => w.sent().any(|(c, a)| c == case.name && a == attempt),
+            _ => false,
+        }
+    }
+
+    fn take_early(&mut self, case: &Case) -> Option<(CaseResult, Duration)> {
+        self.early.take_if(|(r, _)| r.name == case.name)
+    }
+}
+
+impl Runner {
+    /// Runs one case to its verdict: the first attempt, then reruns of a
+    /// failure its expectation does not explain. `caller` holds this
+    /// caller's worker between cases; a worker that crashed or hung is
+    /// replaced. `next`, the case this caller runs next, is sent to the
+    /// worker with this one's first attempt (see the module's comment).
+    pub fn run_case(&self, case: &Case, caller: &mut Caller, next: Option<&Case>) -> CaseResult {
+        let start = Instant::now();
+        if let Some(why) = self.skip_reason(case) {
+            let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
+            r.key = Some(case.key());
+            r.message = why;
+            return r;
+        }
+        // The time this case took is its own attempts' (one of them may
+        // have been read early), not the time its reruns spent waiting for
+        // the case sent ahead of them.
+        let (mut took, mut waited) = (Duration::ZERO, Duration::ZERO);
+        let mut first = match caller.take_early(case) {
+            Some((r, t)) => {
+                took = t;
+                r
+            }
+            None => self.attempt(case, 0, caller, next),
+        };
+        let mut attempts = vec![first.outcome];
+        let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
+        if first.outcome.is_failure() && !explained {
+            for n in 1..=self.opts.reruns {
+                if self.interrupted.load(Ordering::SeqCst) {
+                    break; // a stopped run reruns nothing
+                }
+                let waiting = Instant::now();
+                self.read_ahead(caller);
+                waited += waiting.elapsed();
+                let again = self.attempt(case, n, caller, None);
+                attempts.push(again.outcome);
+                if again.outcome == Outcome::Pass {
+                    first.message = format!("{} (attempt {} passed)", first.message, n + 1);
+                    break;
+                }
+            }
+        }
+        first.verdict = self.expectations.verdict(&case.name, &attempts);
+        first.expected = self.expectations.expected_failure(&case.name);
+        first.attempts = attempts;
+        first.duration_ms = (start.elapsed().saturating_sub(waited) + took).as_secs_f64() * 1e3;
+        first.key = Some(case.key());
+        first
+    }
+
+    /// One attempt of `case`, with `next` sent behind it.
+    fn attempt(
+        &self,
+        case: &Case,
+        attempt: u32,
+        caller: &mut Caller,
+        next: Option<&Case>,
+    ) -> CaseResult {
+        if !caller.sent(case, attempt) {
+            self.read_ahead(caller);
+        }
+        if caller.slot.is_none() {
+            match self.start_slot() {
+                Ok(s) => caller.slot = Some(s),
+                Err(why) => {
+                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
+                    r.message = format!("no worker: {why}");
+                    return r;
+                }
+            }
+        }
+        let answer = match &mut caller.slot {
+            None => unreachable!("the slot was just filled"),
+            Some(Slot::InProcess(exec)) => return exec.run(&self.suite, case, attempt).0,
+            Some(Slot::Process(w)) => {
+                if !w.sent().any(|(c, a)| c == case.name && a == attempt) {
+                    w.send(&case.name, attempt);
+                }
+                if let Some(next) = next.filter(|n| n.name != case.name) {
+                    w.send(&next.name, 0);
+                }
+                w.answer(self.kill_after(case))
+            }
+        };
+        self.judge(case, answer, caller)
+    }
+
+    /// Reads the answer of the case sent ahead, if any, and keeps it for
+    /// that case's turn: the worker runs it before anything sent later.
+    fn read_ahead(&self, caller: &mut Caller) {
+        let Some(Slot::Process(w)) = &caller.slot else {
+            return;
+        };
+        let Some(case) = w.sent().next().and_then(|(name, _)| self.suite.case(name)) else {
+            return;
+        };
+        let start = Instant::now();
+        let answer = match &mut caller.slot {
+            Some(Slot::Process(w)) => w.answer(self.kill_after(case)),
+            _ => unreachable!("checked above"),
+        };
+        let r = self.judge(case, answer, caller);
+        debug_assert!(caller.early.is_none(), "one case is sent ahead at most");
+        caller.early = Some((r, start.elapsed()));
+    }
+
+    /// A worker's answer as the case's result. A worker that died, hung
+    /// or lost its device is let go, with whatever was sent to it behind
+    /// this case (it never ran).
+    fn judge(&self, case: &Case, answer: Answer, caller: &mut Caller) -> CaseResult {
+        match answer {
+            Answer::Done(r) => {
+                if matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
+                    caller.slot = None; // the worker exits after losing its device
+                }
+                *r
+            }
+            Answer::Died(how) => {
+                caller.slot = None;
+                let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
+                r.message = how;
+                r
+            }
+            Answer::TimedOut => {
+                caller.slot = None;
+                let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
+                r.message = format!(
+                    "no result within {:?}; the worker was killed",
+                    self.kill_after(case)
+                );
+                r
+            }
+        }
+    }
+}
