@@ -213,3 +213,56 @@ fn a_worker_whose_stdin_ends_leaves_mid_case() {
     };
     assert_eq!(status.code(), Some(4), "WORKER_ORPHANED");
 }
+
+/// A stop while a rerun waits for the case sent ahead of it, with a skipped
+/// case between the two: the case sent ahead is in flight (listed as
+/// interrupted), not lost, and nothing is rerun or recorded.
+#[test]
+fn a_stop_behind_a_skip_keeps_the_case_sent_ahead() {
+    let out = out_dir("behind-skip");
+    let mut run = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        .current_dir(root())
+        .args([
+            "run",
+            "harness/tests/data/stop/behind-a-skip.toml",
+            "--no-validation",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start vkgate");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while children(run.id()).is_empty() {
+        assert!(Instant::now() < deadline, "no worker started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The flaky case fails at once; its rerun then waits for the hang.
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(run.id(), "INT");
+    let status = run.wait().expect("the run ends");
+    assert_eq!(status.code(), Some(130));
+    let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
+    let r: Value = serde_json::from_str(&text).unwrap();
+    let interrupted: Vec<&str> = r["interrupted"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(
+        interrupted.contains(&"fault/hang/front/128x128/threads-1/msaa-1/pass-tiled"),
+        "{r}"
+    );
+    let recorded: Vec<&str> = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|c| c["name"].as_str())
+        .collect();
+    assert!(
+        !recorded.iter().any(|n| n.starts_with("fault/hang/")),
+        "a hung case recorded: {recorded:?}"
+    );
+}

@@ -17,26 +17,22 @@ use crate::outcome::{Outcome, Verdict};
 use crate::results::schema::CaseResult;
 use crate::suite::Case;
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// A caller's worker between cases, and what it was sent ahead.
 #[derive(Default)]
 pub struct Caller {
     pub(super) slot: Option<Slot>,
     /// The first attempt of a case sent ahead, read before its turn (a
-    /// rerun of the case before it had to wait behind it), with the time it
-    /// took.
-    early: Option<(CaseResult, Duration)>,
+    /// rerun of the case before it had to wait behind it).
+    early: Option<CaseResult>,
 }
 
 impl Caller {
     /// Whether `case`'s first attempt is already with this caller's worker
     /// or answered: a stopped run still finishes it, as a case in flight.
     pub fn holds(&self, case: &Case) -> bool {
-        self.early
-            .as_ref()
-            .is_some_and(|(r, _)| r.name == case.name)
-            || self.sent(case, 0)
+        self.early.as_ref().is_some_and(|r| r.name == case.name) || self.sent(case, 0)
     }
 
     fn sent(&self, case: &Case, attempt: u32) -> bool {
@@ -46,8 +42,8 @@ impl Caller {
         }
     }
 
-    fn take_early(&mut self, case: &Case) -> Option<(CaseResult, Duration)> {
-        self.early.take_if(|(r, _)| r.name == case.name)
+    fn take_early(&mut self, case: &Case) -> Option<CaseResult> {
+        self.early.take_if(|r| r.name == case.name)
     }
 }
 
@@ -58,35 +54,33 @@ impl Runner {
     /// replaced. `next`, the case this caller runs next, is sent to the
     /// worker with this one's first attempt (see the module's comment).
     pub fn run_case(&self, case: &Case, caller: &mut Caller, next: Option<&Case>) -> CaseResult {
-        let start = Instant::now();
         if let Some(why) = self.skip_reason(case) {
             let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
             r.key = Some(case.key());
             r.message = why;
             return r;
         }
-        // The time this case took is its own attempts' (one of them may
-        // have been read early), not the time its reruns spent waiting for
-        // the case sent ahead of them.
-        let (mut took, mut waited) = (Duration::ZERO, Duration::ZERO);
         let mut first = match caller.take_early(case) {
-            Some((r, t)) => {
-                took = t;
-                r
-            }
+            Some(r) => r,
             None => self.attempt(case, 0, caller, next),
         };
+        // The case's time is its attempts', not that of a case sent ahead
+        // that a rerun waited for.
+        let mut took_ms = first.duration_ms;
         let mut attempts = vec![first.outcome];
         let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
+        let stopped = || self.interrupted.load(Ordering::SeqCst);
         if first.outcome.is_failure() && !explained {
             for n in 1..=self.opts.reruns {
-                if self.interrupted.load(Ordering::SeqCst) {
+                if stopped() {
                     break; // a stopped run reruns nothing
                 }
-                let waiting = Instant::now();
                 self.read_ahead(caller);
-                waited += waiting.elapsed();
+                if stopped() {
+                    break; // nor after waiting for the case sent ahead
+                }
                 let again = self.attempt(case, n, caller, None);
+                took_ms += again.duration_ms;
                 attempts.push(again.outcome);
                 if again.outcome == Outcome::Pass {
                     first.message = format!("{} (attempt {} passed)", first.message, n + 1);
@@ -97,12 +91,15 @@ impl Runner {
         first.verdict = self.expectations.verdict(&case.name, &attempts);
         first.expected = self.expectations.expected_failure(&case.name);
         first.attempts = attempts;
-        first.duration_ms = (start.elapsed().saturating_sub(waited) + took).as_secs_f64() * 1e3;
+        first.duration_ms = took_ms;
         first.key = Some(case.key());
         first
     }
 
-    /// One attempt of `case`, with `next` sent behind it.
+    /// One attempt of `case`, with `next` sent behind it. Its duration is
+    /// the longer of the parent's wait (which includes starting a worker)
+    /// and the worker's own measure (which includes the moments a case sent
+    /// ahead ran before the parent began to wait for it).
     fn attempt(
         &self,
         case: &Case,
@@ -113,19 +110,25 @@ impl Runner {
         if !caller.sent(case, attempt) {
             self.read_ahead(caller);
         }
+        let start = Instant::now();
         if caller.slot.is_none() {
             match self.start_slot() {
                 Ok(s) => caller.slot = Some(s),
                 Err(why) => {
                     let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
                     r.message = format!("no worker: {why}");
+                    r.duration_ms = ms(start);
                     return r;
                 }
             }
         }
         let answer = match &mut caller.slot {
             None => unreachable!("the slot was just filled"),
-            Some(Slot::InProcess(exec)) => return exec.run(&self.suite, case, attempt).0,
+            Some(Slot::InProcess(exec)) => {
+                let mut r = exec.run(&self.suite, case, attempt).0;
+                r.duration_ms = r.duration_ms.max(ms(start));
+                return r;
+            }
             Some(Slot::Process(w)) => {
                 if !w.sent().any(|(c, a)| c == case.name && a == attempt) {
                     w.send(&case.name, attempt);
@@ -136,7 +139,7 @@ impl Runner {
                 w.answer(self.kill_after(case))
             }
         };
-        self.judge(case, answer, caller)
+        self.judge(case, answer, caller, start)
     }
 
     /// Reads the answer of the case sent ahead, if any, and keeps it for
@@ -153,19 +156,27 @@ impl Runner {
             Some(Slot::Process(w)) => w.answer(self.kill_after(case)),
             _ => unreachable!("checked above"),
         };
-        let r = self.judge(case, answer, caller);
+        let r = self.judge(case, answer, caller, start);
         debug_assert!(caller.early.is_none(), "one case is sent ahead at most");
-        caller.early = Some((r, start.elapsed()));
+        caller.early = Some(r);
     }
 
     /// A worker's answer as the case's result. A worker that died, hung
-    /// or lost its device is let go, with whatever was sent to it behind
-    /// this case (it never ran).
-    fn judge(&self, case: &Case, answer: Answer, caller: &mut Caller) -> CaseResult {
-        match answer {
-            Answer::Done(r) => {
-                if matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
-                    caller.slot = None; // the worker exits after losing its device
+    /// or is leaving is let go, with whatever was sent to it behind this
+    /// case (it never ran).
+    fn judge(
+        &self,
+        case: &Case,
+        answer: Answer,
+        caller: &mut Caller,
+        start: Instant,
+    ) -> CaseResult {
+        let mut r = match answer {
+            Answer::Done(r, exits) => {
+                // A crash of the gate itself (`RenderError::Internal`) keeps
+                // the worker running; it is replaced all the same.
+                if exits || matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
+                    caller.slot = None;
                 }
                 *r
             }
@@ -184,6 +195,12 @@ impl Runner {
                 );
                 r
             }
-        }
+        };
+        r.duration_ms = r.duration_ms.max(ms(start));
+        r
     }
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
 }

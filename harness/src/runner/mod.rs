@@ -9,6 +9,7 @@ pub mod claim;
 pub mod execute;
 pub mod header;
 pub mod inject;
+pub mod launch;
 pub mod process;
 pub mod protocol;
 pub mod render_config;
@@ -23,7 +24,6 @@ use crate::suite::{Case, Filter, LoadOptions, Shard, Suite};
 pub use caller::Caller;
 use process::{WorkerCommand, WorkerProcess};
 use std::collections::VecDeque;
-use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
@@ -143,6 +143,9 @@ pub struct Runner {
     pub device_bounds: Vec<crate::suite::Bound>,
     filter: Filter,
     idle: Mutex<Vec<WorkerProcess>>,
+    /// Workers started while this process chose the device, on the user's
+    /// choice, not yet known to be ready (see [`Runner::prepare`]).
+    starting: Mutex<Vec<WorkerProcess>>,
     interrupted: Arc<AtomicBool>,
 }
 
@@ -151,6 +154,19 @@ impl Runner {
         let suite = Suite::load_with(&opts.suite, LoadOptions { check_meshes: true })?;
         let filter = Filter::new(&opts.filters, &opts.skips, opts.exact)
             .map_err(|e| RunError::Filter(e.to_string()))?;
+        // The workers start now, on the user's device choice, while this
+        // process creates its own instance to choose the device: the two
+        // start-ups, each mostly the driver's, overlap. A worker is given
+        // a case only once the device it reports is the one chosen here.
+        let starting = if opts.isolation {
+            let cases = suite.select(&filter, opts.shard).len();
+            let command = launch::worker_command(&opts, &opts.device);
+            (0..opts.jobs.max(1).min(cases))
+                .filter_map(|_| WorkerProcess::start(&command).ok())
+                .collect()
+        } else {
+            vec![]
+        };
         // Enumerating devices needs no validation; the workers enable it.
         let instance = Instance::new(if opts.validation == Validation::Off {
             Validation::Off
@@ -213,6 +229,7 @@ impl Runner {
             device_bounds,
             filter,
             idle: Mutex::new(vec![]),
+            starting: Mutex::new(starting),
             interrupted: Arc::new(AtomicBool::new(false)),
         })
     }
@@ -248,14 +265,7 @@ impl Runner {
     /// The paths the target profile needs: no timeline semaphore, D16
     /// depth; the host's own without a profile.
     pub fn device_options(&self) -> vkgate_renderer::DeviceOptions {
-        let mut d = crate::profile::intersect::device_options(self.opts.profile.as_ref());
-        if self.opts.jobs > 1 {
-            // Each worker counts on its share of the cores only (its
-            // recording threads spin on half of it at most).
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            d.cores = Some((cores / self.opts.jobs).max(1));
-        }
-        d
+        launch::device_options(&self.opts)
     }
 
     fn timeout(&self, case: &Case) -> Duration {
@@ -271,67 +281,7 @@ impl Runner {
     }
 
     fn worker_command(&self) -> WorkerCommand {
-        let v = match self.opts.validation {
-            Validation::Off => "off",
-            Validation::On => "on",
-            Validation::OnWithSync => "sync",
-        };
-        let mut args: Vec<OsString> = vec![
-            "__worker".into(),
-            "--suite".into(),
-            self.opts.suite.clone().into(),
-            "--device".into(),
-            self.device.index.to_string().into(),
-            "--validation".into(),
-            v.into(),
-            "--references".into(),
-            self.opts.references.clone().into(),
-            "--out".into(),
-            self.opts.out.clone().into(),
-            "--repeat".into(),
-            self.opts.repeat.to_string().into(),
-        ];
-        let d = self.device_options();
-        if !d.timeline_semaphore {
-            args.push("--no-timeline-semaphore".into());
-        }
-        if d.depth_d16 {
-            args.push("--depth-d16".into());
-        }
-        if !d.timestamps {
-            args.push("--no-timestamps".into());
-        }
-        if let Some(n) = d.cores {
-            args.extend(["--cores".into(), n.to_string().into()]);
-        }
-        for i in &self.opts.inject {
-            args.extend(["--inject".into(), i.to_string().into()]);
-        }
-        if vkgate_renderer::scene::confine::outside_allowed() {
-            args.push("--allow-outside-paths".into());
-        }
-        if crate::suite::max_cases() != crate::suite::MAX_CASES {
-            args.extend([
-                "--max-cases".into(),
-                crate::suite::max_cases().to_string().into(),
-            ]);
-        }
-        if let Some(max) = vkgate_renderer::scene::max_mesh_bytes_set() {
-            args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
-        }
-        match crate::mesh_cache::configured() {
-            Some(dir) => args.extend(["--cache".into(), dir.into()]),
-            None => args.push("--no-cache".into()),
-        }
-        if let Some(t) = self.opts.timeout {
-            // The worker's own frame wait must give up before the parent's
-            // kill timer, so that a hang is reported rather than killed.
-            args.extend(["--timeout-ms".into(), t.as_millis().to_string().into()]);
-        }
-        WorkerCommand {
-            exe: self.opts.worker_exe.clone(),
-            args,
-        }
+        launch::worker_command(&self.opts, &DeviceChoice::Index(self.device.index))
     }
 
     fn start_slot(&self) -> Result<Slot, String> {
@@ -350,12 +300,34 @@ impl Runner {
         if let Some(w) = self.idle.lock().unwrap_or_else(|e| e.into_inner()).pop() {
             return Ok(Slot::Process(w));
         }
+        if let Some(w) = self.started_worker() {
+            return Ok(Slot::Process(w));
+        }
         self.spawn_worker().map(Slot::Process)
+    }
+
+    /// A worker started early, once ready, if its device is the one chosen
+    /// (one that is not, or did not start, is let go: a worker started for
+    /// the case reports why).
+    fn started_worker(&self) -> Option<WorkerProcess> {
+        loop {
+            let w = self
+                .starting
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .pop()?;
+            let Ok(w) = w.ready(WORKER_STARTUP) else {
+                continue;
+            };
+            if w.device() == Some((self.device.index, self.device.uuid.as_str())) {
+                return Some(w);
+            }
+        }
     }
 
     /// A fresh worker process, ready for cases.
     fn spawn_worker(&self) -> Result<WorkerProcess, String> {
-        WorkerProcess::spawn(&self.worker_command(), Duration::from_secs(120))
+        WorkerProcess::spawn(&self.worker_command(), WORKER_STARTUP)
     }
 
     pub fn exec_options(&self) -> execute::ExecOptions {
@@ -399,27 +371,39 @@ impl Runner {
         } else {
             1
         };
-        // The workers start (instance, device, validation layers) while the
-        // header's digests are computed: their start-up is the largest part
-        // of the harness's own time. They are started from this thread,
-        // which outlives the run: a worker dies with the thread that
-        // started it (PR_SET_PDEATHSIG). One that fails to start is started
-        // again, with its error reported, when a case needs it.
-        let header = std::thread::scope(|s| {
+        // The workers (started by `prepare`, or here if it could not) get
+        // ready while the header's digests are computed and the journal is
+        // created: their start-up, mostly the driver's, is the largest part
+        // of the harness's own time. They start side by side, from this
+        // thread, which outlives the run: a worker dies with the thread
+        // that started it (PR_SET_PDEATHSIG). One that fails to start is
+        // started again, with its error reported, when a case needs it.
+        let (header, journal) = std::thread::scope(|s| {
             let digests = s.spawn(|| {
                 let mut header = self.header();
                 header::record_inputs(self, &cases, &mut header);
-                header
+                let journal = Journal::create(&self.opts.out, &header);
+                (header, journal)
             });
             if self.opts.isolation {
-                for w in (0..jobs).filter_map(|_| self.spawn_worker().ok()) {
-                    self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(w);
-                }
+                let mut ready: Vec<_> = std::iter::from_fn(|| self.started_worker()).collect();
+                let command = self.worker_command();
+                let more: Vec<_> = (ready.len()..jobs)
+                    .filter_map(|_| WorkerProcess::start(&command).ok())
+                    .collect();
+                ready.extend(
+                    more.into_iter()
+                        .filter_map(|w| w.ready(WORKER_STARTUP).ok()),
+                );
+                self.idle
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .extend(ready);
             }
             digests.join()
         })
         .map_err(|_| RunError::Worker("computing the run header panicked".into()))?;
-        let journal = Journal::create(&self.opts.out, &header)?;
+        let journal = journal?;
         let total = cases.len();
         // Dispatch the passes of one picture together so that a worker
         // loads their scene once.
@@ -470,8 +454,12 @@ impl Runner {
                         let Some((case, _)) = mine.pop_front() else {
                             break;
                         };
-                        // A stopped run finishes only what its worker has.
+                        // A stopped run finishes only what its worker has
+                        // (a skip may come before it), and starts nothing.
                         if stopped && !caller.holds(case) {
+                            if mine.iter().any(|(c, _)| caller.holds(c)) {
+                                continue;
+                            }
                             break;
                         }
                         let next = mine.iter().find(|(_, w)| *w).map(|(c, _)| *c);
@@ -583,6 +571,9 @@ impl Runner {
         Ok(results)
     }
 }
+
+/// How long a worker may take to create its device.
+const WORKER_STARTUP: Duration = Duration::from_secs(120);
 
 /// A caller's worker: a process (isolated) or an executor in this process.
 pub enum Slot {

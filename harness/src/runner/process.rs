@@ -23,7 +23,8 @@ pub struct WorkerCommand {
 
 /// What became of a case sent to a worker.
 pub enum Answer {
-    Done(Box<CaseResult>),
+    /// The result, and whether the worker exits after it.
+    Done(Box<CaseResult>, bool),
     /// The worker died; the string says how (signal, exit code, stderr tail).
     Died(String),
     TimedOut,
@@ -38,11 +39,20 @@ pub struct WorkerProcess {
     stderr: Arc<Mutex<VecDeque<u8>>>,
     /// Cases sent and not answered yet, in the order sent.
     sent: VecDeque<(String, u32)>,
+    /// The device's index and UUID, once the worker is ready.
+    device: Option<(usize, String)>,
 }
 
 impl WorkerProcess {
     /// Starts a worker and waits (up to `startup`) until its device is ready.
     pub fn spawn(cmd: &WorkerCommand, startup: Duration) -> Result<WorkerProcess, String> {
+        WorkerProcess::start(cmd)?.ready(startup)
+    }
+
+    /// Starts a worker without waiting for it: several start side by side,
+    /// from the thread that will outlive them (see `PR_SET_PDEATHSIG`
+    /// below), and each is then waited for with [`WorkerProcess::ready`].
+    pub fn start(cmd: &WorkerCommand) -> Result<WorkerProcess, String> {
         let mut command = Command::new(&cmd.exe);
         command
             .args(&cmd.args)
@@ -105,34 +115,48 @@ impl WorkerProcess {
                 }
             }
         });
-        let mut worker = WorkerProcess {
+        Ok(WorkerProcess {
             child,
             stdin,
             lines,
             stderr,
             sent: VecDeque::new(),
-        };
-        match worker.lines.recv_timeout(startup) {
+            device: None,
+        })
+    }
+
+    /// Waits (up to `startup`) until a started worker's device is ready.
+    pub fn ready(mut self, startup: Duration) -> Result<WorkerProcess, String> {
+        match self.lines.recv_timeout(startup) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
-                Ok(Reply::Ready { .. }) => Ok(worker),
+                Ok(Reply::Ready { index, uuid, .. }) => {
+                    self.device = Some((index, uuid));
+                    Ok(self)
+                }
                 Ok(Reply::Fatal(why)) => {
-                    worker.kill();
+                    self.kill();
                     Err(why)
                 }
                 _ => {
-                    worker.kill();
+                    self.kill();
                     Err(format!("unexpected first message from a worker: {line}"))
                 }
             },
             Err(RecvTimeoutError::Timeout) => {
-                worker.kill();
+                self.kill();
                 Err(format!("a worker did not start within {startup:?}"))
             }
             Err(RecvTimeoutError::Disconnected) => {
-                let how = worker.reap();
+                let how = self.reap();
                 Err(format!("a worker died while starting: {how}"))
             }
         }
+    }
+
+    /// The index and UUID of the device the worker created (`None` until
+    /// it is ready).
+    pub fn device(&self) -> Option<(usize, &str)> {
+        self.device.as_ref().map(|(i, u)| (*i, u.as_str()))
     }
 
     /// Queues a case. The worker runs the cases it is sent one after the
@@ -166,8 +190,10 @@ impl WorkerProcess {
         };
         match self.lines.recv_timeout(timeout) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
-                Ok(Reply::Result(r)) if r.name == case => Answer::Done(r),
-                Ok(Reply::Result(r)) => {
+                Ok(Reply::Result { result, exits }) if result.name == case => {
+                    Answer::Done(result, exits)
+                }
+                Ok(Reply::Result { result: r, .. }) => {
                     self.kill();
                     Answer::Died(format!(
                         "the worker answered for {} while {case} (attempt {attempt}) was running",
@@ -264,11 +290,10 @@ mod tests {
     }
 
     fn result(case: &str) -> String {
-        line(&Reply::Result(Box::new(CaseResult::new(
-            case,
-            Outcome::Pass,
-            Verdict::Pass,
-        ))))
+        line(&Reply::Result {
+            result: Box::new(CaseResult::new(case, Outcome::Pass, Verdict::Pass)),
+            exits: false,
+        })
     }
 
     /// A worker played by the shell: ready at once, then for each request
@@ -276,6 +301,8 @@ mod tests {
     fn worker(answers: &[&str]) -> WorkerProcess {
         let ready = line(&Reply::Ready {
             device: "script".into(),
+            index: 0,
+            uuid: "0".into(),
             validation: None,
             sync_validation: false,
         });
@@ -297,7 +324,7 @@ mod tests {
 
     fn name(a: Answer) -> String {
         match a {
-            Answer::Done(r) => r.name,
+            Answer::Done(r, _) => r.name,
             Answer::Died(how) => format!("died: {how}"),
             Answer::TimedOut => "timed out".into(),
         }
@@ -334,7 +361,10 @@ mod tests {
         let mut w = worker(&["b"]);
         w.send("a", 0);
         let a = name(w.answer(Duration::from_secs(5)));
-        assert!(a.contains("answered for b while a (attempt 0) was running"), "{a}");
+        assert!(
+            a.contains("answered for b while a (attempt 0) was running"),
+            "{a}"
+        );
     }
 
     #[test]

@@ -22,10 +22,20 @@ pub enum Reply {
     /// The worker created its device and is ready for cases.
     Ready {
         device: String,
+        /// The device's index and UUID: a worker started before the parent
+        /// chose the device is checked against its choice.
+        index: usize,
+        uuid: String,
         validation: Option<String>,
         sync_validation: bool,
     },
-    Result(Box<CaseResult>),
+    /// One attempt's result; `exits`: the worker leaves after it (its
+    /// device is lost or a frame wait timed out), so the parent sends the
+    /// cases queued behind it to another.
+    Result {
+        result: Box<CaseResult>,
+        exits: bool,
+    },
     /// The worker cannot go on (no device, bad suite); the run stops.
     Fatal(String),
 }

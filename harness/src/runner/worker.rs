@@ -47,6 +47,8 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
     };
     send(&Reply::Ready {
         device: renderer.info().name.clone(),
+        index: renderer.info().index,
+        uuid: renderer.info().uuid.clone(),
         validation: renderer.validation().map(str::to_string),
         sync_validation: renderer.sync_validation(),
     });
@@ -77,7 +79,10 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
             return crate::exit::WORKER_FATAL;
         };
         let (result, after) = exec.run(&suite, case, req.attempt);
-        send(&Reply::Result(Box::new(result)));
+        send(&Reply::Result {
+            result: Box::new(result),
+            exits: matches!(after, After::Exit),
+        });
         if let After::Exit = after {
             // The device is lost or a frame wait timed out: the GPU may still
             // use what the renderer holds, so nothing is destroyed (no Drop,
