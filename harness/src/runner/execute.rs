@@ -11,6 +11,7 @@ use image::RgbaImage;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use vkgate_renderer::scene::Aabb;
 use vkgate_renderer::{RenderError, Renderer, SceneId};
@@ -37,6 +38,7 @@ pub struct Executor {
     envelopes: HashMap<PathBuf, Result<Rc<compare::envelope::Envelope>, String>>,
     /// The notes each reference's provenance gives (see `provenance_notes`).
     provenance_notes: HashMap<PathBuf, Vec<String>>,
+    saver: super::saver::Saver,
     opts: ExecOptions,
 }
 
@@ -54,6 +56,7 @@ impl Executor {
             scenes: HashMap::new(),
             envelopes: HashMap::new(),
             provenance_notes: HashMap::new(),
+            saver: Default::default(),
             opts,
         }
     }
@@ -152,11 +155,12 @@ impl Executor {
         result.timings = Some(timings(&frame, upload_ms));
         result.metrics.insert("render_ms".into(), render_ms);
 
-        let picture = frame.picture().clone();
+        let picture = Arc::new(frame.picture().clone());
         // Every picture is kept for the parent's equivalence check, and a
         // canonical case's once more for bless. The PNGs are written while
         // the picture is compared (the two were most of the harness's own
-        // time per case); the result is reported after both.
+        // time per case), by the worker's writer (`saver`); the result is
+        // reported after both.
         let kept = self
             .opts
             .out
@@ -174,53 +178,33 @@ impl Executor {
             .unwrap_or(0);
         // An unstable picture is kept for the report, never for bless.
         let for_bless = for_bless.filter(|_| unstable == 0);
-        let (saved, outcome) = std::thread::scope(|s| {
-            let (kept, picture, for_bless) = (&kept, &picture, &for_bless);
-            // The digest (what the parent's equivalence check compares)
-            // is taken on the same thread. Bless's copy of a canonical
-            // picture is a link to the same file, not a second encoding:
-            // bless checks the digest before it takes it.
-            let saving = s.spawn(move || {
-                let digest = compare::picture_digest(picture);
-                if let Some(dir) = kept.parent() {
-                    let _ = std::fs::create_dir_all(dir);
-                }
-                let saved = compare::save_working_png(kept, picture);
-                let linked = for_bless.as_ref().map(|path| {
-                    if let Some(dir) = path.parent() {
-                        let _ = std::fs::create_dir_all(dir);
-                    }
-                    match &saved {
-                        Ok(()) => compare::link_picture(kept, path),
-                        Err(_) => compare::save_working_png(path, picture),
-                    }
-                });
-                (digest, saved, linked)
-            });
-            if unstable > 0 {
-                write_artifacts(&self.opts.out, result, picture, None, None);
-                let failure = Failure::fail(format!(
-                    "unstable: {unstable} pixels differ between repeats"
-                ));
-                return (saving.join(), Err(failure));
-            }
+        let saving = self
+            .saver
+            .keep(Arc::clone(&picture), kept.clone(), for_bless.clone());
+        let outcome = if unstable > 0 {
+            write_artifacts(&self.opts.out, result, &picture, None, None);
+            Err(Failure::fail(format!(
+                "unstable: {unstable} pixels differ between repeats"
+            )))
+        } else {
             let t1 = Instant::now();
-            let outcome = self.check(suite, case, picture, result);
+            let outcome = self.check(suite, case, &picture, result);
             if let Some(t) = result.timings.as_mut() {
                 t.compare_ms = ms(t1);
             }
-            (saving.join(), outcome)
-        });
+            outcome
+        };
+        let saved = saving.wait();
         let panicked = |path: &PathBuf| compare::ImageFileError::Write {
             path: path.clone(),
             source: std::io::Error::other("the writing thread panicked"),
         };
         let (kept_saved, bless_saved) = match saved {
-            Ok((digest, saved, linked)) => {
-                result.picture_digest = Some(digest);
-                (saved, linked)
+            Some(k) => {
+                result.picture_digest = Some(k.digest);
+                (k.saved, k.linked)
             }
-            Err(_) => (
+            None => (
                 Err(panicked(&kept)),
                 for_bless.as_ref().map(|p| Err(panicked(p))),
             ),

@@ -13,6 +13,7 @@ pub mod launch;
 pub mod process;
 pub mod protocol;
 pub mod render_config;
+pub mod saver;
 pub mod verdict;
 pub mod worker;
 
