@@ -36,7 +36,7 @@ use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
 use crate::timing_compare::{change, num3};
 use charts::{Line, Point, Span};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::fmt::Write as _;
 
 /// The accuracy metrics of the speed-against-accuracy section, preferred
@@ -458,17 +458,35 @@ struct ThreadRow<'a> {
     frame: Option<f64>,
 }
 
-/// Whether every one of the case's `threads` recording threads recorded at
-/// least one chunk (a case without per-thread timings has nothing to chart
-/// either). Spans are pieces: a thread may have several.
-fn every_thread_had_work(c: &CaseResult, threads: u32) -> bool {
+/// Whether the case's frame had at least one chunk for each of its
+/// `threads` (a case without per-thread timings has nothing to chart
+/// either). A frame may be recorded by fewer threads than it was given
+/// (the pool does not wait for a thread that comes after every piece is
+/// claimed); that is part of what the speedup measures, not a reason to
+/// leave it out.
+fn enough_chunks(c: &CaseResult, threads: u32) -> bool {
     c.timings.as_ref().is_some_and(|t| {
-        let mut chunks: HashMap<&str, u32> = HashMap::new();
-        for s in &t.threads {
-            *chunks.entry(&s.thread).or_default() += s.chunks;
-        }
-        !chunks.is_empty() && chunks.len() as u32 == threads && chunks.values().all(|&n| n > 0)
+        !t.threads.is_empty() && t.threads.iter().map(|s| s.chunks).sum::<u32>() >= threads
     })
+}
+
+/// How many threads recorded the case's median frame: the per-frame counts
+/// where kept, else the distinct threads of its spans.
+fn threads_that_recorded(c: &CaseResult) -> Option<f64> {
+    let t = c.timings.as_ref()?;
+    let kept = t.samples.as_ref().map(|s| s.recording_threads.as_slice());
+    match kept {
+        Some(v) if !v.is_empty() => stats::median(v),
+        _ => {
+            let distinct: HashSet<&str> = t
+                .threads
+                .iter()
+                .filter(|s| s.chunks > 0)
+                .map(|s| s.thread.as_str())
+                .collect();
+            (!distinct.is_empty()).then_some(distinct.len() as f64)
+        }
+    }
 }
 
 /// The timeline's rows (a thread each, in the order they first appear,
@@ -533,17 +551,17 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
             "<p class=\"muted\">No configuration ran at more than one thread count.</p>"
         );
     }
-    // A speedup means something only where every thread had work: a mesh
-    // of fewer chunks than threads leaves threads idle, and its "speedup"
-    // measures dispatch, not recording.
+    // A speedup means something only where every thread could have work: a
+    // mesh of fewer chunks than threads leaves threads idle, and its
+    // "speedup" measures dispatch, not recording.
     let total = groups.len();
-    groups.retain(|_, g| g.iter().all(|(&t, c)| every_thread_had_work(c, t)));
+    groups.retain(|_, g| g.iter().all(|(&t, c)| enough_chunks(c, t)));
     if groups.len() < total {
         writeln!(
             out,
             "<p class=\"muted\">{} of {total} configurations are left out: at some thread count \
-             a thread recorded no chunk (the mesh has fewer chunks than threads), so their \
-             speedup would measure dispatch, not recording.</p>",
+             the mesh has fewer chunks than threads, so their speedup would measure dispatch, \
+             not recording.</p>",
             total - groups.len()
         )?;
     }
@@ -569,8 +587,8 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
         }
         writeln!(
             out,
-            "<table><tr><th>threads</th><th>record ms</th><th>frame ms</th><th>speedup</th>\
-             <th>efficiency</th><th>serial fraction</th><th>frame speedup</th></tr>"
+            "<table><tr><th>threads</th><th>recorded by</th><th>record ms</th><th>frame ms</th>\
+             <th>speedup</th><th>efficiency</th><th>serial fraction</th><th>frame speedup</th></tr>"
         )?;
         let mut record_pts = Vec::new();
         let mut frame_pts = Vec::new();
@@ -599,8 +617,13 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
                 out,
                 "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-                 <td class=\"n\">{}</td></tr>",
+                 <td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
                 r.threads,
+                threads_that_recorded(r.case).map_or("n/a".into(), |v| if v.fract() == 0.0 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.1}")
+                }),
                 ms(r.record),
                 ms(r.frame),
                 opt_num(s, 2),

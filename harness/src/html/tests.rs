@@ -206,11 +206,54 @@ fn html_table2_figures() {
     assert_eq!(table.matches("<tr><td class=\"n\">").count(), 3, "{table}");
     assert!(!table.contains("<h3><code>cube/front/64x64/msaa-4/pass-dynamic</code></h3>"));
     assert!(table.contains(
-        "1 of 2 configurations are left out: at some thread count a thread recorded no chunk"
+        "1 of 2 configurations are left out: at some thread count the mesh has fewer chunks than threads"
     ));
-    assert!(table.contains("<td class=\"n\">1</td>"));
+    // threads, then the threads that recorded: every one here.
+    for t in [1, 2, 4] {
+        assert!(
+            table.contains(&format!(
+                "<tr><td class=\"n\">{t}</td><td class=\"n\">{t}</td>"
+            )),
+            "{table}"
+        );
+    }
     // The stability section flags the 20 %-noise record times.
     assert!(html.contains("too noisy to gate"));
+}
+
+/// The pool does not wait for a thread that comes after every piece is
+/// claimed: a frame of 4 threads recorded by 3 is charted, and says so.
+#[test]
+fn html_table2_charts_a_frame_recorded_by_fewer_threads_than_given() {
+    let mut run = sample_run();
+    let four = run
+        .cases
+        .iter_mut()
+        .find(|c| c.name.contains("threads-4/"))
+        .unwrap();
+    let t = four.timings.as_mut().unwrap();
+    // Thread 103 came late: 100 took its chunks as a second piece.
+    t.threads[3].thread = "100".into();
+    t.samples.as_mut().unwrap().recording_threads = vec![3.0, 3.0, 4.0, 3.0, 2.0];
+    let html = render_html(&run, &[], &ReportOptions::default());
+    let table = &html[html.find("id=\"table2\"").unwrap()..html.find("id=\"accuracy\"").unwrap()];
+    assert!(table.contains("<h3><code>mask/front/256x256/msaa-1/pass-tiled</code></h3>"));
+    assert!(
+        table.contains("<tr><td class=\"n\">4</td><td class=\"n\">3</td>"),
+        "{table}"
+    );
+    // Without per-frame counts, the spans' distinct threads.
+    forget_recording_counts(&mut run);
+    let html = render_html(&run, &[], &ReportOptions::default());
+    assert!(html.contains("<tr><td class=\"n\">4</td><td class=\"n\">3</td>"));
+}
+
+fn forget_recording_counts(run: &mut Results) {
+    for c in &mut run.cases {
+        if let Some(s) = c.timings.as_mut().and_then(|t| t.samples.as_mut()) {
+            s.recording_threads.clear();
+        }
+    }
 }
 
 #[test]
