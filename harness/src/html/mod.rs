@@ -470,20 +470,16 @@ fn enough_chunks(c: &CaseResult, threads: u32) -> bool {
     })
 }
 
-/// How many threads recorded the case's median frame: the per-frame counts
-/// where kept, else the distinct threads of its spans.
+/// How many threads recorded the case's frames: the median of the
+/// per-frame counts where kept, else the distinct threads of the spans
+/// kept (the last frame's), counted as the runner counts them.
 fn threads_that_recorded(c: &CaseResult) -> Option<f64> {
     let t = c.timings.as_ref()?;
     let kept = t.samples.as_ref().map(|s| s.recording_threads.as_slice());
     match kept {
         Some(v) if !v.is_empty() => stats::median(v),
         _ => {
-            let distinct: HashSet<&str> = t
-                .threads
-                .iter()
-                .filter(|s| s.chunks > 0)
-                .map(|s| s.thread.as_str())
-                .collect();
+            let distinct: HashSet<&str> = t.threads.iter().map(|s| s.thread.as_str()).collect();
             (!distinct.is_empty()).then_some(distinct.len() as f64)
         }
     }

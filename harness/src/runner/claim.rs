@@ -90,6 +90,24 @@ pub fn claim(dir: &Path, force: bool) -> Result<Claim, ClaimError> {
     })
 }
 
+/// Whether [`claim`] would refuse `dir` now, creating and marking nothing:
+/// the workers a refused run starts early would only disturb the run that
+/// holds the folder. A look, not a claim: the answer may change before
+/// [`claim`] is called, which decides.
+pub fn would_refuse(dir: &Path, force: bool) -> bool {
+    let Ok(folder) = File::open(dir) else {
+        return false; // absent: `claim` creates it
+    };
+    // The probe's lock is released when `folder` closes, at the return.
+    if !try_lock(&folder) {
+        return true;
+    }
+    if dir.join(MARKER).is_file() {
+        return !force;
+    }
+    std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some())
+}
+
 /// The PID in the holder's marker. The holder writes it right after taking
 /// the lock: a loser that looks in between waits a moment for it.
 fn holder_pid(marker: &Path) -> String {
@@ -154,6 +172,25 @@ mod tests {
             std::fs::read_to_string(d.join("summary.md")).unwrap(),
             "mine"
         );
+    }
+
+    #[test]
+    fn would_refuse_says_what_claim_would_and_leaves_the_folder_alone() {
+        let d = dir("would");
+        assert!(!would_refuse(&d, false), "absent");
+        assert!(!d.exists(), "a look creates nothing");
+        std::fs::create_dir_all(&d).unwrap();
+        assert!(!would_refuse(&d, false), "empty");
+        let held = claim(&d, false).unwrap();
+        assert!(would_refuse(&d, true), "held");
+        drop(held);
+        assert!(would_refuse(&d, false), "an earlier run without --force");
+        assert!(!would_refuse(&d, true), "an earlier run with --force");
+        drop(claim(&d, true).unwrap());
+        let f = dir("would-foreign");
+        std::fs::create_dir_all(&f).unwrap();
+        std::fs::write(f.join("notes.txt"), "mine").unwrap();
+        assert!(would_refuse(&f, true), "foreign");
     }
 
     #[test]

@@ -159,7 +159,9 @@ impl Runner {
         // process creates its own instance to choose the device: the two
         // start-ups, each mostly the driver's, overlap. A worker is given
         // a case only once the device it reports is the one chosen here.
-        let starting = if opts.isolation {
+        // None starts for a run whose folder will be refused: it would only
+        // disturb the run that holds it.
+        let starting = if opts.isolation && !claim::would_refuse(&opts.out, opts.force) {
             let cases = suite.select(&filter, opts.shard).len();
             let command = launch::worker_command(&opts, &opts.device);
             (0..opts.jobs.max(1).min(cases))
@@ -375,10 +377,9 @@ impl Runner {
         // The workers (started by `prepare`, or here if it could not) get
         // ready while the header's digests are computed and the journal is
         // created: their start-up, mostly the driver's, is the largest part
-        // of the harness's own time. They start side by side, from this
-        // thread, which outlives the run: a worker dies with the thread
-        // that started it (PR_SET_PDEATHSIG). One that fails to start is
-        // started again, with its error reported, when a case needs it.
+        // of the harness's own time. They start side by side. One that
+        // fails to start is started again, with its error reported, when a
+        // case needs it.
         let (header, journal) = std::thread::scope(|s| {
             let digests = s.spawn(|| {
                 let mut header = self.header();

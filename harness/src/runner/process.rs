@@ -32,6 +32,35 @@ pub enum Answer {
 
 const STDERR_TAIL: usize = 2048;
 
+/// Starts `command` from the launcher: one thread that lives as long as
+/// this process. `PR_SET_PDEATHSIG` fires when the *thread* that started a
+/// child ends, not the process, so a worker started from a job thread or a
+/// test harness's thread would be killed when that thread finished, even
+/// while another thread used it.
+fn launch(command: Command) -> std::io::Result<Child> {
+    type Request = (Command, mpsc::Sender<std::io::Result<Child>>);
+    static LAUNCHER: Mutex<Option<mpsc::Sender<Request>>> = Mutex::new(None);
+    let (reply, answer) = mpsc::channel();
+    {
+        let mut launcher = LAUNCHER.lock().unwrap_or_else(|e| e.into_inner());
+        let requests = launcher.get_or_insert_with(|| {
+            let (requests, queue) = mpsc::channel::<Request>();
+            std::thread::spawn(move || {
+                for (mut command, reply) in queue {
+                    let _ = reply.send(command.spawn());
+                }
+            });
+            requests
+        });
+        requests
+            .send((command, reply))
+            .map_err(|_| std::io::Error::other("the worker launcher is gone"))?;
+    }
+    answer
+        .recv()
+        .map_err(|_| std::io::Error::other("the worker launcher is gone"))?
+}
+
 pub struct WorkerProcess {
     child: Child,
     stdin: ChildStdin,
@@ -50,8 +79,7 @@ impl WorkerProcess {
     }
 
     /// Starts a worker without waiting for it: several start side by side,
-    /// from the thread that will outlive them (see `PR_SET_PDEATHSIG`
-    /// below), and each is then waited for with [`WorkerProcess::ready`].
+    /// and each is then waited for with [`WorkerProcess::ready`].
     pub fn start(cmd: &WorkerCommand) -> Result<WorkerProcess, String> {
         let mut command = Command::new(&cmd.exe);
         command
@@ -79,9 +107,8 @@ impl WorkerProcess {
                 });
             }
         }
-        let mut child = command
-            .spawn()
-            .map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
+        let mut child =
+            launch(command).map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
         crate::signals::register_worker(child.id());
         let (Some(stdin), Some(stdout), Some(mut stderr_pipe)) =
             (child.stdin.take(), child.stdout.take(), child.stderr.take())

@@ -76,8 +76,15 @@ fn spawn() -> Sender<Job> {
     let (jobs, queue) = mpsc::channel::<Job>();
     std::thread::spawn(move || {
         for job in queue {
-            let kept = keep(&job.picture, &job.path, job.for_bless.as_deref());
-            let _ = job.reply.send(kept);
+            // A panic is this picture's (its reply is dropped unanswered:
+            // "the writing thread panicked"); the thread goes on with the
+            // next, which must not be lost in a channel about to close.
+            let kept = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                keep(&job.picture, &job.path, job.for_bless.as_deref())
+            }));
+            if let Ok(kept) = kept {
+                let _ = job.reply.send(kept);
+            }
         }
     });
     jobs
