@@ -2,7 +2,7 @@
 //! and frame time against thread count, with speedup, parallel efficiency
 //! and the Karp–Flatt serial fraction — printed last.
 
-use crate::results::schema::{CaseResult, Results};
+use crate::results::schema::{CaseResult, CaseTimings, Results};
 use crate::stats;
 
 /// One row of Table 2.
@@ -51,6 +51,21 @@ fn median_of(
         .and_then(|t| t.samples.as_ref())
         .and_then(|s| stats::median(pick(s)))
         .unwrap_or(single)
+}
+
+/// How many threads recorded a case's frames: the median of the per-frame
+/// counts where kept, else the distinct threads of the spans kept (the
+/// last frame's). The pool does not wait for a thread that comes after
+/// every piece is claimed, so this may be fewer than the case's threads.
+pub fn recording_threads(t: &CaseTimings) -> Option<f64> {
+    let kept = t
+        .samples
+        .as_ref()
+        .and_then(|s| stats::median(&s.recording_threads));
+    kept.or_else(|| {
+        let threads = breakdown(&t.threads).threads;
+        (threads > 0).then_some(threads as f64)
+    })
 }
 
 /// Where one frame's recording went, from its spans (a piece each, several
@@ -121,7 +136,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                 pool_reset_ms: t.pool_reset_ms,
                 slowest_thread_ms: b.slowest,
                 cv: t.samples.as_ref().and_then(|s| stats::cv(&s.record_ms)),
-                recording_threads: median_of(r, |s| &s.recording_threads, b.threads as f64),
+                recording_threads: recording_threads(t).unwrap_or(0.0),
                 record_samples: t
                     .samples
                     .as_ref()

@@ -36,7 +36,7 @@ use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
 use crate::timing_compare::{change, num3};
 use charts::{Line, Point, Span};
-use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 /// The accuracy metrics of the speed-against-accuracy section, preferred
@@ -470,21 +470,6 @@ fn enough_chunks(c: &CaseResult, threads: u32) -> bool {
     })
 }
 
-/// How many threads recorded the case's frames: the median of the
-/// per-frame counts where kept, else the distinct threads of the spans
-/// kept (the last frame's), counted as the runner counts them.
-fn threads_that_recorded(c: &CaseResult) -> Option<f64> {
-    let t = c.timings.as_ref()?;
-    let kept = t.samples.as_ref().map(|s| s.recording_threads.as_slice());
-    match kept {
-        Some(v) if !v.is_empty() => stats::median(v),
-        _ => {
-            let distinct: HashSet<&str> = t.threads.iter().map(|s| s.thread.as_str()).collect();
-            (!distinct.is_empty()).then_some(distinct.len() as f64)
-        }
-    }
-}
-
 /// The timeline's rows (a thread each, in the order they first appear,
 /// labelled with its chunk count) and its bars (a piece each).
 fn thread_rows(spans: &[crate::results::schema::ThreadSpan]) -> (Vec<String>, Vec<Span>) {
@@ -615,11 +600,15 @@ fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result {
                  <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
                 r.threads,
-                threads_that_recorded(r.case).map_or("n/a".into(), |v| if v.fract() == 0.0 {
-                    format!("{v:.0}")
-                } else {
-                    format!("{v:.1}")
-                }),
+                r.case
+                    .timings
+                    .as_ref()
+                    .and_then(crate::bench::recording_threads)
+                    .map_or("n/a".into(), |v| if v.fract() == 0.0 {
+                        format!("{v:.0}")
+                    } else {
+                        format!("{v:.1}")
+                    }),
                 ms(r.record),
                 ms(r.frame),
                 opt_num(s, 2),

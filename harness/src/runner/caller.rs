@@ -37,7 +37,7 @@ impl Caller {
 
     fn sent(&self, case: &Case, attempt: u32) -> bool {
         match &self.slot {
-            Some(Slot::Process(w)) => w.sent().any(|(c, a)| c == case.name && a == attempt),
+            Some(Slot::Process(w)) => w.has_sent(&case.name, attempt),
             _ => false,
         }
     }
@@ -107,7 +107,8 @@ impl Runner {
         caller: &mut Caller,
         next: Option<&Case>,
     ) -> CaseResult {
-        if !caller.sent(case, attempt) {
+        let sent = caller.sent(case, attempt);
+        if !sent {
             self.read_ahead(caller);
         }
         let start = Instant::now();
@@ -130,7 +131,7 @@ impl Runner {
                 return r;
             }
             Some(Slot::Process(w)) => {
-                if !w.sent().any(|(c, a)| c == case.name && a == attempt) {
+                if !sent {
                     w.send(&case.name, attempt);
                 }
                 if let Some(next) = next.filter(|n| n.name != case.name) {

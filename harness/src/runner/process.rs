@@ -205,6 +205,11 @@ impl WorkerProcess {
         self.sent.iter().map(|(c, a)| (c.as_str(), *a))
     }
 
+    /// Whether `case`'s `attempt` was sent and is not answered yet.
+    pub fn has_sent(&self, case: &str, attempt: u32) -> bool {
+        self.sent.iter().any(|(c, a)| c == case && *a == attempt)
+    }
+
     /// Waits up to `timeout` for the result of the oldest case sent, the
     /// one the worker is running: a death or a hang is that case's. A
     /// worker that died or was killed has run none of the cases queued
