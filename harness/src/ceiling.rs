@@ -51,6 +51,7 @@ pub fn grid_scene(triangles: u64, width: u32, height: u32) -> Scene {
     let (materials, textures) = crate::runner::render_config::flat_white();
     Scene {
         source: PathBuf::from("<ceiling grid>"),
+        assets: vec![],
         groups: vec![DrawGroup {
             material: 0,
             vertices,

@@ -189,6 +189,12 @@ pub enum Command {
         /// the device has).
         #[arg(long, value_delimiter = ',')]
         from: Vec<u32>,
+        /// Build nothing: check every envelope in the references folder as
+        /// a run loads it (digests, containment, width against the stated
+        /// limits) and print the measured widths; exit 1 if any is refused.
+        /// Needs no device.
+        #[arg(long, conflicts_with_all = ["device", "dry_run", "derive", "from"])]
+        check: bool,
     },
     /// How each comparison method separates legal differences from faults
     /// on this device: held-out legal variations and every picture fault,
@@ -580,10 +586,17 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Envelope {
             args,
             references,
+            check: true,
+            ..
+        } => envelope_check(&args, references),
+        Command::Envelope {
+            args,
+            references,
             device,
             dry_run,
             derive,
             from,
+            check: false,
         } => envelope(&args, references, device, dry_run, &derive, &from),
         Command::Calibrate {
             args,
@@ -1379,6 +1392,27 @@ fn bench(
     );
     crate::outln!("{table}");
     Ok(code)
+}
+
+/// `vkgate envelope --check`: the envelopes of the suite's references
+/// folder (or `--references`), checked as a run loads them.
+fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
+    let (suite_path, _) = split_args(args);
+    let references =
+        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
+    let rows = crate::envelope_audit::audit(&references).map_err(CommandError::usage)?;
+    crate::outln!("{}", crate::envelope_audit::table(&rows));
+    let refused = rows.iter().filter(|r| r.refused.is_some()).count();
+    crate::outln!(
+        "{} checked in {}, {refused} refused",
+        crate::count(rows.len(), "envelope"),
+        references.display()
+    );
+    Ok(if refused > 0 {
+        exit::REGRESSION
+    } else {
+        exit::SUCCESS
+    })
 }
 
 fn envelope(

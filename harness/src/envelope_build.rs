@@ -19,7 +19,8 @@
 //! or that file is refused. Never built from another device's pictures.
 
 use crate::compare::envelope::{
-    background_path, hi_path, lo_path, sidecar_path, silhouette_path, Envelope,
+    background_path, hi_path, lo_path, sidecar_path, silhouette_path, Envelope, HI_DIGEST,
+    LO_DIGEST, SILHOUETTE_DIGEST,
 };
 use crate::compare::{self, load_png};
 use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
@@ -194,6 +195,8 @@ pub fn build(
                         .map_err(|e| e.to_string())?;
                     let meta = serde_json::json!({
                         "reference_digest": crate::compare::digest(&reference),
+                        LO_DIGEST: compare::picture_digest(&env.lo),
+                        HI_DIGEST: compare::picture_digest(&env.hi),
                         "case": case.name,
                         "variations": variations().len(),
                         "sweep": "sub-pixel jitter and texel offset -2/16..2/16 in 1/16 steps, LOD bias -0.5..0.5 in 0.25 steps; each axis alone, then 128 joint points",
@@ -373,7 +376,7 @@ pub fn derive(
             let path = references.join(crate::runner::execute::reference_path(suite, &src));
             let loaded = load_png(&path).map_err(|e| e.to_string()).and_then(|img| {
                 let d = crate::compare::digest(&img);
-                Envelope::load(&path, &d, case.width, case.height)
+                Envelope::load(&path, &img, case.width, case.height)
                     .map(|e| (e, d))
                     .map_err(|e| e.to_string())
             });
@@ -432,6 +435,9 @@ pub fn derive(
                 "rule": "interior pixels (one draw at one depth over the 4x4 sub-pixels and their ring): union of the sources' bounds; silhouette pixels (white in the .silhouette.png): their hull over the 3x3 neighbourhood; .background.png: the share of each pixel's 4x4 sub-pixels that show the clear colour (grey 0..255 for 0..16)",
                 "silhouette_pixels": silhouette,
                 "background_digest": compare::digest(&background),
+                LO_DIGEST: compare::picture_digest(&env.lo),
+                HI_DIGEST: compare::picture_digest(&env.hi),
+                SILHOUETTE_DIGEST: compare::picture_digest(&mask),
                 "device": renderer.info().name,
                 "driver": renderer.info().driver,
                 "driver_version": renderer.info().driver_version,

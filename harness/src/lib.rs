@@ -38,6 +38,7 @@ pub mod ceiling;
 pub mod cli;
 pub mod compare;
 pub mod draw_cost;
+pub mod envelope_audit;
 pub mod envelope_build;
 pub mod error_text;
 pub mod exit;

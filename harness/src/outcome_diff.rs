@@ -29,6 +29,43 @@ pub struct OutcomeDiff {
     pub fixed: Vec<Change>,
     pub new_cases: Vec<Change>,
     pub removed_cases: Vec<Change>,
+    /// References, envelopes and their sidecars whose bytes differ from a
+    /// base run's (both headers record them): what a reviewer must look at
+    /// beside the outcomes, since a changed envelope changes what passes.
+    pub reference_changes: Vec<ReferenceChange>,
+}
+
+/// One file of the references that changed since a base run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ReferenceChange {
+    /// Relative to the references folder, as the headers record it.
+    pub file: String,
+    /// `changed`, `added` or `removed`.
+    pub how: &'static str,
+}
+
+impl ReferenceChange {
+    /// What the file is, in a reviewer's words: "the envelope (lower
+    /// bound) of box/front/256x256 msaa-1".
+    pub fn what(&self) -> String {
+        let (folder, name) = self.file.rsplit_once('/').unwrap_or(("", &self.file));
+        let (level, kind) = name.split_once('.').unwrap_or((name, ""));
+        let (level, post) = match level.strip_suffix("-post") {
+            Some(l) => (l, "post-processed "),
+            None => (level, ""),
+        };
+        let what = match kind {
+            "png" => "reference",
+            "png.json" => "reference's provenance",
+            "lo.png" => "envelope (lower bound)",
+            "hi.png" => "envelope (upper bound)",
+            "envelope.json" => "envelope's sidecar",
+            "silhouette.png" => "envelope's silhouette",
+            "background.png" => "envelope's background share",
+            _ => return format!("`{}`", self.file),
+        };
+        format!("the {post}{what} of {folder} {level}")
+    }
 }
 
 impl OutcomeDiff {
@@ -101,7 +138,46 @@ pub fn diff(run: &Results, bases: &[Results]) -> OutcomeDiff {
             });
         }
     }
+    d.reference_changes = reference_changes(run, bases);
     d
+}
+
+/// The reference files whose digest differs between the run and any base
+/// that recorded them; a file added or removed counts only in a folder
+/// both read (another selection reads other folders).
+pub fn reference_changes(run: &Results, bases: &[Results]) -> Vec<ReferenceChange> {
+    let folder = |f: &str| f.rsplit_once('/').map_or("", |(d, _)| d).to_owned();
+    let now = &run.header.reference_files;
+    let mut out = std::collections::BTreeMap::new();
+    for b in bases
+        .iter()
+        .filter(|b| !b.header.reference_files.is_empty())
+    {
+        let then = &b.header.reference_files;
+        let folders_now: std::collections::BTreeSet<String> =
+            now.keys().map(|f| folder(f)).collect();
+        let folders_then: std::collections::BTreeSet<String> =
+            then.keys().map(|f| folder(f)).collect();
+        for (file, digest) in now {
+            match then.get(file) {
+                Some(d) if d != digest => {
+                    out.insert(file.clone(), "changed");
+                }
+                None if folders_then.contains(&folder(file)) => {
+                    out.entry(file.clone()).or_insert("added");
+                }
+                _ => {}
+            }
+        }
+        for file in then.keys() {
+            if !now.contains_key(file) && folders_now.contains(&folder(file)) {
+                out.entry(file.clone()).or_insert("removed");
+            }
+        }
+    }
+    out.into_iter()
+        .map(|(file, how)| ReferenceChange { file, how })
+        .collect()
 }
 
 /// Most cases listed per kind; the rest are counted.
@@ -155,6 +231,21 @@ fn write_markdown(out: &mut String, d: &OutcomeDiff, bases: usize) -> std::fmt::
         }
         if list.len() > LISTED {
             writeln!(out, "- … and {} more", list.len() - LISTED)?;
+        }
+    }
+    if !d.reference_changes.is_empty() {
+        writeln!(out)?;
+        writeln!(
+            out,
+            "References changed since the base runs ({}): what passes may have changed with them.",
+            d.reference_changes.len()
+        )?;
+        writeln!(out)?;
+        for c in d.reference_changes.iter().take(LISTED) {
+            writeln!(out, "- {} {} (`{}`)", c.what(), c.how, c.file)?;
+        }
+        if d.reference_changes.len() > LISTED {
+            writeln!(out, "- … and {} more", d.reference_changes.len() - LISTED)?;
         }
     }
     Ok(())
@@ -227,5 +318,66 @@ mod tests {
         let d = diff(&new, &[b1, b2]);
         assert!(d.newly_failing.is_empty() && d.fixed.is_empty());
         assert!(!d.is_regression());
+    }
+
+    #[test]
+    fn changed_references_and_envelopes_are_named_in_a_reviewers_words() {
+        let files = |pairs: &[(&str, &str)]| {
+            let mut r = run(&[with("a", P)]);
+            r.header.reference_files = pairs
+                .iter()
+                .map(|(f, d)| (f.to_string(), d.to_string()))
+                .collect();
+            r
+        };
+        let base = files(&[
+            ("box/front/256x256/msaa-1.png", "1"),
+            ("box/front/256x256/msaa-1.lo.png", "2"),
+            ("box/front/256x256/msaa-1.silhouette.png", "3"),
+            ("mask/front/256x256/msaa-4.hi.png", "4"),
+        ]);
+        let new = files(&[
+            ("box/front/256x256/msaa-1.png", "1"),
+            ("box/front/256x256/msaa-1.lo.png", "2b"),
+            ("box/front/256x256/msaa-4-post.envelope.json", "5"),
+            ("cornell/front/256x256/msaa-1.png", "6"),
+        ]);
+        let d = diff(&new, &[base]);
+        let got: Vec<(String, &str)> = d
+            .reference_changes
+            .iter()
+            .map(|c| (c.what(), c.how))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (
+                    "the envelope (lower bound) of box/front/256x256 msaa-1".to_string(),
+                    "changed"
+                ),
+                (
+                    "the envelope's silhouette of box/front/256x256 msaa-1".to_string(),
+                    "removed"
+                ),
+                (
+                    "the post-processed envelope's sidecar of box/front/256x256 msaa-4".to_string(),
+                    "added"
+                ),
+            ],
+            "mask/ and cornell/ are folders only one run read"
+        );
+        assert!(
+            !d.is_regression(),
+            "a changed reference is shown, not failed"
+        );
+        let md = markdown(&d, 1);
+        assert!(
+            md.contains("- the envelope (lower bound) of box/front/256x256 msaa-1 changed (`box/front/256x256/msaa-1.lo.png`)"),
+            "{md}"
+        );
+        // Runs that recorded no files (older ones) say nothing.
+        assert!(diff(&new, &[run(&[with("a", P)])])
+            .reference_changes
+            .is_empty());
     }
 }

@@ -1335,3 +1335,127 @@ framed = {{ yaw = 0.0, pitch = 0.0 }}
     // a bench that stopped on the skipped configuration exited 2.
     assert_eq!(o.status.code(), Some(1), "{stderr}\n{table}");
 }
+
+/// `render --mesh` from the mesh's own folder, the name bare: a glTF whose
+/// image or buffer lies outside that folder (by `..`, an absolute path, a
+/// `file:` URI or a symlink) is exit 2 in every form of the mesh's path,
+/// naming the resolved folder. A bare name once had the folder `""`, which
+/// let `..` through and named `()`.
+#[test]
+fn a_mesh_named_bare_is_confined_as_its_full_path_is() {
+    let dir = tmp("confine-bare");
+    let m = dir.join("m");
+    std::fs::create_dir_all(&m).unwrap();
+    copy_dir(&root().join("fixtures/box/glTF"), &m);
+    std::fs::copy(m.join("CesiumLogoFlat.png"), dir.join("secret.png")).unwrap();
+    std::os::unix::fs::symlink(dir.join("secret.png"), m.join("link.png")).unwrap();
+    let gltf = std::fs::read_to_string(m.join("BoxTextured.gltf")).unwrap();
+    let variants = [
+        (
+            "i_up.gltf",
+            gltf.replace("\"CesiumLogoFlat.png\"", "\"../secret.png\""),
+        ),
+        (
+            "i_link.gltf",
+            gltf.replace("\"CesiumLogoFlat.png\"", "\"link.png\""),
+        ),
+        (
+            "b_abs.gltf",
+            gltf.replace("\"BoxTextured0.bin\"", "\"/etc/passwd\""),
+        ),
+        (
+            "b_file.gltf",
+            gltf.replace("\"BoxTextured0.bin\"", "\"file:///etc/passwd\""),
+        ),
+        (
+            "b_dotdot.gltf",
+            gltf.replace("\"BoxTextured0.bin\"", "\"../../../../../../etc/passwd\""),
+        ),
+    ];
+    let folder = m.canonicalize().unwrap();
+    let cache = dir.join("cache");
+    for (name, text) in &variants {
+        assert_ne!(text, &gltf, "{name}: the fixture changed");
+        std::fs::write(m.join(name), text).unwrap();
+        for form in [
+            name.to_string(),
+            format!("./{name}"),
+            m.join(name).display().to_string(),
+        ] {
+            let out = dir.join("out.png");
+            let o = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+                .current_dir(&m)
+                .args(["render", "--mesh", &form, "--size", "64x64", "--out"])
+                .arg(&out)
+                .arg("--cache")
+                .arg(&cache)
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{form}: {err}");
+            assert!(
+                err.contains(&format!("({})", folder.display())),
+                "{form}: names the resolved folder: {err}"
+            );
+            assert!(!out.exists(), "{form}: drew a picture");
+        }
+    }
+}
+
+/// A cache entry is never served to a load that would refuse what it
+/// holds: the box's texture swapped for a symlink out of its folder (same
+/// size and time, so the folder's stamps do not change) is refused, not
+/// served from the entry made while it lay inside.
+#[test]
+fn a_cache_entry_never_serves_an_asset_the_load_would_refuse() {
+    let dir = tmp("confine-cache");
+    let m = dir.join("m");
+    std::fs::create_dir_all(&m).unwrap();
+    copy_dir(&root().join("fixtures/box/glTF"), &m);
+    let cache = dir.join("cache");
+    let render = |form: &str| {
+        Command::new(env!("CARGO_BIN_EXE_vkgate"))
+            .current_dir(&m)
+            .args(["render", "--mesh", form, "--size", "64x64", "--out"])
+            .arg(dir.join("out.png"))
+            .arg("--cache")
+            .arg(&cache)
+            .output()
+            .unwrap()
+    };
+    let o = render("BoxTextured.gltf");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = render(&m.join("BoxTextured.gltf").display().to_string());
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("mesh loaded from the cache"),
+        "one entry for both forms: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let texture = m.join("CesiumLogoFlat.png");
+    let outside = dir.join("secret.png");
+    std::fs::copy(&texture, &outside).unwrap();
+    let mtime = std::fs::metadata(&texture).unwrap().modified().unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&outside)
+        .unwrap()
+        .set_modified(mtime)
+        .unwrap();
+    std::fs::remove_file(&texture).unwrap();
+    std::os::unix::fs::symlink(&outside, &texture).unwrap();
+    for form in ["BoxTextured.gltf", "./BoxTextured.gltf"] {
+        let o = render(form);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{form}: {err}");
+        assert!(
+            err.contains("symlink that leaves the mesh's folder"),
+            "{form}: {err}"
+        );
+    }
+}

@@ -158,7 +158,47 @@ type Breakage = (&'static str, fn(&Path), &'static str);
 fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
     let case = "box/front/256x256/threads-1/msaa-1/pass-tiled";
     let dir = "box/front/256x256";
-    let breakages: [Breakage; 3] = [
+    let breakages: [Breakage; 6] = [
+        (
+            "widened",
+            // All-0 and all-255 bounds with a sidecar rewritten to match,
+            // as a pull request touching only these files could: every
+            // fault would pass them.
+            |d| {
+                let lo = image::RgbaImage::from_pixel(256, 256, image::Rgba([0; 4]));
+                let hi = image::RgbaImage::from_pixel(256, 256, image::Rgba([255; 4]));
+                rewrite_bounds(d, &lo, &hi);
+            },
+            "width: 100.00 % of the pixels",
+        ),
+        (
+            "uncontained",
+            // One channel of one pixel below the reference's own value.
+            |d| {
+                let lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+                let mut hi = vkgate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
+                let r = vkgate::compare::load_png(&d.join("msaa-1.png")).unwrap();
+                let mut p = r.get_pixel(128, 128).0;
+                p[0] = p[0].saturating_sub(1);
+                *hi.get_pixel_mut(128, 128) = image::Rgba(p);
+                let mut lo = lo;
+                let l = lo.get_pixel_mut(128, 128);
+                l.0[0] = l.0[0].min(p[0]);
+                rewrite_bounds(d, &lo, &hi);
+            },
+            "containment: 1 pixels of the reference lie outside the bounds, the first at (128, 128)",
+        ),
+        (
+            "edited",
+            // A bound changed without its sidecar.
+            |d| {
+                let mut lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+                let l = lo.get_pixel_mut(3, 3);
+                l.0[1] = if l.0[1] == 0 { 1 } else { l.0[1] - 1 };
+                vkgate::compare::save_png(&d.join("msaa-1.lo.png"), &lo).unwrap();
+            },
+            "msaa-1.lo.png: its pixels are not those",
+        ),
         (
             "missing",
             |d| std::fs::remove_file(d.join("msaa-1.lo.png")).unwrap(),
@@ -207,6 +247,19 @@ fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
             "{what}: {message}"
         );
     }
+}
+
+/// Writes `lo` and `hi` beside `d/msaa-1.png` and records their digests
+/// in its sidecar, as `vkgate envelope` would.
+fn rewrite_bounds(d: &Path, lo: &image::RgbaImage, hi: &image::RgbaImage) {
+    vkgate::compare::save_png(&d.join("msaa-1.lo.png"), lo).unwrap();
+    vkgate::compare::save_png(&d.join("msaa-1.hi.png"), hi).unwrap();
+    let sidecar = d.join("msaa-1.envelope.json");
+    let mut meta: Value =
+        serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+    meta["lo_digest"] = vkgate::compare::picture_digest(lo).into();
+    meta["hi_digest"] = vkgate::compare::picture_digest(hi).into();
+    std::fs::write(sidecar, meta.to_string()).unwrap();
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -351,4 +404,66 @@ fn bad_calibration_input_is_a_usage_error() {
     let o = vkgate(&["calibrate", "nosuchcase"], None);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no case matches nosuchcase"));
+}
+
+/// `report NEW BASE` names an envelope that changed between the runs (its
+/// lower bound lowered at one pixel, the sidecar updated to match, as a
+/// pull request could), beside the outcome diff, in its output and in
+/// summary.md.
+#[test]
+fn report_against_a_base_names_a_changed_envelope() {
+    let case = "box/front/256x256/threads-1/msaa-1/pass-tiled";
+    let dir = "box/front/256x256";
+    let refs = tmp("changed-refs");
+    copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
+    let run = |name: &str| {
+        let out = tmp(name);
+        let o = vkgate(
+            &[
+                "run",
+                "--exact",
+                case,
+                "--no-validation",
+                "--references",
+                refs.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let base = run("changed-base");
+    let d = refs.join(dir);
+    let mut lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+    let hi = vkgate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
+    let l = lo.get_pixel_mut(0, 0);
+    l.0[0] = l.0[0].saturating_sub(4);
+    rewrite_bounds(&d, &lo, &hi);
+    let new = run("changed-new");
+    let o = vkgate(
+        &["report", new.to_str().unwrap(), base.to_str().unwrap()],
+        None,
+    );
+    let said = String::from_utf8_lossy(&o.stdout);
+    let line = "the envelope (lower bound) of box/front/256x256 msaa-1 changed";
+    assert!(said.contains(line), "{said}");
+    assert!(
+        said.contains("the envelope's sidecar of box/front/256x256 msaa-1 changed"),
+        "{said}"
+    );
+    assert!(
+        !said.contains("the reference of"),
+        "the reference did not change: {said}"
+    );
+    let summary = std::fs::read_to_string(new.join("summary.md")).unwrap();
+    assert!(summary.contains(line), "{summary}");
+    let html = std::fs::read_to_string(new.join("report.html")).unwrap();
+    assert!(html.contains(line), "report.html");
 }

@@ -189,6 +189,7 @@ mod tests {
             .collect();
         Scene {
             source: "test".into(),
+            assets: vec![],
             groups,
             materials: vec![],
             textures: vec![],

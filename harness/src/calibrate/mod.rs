@@ -193,13 +193,8 @@ pub fn calibrate(
         let Ok(reference) = compare::load_png(&ref_path) else {
             continue; // derived levels have no picture to score the others by
         };
-        let env = Envelope::load(
-            &ref_path,
-            &crate::compare::digest(&reference),
-            case.width,
-            case.height,
-        )
-        .map_err(|e| e.to_string())?;
+        let env = Envelope::load(&ref_path, &reference, case.width, case.height)
+            .map_err(|e| e.to_string())?;
         let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let base = render_config(case, &bounds, 1, case.timeout);
         let mut render = |cfg: &vkgate_renderer::RenderConfig| {

@@ -276,37 +276,115 @@ pub enum EnvelopeError {
         sidecar: PathBuf,
         reference: PathBuf,
     },
+    /// A file of the envelope whose pixels are not the ones its sidecar
+    /// recorded when it was built.
+    #[error("stale envelope {}: its pixels are not those {} records (digest {}, recorded {}); rebuild it with `vkgate envelope` on the canonical device", .file.display(), .sidecar.display(), .found, .recorded)]
+    Changed {
+        file: PathBuf,
+        sidecar: PathBuf,
+        found: String,
+        recorded: String,
+    },
+    /// Bounds that what they bound does not explain
+    /// ([`super::envelope_checks`]).
+    #[error("bad envelope {}: {}", .file.display(), .why)]
+    Unexplained {
+        file: PathBuf,
+        why: super::envelope_checks::Unexplained,
+    },
+}
+
+/// The sidecar fields that record the BLAKE3 digests
+/// ([`super::picture_digest`]) of the envelope's own pictures.
+pub const LO_DIGEST: &str = "lo_digest";
+pub const HI_DIGEST: &str = "hi_digest";
+pub const SILHOUETTE_DIGEST: &str = "silhouette_digest";
+
+/// Checks that `img`, read from `file`, is the picture the sidecar records
+/// under `field`.
+fn check_digest(
+    sidecar: &Path,
+    meta: &serde_json::Value,
+    field: &str,
+    file: &Path,
+    img: &RgbaImage,
+) -> Result<(), EnvelopeError> {
+    let Some(recorded) = meta[field].as_str() else {
+        return Err(EnvelopeError::Sidecar(
+            sidecar.to_owned(),
+            format!("no {field} (written by a vkgate that did not record it); rebuild it with `vkgate envelope` on the canonical device"),
+        ));
+    };
+    let found = super::picture_digest(img);
+    if found != recorded {
+        return Err(EnvelopeError::Changed {
+            file: file.to_owned(),
+            sidecar: sidecar.to_owned(),
+            found,
+            recorded: recorded.to_owned(),
+        });
+    }
+    Ok(())
 }
 
 impl Envelope {
-    /// Reads the bounds beside `reference`, checking their size, their
-    /// order, and that they were built for this reference (its digest, as
-    /// the sidecar records it).
+    /// Reads the bounds beside `reference` (the picture read from
+    /// `reference_path`), checking their size, their order, that they were
+    /// built for this reference (its digest, as the sidecar records it),
+    /// that they are the pictures the sidecar records, and that the
+    /// reference explains them ([`super::envelope_checks`]).
     pub fn load(
-        reference: &Path,
-        reference_digest: &str,
+        reference_path: &Path,
+        reference: &RgbaImage,
         width: u32,
         height: u32,
     ) -> Result<Envelope, EnvelopeError> {
-        let (sidecar, meta) = read_sidecar(reference)?;
+        let (sidecar, meta) = read_sidecar(reference_path)?;
         let Some(built_for) = meta["reference_digest"].as_str() else {
             return Err(EnvelopeError::Sidecar(
                 sidecar,
                 "no reference_digest".into(),
             ));
         };
-        if built_for != reference_digest {
+        if built_for != super::digest(reference) {
             return Err(EnvelopeError::Stale {
                 sidecar,
-                reference: reference.to_owned(),
+                reference: reference_path.to_owned(),
             });
         }
-        read_bounds(reference, width, height)
+        let env = read_bounds(reference_path, width, height)?;
+        env.check_digests(reference_path, &sidecar, &meta)?;
+        let unexplained = |why| EnvelopeError::Unexplained {
+            file: lo_path(reference_path),
+            why,
+        };
+        if let Some(why) =
+            super::envelope_checks::uncontained(&env.lo, &env.hi, reference, |_| true)
+        {
+            return Err(unexplained(why));
+        }
+        super::envelope_checks::widths(&env.lo, &env.hi, &[reference], None)
+            .judge()
+            .map_err(unexplained)?;
+        Ok(env)
+    }
+
+    /// The digests of `lo` and `hi` against the sidecar's.
+    fn check_digests(
+        &self,
+        reference: &Path,
+        sidecar: &Path,
+        meta: &serde_json::Value,
+    ) -> Result<(), EnvelopeError> {
+        check_digest(sidecar, meta, LO_DIGEST, &lo_path(reference), &self.lo)?;
+        check_digest(sidecar, meta, HI_DIGEST, &hi_path(reference), &self.hi)
     }
 
     /// Reads a derived envelope (an MSAA level the blessing device lacks):
     /// its sidecar names the references it was derived from, with their
-    /// digests, which must still match the files beside it.
+    /// digests, which must still match the files beside it; its pictures
+    /// must be those the sidecar records, and the sources must explain
+    /// them ([`super::envelope_checks`]).
     pub fn load_derived(
         reference: &Path,
         width: u32,
@@ -322,23 +400,36 @@ impl Envelope {
         let sources = meta["sources"]
             .as_object()
             .ok_or_else(|| bad("no sources"))?;
+        let mut source_pictures = vec![];
         for (file, digest) in sources {
             let source = reference.with_file_name(file);
-            let img = super::load_png(&source)?;
+            let img = super::load_reference(&source, width, height)?;
             if Some(super::digest(&img).as_str()) != digest.as_str() {
                 return Err(EnvelopeError::Stale {
                     sidecar: sidecar.clone(),
                     reference: source,
                 });
             }
+            source_pictures.push(img);
+        }
+        if source_pictures.is_empty() {
+            return Err(bad("no sources"));
         }
         let mut env = read_bounds(reference, width, height)?;
+        env.check_digests(reference, &sidecar, &meta)?;
         let read = |path: PathBuf| match super::load_reference(&path, width, height) {
             Ok(img) => Ok(img),
             Err(ImageFileError::Missing { .. }) => Err(EnvelopeError::Missing(path)),
             Err(e) => Err(EnvelopeError::Bad(e)),
         };
-        env.silhouette = Some(read(silhouette_path(reference))?);
+        let silhouette = read(silhouette_path(reference))?;
+        check_digest(
+            &sidecar,
+            &meta,
+            SILHOUETTE_DIGEST,
+            &silhouette_path(reference),
+            &silhouette,
+        )?;
         let background = read(background_path(reference))?;
         // The share of clear colour decides which pixels are judged: a
         // stale or blank one would silently judge none.
@@ -348,6 +439,22 @@ impl Envelope {
                 reference: background_path(reference),
             });
         }
+        let on_silhouette: Vec<bool> = silhouette.pixels().map(|p| p.0[0] >= 128).collect();
+        let unexplained = |file: PathBuf| move |why| EnvelopeError::Unexplained { file, why };
+        super::envelope_checks::silhouette_holds_the_edges(&on_silhouette, &background)
+            .map_err(unexplained(silhouette_path(reference)))?;
+        for source in &source_pictures {
+            if let Some(why) =
+                super::envelope_checks::uncontained(&env.lo, &env.hi, source, |i| !on_silhouette[i])
+            {
+                return Err(unexplained(lo_path(reference))(why));
+            }
+        }
+        let refs: Vec<&RgbaImage> = source_pictures.iter().collect();
+        super::envelope_checks::widths(&env.lo, &env.hi, &refs, Some(&on_silhouette))
+            .judge()
+            .map_err(unexplained(lo_path(reference)))?;
+        env.silhouette = Some(silhouette);
         env.background = Some(background);
         Ok(env)
     }
@@ -743,6 +850,9 @@ mod tests {
             "derived": true,
             "sources": { "msaa-1.png": super::super::digest(&source) },
             "background_digest": super::super::digest(&background),
+            LO_DIGEST: super::super::picture_digest(&source),
+            HI_DIGEST: super::super::picture_digest(&source),
+            SILHOUETTE_DIGEST: super::super::picture_digest(&source),
         });
         std::fs::write(sidecar_path(&reference), meta.to_string()).unwrap();
         let err = Envelope::load_derived(&reference, 8, 8).unwrap_err();

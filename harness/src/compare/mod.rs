@@ -27,6 +27,7 @@
 //!   `reference_width`, `reference_height`.
 
 pub mod envelope;
+pub mod envelope_checks;
 mod exact;
 mod flip;
 mod heat;

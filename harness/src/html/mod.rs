@@ -1082,6 +1082,23 @@ fn write_outcome_changes(
         }
         writeln!(out, "</ul></details>")?;
     }
+    if !d.reference_changes.is_empty() {
+        writeln!(
+            out,
+            "<details open=\"open\"><summary class=\"warn\">References changed since the base runs ({}): what passes may have changed with them</summary><ul>",
+            d.reference_changes.len()
+        )?;
+        for c in &d.reference_changes {
+            writeln!(
+                out,
+                "<li>{} {} (<code>{}</code>)</li>",
+                esc(&c.what()),
+                c.how,
+                esc(&c.file)
+            )?;
+        }
+        writeln!(out, "</ul></details>")?;
+    }
     Ok(())
 }
 

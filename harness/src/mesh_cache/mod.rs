@@ -11,7 +11,12 @@
 //! buffers and textures, within two folder levels), and last the BLAKE3 of
 //! the mesh's content: any change to any of them is another key. The entry
 //! is named by the BLAKE3 of the key without the content hash, so that the
-//! hash can be taken while the entry is read.
+//! hash can be taken while the entry is read. The key stored in an entry
+//! goes on to name every file the load read besides the mesh (resolved:
+//! absolute, symbolic links followed) with its size and modification
+//! time; an entry is served only while each of them is unchanged and lies
+//! where the current load's confinement allows, so an entry made by one
+//! form of a path is never served to a load that another would refuse.
 //! An entry is
 //!
 //! ```text
@@ -31,8 +36,11 @@ use vkgate_renderer::scene::{
 };
 
 /// Bumped whenever the loaders or this format change what a scene holds.
-const FORMAT: u32 = 1;
+/// 2: the stored key names the assets the entry serves.
+const FORMAT: u32 = 2;
 const MAGIC: &[u8; 8] = b"VKGMESH\0";
+/// The most bytes of asset lines an entry's key may hold.
+const MAX_ASSET_LINES: usize = 1 << 20;
 
 static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
 
@@ -132,16 +140,22 @@ fn load_in(
     };
     let key = full_key(&stamps, &content);
     let stale = match read {
-        Ok(Some((mut scene, made_for))) if made_for == key => {
-            scene.source = path.to_owned();
-            return Ok((scene, Outcome::Hit));
+        Ok(Some((mut scene, made_for))) if made_for.starts_with(&key) => {
+            match served_assets(&made_for[key.len()..], path) {
+                Ok(assets) => {
+                    scene.source = path.to_owned();
+                    scene.assets = assets;
+                    return Ok((scene, Outcome::Hit));
+                }
+                Err(why) => Some(format!("{}: {why}", entry.display())),
+            }
         }
         Ok(Some(_)) => Some(format!("{}: made for other file contents", entry.display())),
         Ok(None) => None,
         Err(why) => Some(why),
     };
     let scene = Scene::load(path)?;
-    let outcome = match write_entry(dir, &entry, &key, &scene) {
+    let outcome = match write_entry(dir, &entry, &(key + &asset_lines(&scene)), &scene) {
         Ok(()) => match stale {
             Some(why) => Outcome::Rebuilt(why),
             None => Outcome::Stored,
@@ -151,9 +165,65 @@ fn load_in(
     Ok((scene, outcome))
 }
 
-/// The whole key: the stamps, then the mesh's content hash.
+/// The whole key: the stamps, then the mesh's content hash. An entry's
+/// stored key goes on with [`asset_lines`].
 fn full_key(stamps: &str, content: &blake3::Hash) -> String {
     format!("{stamps}content {}\n", content.to_hex())
+}
+
+/// The size and modification time of a file, as the key writes them.
+fn stamp(meta: &std::fs::Metadata) -> String {
+    let mtime = meta
+        .modified()
+        .ok()
+        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+        .map_or(0, |d| d.as_nanos());
+    format!("{} {mtime}", meta.len())
+}
+
+/// The files the load read besides the mesh (its resolved paths, from
+/// [`Scene::assets`]), one `asset <len> <mtime> <path>` line each: stored
+/// after the key, so that an entry says what it serves.
+fn asset_lines(scene: &Scene) -> String {
+    let mut out = String::new();
+    for a in &scene.assets {
+        let s = std::fs::metadata(a).map_or_else(|_| "gone".to_owned(), |m| stamp(&m));
+        out.push_str(&format!("asset {s} {}\n", a.display()));
+    }
+    out
+}
+
+/// The assets an entry's [`asset_lines`] name, if serving them is what
+/// loading `mesh` now would do: each still lies inside the mesh's folder
+/// (resolved as the loaders resolve it, whatever form `mesh` takes) unless
+/// meshes may read outside it, and each is unchanged since. Else why not.
+fn served_assets(lines: &str, mesh: &Path) -> Result<Vec<PathBuf>, String> {
+    let folder =
+        vkgate_renderer::scene::confine::canonical_folder(mesh.parent().unwrap_or(Path::new("")));
+    let outside = vkgate_renderer::scene::confine::outside_allowed();
+    let mut assets = vec![];
+    for line in lines.lines() {
+        let mut parts = line.splitn(4, ' ');
+        let (Some("asset"), Some(len), Some(mtime), Some(file)) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            return Err("a malformed asset line".into());
+        };
+        let file = PathBuf::from(file);
+        if !outside && !vkgate_renderer::scene::confine::lies_inside(&folder, &file) {
+            return Err(format!(
+                "it serves {}, outside the mesh's folder ({})",
+                file.display(),
+                folder.display()
+            ));
+        }
+        let now = std::fs::metadata(&file).map_or_else(|_| "gone".to_owned(), |m| stamp(&m));
+        if now != format!("{len} {mtime}") {
+            return Err(format!("{} changed since it was stored", file.display()));
+        }
+        assets.push(file);
+    }
+    Ok(assets)
 }
 
 /// The key's stamps: loader version and settings, the mesh with its size
@@ -180,14 +250,6 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
         vkgate_renderer::scene::LOADER_REVISION,
         vkgate_renderer::scene::confine::outside_allowed()
     );
-    let stamp = |meta: &std::fs::Metadata| {
-        let mtime = meta
-            .modified()
-            .ok()
-            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-            .map_or(0, |d| d.as_nanos());
-        format!("{} {mtime}", meta.len())
-    };
     key.push_str(&format!(
         "{} {}\n",
         mesh.display(),
@@ -272,9 +334,9 @@ fn read_entry(entry: &Path, stamps: &str) -> Result<Option<(Scene, String)>, Str
         return Err(bad("not a cache entry of this vkgate"));
     }
     let key_len = u32::from_le_bytes(head(4)?.try_into().expect("4 bytes")) as usize;
-    // A stamps line and a content line, no more: a length beyond that is
-    // not a key of this mesh (and is not allocated).
-    if key_len > stamps.len() + 128 {
+    // A stamps line, a content line and the asset lines, no more: a length
+    // beyond that is not a key of this mesh (and is not allocated).
+    if key_len > stamps.len() + 128 + MAX_ASSET_LINES {
         return Err(bad("made for other file contents"));
     }
     let made_for = String::from_utf8(head(key_len)?).unwrap_or_default();
@@ -623,6 +685,7 @@ fn decode(r: &mut Reader<impl Read>) -> Result<Scene, String> {
     }
     Ok(Scene {
         source: PathBuf::new(),
+        assets: vec![],
         groups,
         materials,
         textures,

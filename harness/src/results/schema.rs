@@ -74,6 +74,11 @@ pub struct RunHeader {
     /// to the references folder: a changed reference changes it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub references_digest: Option<String>,
+    /// The same files one by one: path relative to the references folder
+    /// → `blake3:<hex>` of its bytes, so that `report NEW BASE` can say
+    /// which reference or envelope changed between two runs.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub reference_files: BTreeMap<String, String>,
     /// Mesh files the manifest names outside the suite's repository (by
     /// absolute path or `..`), absolute: what the run read from elsewhere.
     #[serde(skip_serializing_if = "Vec::is_empty")]

@@ -363,7 +363,7 @@ impl Executor {
         }
         let (w, h) = (case.width, case.height);
         let loaded = match reference {
-            Some(r) => compare::envelope::Envelope::load(reference_path, &compare::digest(r), w, h),
+            Some(r) => compare::envelope::Envelope::load(reference_path, r, w, h),
             None => compare::envelope::Envelope::load_derived(reference_path, w, h),
         };
         let loaded = loaded.map(Rc::new).map_err(|e| e.to_string());

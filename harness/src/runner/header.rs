@@ -158,10 +158,9 @@ pub fn record_inputs(r: &Runner, cases: &[&crate::suite::Case], h: &mut RunHeade
         })
         .flat_map(|f| [overrides.join(&f), f])
         .collect();
-    h.references_digest = Some(references_digest(
-        &r.opts.references,
-        &folders.into_iter().collect::<Vec<_>>(),
-    ));
+    let folders: Vec<PathBuf> = folders.into_iter().collect();
+    h.references_digest = Some(references_digest(&r.opts.references, &folders));
+    h.reference_files = reference_files(&r.opts.references, &folders);
     let repo = crate::suite::root_of(&r.opts.suite);
     h.meshes_outside_suite = r
         .suite
@@ -190,6 +189,22 @@ pub fn file_digest(path: &std::path::Path) -> Option<String> {
 /// splitting bytes between files changes the digest. Folders that do not
 /// exist add nothing: a case without its reference fails on its own.
 pub fn references_digest(root: &std::path::Path, folders: &[std::path::PathBuf]) -> String {
+    let mut h = blake3::Hasher::new();
+    for rel in &files_in(root, folders) {
+        let Ok(bytes) = std::fs::read(root.join(rel)) else {
+            continue;
+        };
+        let name = rel.to_string_lossy();
+        h.update(&(name.len() as u64).to_le_bytes());
+        h.update(name.as_bytes());
+        h.update(&(bytes.len() as u64).to_le_bytes());
+        h.update(&bytes);
+    }
+    format!("blake3:{}", h.finalize().to_hex())
+}
+
+/// Every regular file in `folders` (relative to `root`), relative, sorted.
+fn files_in(root: &std::path::Path, folders: &[std::path::PathBuf]) -> Vec<std::path::PathBuf> {
     let mut files: Vec<std::path::PathBuf> = vec![];
     for rel in folders {
         let Ok(entries) = std::fs::read_dir(root.join(rel)) else {
@@ -203,18 +218,22 @@ pub fn references_digest(root: &std::path::Path, folders: &[std::path::PathBuf])
     }
     files.sort();
     files.dedup();
-    let mut h = blake3::Hasher::new();
-    for rel in &files {
-        let Ok(bytes) = std::fs::read(root.join(rel)) else {
-            continue;
-        };
-        let name = rel.to_string_lossy();
-        h.update(&(name.len() as u64).to_le_bytes());
-        h.update(name.as_bytes());
-        h.update(&(bytes.len() as u64).to_le_bytes());
-        h.update(&bytes);
-    }
-    format!("blake3:{}", h.finalize().to_hex())
+    files
+}
+
+/// Each file of [`references_digest`] with the `blake3:<hex>` of its
+/// bytes, by its path relative to `root`.
+pub fn reference_files(
+    root: &std::path::Path,
+    folders: &[std::path::PathBuf],
+) -> std::collections::BTreeMap<String, String> {
+    files_in(root, folders)
+        .into_iter()
+        .filter_map(|rel| {
+            let digest = file_digest(&root.join(&rel))?;
+            Some((rel.to_string_lossy().into_owned(), digest))
+        })
+        .collect()
 }
 
 #[cfg(test)]

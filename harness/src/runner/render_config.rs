@@ -276,6 +276,7 @@ fn builtin_scene() -> Scene {
     let (materials, textures) = flat_white();
     Scene {
         source: PathBuf::from("<built-in triangle>"),
+        assets: vec![],
         groups: vec![DrawGroup {
             material: 0,
             vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(0.0, 1.0)],

@@ -41,29 +41,73 @@ fn lexical(p: &Path) -> PathBuf {
     out
 }
 
+/// `folder` as an absolute path with `.`, `..` and symbolic links resolved:
+/// the one form every confinement decision is made in, whatever form the
+/// mesh's path took (a bare name, whose folder is `""`, `./`, relative,
+/// absolute, or through a symlink). A folder that cannot be resolved
+/// (gone) is made absolute lexically.
+pub fn canonical_folder(folder: &Path) -> PathBuf {
+    let folder = if folder.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        folder
+    };
+    std::fs::canonicalize(folder).unwrap_or_else(|_| {
+        std::path::absolute(folder)
+            .map(|a| lexical(&a))
+            .unwrap_or_else(|_| folder.to_owned())
+    })
+}
+
+/// Whether `file` (any form) lies inside `root` (a [`canonical_folder`])
+/// once made absolute with its symbolic links resolved. A file that does
+/// not exist is judged by its absolute lexical form.
+pub fn lies_inside(root: &Path, file: &Path) -> bool {
+    let real = std::fs::canonicalize(file).unwrap_or_else(|_| {
+        std::path::absolute(file)
+            .map(|a| lexical(&a))
+            .unwrap_or_else(|_| file.to_owned())
+    });
+    real.starts_with(root)
+}
+
+/// The files a load read, as [`Scene::assets`](super::Scene::assets)
+/// holds them: canonical, sorted, each once.
+pub(crate) fn asset_list<'a>(files: impl IntoIterator<Item = &'a Path>) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = files
+        .into_iter()
+        .map(|f| std::fs::canonicalize(f).unwrap_or_else(|_| f.to_owned()))
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
 /// `base.join(reference)`, if it lies inside `root` (the mesh's folder).
+/// The decision is made on the canonical forms of `root` and `base`, so a
+/// bare mesh name decides as its absolute path does; the path returned
+/// keeps the caller's form (for messages and reading).
 pub(crate) fn resolve(root: &Path, base: &Path, reference: &str) -> Result<PathBuf, String> {
     let file = base.join(reference);
     if outside_allowed() {
         return Ok(file);
     }
+    let real_root = canonical_folder(root);
     let refuse = |why: &str| {
         Err(format!(
             "`{reference}` {why}: a mesh may read only files in its own folder ({}); --allow-outside-paths lifts this",
-            root.display()
+            real_root.display()
         ))
     };
     if Path::new(reference).is_absolute() {
         return refuse("is an absolute path");
     }
-    if !lexical(&file).starts_with(lexical(root)) {
+    if !lexical(&canonical_folder(base).join(reference)).starts_with(&real_root) {
         return refuse("leaves the mesh's folder");
     }
     // A symlink inside the folder may still point outside it.
-    if let (Ok(real), Ok(real_root)) = (std::fs::canonicalize(&file), std::fs::canonicalize(root)) {
-        if !real.starts_with(&real_root) {
-            return refuse("is a symlink that leaves the mesh's folder");
-        }
+    if !lies_inside(&real_root, &file) {
+        return refuse("is a symlink that leaves the mesh's folder");
     }
     Ok(file)
 }
@@ -87,5 +131,39 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    /// A bare mesh name has the folder `""`: the decision is the same as
+    /// for its absolute path, and the message names the resolved folder
+    /// (it once read `()` and let `../x` through).
+    #[test]
+    fn a_bare_names_folder_decides_as_its_absolute_path() {
+        let cwd = std::env::current_dir().unwrap();
+        for bad in ["../secret.png", "a/../../secret.png"] {
+            let e = resolve(Path::new(""), Path::new(""), bad).unwrap_err();
+            assert!(e.contains("leaves the mesh's folder"), "{e}");
+            assert!(e.contains(&format!("({})", cwd.display())), "{e}");
+        }
+        assert!(resolve(Path::new(""), Path::new(""), "/etc/passwd").is_err());
+        assert_eq!(
+            resolve(Path::new(""), Path::new(""), "tex.png").unwrap(),
+            Path::new("tex.png")
+        );
+        assert_eq!(canonical_folder(Path::new("")), cwd.canonicalize().unwrap());
+    }
+
+    #[test]
+    fn a_symlink_out_of_the_folder_is_refused_in_every_form() {
+        let dir = std::env::temp_dir().join(format!("vkgate-confine-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("mesh")).unwrap();
+        std::fs::write(dir.join("secret.png"), b"x").unwrap();
+        std::os::unix::fs::symlink(dir.join("secret.png"), dir.join("mesh/tex.png")).unwrap();
+        std::os::unix::fs::symlink(dir.join("mesh"), dir.join("link")).unwrap();
+        for root in [dir.join("mesh"), dir.join("link"), dir.join("mesh/./")] {
+            let e = resolve(&root, &root, "tex.png").unwrap_err();
+            assert!(e.contains("symlink"), "{e}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -195,6 +195,7 @@ mod tests {
         }
         Scene {
             source: "grid".into(),
+            assets: vec![],
             groups: vec![DrawGroup {
                 material: 0,
                 vertices,

@@ -81,7 +81,8 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         ));
     }
     let dir = path.parent().unwrap_or(Path::new(""));
-    let buffers = load_buffers(path, dir, root, blob)?;
+    let mut assets = vec![];
+    let buffers = load_buffers(path, dir, root, blob, &mut assets)?;
 
     let mut b = Builder {
         path,
@@ -95,6 +96,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
         total_vertices: 0,
         by_material: HashMap::new(),
         by_texture: HashMap::new(),
+        assets,
     };
     let nodes: Vec<gltf::Node> = document.nodes().collect();
     for (node, world) in scene_nodes(path, &document, root)? {
@@ -105,7 +107,10 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             b.primitive(&prim, &world)?;
         }
     }
-    Scene::validated(path, b.groups, b.materials, b.textures)
+    let assets = super::confine::asset_list(b.assets.iter().map(PathBuf::as_path));
+    let mut scene = Scene::validated(path, b.groups, b.materials, b.textures)?;
+    scene.assets = assets;
+    Ok(scene)
 }
 
 /// The nodes to draw with their world matrices, walked without recursion
@@ -162,6 +167,7 @@ fn load_buffers(
     dir: &Path,
     root: &gltf::json::Root,
     mut blob: Option<Vec<u8>>,
+    assets: &mut Vec<PathBuf>,
 ) -> Result<Vec<Vec<u8>>, SceneError> {
     let mut out = Vec::with_capacity(root.buffers.len());
     for (i, buffer) in root.buffers.iter().enumerate() {
@@ -170,7 +176,7 @@ fn load_buffers(
             None => blob.take().ok_or_else(|| {
                 SceneError::invalid(path, format!("{what} refers to a missing GLB BIN chunk"))
             })?,
-            Some(uri) => read_uri(dir, uri).map_err(|e| {
+            Some(uri) => read_uri(dir, uri, assets).map_err(|e| {
                 SceneError::new(
                     path,
                     SceneErrorKind::Io {
@@ -204,8 +210,9 @@ fn short_uri(uri: &str) -> String {
     }
 }
 
-/// Reads a data URI (base64 only) or a relative/`file:` path.
-fn read_uri(dir: &Path, uri: &str) -> Result<Vec<u8>, String> {
+/// Reads a data URI (base64 only) or a relative/`file:` path, adding a
+/// file read to `assets`.
+fn read_uri(dir: &Path, uri: &str, assets: &mut Vec<PathBuf>) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
@@ -221,11 +228,14 @@ fn read_uri(dir: &Path, uri: &str) -> Result<Vec<u8>, String> {
     }
     if uri.starts_with("file:") && !super::confine::outside_allowed() {
         return Err(format!(
-            "`{uri}`: file: URIs are refused (a mesh may read only files in its own folder; --allow-outside-paths lifts this)"
+            "`{uri}`: file: URIs are refused: a mesh may read only files in its own folder ({}); --allow-outside-paths lifts this",
+            super::confine::canonical_folder(dir).display()
         ));
     }
     let file = super::confine::resolve(dir, dir, &percent_decode(rel)?)?;
-    read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))
+    let bytes = read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+    assets.push(file);
+    Ok(bytes)
 }
 
 fn percent_decode(s: &str) -> Result<String, String> {
@@ -320,6 +330,8 @@ struct Builder<'a> {
     by_material: HashMap<Option<usize>, (usize, u32)>,
     /// (image index, factor bits) → scene texture index.
     by_texture: HashMap<(usize, [u32; 4]), usize>,
+    /// The files read so far (buffers, then images), for [`Scene::assets`].
+    assets: Vec<PathBuf>,
 }
 
 impl Builder<'_> {
@@ -501,12 +513,12 @@ impl Builder<'_> {
                 let rel = percent_decode(uri).unwrap_or_else(|_| uri.clone());
                 (
                     self.dir.join(rel).display().to_string(),
-                    read_uri(self.dir, uri),
+                    read_uri(self.dir, uri, &mut self.assets),
                 )
             }
             (Some(uri), _) => (
                 format!("{}#image{image}", self.path.display()),
-                read_uri(self.dir, uri),
+                read_uri(self.dir, uri, &mut self.assets),
             ),
             (None, Some(view)) => {
                 let v = &self.root.buffer_views[view.value()];

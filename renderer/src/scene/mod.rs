@@ -136,6 +136,11 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub bounds: Aabb,
+    /// Every file the load read besides the mesh itself (material
+    /// libraries, glTF buffers and images), absolute with symbolic links
+    /// resolved, sorted: what a cached copy of this scene serves, which
+    /// the mesh cache checks against the current load's confinement.
+    pub assets: Vec<PathBuf>,
 }
 
 impl Scene {
@@ -255,6 +260,7 @@ impl Scene {
             materials,
             textures,
             bounds: Aabb { min, max },
+            assets: vec![],
         })
     }
 }

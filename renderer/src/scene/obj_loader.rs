@@ -122,7 +122,15 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             builder.group_for(path, model.material_id, &parsed.materials, &origins, limits)?;
         append_model(path, model, &mut builder.groups[group])?;
     }
-    Scene::validated(path, builder.groups, builder.materials, builder.textures)
+    let assets = super::confine::asset_list(
+        origins
+            .iter()
+            .chain(builder.by_texture.keys())
+            .map(PathBuf::as_path),
+    );
+    let mut scene = Scene::validated(path, builder.groups, builder.materials, builder.textures)?;
+    scene.assets = assets;
+    Ok(scene)
 }
 
 /// Appends one model (triangulated, single-indexed) to a group: the first

@@ -279,6 +279,7 @@ pub fn checker_scene() -> Scene {
     };
     Scene {
         source: "checker".into(),
+        assets: vec![],
         groups: vec![DrawGroup {
             material: 0,
             vertices: vec![
