@@ -81,10 +81,18 @@ fn measure(reference: &Path, picture: Option<&image::RgbaImage>, sidecar: &Path)
     }
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(sidecar).ok()?).ok()?;
+    // A derived level is measured against its sources' bounds.
     let sources: Vec<image::RgbaImage> = meta["sources"]
         .as_object()?
         .keys()
-        .filter_map(|f| load_png(&reference.with_file_name(f)).ok())
+        .flat_map(|f| {
+            let source = reference.with_file_name(f);
+            [
+                crate::compare::envelope::lo_path(&source),
+                crate::compare::envelope::hi_path(&source),
+            ]
+        })
+        .filter_map(|p| load_png(&p).ok())
         .collect();
     let silhouette: Vec<bool> = load_png(&silhouette_path(reference))
         .ok()?
@@ -101,30 +109,32 @@ pub fn table(rows: &[Audited]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Pixels whose bounds reach more than {WIDTH_LEVELS} levels beyond the reference's values within {HULL_RADIUS} pixels: at most {:.2} % interior, {:.1} % on a derived silhouette (the furthest {SILHOUETTE_LEVELS} levels); a silhouette at most {:.0} % of the picture.\n",
+        "Wide pixels reach more than {WIDTH_LEVELS} levels beyond the values within {HULL_RADIUS} pixels of the reference (blessed: at most {:.2} % of the pixels) or of the sources' bounds (derived: none); a derived level's silhouette covers at most {:.0} % of the picture.\n",
         WIDE_INTERIOR_SHARE * 100.0,
-        WIDE_SILHOUETTE_SHARE * 100.0,
         MAX_SILHOUETTE_SHARE * 100.0
     );
     let _ = writeln!(
         s,
-        "| envelope | kind | wide interior | silhouette | wide silhouette | furthest on it | verdict |"
+        "| envelope | kind | wide pixels | furthest | silhouette | verdict |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---|");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---|");
     for r in rows {
         let pct = |n: u64, of: u64| format!("{:.3} %", n as f64 * 100.0 / of.max(1) as f64);
-        let (wide, sil, wide_sil, furthest) = match &r.widths {
+        let (wide, furthest, sil) = match &r.widths {
             Some(w) => (
-                pct(w.wide_interior, w.pixels),
-                pct(w.silhouette_pixels, w.pixels),
-                pct(w.wide_silhouette, w.pixels),
-                w.silhouette_excess.to_string(),
+                pct(w.wide_interior + w.wide_silhouette, w.pixels),
+                w.interior_excess.max(w.silhouette_excess).to_string(),
+                if r.derived {
+                    pct(w.silhouette_pixels, w.pixels)
+                } else {
+                    "-".into()
+                },
             ),
-            None => ("?".into(), "?".into(), "?".into(), "?".into()),
+            None => ("?".into(), "?".into(), "?".into()),
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {wide} | {sil} | {wide_sil} | {furthest} | {} |",
+            "| {} | {} | {wide} | {furthest} | {sil} | {} |",
             r.reference.display(),
             if r.derived { "derived" } else { "blessed" },
             r.refused.as_deref().unwrap_or("ok")

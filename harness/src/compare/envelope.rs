@@ -383,8 +383,10 @@ impl Envelope {
     /// Reads a derived envelope (an MSAA level the blessing device lacks):
     /// its sidecar names the references it was derived from, with their
     /// digests, which must still match the files beside it; its pictures
-    /// must be those the sidecar records, and the sources must explain
-    /// them ([`super::envelope_checks`]).
+    /// must be those the sidecar records, the sources' references must lie
+    /// inside them off the silhouette, and the sources' own envelopes
+    /// (loaded and checked as a run loads them) must explain them
+    /// ([`super::envelope_checks`]).
     pub fn load_derived(
         reference: &Path,
         width: u32,
@@ -401,6 +403,7 @@ impl Envelope {
             .as_object()
             .ok_or_else(|| bad("no sources"))?;
         let mut source_pictures = vec![];
+        let mut source_bounds = vec![];
         for (file, digest) in sources {
             let source = reference.with_file_name(file);
             let img = super::load_reference(&source, width, height)?;
@@ -410,6 +413,10 @@ impl Envelope {
                     reference: source,
                 });
             }
+            // The sources' own envelopes, checked as a run checks them:
+            // the derived bounds must be explained by theirs.
+            let env = Envelope::load(&source, &img, width, height)?;
+            source_bounds.extend([env.lo, env.hi]);
             source_pictures.push(img);
         }
         if source_pictures.is_empty() {
@@ -450,9 +457,9 @@ impl Envelope {
                 return Err(unexplained(lo_path(reference))(why));
             }
         }
-        let refs: Vec<&RgbaImage> = source_pictures.iter().collect();
-        super::envelope_checks::widths(&env.lo, &env.hi, &refs, Some(&on_silhouette))
-            .judge()
+        let bounds: Vec<&RgbaImage> = source_bounds.iter().collect();
+        super::envelope_checks::widths(&env.lo, &env.hi, &bounds, Some(&on_silhouette))
+            .judge_derived()
             .map_err(unexplained(lo_path(reference)))?;
         env.silhouette = Some(silhouette);
         env.background = Some(background);
@@ -836,7 +843,18 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let source = solid(8, 8, [40, 44, 52, 255]);
-        super::super::save_png(&dir.join("msaa-1.png"), &source).unwrap();
+        let source_path = dir.join("msaa-1.png");
+        super::super::save_png(&source_path, &source).unwrap();
+        // The source's own envelope: the picture itself, no wider.
+        for p in [lo_path(&source_path), hi_path(&source_path)] {
+            super::super::save_png(&p, &source).unwrap();
+        }
+        let source_meta = serde_json::json!({
+            "reference_digest": super::super::digest(&source),
+            LO_DIGEST: super::super::picture_digest(&source),
+            HI_DIGEST: super::super::picture_digest(&source),
+        });
+        std::fs::write(sidecar_path(&source_path), source_meta.to_string()).unwrap();
         let reference = dir.join("msaa-8.png");
         for p in [
             lo_path(&reference),

@@ -13,13 +13,14 @@
 //!   the reference's values around it ([`HULL_RADIUS`]), widened by
 //!   [`WIDTH_LEVELS`]. Sub-pixel geometry that the reference does not show
 //!   at all (a grid box between pixels) can reach further: at most
-//!   [`WIDE_INTERIOR_SHARE`] of the pixels may. A derived envelope's
-//!   silhouettes (the coverage pass's `.silhouette.png`) take the hull of
-//!   their neighbourhood by construction: there [`WIDE_SILHOUETTE_SHARE`]
-//!   of the pixels may reach further, by at most [`SILHOUETTE_LEVELS`], and
-//!   the silhouette may cover at most [`MAX_SILHOUETTE_SHARE`] of the
-//!   picture and must hold every pixel that the background share says is
-//!   partly covered.
+//!   [`WIDE_INTERIOR_SHARE`] of the pixels may.
+//! - **Derived levels** take the union of their sources' bounds, or their
+//!   hull over a silhouette pixel's 3x3 neighbourhood: no pixel of one may
+//!   reach beyond the hull of the sources' bounds by more than
+//!   [`WIDTH_LEVELS`]. The sources' envelopes are checked first, as a run
+//!   checks them. The silhouette (the coverage pass's `.silhouette.png`)
+//!   may cover at most [`MAX_SILHOUETTE_SHARE`] of the picture and must
+//!   hold every pixel that the background share says is partly covered.
 //!
 //! The constants were measured on every committed envelope (lavapipe
 //! 22.3.6, the sweep of `crate::envelope_build`); `vkgate envelope --check`
@@ -27,16 +28,18 @@
 //!
 //! | what | largest measured | where | limit |
 //! |---|---|---|---|
-//! | pixels beyond the 7x7 hull by more than 16 levels, interior | 0.157 % | mask msaa-1 | 0.25 % |
-//! | the same on a derived silhouette | 0.729 % | mask msaa-2 | 1.5 % |
-//! | a derived silhouette pixel beyond the 7x7 hull | 56 levels | cornell msaa-2 | 96 |
+//! | pixels beyond the reference's 7x7 hull by more than 16 levels | 0.157 % | mask msaa-1 | 0.25 % |
+//! | a derived level's pixels beyond its sources' bounds' 7x7 hull | 0 | every one | 0 |
 //! | silhouette pixels of the picture | 14.6 % | mask msaa-2 | 25 % |
 //!
-//! With a 5x5 hull the interior share reached 1.17 % (the magnified box
-//! texture moves its edges by more than two pixels under a LOD bias), and
-//! with 16 levels and a 7x7 hull 3.8 % of the grid's pixels reached beyond
-//! 8 levels: hence a 7x7 hull and 16 levels. An all-0/all-255 envelope puts
-//! nearly every pixel beyond the hull.
+//! With a 5x5 hull the share reached 1.17 % (the magnified box texture
+//! moves its edges by more than two pixels under a LOD bias), and with
+//! 8 levels 3.8 % of the grid's pixels reached beyond it: hence 7x7 and
+//! 16 levels. Where the reference shows nothing that explains them
+//! (sub-pixel boxes of the bench grid, a thin Cornell-box edge), a few
+//! pixels reach up to 166 levels beyond it: the share, not the distance,
+//! is limited. An all-0/all-255 envelope puts nearly every pixel beyond
+//! the hull.
 
 use image::RgbaImage;
 
@@ -49,16 +52,8 @@ pub const HULL_RADIUS: u32 = 3;
 /// pixel counts as *wide*.
 pub const WIDTH_LEVELS: u8 = 16;
 
-/// The largest share of a picture's non-silhouette pixels that may be wide.
+/// The largest share of a blessed envelope's pixels that may be wide.
 pub const WIDE_INTERIOR_SHARE: f64 = 0.0025;
-
-/// The largest share of a picture's pixels that may be wide silhouette
-/// pixels of a derived envelope.
-pub const WIDE_SILHOUETTE_SHARE: f64 = 0.015;
-
-/// The furthest (levels) a derived envelope's silhouette pixel may reach
-/// beyond the hull.
-pub const SILHOUETTE_LEVELS: u8 = 96;
 
 /// The largest share of a picture a derived envelope's silhouette may
 /// cover.
@@ -228,33 +223,34 @@ pub fn widths(
 }
 
 impl Widths {
-    /// Whether the measured widths are within the stated limits.
+    /// Whether a blessed envelope's widths are within the stated limits.
     pub fn judge(&self) -> Result<(), Unexplained> {
-        let pct = |n: u64| share(n, self.pixels) * 100.0;
-        if share(self.wide_interior, self.pixels) > WIDE_INTERIOR_SHARE {
+        let wide = self.wide_interior + self.wide_silhouette;
+        if share(wide, self.pixels) > WIDE_INTERIOR_SHARE {
             return Err(Unexplained::TooWide(format!(
-                "{:.2} % of the pixels ({}) reach more than {WIDTH_LEVELS} levels beyond the reference's values within {HULL_RADIUS} pixels (at most {:.2} %): bounds wider than the legal variations explain",
-                pct(self.wide_interior),
-                self.wide_interior,
+                "{:.2} % of the pixels ({wide}) reach more than {WIDTH_LEVELS} levels beyond the reference's values within {HULL_RADIUS} pixels (at most {:.2} %): bounds wider than the legal variations explain",
+                share(wide, self.pixels) * 100.0,
                 WIDE_INTERIOR_SHARE * 100.0
             )));
         }
+        Ok(())
+    }
+
+    /// Whether a derived envelope, measured against its sources' bounds,
+    /// is what the derivation makes.
+    pub fn judge_derived(&self) -> Result<(), Unexplained> {
         if share(self.silhouette_pixels, self.pixels) > MAX_SILHOUETTE_SHARE {
             return Err(Unexplained::Silhouette(format!(
                 "it covers {:.1} % of the picture (at most {:.0} %)",
-                pct(self.silhouette_pixels),
+                share(self.silhouette_pixels, self.pixels) * 100.0,
                 MAX_SILHOUETTE_SHARE * 100.0
             )));
         }
-        if share(self.wide_silhouette, self.pixels) > WIDE_SILHOUETTE_SHARE
-            || self.silhouette_excess > SILHOUETTE_LEVELS
-        {
+        let wide = self.wide_interior + self.wide_silhouette;
+        if wide > 0 {
             return Err(Unexplained::TooWide(format!(
-                "{:.2} % of the pixels ({}) are silhouette pixels more than {WIDTH_LEVELS} levels beyond the references' values within {HULL_RADIUS} pixels (at most {:.1} %), the furthest by {} levels (at most {SILHOUETTE_LEVELS})",
-                pct(self.wide_silhouette),
-                self.wide_silhouette,
-                WIDE_SILHOUETTE_SHARE * 100.0,
-                self.silhouette_excess
+                "{wide} pixels reach more than {WIDTH_LEVELS} levels beyond the bounds of the levels it was derived from within {HULL_RADIUS} pixels, the furthest by {} levels (none may: a derived level takes the union of its sources' bounds, or their hull around a silhouette)",
+                self.silhouette_excess.max(self.interior_excess)
             )));
         }
         Ok(())
@@ -348,30 +344,21 @@ mod tests {
     }
 
     #[test]
-    fn silhouettes_are_judged_apart_with_their_own_cap() {
-        let r = solid(100, 100, [90, 90, 90, 255]);
-        let lo = r.clone();
-        let mut hi = r.clone();
+    fn a_derived_level_may_not_reach_beyond_its_sources_bounds() {
+        let source = solid(100, 100, [90, 90, 90, 255]);
+        let mut hi = source.clone();
         let sil: Vec<bool> = (0..100 * 100).map(|i| i < 100).collect();
-        for x in 0..100 {
-            hi.put_pixel(x, 0, image::Rgba([90 + 90, 90, 90, 255]));
-        }
-        let w = widths(&lo, &hi, &[&r], Some(&sil));
-        assert_eq!(
-            (w.silhouette_pixels, w.wide_silhouette, w.wide_interior),
-            (100, 100, 0)
-        );
-        assert_eq!(
-            w.judge(),
-            Ok(()),
-            "1 % wide silhouette pixels, 90 levels out"
-        );
-        hi.put_pixel(3, 0, image::Rgba([90 + 97, 90, 90, 255]));
-        let e = widths(&lo, &hi, &[&r], Some(&sil)).judge().unwrap_err();
-        assert!(e.to_string().contains("by 97 levels"), "{e}");
+        let w = widths(&source, &hi, &[&source], Some(&sil));
+        assert_eq!((w.silhouette_pixels, w.wide_silhouette), (100, 0));
+        assert_eq!(w.judge_derived(), Ok(()));
+        hi.put_pixel(3, 0, image::Rgba([90 + 17, 90, 90, 255]));
+        let e = widths(&source, &hi, &[&source], Some(&sil))
+            .judge_derived()
+            .unwrap_err();
+        assert!(e.to_string().contains("1 pixels reach more than 16 levels beyond the bounds of the levels it was derived from"), "{e}");
         // A silhouette over the whole picture is not a silhouette.
-        let e = widths(&lo, &lo, &[&r], Some(&vec![true; 100 * 100]))
-            .judge()
+        let e = widths(&source, &source, &[&source], Some(&vec![true; 100 * 100]))
+            .judge_derived()
             .unwrap_err();
         assert!(matches!(e, Unexplained::Silhouette(_)), "{e}");
     }

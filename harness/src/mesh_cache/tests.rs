@@ -19,6 +19,8 @@ fn every_fixture_round_trips_exactly() {
         let payload = encode(&scene);
         let mut back = decode(&mut Reader::new(&payload[..], payload.len() as u64)).unwrap();
         back.source = scene.source.clone();
+        // The assets travel in the entry's key (asset_lines), not the payload.
+        back.assets = scene.assets.clone();
         assert!(back == scene, "{rel}: the decoded scene differs");
     }
 }
@@ -32,10 +34,16 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     let entry = dir.join("entry.bin");
     let scene = Scene::load(&mesh).unwrap();
     let whole = full_key(&key, &hash_file(&mesh).unwrap());
-    write_entry(&dir, &entry, &whole, &scene).unwrap();
+    let stored = whole.clone() + &asset_lines(&scene);
+    write_entry(&dir, &entry, &stored, &scene).unwrap();
     let (mut read, made_for) = read_entry(&entry, &key).unwrap().unwrap();
-    assert_eq!(made_for, whole);
+    assert_eq!(made_for, stored);
     read.source = scene.source.clone();
+    read.assets = served_assets(&made_for[whole.len()..], &mesh).unwrap();
+    assert!(
+        !read.assets.is_empty(),
+        "the cornell box reads its material library"
+    );
     assert!(read == scene);
     let good = std::fs::read(&entry).unwrap();
     // Truncated.
