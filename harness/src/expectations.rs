@@ -461,31 +461,16 @@ impl Expectations {
     /// failure), and an unlisted failure is a `Regression`. No attempts at
     /// all (the case never ran) is `Skip`.
     pub fn verdict(&self, case: &str, attempts: &[Outcome]) -> Verdict {
-        // Look every list up first so that usage tracking sees the case
-        // whichever branch decides.
-        let skipped = self.is_skipped(case);
-        let flake = self.is_known_flake(case);
-        let expected = self.expected_failure(case);
-        let Some(&first) = attempts.first() else {
-            return Verdict::Skip;
-        };
-        if skipped || attempts.contains(&Outcome::Skip) {
-            return Verdict::Skip;
-        }
-        if flake {
-            return Verdict::KnownFlake;
-        }
-        let passed = attempts.contains(&Outcome::Pass);
-        let failed = attempts.iter().any(|o| o.is_failure());
-        if passed && failed {
-            return Verdict::Flake;
-        }
-        match (expected, first) {
-            (Some(_), Outcome::Pass) => Verdict::UnexpectedPass,
-            (Some(e), o) if e == o => Verdict::ExpectedFail,
-            (Some(_), _) => Verdict::Regression,
-            (None, Outcome::Pass) => Verdict::Pass,
-            (None, _) => Verdict::Regression,
+        crate::judge::verdict_of(attempts, &self.of(case))
+    }
+
+    /// What the lists say of `case`. Every list is looked up, so that
+    /// usage tracking sees the case whichever decides.
+    pub fn of(&self, case: &str) -> crate::judge::Expected {
+        crate::judge::Expected {
+            skipped: self.is_skipped(case),
+            known_flake: self.is_known_flake(case),
+            failure: self.expected_failure(case),
         }
     }
 

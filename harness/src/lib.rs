@@ -45,6 +45,7 @@ pub mod exit;
 pub mod expectations;
 pub mod gen_mesh;
 pub mod html;
+pub mod judge;
 pub mod load_bench;
 pub mod mesh_cache;
 pub mod outcome;

@@ -138,13 +138,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, 
     }
     // Each shard compared only its own members; a group split between
     // shards is compared here.
-    let before = merged.cases.clone();
-    crate::runner::verdict::check_equivalence(&mut merged.cases, out);
-    crate::runner::verdict::rejudge(
-        &before,
-        &mut merged.cases,
-        &crate::runner::verdict::judge_by_recorded,
-    );
+    // Every case judged again from what its shard recorded (which judges
+    // to itself), with what the merged groups found.
+    let findings = crate::runner::verdict::check_equivalence(&merged.cases, out);
+    let recorded: Vec<_> = merged
+        .cases
+        .iter()
+        .map(crate::judge::Attempts::recorded)
+        .collect();
+    merged.cases = recorded
+        .iter()
+        .zip(&findings)
+        .map(|((attempts, expected), f)| crate::judge::judge(attempts, f, expected))
+        .collect();
     results::write_all(out, &merged).map_err(|e| crate::error_text::with_causes(&e))?;
     write_report(out, &merged, &[], false, None)?;
     crate::outln!(

@@ -4,6 +4,7 @@
 //! hold here (too few cores, another device class) are not evaluated. On
 //! shared machines they are reported; with `gate` they fail their case.
 
+use crate::judge::Findings;
 use crate::outcome::Outcome;
 use crate::results::schema::CaseResult;
 use crate::stats::{self, BoundVerdict, Measured};
@@ -71,7 +72,8 @@ fn applies(b: &Bound, cores: u32, device_type: &str) -> Result<(), String> {
 pub fn evaluate(
     suite: &Suite,
     bounds: &[Bound],
-    cases: &mut [CaseResult],
+    cases: &[CaseResult],
+    findings: &mut [Findings],
     cores: u32,
     device_type: &str,
     gate: bool,
@@ -86,7 +88,7 @@ pub fn evaluate(
                 continue;
             }
             if let Err(why) = &applicable {
-                cases[i]
+                findings[i]
                     .notes
                     .push(format!("timing bound not evaluated: {why}"));
                 continue;
@@ -105,7 +107,7 @@ pub fn evaluate(
                         continue;
                     };
                     let Some(base) = cases.iter().find(|c| c.name == base_name) else {
-                        cases[i].notes.push(format!(
+                        findings[i].notes.push(format!(
                             "timing bound not evaluated: its baseline {base_name} did not run"
                         ));
                         continue;
@@ -121,9 +123,9 @@ pub fn evaluate(
                     )
                 }
             };
-            let r = &mut cases[i];
+            let f = &mut findings[i];
             let gated = gate && check.verdict == BoundVerdict::Exceeded;
-            r.notes.push(format!(
+            f.notes.push(format!(
                 "timing bound {}: {}{}",
                 check.verdict,
                 check.message,
@@ -133,22 +135,26 @@ pub fn evaluate(
                     ""
                 }
             ));
-            // The verdict is left to the expectations (`verdict::rejudge`).
-            if gated && r.outcome == Outcome::Pass {
-                r.outcome = Outcome::Fail;
-                r.attempts = vec![Outcome::Fail];
-                r.message = format!("timing: {}", check.message);
+            // A failure to judge with the case (`crate::judge`).
+            if gated {
+                f.failures.push(format!("timing: {}", check.message));
             }
         }
     }
 }
 
 /// Notes on every case a bound names why it was not evaluated.
-pub fn not_evaluated(suite: &Suite, bounds: &[Bound], cases: &mut [CaseResult], why: &str) {
+pub fn not_evaluated(
+    suite: &Suite,
+    bounds: &[Bound],
+    cases: &[CaseResult],
+    findings: &mut [Findings],
+    why: &str,
+) {
     for bound in bounds {
-        for r in cases.iter_mut() {
+        for (r, f) in cases.iter().zip(findings.iter_mut()) {
             if suite.case(&r.name).is_some_and(|c| bound.case.matches(c)) {
-                r.notes.push(format!("timing bound not evaluated: {why}"));
+                f.notes.push(format!("timing bound not evaluated: {why}"));
             }
         }
     }
@@ -199,9 +205,25 @@ min_cores = 4
         .unwrap();
         let names: Vec<String> = suite.cases().iter().map(|c| c.name.clone()).collect();
         let t1: Vec<f64> = (0..20).map(|i| 10.0 + (i % 5) as f64 * 0.1).collect();
-        let mut cases = vec![case(&names[0], &t1), case(&names[1], t4)];
-        evaluate(&suite, &suite.bounds, &mut cases, cores, "discrete", gate);
+        let cases = vec![case(&names[0], &t1), case(&names[1], t4)];
+        let mut findings = vec![Findings::default(); cases.len()];
+        evaluate(
+            &suite,
+            &suite.bounds,
+            &cases,
+            &mut findings,
+            cores,
+            "discrete",
+            gate,
+        );
         cases
+            .iter()
+            .zip(&findings)
+            .map(|(c, f)| {
+                let (attempts, expected) = crate::judge::Attempts::recorded(c);
+                crate::judge::judge(&attempts, f, &expected)
+            })
+            .collect()
     }
 
     #[test]
@@ -216,8 +238,8 @@ min_cores = 4
         );
         let gated = run(&slow, 16, true);
         assert_eq!(gated[1].outcome, Outcome::Fail);
-        // The verdict is the expectations' to give (`verdict::rejudge`).
         assert_eq!(gated[1].attempts, vec![Outcome::Fail]);
+        assert_eq!(gated[1].verdict, crate::outcome::Verdict::Regression);
         assert!(
             gated[1].message.starts_with("timing: "),
             "{}",

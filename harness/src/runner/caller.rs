@@ -13,7 +13,8 @@
 
 use super::process::Answer;
 use super::{Runner, Slot};
-use crate::outcome::{Outcome, Verdict};
+use crate::judge::{judge, Attempt, Attempts, Findings};
+use crate::outcome::Outcome;
 use crate::results::schema::CaseResult;
 use crate::suite::Case;
 use std::sync::atomic::Ordering;
@@ -25,14 +26,14 @@ pub struct Caller {
     pub(super) slot: Option<Slot>,
     /// The first attempt of a case sent ahead, read before its turn (a
     /// rerun of the case before it had to wait behind it).
-    early: Option<CaseResult>,
+    early: Option<Attempt>,
 }
 
 impl Caller {
     /// Whether `case`'s first attempt is already with this caller's worker
     /// or answered: a stopped run still finishes it, as a case in flight.
     pub fn holds(&self, case: &Case) -> bool {
-        self.early.as_ref().is_some_and(|r| r.name == case.name) || self.sent(case, 0)
+        self.early.as_ref().is_some_and(|r| r.name() == case.name) || self.sent(case, 0)
     }
 
     fn sent(&self, case: &Case, attempt: u32) -> bool {
@@ -42,35 +43,43 @@ impl Caller {
         }
     }
 
-    fn take_early(&mut self, case: &Case) -> Option<CaseResult> {
-        self.early.take_if(|r| r.name == case.name)
+    fn take_early(&mut self, case: &Case) -> Option<Attempt> {
+        self.early.take_if(|r| r.name() == case.name)
     }
 }
 
 impl Runner {
-    /// Runs one case to its verdict: the first attempt, then reruns of a
-    /// failure its expectation does not explain. `caller` holds this
-    /// caller's worker between cases; a worker that crashed or hung is
-    /// replaced. `next`, the case this caller runs next, is sent to the
-    /// worker with this one's first attempt (see the module's comment).
-    pub fn run_case(&self, case: &Case, caller: &mut Caller, next: Option<&Case>) -> CaseResult {
+    /// Runs one case: the first attempt, then reruns of a failure its
+    /// expectation does not explain. Returns the case judged on its own
+    /// (the checks that need every case come later, `Runner::run_all`)
+    /// and its attempts, to be judged again with what those checks find.
+    /// `caller` holds this caller's worker between cases; a worker that
+    /// crashed or hung is replaced. `next`, the case this caller runs
+    /// next, is sent to the worker with this one's first attempt (see the
+    /// module's comment).
+    pub fn run_case(
+        &self,
+        case: &Case,
+        caller: &mut Caller,
+        next: Option<&Case>,
+    ) -> (CaseResult, Attempts) {
+        let expected = self.expectations.of(&case.name);
         if let Some(why) = self.skip_reason(case) {
-            let mut r = CaseResult::new(&case.name, Outcome::Skip, Verdict::Skip);
-            r.key = Some(case.key());
-            r.message = why;
-            return r;
+            let mut a = Attempts::one(Attempt::ended(&case.name, Outcome::Skip, why));
+            a.key = Some(case.key());
+            return (judge(&a, &Findings::default(), &expected), a);
         }
-        let mut first = match caller.take_early(case) {
+        let first = match caller.take_early(case) {
             Some(r) => r,
             None => self.attempt(case, 0, caller, next),
         };
         // The case's time is its attempts', not that of a case sent ahead
         // that a rerun waited for.
-        let mut took_ms = first.duration_ms;
-        let mut attempts = vec![first.outcome];
-        let explained = self.expectations.expected_failure(&case.name) == Some(first.outcome);
+        let mut took_ms = first.data().duration_ms;
+        let mut reruns = vec![];
+        let explained = expected.failure == Some(first.outcome());
         let stopped = || self.interrupted.load(Ordering::SeqCst);
-        if first.outcome.is_failure() && !explained {
+        if first.outcome().is_failure() && !explained {
             for n in 1..=self.opts.reruns {
                 if stopped() {
                     break; // a stopped run reruns nothing
@@ -80,20 +89,20 @@ impl Runner {
                     break; // nor after waiting for the case sent ahead
                 }
                 let again = self.attempt(case, n, caller, None);
-                took_ms += again.duration_ms;
-                attempts.push(again.outcome);
-                if again.outcome == Outcome::Pass {
-                    first.message = format!("{} (attempt {} passed)", first.message, n + 1);
+                took_ms += again.data().duration_ms;
+                reruns.push(again.outcome());
+                if again.outcome() == Outcome::Pass {
                     break;
                 }
             }
         }
-        first.verdict = self.expectations.verdict(&case.name, &attempts);
-        first.expected = self.expectations.expected_failure(&case.name);
-        first.attempts = attempts;
-        first.duration_ms = took_ms;
-        first.key = Some(case.key());
-        first
+        let attempts = Attempts {
+            first,
+            reruns,
+            duration_ms: took_ms,
+            key: Some(case.key()),
+        };
+        (judge(&attempts, &Findings::default(), &expected), attempts)
     }
 
     /// One attempt of `case`, with `next` sent behind it. Its duration is
@@ -106,7 +115,7 @@ impl Runner {
         attempt: u32,
         caller: &mut Caller,
         next: Option<&Case>,
-    ) -> CaseResult {
+    ) -> Attempt {
         let sent = caller.sent(case, attempt);
         if !sent {
             self.read_ahead(caller);
@@ -116,9 +125,9 @@ impl Runner {
             match self.start_slot() {
                 Ok(s) => caller.slot = Some(s),
                 Err(why) => {
-                    let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
-                    r.message = format!("no worker: {why}");
-                    r.duration_ms = ms(start);
+                    let mut r =
+                        Attempt::ended(&case.name, Outcome::Crash, format!("no worker: {why}"));
+                    r.data_mut().duration_ms = ms(start);
                     return r;
                 }
             }
@@ -127,7 +136,8 @@ impl Runner {
             None => unreachable!("the slot was just filled"),
             Some(Slot::InProcess(exec)) => {
                 let mut r = exec.run(&self.suite, case, attempt).0;
-                r.duration_ms = r.duration_ms.max(ms(start));
+                let d = &mut r.data_mut().duration_ms;
+                *d = d.max(ms(start));
                 return r;
             }
             Some(Slot::Process(w)) => {
@@ -140,7 +150,7 @@ impl Runner {
                 w.answer(self.kill_after(case))
             }
         };
-        self.judge(case, answer, caller, start)
+        self.attempt_of(case, answer, caller, start)
     }
 
     /// Reads the answer of the case sent ahead, if any, and keeps it for
@@ -157,47 +167,48 @@ impl Runner {
             Some(Slot::Process(w)) => w.answer(self.kill_after(case)),
             _ => unreachable!("checked above"),
         };
-        let r = self.judge(case, answer, caller, start);
+        let r = self.attempt_of(case, answer, caller, start);
         debug_assert!(caller.early.is_none(), "one case is sent ahead at most");
         caller.early = Some(r);
     }
 
-    /// A worker's answer as the case's result. A worker that died, hung
-    /// or is leaving is let go, with whatever was sent to it behind this
-    /// case (it never ran).
-    fn judge(
+    /// A worker's answer as an attempt of the case. A worker that died,
+    /// hung or is leaving is let go, with whatever was sent to it behind
+    /// this case (it never ran).
+    fn attempt_of(
         &self,
         case: &Case,
         answer: Answer,
         caller: &mut Caller,
         start: Instant,
-    ) -> CaseResult {
+    ) -> Attempt {
         let mut r = match answer {
             Answer::Done(r, exits) => {
                 // A crash of the gate itself (`RenderError::Internal`) keeps
                 // the worker running; it is replaced all the same.
-                if exits || matches!(r.outcome, Outcome::Crash | Outcome::Timeout) {
+                if exits || matches!(r.outcome(), Outcome::Crash | Outcome::Timeout) {
                     caller.slot = None;
                 }
                 *r
             }
             Answer::Died(how) => {
                 caller.slot = None;
-                let mut r = CaseResult::new(&case.name, Outcome::Crash, Verdict::Regression);
-                r.message = how;
-                r
+                Attempt::ended(&case.name, Outcome::Crash, how)
             }
             Answer::TimedOut => {
                 caller.slot = None;
-                let mut r = CaseResult::new(&case.name, Outcome::Timeout, Verdict::Regression);
-                r.message = format!(
-                    "no result within {:?}; the worker was killed",
-                    self.kill_after(case)
-                );
-                r
+                Attempt::ended(
+                    &case.name,
+                    Outcome::Timeout,
+                    format!(
+                        "no result within {:?}; the worker was killed",
+                        self.kill_after(case)
+                    ),
+                )
             }
         };
-        r.duration_ms = r.duration_ms.max(ms(start));
+        let d = &mut r.data_mut().duration_ms;
+        *d = d.max(ms(start));
         r
     }
 }

@@ -4,7 +4,8 @@
 
 use super::render_config::{self, SceneSpec};
 use crate::compare::{self, Comparison};
-use crate::outcome::{Outcome, Verdict};
+use crate::judge::Attempt;
+use crate::outcome::Outcome;
 use crate::results::schema::{AttachmentBytes, CaseResult, CaseTimings, Samples, ThreadSpan};
 use crate::suite::{Case, FaultKind, FixtureSource, Suite};
 use image::RgbaImage;
@@ -61,10 +62,13 @@ impl Executor {
         }
     }
 
-    pub fn run(&mut self, suite: &Suite, case: &Case, attempt: u32) -> (CaseResult, After) {
+    /// One attempt of `case`: what happened, with no verdict (the parent
+    /// judges it, `crate::judge`).
+    pub fn run(&mut self, suite: &Suite, case: &Case, attempt: u32) -> (Attempt, After) {
         let start = Instant::now();
-        let mut result = CaseResult::new(&case.name, Outcome::Pass, Verdict::Pass);
-        let after = match self.run_inner(suite, case, attempt, &mut result) {
+        let mut attempt_of = Attempt::new(&case.name, Outcome::Pass);
+        let result = attempt_of.data_mut();
+        let after = match self.run_inner(suite, case, attempt, result) {
             Ok(()) => After::Continue,
             Err(Failure {
                 outcome,
@@ -93,7 +97,7 @@ impl Executor {
         }
         result.attempts = vec![result.outcome];
         result.duration_ms = ms(start);
-        (result, after)
+        (attempt_of, after)
     }
 
     fn run_inner(

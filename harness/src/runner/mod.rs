@@ -18,6 +18,7 @@ pub mod verdict;
 pub mod worker;
 
 use crate::expectations::Expectations;
+use crate::judge::{Attempts, Findings};
 use crate::outcome::Outcome;
 use crate::results::schema::{CaseResult, Results, RunHeader};
 use crate::results::{self, journal::Journal};
@@ -359,6 +360,40 @@ impl Runner {
 
     /// Runs every selected case, journaling each as it finishes, and writes
     /// the final files. `on_case` sees each result (progress display).
+    /// The checks that need every case, on the cases as judged alone:
+    /// equivalence groups (pictures compared across members, whatever
+    /// worker drew them) and timing bounds (evaluated only where the run
+    /// timed its cases: one at a time, no validation layers). What they
+    /// found of each case, indexed as `cases`, for `crate::judge`.
+    pub fn run_checks(&self, cases: &[CaseResult]) -> Vec<Findings> {
+        let mut findings = verdict::check_equivalence(cases, &self.opts.out);
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
+        let (device_type, gate) = (&self.device.device_type, self.opts.gate_timing);
+        let untimed = if self.opts.validation != Validation::Off && self.validation_layer.is_some()
+        {
+            Some("the validation layers were on (time with --no-validation)")
+        } else if self.opts.jobs > 1 {
+            Some("cases ran concurrently (time with --jobs 1)")
+        } else {
+            None
+        };
+        for bounds in [&self.suite.bounds, &self.device_bounds] {
+            match untimed {
+                None => bounds::evaluate(
+                    &self.suite,
+                    bounds,
+                    cases,
+                    &mut findings,
+                    cores,
+                    device_type,
+                    gate,
+                ),
+                Some(why) => bounds::not_evaluated(&self.suite, bounds, cases, &mut findings, why),
+            }
+        }
+        findings
+    }
+
     pub fn run_all(
         &self,
         on_case: &mut dyn FnMut(&CaseResult, usize, usize),
@@ -422,7 +457,7 @@ impl Runner {
             }
         }
         let queue = Mutex::new(groups.into_iter().collect::<VecDeque<_>>());
-        let (tx, rx) = mpsc::channel::<CaseResult>();
+        let (tx, rx) = mpsc::channel::<(CaseResult, Attempts)>();
         let in_flight_at_stop = Mutex::new(Vec::<String>::new());
         let mut journal_failed: Option<String> = None;
         let mut finished = vec![];
@@ -466,12 +501,12 @@ impl Runner {
                         }
                         let next = mine.iter().find(|(_, w)| *w).map(|(c, _)| *c);
                         let r = self.run_case(case, &mut caller, next.filter(|_| !stopped));
-                        if self.interrupted.load(Ordering::SeqCst) && r.outcome != Outcome::Pass {
+                        if self.interrupted.load(Ordering::SeqCst) && r.0.outcome != Outcome::Pass {
                             // Killed by the stop, not a result.
                             in_flight_at_stop
                                 .lock()
                                 .unwrap_or_else(|e| e.into_inner())
-                                .push(r.name);
+                                .push(r.0.name);
                             continue; // the case sent ahead is in flight too
                         }
                         if tx.send(r).is_err() {
@@ -482,7 +517,7 @@ impl Runner {
                 });
             }
             drop(tx);
-            for r in rx {
+            for (r, attempts) in rx {
                 if let Err(e) = journal.append(&r) {
                     // A result that cannot be kept must not be reported as
                     // if it were: stop taking cases, and fail the run.
@@ -497,7 +532,7 @@ impl Runner {
                 }
                 work_ms += case_work_ms(&r);
                 on_case(&r, finished.len() + 1, total);
-                finished.push(r);
+                finished.push((r, attempts));
             }
         });
         if let Some(why) = journal_failed {
@@ -512,38 +547,19 @@ impl Runner {
             .enumerate()
             .map(|(i, c)| (c.name.as_str(), i))
             .collect();
-        finished.sort_by_key(|r| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
-        let (device_type, gate) = (&self.device.device_type, self.opts.gate_timing);
-        // Timed cases mean something only one at a time and without the
-        // validation layers; otherwise bounds are noted, not evaluated.
-        let untimed = if self.opts.validation != Validation::Off && self.validation_layer.is_some()
-        {
-            Some("the validation layers were on (time with --no-validation)")
-        } else if self.opts.jobs > 1 {
-            Some("cases ran concurrently (time with --jobs 1)")
-        } else {
-            None
-        };
-        // The attempts as journaled, before the checks that need them all.
-        let attempts = finished.clone();
-        verdict::check_equivalence(&mut finished, &self.opts.out);
-        for bounds in [&self.suite.bounds, &self.device_bounds] {
-            match untimed {
-                None => {
-                    bounds::evaluate(&self.suite, bounds, &mut finished, cores, device_type, gate)
-                }
-                Some(why) => bounds::not_evaluated(&self.suite, bounds, &mut finished, why),
-            }
-        }
-        // The verdicts of the cases these checks changed, through the
-        // expectations, journaled after the attempts they judge.
-        let changed = verdict::rejudge(&attempts, &mut finished, &|c| {
-            (
-                self.expectations.verdict(&c.name, &c.attempts),
-                self.expectations.expected_failure(&c.name),
-            )
-        });
+        finished.sort_by_key(|(r, _)| order.get(r.name.as_str()).copied().unwrap_or(usize::MAX));
+        // Judged again with what the checks that need every case found,
+        // through the expectations; the cases that changed are journaled
+        // after the attempts they judge.
+        let (provisional, attempts): (Vec<CaseResult>, Vec<Attempts>) =
+            finished.into_iter().unzip();
+        let findings = self.run_checks(&provisional);
+        let (finished, changed) = verdict::judge_all(
+            &attempts,
+            &findings,
+            &|name| self.expectations.of(name),
+            &provisional,
+        );
         let verdicts: Vec<_> = changed
             .iter()
             .map(|&i| verdict::VerdictRecord::of(&finished[i]))

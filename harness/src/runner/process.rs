@@ -4,7 +4,7 @@
 //! the process is killed).
 
 use super::protocol::{encode, Reply, Request, PREFIX};
-use crate::results::schema::CaseResult;
+use crate::judge::Attempt;
 use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -24,7 +24,7 @@ pub struct WorkerCommand {
 /// What became of a case sent to a worker.
 pub enum Answer {
     /// The result, and whether the worker exits after it.
-    Done(Box<CaseResult>, bool),
+    Done(Box<Attempt>, bool),
     /// The worker died; the string says how (signal, exit code, stderr tail).
     Died(String),
     TimedOut,
@@ -222,14 +222,14 @@ impl WorkerProcess {
         };
         match self.lines.recv_timeout(timeout) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
-                Ok(Reply::Result { result, exits }) if result.name == case => {
+                Ok(Reply::Result { result, exits }) if result.name() == case => {
                     Answer::Done(result, exits)
                 }
                 Ok(Reply::Result { result: r, .. }) => {
                     self.kill();
                     Answer::Died(format!(
                         "the worker answered for {} while {case} (attempt {attempt}) was running",
-                        r.name
+                        r.name()
                     ))
                 }
                 Ok(Reply::Fatal(why)) => {
@@ -315,7 +315,7 @@ fn describe_exit(s: ExitStatus) -> String {
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
-    use crate::outcome::{Outcome, Verdict};
+    use crate::outcome::Outcome;
 
     fn line(reply: &Reply) -> String {
         format!("{PREFIX}{}", encode(reply))
@@ -323,7 +323,7 @@ mod tests {
 
     fn result(case: &str) -> String {
         line(&Reply::Result {
-            result: Box::new(CaseResult::new(case, Outcome::Pass, Verdict::Pass)),
+            result: Box::new(Attempt::new(case, Outcome::Pass)),
             exits: false,
         })
     }
@@ -356,7 +356,7 @@ mod tests {
 
     fn name(a: Answer) -> String {
         match a {
-            Answer::Done(r, _) => r.name,
+            Answer::Done(r, _) => r.name().to_owned(),
             Answer::Died(how) => format!("died: {how}"),
             Answer::TimedOut => "timed out".into(),
         }

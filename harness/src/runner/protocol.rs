@@ -2,7 +2,7 @@
 //! message a line, each worker line prefixed so that anything else a driver
 //! or layer prints to stdout is ignored rather than misread.
 
-use crate::results::schema::CaseResult;
+use crate::judge::Attempt;
 use serde::{Deserialize, Serialize};
 
 pub const PREFIX: &str = "@@vkgate ";
@@ -32,10 +32,7 @@ pub enum Reply {
     /// One attempt's result; `exits`: the worker leaves after it (its
     /// device is lost or a frame wait timed out), so the parent sends the
     /// cases queued behind it to another.
-    Result {
-        result: Box<CaseResult>,
-        exits: bool,
-    },
+    Result { result: Box<Attempt>, exits: bool },
     /// The worker cannot go on (no device, bad suite); the run stops.
     Fatal(String),
 }

@@ -8,7 +8,8 @@
 //! `verdict` record. Replaying the journal therefore gives results.json.
 
 use crate::compare;
-use crate::outcome::{Outcome, Verdict};
+use crate::judge::{judge, Attempts, Expected, Findings};
+use crate::outcome::Outcome;
 pub use crate::results::schema::VerdictRecord;
 use crate::results::schema::{CaseResult, Equivalence};
 use std::collections::BTreeMap;
@@ -20,7 +21,12 @@ use vkgate_renderer::PassKind;
 /// configuration are left out on purpose: neither may change the picture.
 /// `None` for a result that is not a suite case, or a pass unknown here.
 fn group_of(c: &CaseResult) -> Option<(String, bool)> {
-    let key = c.key.as_ref()?;
+    group_of_key(c.key.as_ref()?)
+}
+
+/// [`group_of`] for a case's key: the picture group and whether it is
+/// the post-processed family.
+pub fn group_of_key(key: &crate::results::schema::CaseKey) -> Option<(String, bool)> {
     let pass: PassKind = key.pass.parse().ok()?;
     Some((key.picture_group(), pass.is_post()))
 }
@@ -57,10 +63,13 @@ const CROSS_PATH_STEPS: u8 = 1;
 
 /// Compares the picture digest of every member of an equivalence group with
 /// its anchor (the canonical member, else the first that drew a picture),
-/// whichever worker or shard drew it. A member that passed but drew another
-/// picture fails; its pictures are read from `out` only then, for the pixel
-/// count and the heat map, written under `out/artifacts/<case>/`.
-pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
+/// whichever worker or shard drew it, and returns what it found of each
+/// case (indexed as `cases`; `crate::judge` gives the verdicts). A member
+/// that passed but drew another picture fails; its pictures are read from
+/// `out` only then, for the pixel count and the heat map, written under
+/// `out/artifacts/<case>/`.
+pub fn check_equivalence(cases: &[CaseResult], out: &Path) -> Vec<Findings> {
+    let mut findings = vec![Findings::default(); cases.len()];
     let mut groups: BTreeMap<(String, bool), Vec<usize>> = BTreeMap::new();
     for (i, c) in cases.iter().enumerate() {
         if c.picture_digest.is_none() {
@@ -76,67 +85,78 @@ pub fn check_equivalence(cases: &mut [CaseResult], out: &Path) {
             .copied()
             .find(|&i| is_canonical(&cases[i]))
             .unwrap_or(members[0]);
-        let (anchor_name, anchor_digest) = (
-            cases[anchor].name.clone(),
-            cases[anchor].picture_digest.clone(),
-        );
-        let anchor_picture = cases[anchor].images.picture.clone();
-        let anchor_key = cases[anchor].key.clone();
+        let a = &cases[anchor];
         for &i in members {
             if i == anchor {
                 continue;
             }
-            let c = &mut cases[i];
-            if c.picture_digest == anchor_digest {
-                c.equivalence = Some(Equivalence::new(&anchor_name, 0, true));
-                continue;
-            }
-            let steps = match (&c.key, &anchor_key) {
-                (Some(k), Some(a)) if path_of(k) != path_of(a) => CROSS_PATH_STEPS,
-                _ => 0,
-            };
-            let pictures = (c.images.picture.as_deref(), anchor_picture.as_deref());
-            let compared = match pictures {
-                (Some(mine), Some(theirs)) => {
-                    load_pair(out, mine, theirs).map(|(a, b)| (pixels_beyond(&a, &b, steps), a, b))
-                }
-                _ => Err("its pictures were not kept".to_string()),
-            };
-            let differing = compared.as_ref().map_or(0, |(n, _, _)| *n);
-            if compared.is_ok() && differing == 0 {
-                // Other bits, within what the two paths may legally differ.
-                c.equivalence = Some(Equivalence::new(&anchor_name, 0, true));
-                c.notes.push(format!(
-                    "equivalence: within {steps} step of {anchor_name} (another way to memory: {} against {})",
-                    c.key.as_ref().map_or("?", path_of),
-                    anchor_key.as_ref().map_or("?", path_of)
-                ));
-                continue;
-            }
-            c.equivalence = Some(Equivalence::new(&anchor_name, differing, false));
-            if c.outcome != Outcome::Pass {
-                continue; // it already failed for its own reason
-            }
-            c.outcome = Outcome::Fail;
-            c.attempts = vec![Outcome::Fail];
-            c.message = match &compared {
-                Ok((n, a, b)) => {
-                    super::execute::write_artifacts(out, c, a, Some(b), Some(&compare::diff_heatmap(a, b)));
-                    let beyond = if steps == 0 {
-                        String::new()
-                    } else {
-                        format!(" by more than {steps} step")
-                    };
-                    format!(
-                        "equivalence: {n} pixels differ{beyond} from {anchor_name}, which must draw the same picture"
-                    )
-                }
-                Err(why) => format!(
-                    "equivalence: the picture differs from {anchor_name}'s, which must be the same ({why})"
-                ),
-            };
+            findings[i] = compare_member(&cases[i], a, out);
         }
     }
+    findings
+}
+
+/// What comparing `c` with its group's anchor `a` found.
+fn compare_member(c: &CaseResult, a: &CaseResult, out: &Path) -> Findings {
+    let mut f = Findings::default();
+    if c.picture_digest == a.picture_digest {
+        f.equivalence = Some(Equivalence::new(&a.name, 0, true));
+        return f;
+    }
+    let steps = match (&c.key, &a.key) {
+        (Some(k), Some(ak)) if path_of(k) != path_of(ak) => CROSS_PATH_STEPS,
+        _ => 0,
+    };
+    let pictures = (c.images.picture.as_deref(), a.images.picture.as_deref());
+    let compared = match pictures {
+        (Some(mine), Some(theirs)) => {
+            load_pair(out, mine, theirs).map(|(p, q)| (pixels_beyond(&p, &q, steps), p, q))
+        }
+        _ => Err("its pictures were not kept".to_string()),
+    };
+    let differing = compared.as_ref().map_or(0, |(n, _, _)| *n);
+    if compared.is_ok() && differing == 0 {
+        // Other bits, within what the two paths may legally differ.
+        f.equivalence = Some(Equivalence::new(&a.name, 0, true));
+        f.notes.push(format!(
+            "equivalence: within {steps} step of {} (another way to memory: {} against {})",
+            a.name,
+            c.key.as_ref().map_or("?", path_of),
+            a.key.as_ref().map_or("?", path_of)
+        ));
+        return f;
+    }
+    f.equivalence = Some(Equivalence::new(&a.name, differing, false));
+    if c.outcome != Outcome::Pass {
+        return f; // it already failed for its own reason: no artifacts
+    }
+    f.failures.push(match &compared {
+        Ok((n, mine, theirs)) => {
+            let mut with_artifacts = c.clone();
+            super::execute::write_artifacts(
+                out,
+                &mut with_artifacts,
+                mine,
+                Some(theirs),
+                Some(&compare::diff_heatmap(mine, theirs)),
+            );
+            f.images = Some(with_artifacts.images);
+            let beyond = if steps == 0 {
+                String::new()
+            } else {
+                format!(" by more than {steps} step")
+            };
+            format!(
+                "equivalence: {n} pixels differ{beyond} from {}, which must draw the same picture",
+                a.name
+            )
+        }
+        Err(why) => format!(
+            "equivalence: the picture differs from {}'s, which must be the same ({why})",
+            a.name
+        ),
+    });
+    f
 }
 
 /// Pixels where any channel differs by more than `steps`.
@@ -160,38 +180,27 @@ fn load_pair(
     Ok((load(mine)?, load(theirs)?))
 }
 
-/// Judges every case whose outcome the parent's checks changed, with
-/// `judge` (the expectations of the device), and returns the indices of
-/// every case that changed in any way, for the verdict records.
-pub fn rejudge(
-    before: &[CaseResult],
-    after: &mut [CaseResult],
-    judge: &dyn Fn(&CaseResult) -> (Verdict, Option<Outcome>),
-) -> Vec<usize> {
-    let mut changed = vec![];
-    for (i, (b, a)) in before.iter().zip(after.iter_mut()).enumerate() {
-        if a.outcome != b.outcome || a.attempts != b.attempts {
-            let (verdict, expected) = judge(a);
-            a.verdict = verdict;
-            a.expected = expected;
-        }
-        if a != b {
-            changed.push(i);
-        }
-    }
-    changed
-}
-
-/// A judge for merged shards, which have no expectations loaded: what each
-/// case recorded as expected decides, as the expectations would have.
-pub fn judge_by_recorded(c: &CaseResult) -> (Verdict, Option<Outcome>) {
-    let verdict = match (c.verdict, c.expected, c.outcome) {
-        (Verdict::KnownFlake, _, _) => Verdict::KnownFlake,
-        (_, _, Outcome::Skip) => Verdict::Skip,
-        (_, Some(_), Outcome::Pass) => Verdict::UnexpectedPass,
-        (_, Some(e), o) if e == o => Verdict::ExpectedFail,
-        (_, None, Outcome::Pass) => Verdict::Pass,
-        _ => Verdict::Regression,
-    };
-    (verdict, c.expected)
+/// Judges every case again with what the run's checks found (`findings`,
+/// indexed as `attempts`), and returns the results with the indices of
+/// those that differ from `provisional` (the results as first journaled),
+/// for the verdict records.
+pub fn judge_all(
+    attempts: &[Attempts],
+    findings: &[Findings],
+    expected: &dyn Fn(&str) -> Expected,
+    provisional: &[CaseResult],
+) -> (Vec<CaseResult>, Vec<usize>) {
+    let judged: Vec<CaseResult> = attempts
+        .iter()
+        .zip(findings)
+        .map(|(a, f)| judge(a, f, &expected(a.first.name())))
+        .collect();
+    let changed = judged
+        .iter()
+        .zip(provisional)
+        .enumerate()
+        .filter(|(_, (j, p))| j != p)
+        .map(|(i, _)| i)
+        .collect();
+    (judged, changed)
 }
