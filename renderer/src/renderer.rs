@@ -228,6 +228,9 @@ pub struct Frame {
     pub notes: Vec<String>,
     /// Whether the transient attachments got lazily allocated memory.
     pub lazily_allocated: Option<bool>,
+    /// The attachments' memory traffic per frame, from the plan drawn
+    /// with (its depth format included: D16 where the target lacks D32).
+    pub traffic: crate::traffic::Traffic,
 }
 
 impl Frame {
@@ -269,8 +272,9 @@ struct Slot {
 }
 
 pub struct Renderer {
-    // Field order is not relied on for teardown: Drop destroys explicitly.
-    dev: Device,
+    // Drop destroys the device's children explicitly; fields then drop in
+    // this order, so the recording pool's threads are joined before the
+    // Device (last) calls vkDestroyDevice.
     layouts: Layouts,
     passes: HashMap<Plan, PassSet>,
     scenes: Vec<Option<GpuScene>>,
@@ -289,6 +293,8 @@ pub struct Renderer {
     /// wait on and that nothing signals (created on first use).
     hang: vk::Semaphore,
     pub upload_ms: f64,
+    /// Last: dropped after everything that uses it (see the top).
+    dev: Device,
 }
 
 /// How long teardown waits for the last submission before giving up and
@@ -602,6 +608,7 @@ impl Renderer {
             timings: vec![],
             notes: vec![],
             lazily_allocated: None,
+            traffic: crate::traffic::of_plan(&plan, cfg.width, cfg.height),
         };
         if target.has_transient {
             frame.lazily_allocated = Some(target.lazy);
@@ -1088,8 +1095,9 @@ impl Drop for Renderer {
         }
         // Every submission has finished (the last timeline value, which each
         // submission's chain of waits leads to, is reached): destroy the
-        // children in reverse creation order; the Device goes last (field
-        // drop).
+        // children in reverse creation order; the recording pool's threads
+        // are joined and the Device goes last (field drop, in declaration
+        // order).
         for s in self.scenes.iter_mut().flatten() {
             s.destroy(&self.dev);
         }

@@ -189,6 +189,31 @@ pub fn attachment_traffic(
         sync_fault: None,
         depth_format: crate::render_pass::DEPTH_FORMAT,
     };
+    traffic_with(&plan, width, height, colour_bytes, depth_bytes)
+}
+
+/// Bytes per sample of a depth format the renderer uses.
+fn depth_bytes_of(format: vk::Format) -> u32 {
+    match format {
+        vk::Format::D16_UNORM => 2,
+        _ => 4, // D32_SFLOAT
+    }
+}
+
+/// The traffic of the plan the renderer drew with: its pass, samples and
+/// depth format (D16 on targets without D32), RGBA8 colour.
+pub fn of_plan(plan: &Plan, width: u32, height: u32) -> Traffic {
+    traffic_with(plan, width, height, 4, depth_bytes_of(plan.depth_format))
+}
+
+fn traffic_with(
+    plan: &Plan,
+    width: u32,
+    height: u32,
+    colour_bytes: u32,
+    depth_bytes: u32,
+) -> Traffic {
+    let pass = plan.kind;
     let px = u64::from(width) * u64::from(height);
     let bytes = |a: &AttachmentSpec| {
         let per = if a.role == Role::Depth {
@@ -404,6 +429,28 @@ mod tests {
 
     fn t(pass: PassKind, s: u32) -> Traffic {
         attachment_traffic(pass, W, H, s, 4, 4)
+    }
+
+    /// The traffic of a plan counts its own depth format: 2 bytes a sample
+    /// under D16, 4 under D32, everything else the same.
+    #[test]
+    fn a_plans_traffic_counts_its_depth_format() {
+        for s in [1, 4] {
+            let plan = |depth_format| Plan {
+                kind: PassKind::Baseline,
+                samples: s,
+                poisoned: false,
+                sync_fault: None,
+                depth_format,
+            };
+            let d32 = of_plan(&plan(vk::Format::D32_SFLOAT), W, H);
+            let d16 = of_plan(&plan(vk::Format::D16_UNORM), W, H);
+            assert_eq!(d32, t(PassKind::Baseline, s), "D32 is the assumed table's");
+            let depth = |t: &Traffic| t.rows("depth").map(|a| a.stored).sum::<u64>();
+            let px = u64::from(W * H) * u64::from(s);
+            assert_eq!((depth(&d32), depth(&d16)), (px * 4, px * 2));
+            assert_eq!(d32.total() - d16.total(), px * 2);
+        }
     }
 
     fn row<'a>(t: &'a Traffic, name: &str, step: &str) -> &'a AttachmentTraffic {

@@ -97,6 +97,23 @@ fn d16_depth_draws_the_scene_without_validation_errors() {
             "x{samples}: {differing} pixels differ with D16 depth"
         );
     }
+    // The traffic a frame reports is that of the plan it drew with: a
+    // stored depth attachment moves 2 bytes a sample under D16, 4 under D32.
+    let depth_stored = |r: &mut Renderer| {
+        let id = r.load(&load_scene(CORNELL)).unwrap();
+        let mut cfg = RenderConfig::new(64, 64);
+        cfg.pass = PassKind::Baseline;
+        let frame = r.render(id, &cfg).unwrap();
+        frame
+            .traffic
+            .attachments
+            .iter()
+            .filter(|a| a.name == "depth")
+            .map(|a| a.stored)
+            .sum::<u64>()
+    };
+    assert_eq!(depth_stored(&mut d32), 64 * 64 * 4);
+    assert_eq!(depth_stored(&mut d16), 64 * 64 * 2);
 }
 
 /// What a MoltenVK target without `samplerMipLodBias` (the M1, the Radeon

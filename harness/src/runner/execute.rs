@@ -144,14 +144,9 @@ impl Executor {
                 .notes
                 .push("GPU time not measured: the graphics queue's timestampValidBits is 0".into());
         }
-        let traffic = vkgate_renderer::traffic::attachment_traffic(
-            case.pass,
-            case.width,
-            case.height,
-            case.msaa,
-            4,
-            4,
-        );
+        // The plan the renderer drew with (its depth format: D16 under a
+        // target without D32), not an assumed one.
+        let traffic = &frame.traffic;
         result.attachment_bytes = Some(AttachmentBytes::new(traffic.loaded(), traffic.stored()));
         // The upload belongs to this case only when its scene was loaded for it;
         // a cached scene's upload time is another case's.
