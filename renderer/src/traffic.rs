@@ -202,7 +202,7 @@ fn depth_bytes_of(format: vk::Format) -> u32 {
 
 /// The traffic of the plan the renderer drew with: its pass, samples and
 /// depth format (D16 on targets without D32), RGBA8 colour.
-pub fn of_plan(plan: &Plan, width: u32, height: u32) -> Traffic {
+pub(crate) fn of_plan(plan: &Plan, width: u32, height: u32) -> Traffic {
     traffic_with(plan, width, height, 4, depth_bytes_of(plan.depth_format))
 }
 
