@@ -215,6 +215,134 @@ pub fn judge(attempts: &Attempts, findings: &Findings, expected: &Expected) -> C
     r
 }
 
+/// What a comparison with base runs found that fails it (`vkgate report
+/// NEW BASE…`): the cases that newly fail, and each timing that regressed
+/// beyond noise and the margin, as `case: metric base → run ms`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct AgainstBases {
+    pub bases: usize,
+    pub newly_failing: Vec<String>,
+    pub timing_regressions: Vec<TimingRegression>,
+}
+
+/// One timing that regressed against the base runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TimingRegression {
+    pub case: String,
+    /// What moved and by how much: `gpu 7.36 → 9.10 ms (1.24x [1.20, 1.28])`.
+    pub what: String,
+}
+
+/// A run's verdict as a whole, from its judged cases and, for a report
+/// against base runs, what that comparison found. The exit status, the
+/// summary's title, report.html's banner and junit.xml all read this one
+/// value, so they cannot disagree.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunVerdict {
+    /// The run was cut short: the cases that did not run passed nothing.
+    pub incomplete: Option<String>,
+    /// Why it fails, each a phrase: `2 regressions`, `1 flake`,
+    /// `1 case newly failing against 3 base runs`, …; empty when it passes.
+    pub failing: Vec<String>,
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+impl RunVerdict {
+    /// The verdict, with flakes failing as the run's header says.
+    pub fn of(
+        results: &crate::results::schema::Results,
+        against: Option<&AgainstBases>,
+    ) -> RunVerdict {
+        RunVerdict::of_with(results, results.header.flaky_is_failure, against)
+    }
+
+    /// The verdict, with flakes failing if `flaky` (`--flaky-result=fail`).
+    pub fn of_with(
+        results: &crate::results::schema::Results,
+        flaky: bool,
+        against: Option<&AgainstBases>,
+    ) -> RunVerdict {
+        let counts = results.counts();
+        let mut failing = vec![];
+        for (v, one, many) in [
+            (Verdict::Regression, "regression", "regressions"),
+            (
+                Verdict::UnexpectedPass,
+                "unexpected pass",
+                "unexpected passes",
+            ),
+            (Verdict::Flake, "flake", "flakes"),
+        ] {
+            let n = counts.verdict(v);
+            if n > 0 && v.is_regression(flaky) {
+                failing.push(plural(n, one, many));
+            }
+        }
+        if let Some(a) = against {
+            let bases = plural(a.bases, "base run", "base runs");
+            if !a.newly_failing.is_empty() {
+                failing.push(format!(
+                    "{} against {bases}",
+                    plural(
+                        a.newly_failing.len(),
+                        "case newly failing",
+                        "cases newly failing"
+                    )
+                ));
+            }
+            if !a.timing_regressions.is_empty() {
+                failing.push(format!(
+                    "{} against {bases}",
+                    plural(
+                        a.timing_regressions.len(),
+                        "timing regressed",
+                        "timings regressed"
+                    )
+                ));
+            }
+        }
+        let incomplete = results.partial.then(|| {
+            let planned = results
+                .header
+                .planned_cases
+                .map_or(String::new(), |n| format!(" of {n} planned"));
+            format!("{}{planned}", plural(results.cases.len(), "case", "cases"))
+        });
+        RunVerdict {
+            incomplete,
+            failing,
+        }
+    }
+
+    pub fn passed(&self) -> bool {
+        self.incomplete.is_none() && self.failing.is_empty()
+    }
+
+    /// 0 when it passed, 1 otherwise (SPEC: a cut-short run passed nothing).
+    pub fn exit_code(&self) -> i32 {
+        if self.passed() {
+            crate::exit::SUCCESS
+        } else {
+            crate::exit::REGRESSION
+        }
+    }
+
+    /// `passed`, `failed: 2 regressions, …`, `incomplete: 7 cases of 12
+    /// planned, …`: the summary's title and the banner's word after it.
+    pub fn title(&self) -> String {
+        let reasons = self.failing.join(", ");
+        match (&self.incomplete, reasons.is_empty()) {
+            (Some(i), true) => format!("incomplete: {i}"),
+            (Some(i), false) => format!("incomplete: {i}, {reasons}"),
+            (None, true) => "passed".to_owned(),
+            (None, false) => format!("failed: {reasons}"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

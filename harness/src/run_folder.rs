@@ -7,10 +7,12 @@ use crate::results::{self, schema::Results};
 use crate::timing_compare::{self, CompareOptions};
 use std::path::{Path, PathBuf};
 
-/// Writes `DIR/report.html`; with bases, compares outcomes and timings.
-/// Returns 1 when a case newly fails or a timing regressed beyond its
-/// margin, or an error (exit 2) when the runs' headers differ and
-/// mismatches are not allowed.
+/// Writes `DIR/report.html`; with bases, compares outcomes and timings,
+/// and writes the run's files again with what that found, so that every
+/// file states the one verdict (`crate::judge::RunVerdict`). Returns its
+/// exit status: 1 when a case regressed, newly fails, or a timing
+/// regressed beyond its margin, or an error (exit 2) when the runs'
+/// headers differ and mismatches are not allowed.
 pub fn write_report(
     dir: &Path,
     run: &Results,
@@ -22,7 +24,7 @@ pub fn write_report(
         allow_mismatch,
         ..CompareOptions::default()
     };
-    let mut code = crate::exit::SUCCESS;
+    let mut against = None;
     if !bases.is_empty() {
         let cmp = timing_compare::compare_with_bases(run, bases, &compare)
             .map_err(|e| crate::error_text::with_causes(&e))?;
@@ -33,28 +35,57 @@ pub fn write_report(
             timing_compare::comparison_markdown(&cmp)
         );
         crate::outln!("{md}");
-        if outcomes.is_regression() {
-            code = crate::exit::REGRESSION;
-        }
+        let found = against_bases(&outcomes, &cmp);
+        let options = results::WriteOptions {
+            against: Some(found.clone()),
+            ..results::WriteOptions::for_results(run)
+        };
+        results::write_all_with(dir, run, &options)
+            .map_err(|e| crate::error_text::with_causes(&e))?;
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');
         text.push_str(&md);
         results::write_atomic(&summary, text.as_bytes())
             .map_err(|e| crate::error_text::with_causes(&e))?;
-        if cmp.is_regression() {
-            code = crate::exit::REGRESSION;
-        }
+        against = Some(found);
     }
     let opts = ReportOptions {
         compare,
         calibration: calibration.cloned(),
+        against: against.clone(),
         ..ReportOptions::default()
     };
     let html = html::render_html(run, bases, &opts);
     results::write_atomic(&dir.join("report.html"), html.as_bytes())
         .map_err(|e| crate::error_text::with_causes(&e))?;
-    Ok(code)
+    Ok(crate::judge::RunVerdict::of(run, against.as_ref()).exit_code())
+}
+
+/// What a comparison with base runs found that fails it.
+fn against_bases(
+    outcomes: &crate::outcome_diff::OutcomeDiff,
+    cmp: &timing_compare::Comparison,
+) -> crate::judge::AgainstBases {
+    crate::judge::AgainstBases {
+        bases: cmp.bases,
+        newly_failing: outcomes
+            .newly_failing
+            .iter()
+            .map(|c| c.name.clone())
+            .collect(),
+        timing_regressions: cmp
+            .regressions(cmp.options.max_slowdown)
+            .into_iter()
+            .map(|d| crate::judge::TimingRegression {
+                case: d.name.clone(),
+                what: format!(
+                    "{} {:.3} → {:.3} ms ({:.2}x [{:.2}, {:.2}])",
+                    d.metric, d.base_ms, d.run_ms, d.ratio, d.lo, d.hi
+                ),
+            })
+            .collect(),
+    }
 }
 
 /// Rebuilds a run's summary, JUnit and failures files (from the journal
@@ -96,7 +127,8 @@ pub fn report(
             ""
         }
     );
-    Ok(code.max(results.exit_code(results.header.flaky_is_failure)))
+    // One verdict: the run's cases and what the bases found.
+    Ok(code)
 }
 
 /// The folders of a run folder that hold pictures: every case's picture,

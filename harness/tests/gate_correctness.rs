@@ -695,3 +695,76 @@ fn two_runs_started_at_once_one_wins_the_other_is_told_in_use() {
         );
     }
 }
+
+/// A run that regresses only in time (its frames three times as slow as
+/// three identical base runs'): `report NEW BASE…` exits 1, and summary.md,
+/// report.html and junit.xml say the same, naming the timing.
+#[test]
+fn a_timing_regression_is_one_verdict_in_every_file() {
+    let dir = tmp("one-verdict");
+    let suite = box_suite(&dir, "");
+    let base = dir.join("base");
+    let o = vkgate(&[
+        "run",
+        suite.to_str().unwrap(),
+        "--exact",
+        "box/front/256x256/threads-1/msaa-1/pass-tiled",
+        "--repeat",
+        "5",
+        "--no-validation",
+        "--out",
+        base.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let copy = |name: &str| {
+        let to = dir.join(name);
+        std::fs::create_dir_all(&to).unwrap();
+        std::fs::copy(base.join("results.json"), to.join("results.json")).unwrap();
+        to
+    };
+    let bases: Vec<PathBuf> = ["b1", "b2", "b3"].iter().map(|n| copy(n)).collect();
+    let new = copy("new");
+    let path = new.join("results.json");
+    let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for c in r["cases"].as_array_mut().unwrap() {
+        let samples = &mut c["timings"]["samples"];
+        for metric in ["frame_ms", "gpu_ms", "record_ms"] {
+            if let Some(v) = samples[metric].as_array_mut() {
+                for x in v.iter_mut() {
+                    *x = Value::from(x.as_f64().unwrap() * 3.0);
+                }
+            }
+        }
+    }
+    std::fs::write(&path, serde_json::to_string(&r).unwrap()).unwrap();
+    let mut args = vec!["report", new.to_str().unwrap()];
+    args.extend(bases.iter().map(|b| b.to_str().unwrap()));
+    let o = vkgate(&args);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(new.join("summary.md")).unwrap();
+    let title = summary.lines().next().unwrap();
+    assert!(
+        title.starts_with("# vkgate: failed: ") && title.contains("regressed against 3 base runs"),
+        "{title}"
+    );
+    let html = std::fs::read_to_string(new.join("report.html")).unwrap();
+    assert!(html.contains("<strong>FAILED</strong>"), "the banner");
+    assert!(!html.contains("<strong>PASSED</strong>"));
+    let junit = std::fs::read_to_string(new.join("junit.xml")).unwrap();
+    assert!(junit.contains("type=\"timing\""), "{junit}");
+    assert!(
+        junit.contains("timing regressed against 3 base runs"),
+        "{junit}"
+    );
+    // The same run against itself passes in every file.
+    let same = copy("same");
+    let mut args = vec!["report", same.to_str().unwrap()];
+    args.extend(bases.iter().map(|b| b.to_str().unwrap()));
+    let o = vkgate(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(same.join("summary.md")).unwrap();
+    assert!(summary.starts_with("# vkgate: passed"), "{summary}");
+    assert!(!std::fs::read_to_string(same.join("junit.xml"))
+        .unwrap()
+        .contains("<failure"));
+}

@@ -57,6 +57,9 @@ pub struct ReportOptions {
     pub title: Option<String>,
     /// A calibration to show (`vkgate report --calibration FILE`).
     pub calibration: Option<crate::calibrate::analysis::Calibration>,
+    /// What the comparison with the base runs found: part of the verdict
+    /// the banner states, as the exit status does.
+    pub against: Option<crate::judge::AgainstBases>,
 }
 
 impl Default for ReportOptions {
@@ -66,6 +69,7 @@ impl Default for ReportOptions {
             compare: CompareOptions::default(),
             title: None,
             calibration: None,
+            against: None,
         }
     }
 }
@@ -191,7 +195,7 @@ fn write_html(
     writeln!(out, "<h1>{}</h1>", esc(&title))?;
     // The verdict, then why (failures, changes against the bases), then
     // how fast: a failing run's first screen shows what failed.
-    write_verdict_banner(out, run)?;
+    write_verdict_banner(out, run, opts.against.as_ref())?;
     write_device_line(out, run)?;
     writeln!(
         out,
@@ -222,10 +226,15 @@ fn write_html(
 }
 
 /// The gate's answer first: passed or failed, with the counts of N.
-fn write_verdict_banner(out: &mut String, run: &Results) -> std::fmt::Result {
+fn write_verdict_banner(
+    out: &mut String,
+    run: &Results,
+    against: Option<&crate::judge::AgainstBases>,
+) -> std::fmt::Result {
     use crate::outcome::Verdict;
     let c = run.counts();
-    let failed = run.exit_code(run.header.flaky_is_failure) != crate::exit::SUCCESS;
+    let verdict = crate::judge::RunVerdict::of(run, against);
+    let failed = !verdict.passed();
     let planned = run.header.planned_cases.unwrap_or(c.total).max(c.total);
     let judged = c.total - c.verdict(Verdict::Skip);
     let mut parts = vec![format!(
@@ -250,6 +259,14 @@ fn write_verdict_banner(out: &mut String, run: &Results) -> std::fmt::Result {
             c.total
         ));
     }
+    // What the comparison with the base runs adds to the verdict.
+    parts.extend(
+        verdict
+            .failing
+            .iter()
+            .filter(|f| f.contains(" against "))
+            .cloned(),
+    );
     writeln!(
         out,
         "<p class=\"banner {}\"><strong>{}</strong>: {}</p>",

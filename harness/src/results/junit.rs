@@ -285,16 +285,43 @@ pub fn render(results: &Results, options: &WriteOptions) -> Result<String, Seria
         let mut cases = cases;
         cases.sort_by(|a, b| a.name.cmp(&b.name));
         suite.add_test_cases(cases.into_iter().map(|c| {
-            test_case(
+            let mut tc = test_case(
                 c,
                 options.flaky_is_failure,
                 &results.header,
                 options.run_folder.as_deref(),
-            )
+            );
+            if let Some(a) = &options.against {
+                timing_failure(&mut tc, c, a);
+            }
+            tc
         }));
         report.add_test_suite(suite);
     }
     report.to_string()
+}
+
+/// A case whose timing regressed against the base runs fails its test
+/// case (as the report's exit status says), unless it failed already.
+fn timing_failure(tc: &mut TestCase, case: &CaseResult, a: &crate::judge::AgainstBases) {
+    let moved: Vec<&str> = a
+        .timing_regressions
+        .iter()
+        .filter(|t| t.case == case.name)
+        .map(|t| t.what.as_str())
+        .collect();
+    if moved.is_empty() || !matches!(tc.status, TestCaseStatus::Success { .. }) {
+        return;
+    }
+    let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+    s.set_type("timing");
+    s.set_message(format!(
+        "timing regressed against {} base run{}: {}",
+        a.bases,
+        if a.bases == 1 { "" } else { "s" },
+        moved.join("; ")
+    ));
+    tc.status = s;
 }
 
 fn run_name(results: &Results) -> String {

@@ -131,6 +131,9 @@ pub struct WriteOptions {
     /// `[[ATTACHMENT|path]]` lines start from it, so that GitLab and
     /// Jenkins, which resolve them from the job's folder, find the images.
     pub run_folder: Option<PathBuf>,
+    /// What a comparison with base runs found (`report NEW BASE…`): part
+    /// of the verdict every file states.
+    pub against: Option<crate::judge::AgainstBases>,
 }
 
 impl WriteOptions {
@@ -140,6 +143,7 @@ impl WriteOptions {
             flaky_is_failure: results.header.flaky_is_failure,
             junit_grouping: junit::Grouping::default(),
             run_folder: None,
+            against: None,
         }
     }
 }

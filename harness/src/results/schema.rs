@@ -13,7 +13,6 @@
 //! Times are milliseconds as `f64` unless the name says otherwise; paths are
 //! relative to the run folder, with `/` separators.
 
-use crate::exit;
 use crate::outcome::{Outcome, Verdict};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -605,21 +604,10 @@ impl Results {
             .collect()
     }
 
-    /// [`exit::REGRESSION`] when any case regressed, else [`exit::SUCCESS`].
+    /// [`crate::exit::REGRESSION`] when any case regressed or the run was cut short, else [`crate::exit::SUCCESS`].
     pub fn exit_code(&self, flaky_is_failure: bool) -> i32 {
-        if self.partial {
-            // Cut short: the cases that did not run passed nothing.
-            return exit::REGRESSION;
-        }
-        if self
-            .cases
-            .iter()
-            .any(|c| c.verdict.is_regression(flaky_is_failure))
-        {
-            exit::REGRESSION
-        } else {
-            exit::SUCCESS
-        }
+        // One verdict: the writers read the same (`crate::judge::RunVerdict`).
+        crate::judge::RunVerdict::of_with(self, flaky_is_failure, None).exit_code()
     }
 
     /// The case with this name.
@@ -784,6 +772,7 @@ fn is_zero(n: &usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::exit;
     use std::time::Duration;
 
     #[test]

@@ -63,41 +63,11 @@ pub fn render(results: &Results, options: &WriteOptions) -> String {
 fn write_summary(out: &mut String, r: &Results, options: &WriteOptions) -> std::fmt::Result {
     let h = &r.header;
     let counts = r.counts();
-    // Title and what ran where.
-    let mut failing = Vec::new();
-    for (v, one, many) in [
-        (Verdict::Regression, "regression", "regressions"),
-        (
-            Verdict::UnexpectedPass,
-            "unexpected pass",
-            "unexpected passes",
-        ),
-        (Verdict::Flake, "flake", "flakes"),
-    ] {
-        let n = counts.verdict(v);
-        if n > 0 && v.is_regression(options.flaky_is_failure) {
-            failing.push(plural(n, one, many));
-        }
-    }
-    let planned = h
-        .planned_cases
-        .map_or(String::new(), |n| format!(" of {n} planned"));
-    let status = if r.partial {
-        // An interrupted run never reads as passed, whatever finished.
-        format!(
-            "incomplete: {}{planned}{}",
-            plural(r.cases.len(), "case", "cases"),
-            if failing.is_empty() {
-                String::new()
-            } else {
-                format!(", {}", failing.join(", "))
-            }
-        )
-    } else if failing.is_empty() {
-        "passed".to_owned()
-    } else {
-        format!("failed: {}", failing.join(", "))
-    };
+    // Title and what ran where: the run's one verdict (an interrupted run
+    // never reads as passed, whatever finished).
+    let status =
+        crate::judge::RunVerdict::of_with(r, options.flaky_is_failure, options.against.as_ref())
+            .title();
     writeln!(out, "# vkgate: {status}")?;
     writeln!(out)?;
     let d = &h.device;
