@@ -36,6 +36,7 @@ pub mod bless;
 pub mod calibrate;
 pub mod ceiling;
 pub mod cli;
+pub mod commands;
 pub mod compare;
 pub mod draw_cost;
 pub mod envelope_audit;

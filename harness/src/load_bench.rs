@@ -12,7 +12,7 @@
 //! the cache off), `cached` (the same through a warm mesh cache), and
 //! `first-frame` (load, upload, and the first frame at 1920x1080 MSAA 4).
 
-use crate::cli::{CliResult, CommandError};
+use crate::commands::{CliResult, CommandError};
 use std::io::Read as _;
 use std::path::Path;
 use std::process::Command;

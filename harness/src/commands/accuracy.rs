@@ -1,0 +1,66 @@
+//! `vkgate accuracy`: speed against accuracy.
+
+use super::{split_args, CliResult, CommandError};
+use crate::cli::*;
+use crate::exit;
+use crate::suite::{Filter, Suite};
+use std::path::PathBuf;
+use std::time::Instant;
+use vkgate_renderer::{DeviceChoice, Validation};
+
+pub(crate) fn accuracy(
+    args: &[String],
+    repeat: u32,
+    device: Option<String>,
+    out: Option<PathBuf>,
+    profile: &ProfileArgs,
+) -> CliResult {
+    let start = Instant::now();
+    let target = profile.load()?;
+    let (suite_path, filters) = split_args(args);
+    let suite = Suite::load(&suite_path)?;
+    let filter = Filter::new(&filters, &[] as &[String], false)?;
+    let cases = crate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
+    let device = device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    // Timing: validation off.
+    let mut renderer = vkgate_renderer::Renderer::with_options(
+        &device,
+        Validation::Off,
+        crate::profile::intersect::device_options(target.as_ref()),
+    )?;
+    let out = out.unwrap_or_else(|| {
+        crate::suite::root_of(&suite_path)
+            .join("results")
+            .join(format!("accuracy-{}", crate::runner::default_run_name()))
+    });
+    std::fs::create_dir_all(&out)?;
+    let samples = target.as_ref().map(|t| t.sample_counts.clone());
+    let measured =
+        crate::accuracy::measure(&mut renderer, &suite, &cases, repeat, samples.as_deref());
+    // Checked, not assumed: nothing the target's portability subset lacks
+    // was created.
+    let no_bias = target
+        .as_ref()
+        .and_then(|t| t.portability_subset.as_ref())
+        .is_some_and(|p| !p.sampler_mip_lod_bias);
+    let biases = renderer.created_objects().lod_biases;
+    if no_bias && !biases.is_empty() {
+        return Err(CommandError::usage(format!(
+            "a sampler used a LOD bias ({biases:?}), which the target lacks (samplerMipLodBias)"
+        )));
+    }
+    let (cases, points) = measured.map_err(CommandError::usage)?;
+    let header = crate::accuracy::header(&renderer, &suite);
+    let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
+    crate::results::write_all(&out, &results)?;
+    crate::run_folder::write_report(&out, &results, &[], false, None)
+        .map_err(CommandError::usage)?;
+    let table = crate::accuracy::table(&points);
+    crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
+    crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
+    crate::outln!("{table}");
+    crate::outln!("results in {}", out.display());
+    Ok(exit::SUCCESS)
+}

@@ -1,0 +1,163 @@
+//! `vkgate bench`: Table 2 (recording per thread count) and its floor, ceiling and interleaved speedups.
+
+use super::run::run_options;
+use super::{CliResult, CommandError};
+use crate::cli::*;
+use crate::runner::Runner;
+use crate::suite::Suite;
+use std::path::PathBuf;
+use vkgate_renderer::{DeviceChoice, Validation};
+
+pub(crate) fn bench(
+    suite: Option<PathBuf>,
+    repeat: u32,
+    device: Option<String>,
+    out: Option<PathBuf>,
+    profile: ProfileArgs,
+    extra: BenchExtras,
+) -> CliResult {
+    let mut a = RunArgs::default_args();
+    a.select.profile = profile;
+    a.select.args = vec![suite
+        .unwrap_or_else(|| PathBuf::from("fixtures/bench.toml"))
+        .display()
+        .to_string()];
+    a.select.device = device;
+    a.out = out;
+    a.repeat = repeat.max(3);
+    a.reruns = 0;
+    a.no_validation = true; // timed cases run with validation off
+    let mut opts = run_options(&a)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let suite = Suite::load(&opts.suite)?;
+    let over: Vec<String> = suite
+        .cases()
+        .iter()
+        .filter(|c| c.threads as usize > cores)
+        .map(|c| c.name.clone())
+        .collect();
+    if !over.is_empty() {
+        crate::errln!(
+            "vkgate: {} case(s) need more threads than the {cores} cores here: left out",
+            over.len()
+        );
+    }
+    opts.skips = over;
+    opts.exact = true;
+    let runner = Runner::prepare(opts)?;
+    let mut progress = crate::progress::Progress::new(runner.selected().len());
+    let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
+    progress.finish();
+    let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
+    let mut code = results.exit_code(false);
+    // Interleaved: the cases the run drew (a skipped case, say an MSAA level
+    // the device lacks, would only fail again here).
+    let drawn: std::collections::HashSet<&str> = results
+        .cases
+        .iter()
+        .filter(|r| r.timings.is_some())
+        .map(|r| r.name.as_str())
+        .collect();
+    let measurable: Vec<&crate::suite::Case> = suite
+        .cases()
+        .iter()
+        .filter(|c| drawn.contains(c.name.as_str()))
+        .collect();
+    let interleaved = if extra.no_interleaved {
+        vec![]
+    } else {
+        crate::scaling::groups(&measurable)
+    };
+    if !interleaved.is_empty() || extra.floor || extra.ceiling {
+        let mut renderer = vkgate_renderer::Renderer::with_options(
+            &DeviceChoice::Index(runner.device.index),
+            Validation::Off,
+            runner.device_options(),
+        )?;
+        let mut scenes = crate::runner::render_config::SceneCache::default();
+        for cases in &interleaved {
+            let group = crate::scaling::group_name(cases[0]);
+            crate::errln!(
+                "vkgate: measuring {group} interleaved over {} thread counts",
+                cases.len()
+            );
+            match crate::scaling::measure(&mut renderer, &mut scenes, cases, runner.opts.repeat) {
+                Ok(scaling) => table += &crate::scaling::table(&scaling),
+                Err(e) => {
+                    // These cases drew in the run: failing now (another
+                    // picture at some thread count, a lost device) fails
+                    // the bench, with Table 2 still written.
+                    crate::errln!("vkgate: {group}: interleaved speedup not measured: {e}");
+                    table += &format!("\n## Speedup, interleaved: {group}\n\nNot measured: {e}\n");
+                    code = code.max(crate::exit::REGRESSION);
+                }
+            }
+        }
+        if extra.floor {
+            let case = suite
+                .cases()
+                .iter()
+                .find(|c| c.threads == 1)
+                .ok_or_else(|| {
+                    CommandError::usage(format!(
+                        "--floor: {} has no one-thread case",
+                        runner.opts.suite.display()
+                    ))
+                })?;
+            crate::errln!("vkgate: measuring the floor of a draw on {}", case.name);
+            let cost =
+                crate::draw_cost::measure(&mut renderer, &mut scenes, case, runner.opts.repeat)
+                    .map_err(CommandError::usage)?;
+            table += &crate::draw_cost::table(&cost);
+            // The same at every thread count of that configuration: whether
+            // the driver's own calls slow down as more threads issue them.
+            let all: Vec<&crate::suite::Case> = suite.cases().iter().collect();
+            let group = crate::scaling::groups(&all)
+                .into_iter()
+                .find(|g| g[0].name == case.name);
+            if let Some(cases) = group {
+                crate::errln!(
+                    "vkgate: measuring the floor at {} thread counts",
+                    cases.len()
+                );
+                let by = crate::draw_cost::measure_threads(
+                    &mut renderer,
+                    &mut scenes,
+                    &cases,
+                    runner.opts.repeat,
+                )
+                .map_err(CommandError::usage)?;
+                table += &crate::draw_cost::threads_table(&by);
+            }
+        }
+        if extra.ceiling {
+            let counts: Vec<Option<u64>> = if extra.ceiling_triangles.is_empty() {
+                vec![None]
+            } else {
+                extra.ceiling_triangles.iter().copied().map(Some).collect()
+            };
+            for triangles in counts {
+                table += &crate::ceiling::bench(
+                    &mut renderer,
+                    &suite,
+                    &results,
+                    triangles,
+                    runner.opts.repeat,
+                )
+                .map_err(CommandError::usage)?;
+            }
+        }
+    }
+    crate::results::write_atomic(&runner.opts.out.join("table2.md"), table.as_bytes())?;
+    crate::outln!(
+        "{} on {} ({} {}), {} timed frames per case, results in {}",
+        runner.opts.suite.display(),
+        runner.device.name,
+        runner.device.driver,
+        runner.device.driver_version,
+        runner.opts.repeat,
+        runner.opts.out.display()
+    );
+    crate::outln!("{table}");
+    Ok(code)
+}

@@ -1,0 +1,120 @@
+//! `vkgate envelope`: build the envelopes beside the references, or check them (`--check`).
+
+use super::{check_selection, split_args, CliResult, CommandError};
+use crate::exit;
+use crate::suite::{Filter, Suite};
+use std::path::PathBuf;
+use vkgate_renderer::{DeviceChoice, Validation};
+
+/// `vkgate envelope --check`: the envelopes of the suite's references
+/// folder (or `--references`), checked as a run loads them.
+pub(crate) fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
+    let (suite_path, _) = split_args(args);
+    let references =
+        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
+    let rows = crate::envelope_audit::audit(&references).map_err(CommandError::usage)?;
+    crate::outln!("{}", crate::envelope_audit::table(&rows));
+    let refused = rows.iter().filter(|r| r.refused.is_some()).count();
+    crate::outln!(
+        "{} checked in {}, {refused} refused",
+        crate::count(rows.len(), "envelope"),
+        references.display()
+    );
+    Ok(if refused > 0 {
+        exit::REGRESSION
+    } else {
+        exit::SUCCESS
+    })
+}
+
+pub(crate) fn envelope(
+    args: &[String],
+    references: Option<PathBuf>,
+    device: Option<String>,
+    dry_run: bool,
+    derive: &[u32],
+    from: &[u32],
+) -> CliResult {
+    let (suite_path, filters) = split_args(args);
+    let suite = Suite::load(&suite_path)?;
+    let filter = Filter::new(&filters, &[] as &[String], false)?;
+    let cases = suite.select(&filter, None);
+    check_selection(cases.len(), &suite_path, &filters, None, false)?;
+    let references =
+        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
+    let device = device
+        .as_deref()
+        .map_or(DeviceChoice::Default, DeviceChoice::parse);
+    let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
+    let mut built = if derive.is_empty() {
+        crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
+            .map_err(CommandError::usage)?
+    } else {
+        Default::default()
+    };
+    // Levels the device lacks are derived from those it has.
+    let levels: std::collections::BTreeSet<u32> = cases.iter().map(|c| c.msaa).collect();
+    let has = |m: &u32| renderer.info().supports_samples(*m);
+    let targets: Vec<u32> = if derive.is_empty() {
+        levels.iter().copied().filter(|m| !has(m)).collect()
+    } else {
+        derive.to_vec()
+    };
+    let sources: Vec<u32> = if from.is_empty() {
+        levels
+            .iter()
+            .copied()
+            .filter(|m| has(m) && !targets.contains(m))
+            .collect()
+    } else {
+        from.to_vec()
+    };
+    if !targets.is_empty() && !sources.is_empty() {
+        built.extend(
+            crate::envelope_build::derive(
+                &mut renderer,
+                &suite,
+                &cases,
+                &references,
+                &targets,
+                &sources,
+                dry_run,
+            )
+            .map_err(CommandError::usage)?,
+        );
+    }
+    let mut refused = 0;
+    for (rel, b) in &built {
+        match b {
+            crate::envelope_build::Built::Written { widened_pixels } => crate::outln!(
+                "{}: envelope of {} variations, {} widened",
+                rel.display(),
+                crate::envelope_build::variations().len(),
+                crate::count(*widened_pixels as usize, "pixel")
+            ),
+            crate::envelope_build::Built::Derived { silhouette_pixels } => crate::outln!(
+                "{}: derived envelope, {} on silhouettes",
+                rel.display(),
+                crate::count(*silhouette_pixels as usize, "pixel")
+            ),
+            crate::envelope_build::Built::Refused(why) => {
+                refused += 1;
+                crate::errln!("vkgate: envelope refused: {why}");
+            }
+        }
+    }
+    crate::outln!(
+        "{}{} in {} on {} ({} {})",
+        if dry_run { "dry run: " } else { "" },
+        crate::count(built.len() - refused, "envelope"),
+        references.display(),
+        renderer.info().name,
+        renderer.info().driver,
+        renderer.info().driver_version
+    );
+    Ok(if refused > 0 {
+        exit::REGRESSION
+    } else {
+        exit::SUCCESS
+    })
+}
