@@ -7,26 +7,43 @@
 //! `hostname` and `disabled`, which GitLab, Jenkins and Ant read and vkgate
 //! writes: each `<testsuite>` is validated on its own with exactly those
 //! three attributes removed (ci/junit/SOURCE.md).
-#![cfg(unix)]
+//!
+//! Without xmllint the test shows as ignored, with the reason on stderr
+//! (on CI, where setup-debian.sh installs it, it fails instead).
 
 use std::path::PathBuf;
 use std::process::Command;
+
+const NAME: &str = "junit_xml_validates_against_surefires_schema";
+
+fn main() {
+    let args = libtest_mimic::Arguments::from_args();
+    let ready = Command::new("xmllint").arg("--version").output().is_ok();
+    let trial = match (ready, std::env::var_os("CI").is_some()) {
+        (true, _) => libtest_mimic::Trial::test(NAME, || {
+            junit_xml_validates_against_surefires_schema();
+            Ok(())
+        }),
+        (false, true) => libtest_mimic::Trial::test(NAME, || {
+            Err("xmllint missing on CI: install libxml2-utils".into())
+        }),
+        (false, false) => {
+            if !args.list {
+                eprintln!(
+                    "junit_xsd: {NAME} ignored: no xmllint here (apt-get install libxml2-utils)"
+                );
+            }
+            libtest_mimic::Trial::test(NAME, || Ok(())).with_ignored_flag(true)
+        }
+    };
+    libtest_mimic::run(&args, vec![trial]).exit();
+}
 
 fn root() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
 }
 
-#[test]
 fn junit_xml_validates_against_surefires_schema() {
-    if Command::new("xmllint").arg("--version").output().is_err() {
-        // On CI it must run: setup-debian.sh installs it.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "xmllint missing on CI: install libxml2-utils"
-        );
-        eprintln!("junit_xsd: no xmllint here (apt-get install libxml2-utils); not validated");
-        return;
-    }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("junit-xsd");
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.join("run");

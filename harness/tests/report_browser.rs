@@ -4,10 +4,44 @@
 //! checks that the verdict and the first failure picture lie on the first
 //! screen, that every image loaded and that no SVG element has a negative
 //! size (ci/browser/check-report.mjs).
-#![cfg(unix)]
+//!
+//! Without the browser tools the test shows as ignored, with the reason on
+//! stderr (on CI, where .ci/run installs them, it fails instead).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+const NAME: &str =
+    "a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen";
+
+fn main() {
+    let args = libtest_mimic::Arguments::from_args();
+    let trial = match (tools_ready(), std::env::var_os("CI").is_some()) {
+        (true, _) => libtest_mimic::Trial::test(NAME, || {
+            a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen();
+            Ok(())
+        }),
+        (false, true) => libtest_mimic::Trial::test(NAME, || {
+            Err("on CI the browser test must run: chromium (setup-debian.sh), node, and `npm ci` in ci/browser".into())
+        }),
+        (false, false) => {
+            if !args.list {
+                eprintln!("report_browser: {NAME} ignored: chromium, node or ci/browser/node_modules missing");
+            }
+            libtest_mimic::Trial::test(NAME, || Ok(())).with_ignored_flag(true)
+        }
+    };
+    libtest_mimic::run(&args, vec![trial]).exit();
+}
+
+/// Whether headless Chromium, node and ci/browser's playwright-core are here.
+fn tools_ready() -> bool {
+    root()
+        .join("ci/browser/node_modules/playwright-core")
+        .is_dir()
+        && Path::new("/usr/bin/chromium").exists()
+        && Command::new("node").arg("--version").output().is_ok()
+}
 
 fn root() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
@@ -22,23 +56,9 @@ fn vkgate(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// Runs the checker on a report; `None` when the browser tools are missing
-/// here (never on CI, where .ci/run installs them).
-fn check(report: &Path) -> Option<String> {
+/// Runs the checker on a report (`main` checked the tools are here).
+fn check(report: &Path) -> String {
     let script = root().join("ci/browser/check-report.mjs");
-    let ready = root()
-        .join("ci/browser/node_modules/playwright-core")
-        .is_dir()
-        && Path::new("/usr/bin/chromium").exists()
-        && Command::new("node").arg("--version").output().is_ok();
-    if !ready {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "on CI the browser test must run: chromium (setup-debian.sh), node, and `npm ci` in ci/browser"
-        );
-        eprintln!("report_browser: chromium, node or ci/browser/node_modules missing; not checked");
-        return None;
-    }
     let o = Command::new("node")
         .arg(script)
         .arg(report)
@@ -51,10 +71,9 @@ fn check(report: &Path) -> Option<String> {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(o.status.success(), "{}: {said}", report.display());
-    Some(said)
+    said
 }
 
-#[test]
 fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report-browser");
     let _ = std::fs::remove_dir_all(&dir);
@@ -75,9 +94,7 @@ fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let Some(said) = check(&failing.join("report.html")) else {
-        return;
-    };
+    let said = check(&failing.join("report.html"));
     assert!(said.contains("\"banner\": \"FAILED"), "{said}");
     let mut shards = vec![];
     for i in 1..=2 {
@@ -115,6 +132,6 @@ fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let said = check(&merged.join("report.html")).unwrap();
+    let said = check(&merged.join("report.html"));
     assert!(said.contains("\"broken\": []"), "{said}");
 }
