@@ -1,8 +1,8 @@
 //! `vkgate bless`: turns a finished run's canonical pictures into references.
 
 use crate::compare;
+use crate::references::reference_path;
 use crate::results::{self, schema::Results};
-use crate::runner::execute::reference_path;
 use crate::suite::{LoadOptions, Suite};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -182,7 +182,7 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
     .map_err(|e| format!("{e} (bless from the directory the run was started in)"))?;
     if let Some(reason) = override_reason {
         // The run's device family gets its own references, with the reason.
-        references = references.join(crate::runner::execute::override_dir(
+        references = references.join(crate::references::override_dir(
             &results.header.device.driver,
         ));
         if reason.trim().is_empty() {

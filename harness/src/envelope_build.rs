@@ -125,7 +125,7 @@ pub fn build(
         if !case.is_canonical() || case.fixture.source.fault().is_some() {
             continue;
         }
-        let rel = crate::runner::execute::reference_path(suite, case);
+        let rel = crate::references::reference_path(suite, case);
         if out.contains_key(&rel) {
             continue;
         }
@@ -362,7 +362,7 @@ pub fn derive(
         {
             continue;
         }
-        let rel = crate::runner::execute::reference_path(suite, case);
+        let rel = crate::references::reference_path(suite, case);
         if out.contains_key(&rel) {
             continue;
         }
@@ -373,7 +373,7 @@ pub fn derive(
         for &s in sources {
             let mut src = (*case).clone();
             src.msaa = s;
-            let path = references.join(crate::runner::execute::reference_path(suite, &src));
+            let path = references.join(crate::references::reference_path(suite, &src));
             let loaded = load_png(&path).map_err(|e| e.to_string()).and_then(|img| {
                 let d = crate::compare::digest(&img);
                 Envelope::load(&path, &img, case.width, case.height)

@@ -637,4 +637,76 @@ mod tests {
         let (again, recorded) = Attempts::recorded(&checked);
         assert_eq!(judge(&again, &Findings::default(), &recorded), checked);
     }
+    #[test]
+    fn exit_code_table() {
+        use crate::results::schema::{Results, RunHeader};
+        use Verdict::*;
+        // (verdict, exit with flakes passing, exit with --flaky-result=fail)
+        let table = [
+            (Pass, 0, 0),
+            (Skip, 0, 0),
+            (ExpectedFail, 0, 0),
+            (KnownFlake, 0, 0),
+            (Flake, 0, 1),
+            (UnexpectedPass, 1, 1),
+            (Regression, 1, 1),
+        ];
+        for (v, lenient, strict) in table {
+            let r = Results::new(
+                RunHeader::new(),
+                vec![
+                    CaseResult::new("a", Outcome::Pass, Pass),
+                    CaseResult::new("b", Outcome::Pass, v),
+                ],
+                1.0,
+            );
+            assert_eq!(
+                RunVerdict::of_with(&r, false, None).exit_code(),
+                lenient,
+                "{v} lenient"
+            );
+            assert_eq!(
+                RunVerdict::of_with(&r, true, None).exit_code(),
+                strict,
+                "{v} strict"
+            );
+            assert_eq!(r.regressions(true).len(), strict as usize, "{v}");
+        }
+        let empty = Results::new(RunHeader::new(), vec![], 0.0);
+        assert_eq!(
+            RunVerdict::of_with(&empty, true, None).exit_code(),
+            crate::exit::SUCCESS
+        );
+    }
+
+    #[test]
+    fn a_cut_short_run_or_a_regression_against_bases_fails_with_its_reasons() {
+        use crate::results::schema::{Results, RunHeader};
+        let mut r = Results::new(
+            RunHeader::new(),
+            vec![CaseResult::new("a", Outcome::Pass, Verdict::Pass)],
+            1.0,
+        );
+        assert_eq!(RunVerdict::of(&r, None).title(), "passed");
+        let against = AgainstBases {
+            bases: 3,
+            newly_failing: vec![],
+            timing_regressions: vec![TimingRegression {
+                case: "a".into(),
+                what: "gpu 1.000 → 2.000 ms (2.00x [1.90, 2.10])".into(),
+            }],
+        };
+        let v = RunVerdict::of(&r, Some(&against));
+        assert_eq!(
+            (v.title().as_str(), v.exit_code()),
+            ("failed: 1 timing regressed against 3 base runs", 1)
+        );
+        r.partial = true;
+        r.header.planned_cases = Some(4);
+        assert_eq!(
+            RunVerdict::of(&r, None).title(),
+            "incomplete: 1 case of 4 planned"
+        );
+        assert_eq!(RunVerdict::of(&r, None).exit_code(), 1);
+    }
 }

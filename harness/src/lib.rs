@@ -53,6 +53,7 @@ pub mod outcome;
 pub mod outcome_diff;
 pub mod profile;
 pub mod progress;
+pub mod references;
 pub mod render_timings;
 pub mod results;
 pub mod run_folder;

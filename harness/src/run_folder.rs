@@ -62,6 +62,12 @@ pub fn write_report(
     Ok(crate::judge::RunVerdict::of(run, against.as_ref()).exit_code())
 }
 
+/// `Runner::run_all`'s `finish` for the commands that run suites:
+/// report.html of the run just finished, in its folder `dir`.
+pub fn report_html_in(dir: &Path) -> impl FnMut(&Results) -> Result<(), String> + '_ {
+    move |results| write_report(dir, results, &[], false, None).map(|_| ())
+}
+
 /// What a comparison with base runs found that fails it.
 fn against_bases(
     outcomes: &crate::outcome_diff::OutcomeDiff,
@@ -191,7 +197,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, 
         crate::count(merged.cases.len(), "case"),
         out.display()
     );
-    Ok(merged.exit_code(merged.header.flaky_is_failure))
+    Ok(crate::judge::RunVerdict::of(&merged, None).exit_code())
 }
 
 /// Copies the regular files under `from` into `to` (a missing `from` is

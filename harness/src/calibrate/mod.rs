@@ -188,7 +188,7 @@ pub fn calibrate(
         {
             continue;
         }
-        let rel = crate::runner::execute::reference_path(suite, case);
+        let rel = crate::references::reference_path(suite, case);
         let ref_path = references.join(&rel);
         let Ok(reference) = compare::load_png(&ref_path) else {
             continue; // derived levels have no picture to score the others by

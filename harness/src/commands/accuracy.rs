@@ -1,7 +1,7 @@
 //! `vkgate accuracy`: speed against accuracy.
 
+use super::ProfileArgs;
 use super::{split_args, CliResult, CommandError};
-use crate::cli::*;
 use crate::exit;
 use crate::suite::{Filter, Suite};
 use std::path::PathBuf;

@@ -1,12 +1,41 @@
 //! `vkgate bench`: Table 2 (recording per thread count) and its floor, ceiling and interleaved speedups.
 
 use super::run::run_options;
+use super::run::RunArgs;
+use super::ProfileArgs;
 use super::{CliResult, CommandError};
-use crate::cli::*;
 use crate::runner::Runner;
 use crate::suite::Suite;
+use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+
+/// What `vkgate bench` measures beside Table 2.
+#[derive(Args, Debug, Default)]
+pub struct BenchExtras {
+    /// Also measure the floor of a draw's cost: the suite's one-thread case
+    /// recorded from calls planned beforehand (the same push constants and
+    /// draws, nothing else timed), interleaved with vkgate's recorders;
+    /// Table 2 gains ns per draw beside it. Then the floor beside vkgate's
+    /// pool at every thread count of that configuration.
+    #[arg(long)]
+    pub floor: bool,
+    /// Also measure the device's raster ceiling: the same number of
+    /// triangles as the suite's mesh in one indexed draw of a screen-filling
+    /// grid (shared vertices, the same vertex format, depth test and MSAA
+    /// levels), at the suite's picture size.
+    #[arg(long)]
+    pub ceiling: bool,
+    /// The ceiling's triangle count (default: the suite's mesh's);
+    /// repeatable, for one ceiling per count.
+    #[arg(long, value_name = "N")]
+    pub ceiling_triangles: Vec<u64>,
+    /// Leave out the interleaved speedup (each configuration's thread counts
+    /// measured again in one process, in rounds), which renders as many
+    /// frames again as Table 2.
+    #[arg(long)]
+    pub no_interleaved: bool,
+}
 
 pub(crate) fn bench(
     suite: Option<PathBuf>,
@@ -46,10 +75,13 @@ pub(crate) fn bench(
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
     let mut progress = crate::progress::Progress::new(runner.selected().len());
-    let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total))?;
+    let results = runner.run_all(
+        &mut |r, n, total| progress.case(r, n, total),
+        &mut crate::run_folder::report_html_in(&runner.opts.out),
+    )?;
     progress.finish();
     let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
-    let mut code = results.exit_code(false);
+    let mut code = crate::judge::RunVerdict::of_with(&results, false, None).exit_code();
     // Interleaved: the cases the run drew (a skipped case, say an MSAA level
     // the device lacks, would only fail again here).
     let drawn: std::collections::HashSet<&str> = results

@@ -1,8 +1,9 @@
 //! `vkgate calibrate` and `vkgate calibrate-timing`: how the comparisons and the timing gate separate legal pictures and timings from faults.
 
 use super::run::run_options;
+use super::run::RunArgs;
+use super::ProfileArgs;
 use super::{check_selection, split_args, CliResult, CommandError};
-use crate::cli::*;
 use crate::exit;
 use crate::runner::{self, Runner};
 use crate::suite::{Filter, Suite};
@@ -139,7 +140,10 @@ pub(crate) fn calibrate_timing(
                 "vkgate: round {round}/{runs}: {label} ({} cases)",
                 runner.selected().len()
             );
-            let results = runner.run_all(&mut |_, _, _| {})?;
+            let results = runner.run_all(
+                &mut |_, _, _| {},
+                &mut crate::run_folder::report_html_in(&runner.opts.out),
+            )?;
             match label {
                 "A" => a_runs.push(results),
                 "B" => b_runs.push(results),

@@ -1,7 +1,7 @@
 //! `vkgate devices`: the Vulkan devices found and what suites need of each.
 
 use super::CliResult;
-use crate::cli::*;
+use super::ProfileArgs;
 use crate::exit;
 use vkgate_renderer::{DeviceChoice, Instance, Validation};
 

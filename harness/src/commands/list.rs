@@ -1,7 +1,7 @@
 //! `vkgate list`: the cases a run with the same arguments would execute.
 
+use super::SelectArgs;
 use super::{check_selection, split_args, CliResult};
-use crate::cli::*;
 use crate::exit;
 use crate::suite::{Filter, LoadOptions, Shard, Suite};
 

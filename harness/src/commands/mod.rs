@@ -17,7 +17,55 @@ pub mod worker;
 use crate::exit;
 use crate::runner;
 use crate::suite::Shard;
+use clap::Args;
 use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug, Clone)]
+pub struct SelectArgs {
+    /// A suite manifest (`*.toml`) and/or name filters (substrings; `re:` for a regex).
+    pub args: Vec<String>,
+    /// Filters must match whole case names.
+    #[arg(long)]
+    pub exact: bool,
+    /// Leave out cases containing this (repeatable).
+    #[arg(long)]
+    pub skip: Vec<String>,
+    /// Run only shard I of N (`I/N`).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Accept a selection that matches no case (by default an error, so
+    /// that a mistyped filter cannot pass a gate by running nothing).
+    #[arg(long)]
+    pub allow_empty: bool,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+}
+
+/// A target device described by a Khronos Vulkan profile (README, "Target
+/// profiles").
+#[derive(Args, Debug, Clone, Default)]
+pub struct ProfileArgs {
+    /// Run as this target would, as far as the host can: a profile in the
+    /// Khronos Vulkan Profiles JSON schema (e.g. ci/profiles/VP_ANDROID_baseline_2022.json).
+    #[arg(long, value_name = "FILE.json")]
+    pub profile: Option<PathBuf>,
+    /// Which profile of the file, when it holds several.
+    #[arg(long, value_name = "NAME", requires = "profile")]
+    pub profile_name: Option<String>,
+}
+
+impl ProfileArgs {
+    pub fn load(&self) -> Result<Option<crate::profile::TargetProfile>, CommandError> {
+        self.profile
+            .as_deref()
+            .map(|p| crate::profile::load(p, self.profile_name.as_deref()))
+            .transpose()
+            .map_err(|e| CommandError::usage(e.to_string()))
+    }
+}
 
 /// Timed frames per case at most: every frame's picture is kept to check
 /// that repeats agree, so memory grows with it.

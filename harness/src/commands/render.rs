@@ -1,13 +1,65 @@
 //! `vkgate render`: one case, or any mesh file, to a PNG.
 
 use super::{parse_injections, CliResult, CommandError, MAX_REPEAT};
-use crate::cli::*;
 use crate::exit;
 use crate::runner::{self};
 use crate::suite::{Resolution, Suite};
+use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, PassKind, Validation};
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A case name of the suite (draws it as the run would).
+    pub case: Option<String>,
+    /// The suite manifest the case is from (default fixtures/default.toml).
+    #[arg(long)]
+    pub suite: Option<PathBuf>,
+    /// Any mesh file (OBJ, glTF, GLB) instead of a case, framed from its bounds.
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// How much of the mesh to draw: `full`, `auto` (at most about one
+    /// triangle per sample the mesh's bounding box covers at this size and
+    /// MSAA) or a fraction of the triangles in (0, 1], simplified with
+    /// meshoptimizer.
+    #[arg(long, default_value = "full")]
+    pub detail: String,
+    /// Recording threads, each with its own command pool (1 to 64; default 1).
+    /// With --mesh only: a case's name fixes its threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Samples per pixel: 1, 2, 4 or 8, as the device offers (default 1).
+    /// With --mesh only.
+    #[arg(long)]
+    pub msaa: Option<u32>,
+    /// Render-pass configuration: baseline, load, tiled, dont-care,
+    /// two-pass, subpass or dynamic (default tiled; README, "Render-pass
+    /// configurations"). With --mesh only.
+    #[arg(long)]
+    pub pass: Option<String>,
+    /// Picture size, WIDTHxHEIGHT (default 512x512). With --mesh only.
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// The PNG to write (an existing regular file is replaced; anything else is refused).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Draw without the Vulkan validation layers (they are on by default).
+    #[arg(long)]
+    pub no_validation: bool,
+    /// Timed frames (timings are the median).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+    /// Recording threads: `pool` (persistent) or `scoped` (spawned per frame).
+    #[arg(long, default_value = "pool")]
+    pub recorder: String,
+    /// Inject a fault (repeatable), as `run --inject`.
+    #[arg(long, value_name = "KIND")]
+    pub inject: Vec<String>,
+}
 
 /// `scene` at `detail` for the picture `cfg` draws, saying what was done.
 pub(crate) fn with_detail(

@@ -1,11 +1,76 @@
 //! `vkgate run`: the run's options from its arguments, and the run.
 
 use super::{check_selection, parse_injections, split_args, CliResult, CommandError, MAX_REPEAT};
-use crate::cli::*;
+use super::{ProfileArgs, SelectArgs};
 use crate::exit;
 use crate::runner::{RunOptions, Runner};
 use crate::suite::Shard;
+use clap::Args;
+use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub select: SelectArgs,
+    /// Results folder (default: results/run-<date>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Timed frames per case; their pictures must be identical.
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+    /// Root of the per-device expectations folders (default
+    /// ci/expectations; the device's folder is its canonical driver name).
+    #[arg(long)]
+    pub expectations: Option<PathBuf>,
+    /// deqp-runner's baseline: `test,Status` lines of expected failures
+    /// (a previous run's failures.csv), added to the device's fails.csv.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// deqp-runner's known flakes: one case name or regex a line, added to
+    /// the device's flakes.txt.
+    #[arg(long, value_name = "FILE")]
+    pub flakes: Option<PathBuf>,
+    /// deqp-runner's skips: one case name or regex a line, not run; added
+    /// to the device's skips.txt.
+    #[arg(long, value_name = "FILE")]
+    pub skips: Option<PathBuf>,
+    /// The reference pictures' folder (default: reference-images/ beside
+    /// the suite's fixtures/ folder).
+    #[arg(long)]
+    pub references: Option<PathBuf>,
+    /// Worker processes running cases at once.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Per-case timeout, overriding the manifest (e.g. 30s, 2m).
+    #[arg(long)]
+    pub timeout: Option<String>,
+    /// Reruns of an unexpected failure, to tell flakes from regressions.
+    #[arg(long, default_value_t = 1)]
+    pub reruns: u32,
+    /// `fail` makes a flake a regression.
+    #[arg(long, default_value = "pass")]
+    pub flaky_result: String,
+    /// Run without the validation layers.
+    #[arg(long)]
+    pub no_validation: bool,
+    /// Run cases in this process instead of worker processes.
+    #[arg(long)]
+    pub no_isolation: bool,
+    /// Fail cases whose timing bound is exceeded beyond noise (for dedicated
+    /// hardware); by default bounds are only reported.
+    #[arg(long)]
+    pub gate_timing: bool,
+    /// Replace an earlier run in --out (a folder that is not a run folder
+    /// is never written into).
+    #[arg(long)]
+    pub force: bool,
+    /// Inject a fault into every case (repeatable): slow-gpu=P%,
+    /// drop-secondary, viewport-shift=PX, lod-bias=L, nearest, v-flip,
+    /// drop-draw, clear-off=N, block, swap-rb (README, "Injected faults").
+    #[arg(long, value_name = "KIND")]
+    pub inject: Vec<String>,
+}
 
 impl RunArgs {
     pub(crate) fn default_args() -> RunArgs {
@@ -145,7 +210,10 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         );
     }
     let mut progress = crate::progress::Progress::new(total);
-    let results = runner.run_all(&mut |r, n, total| progress.case(r, n, total));
+    let results = runner.run_all(
+        &mut |r, n, total| progress.case(r, n, total),
+        &mut crate::run_folder::report_html_in(&runner.opts.out),
+    );
     done.store(true, std::sync::atomic::Ordering::SeqCst);
     let results = results?;
     progress.finish();
@@ -187,5 +255,5 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         }
         return Ok(crate::signals::received().map_or(exit::INTERRUPTED, crate::signals::exit_code));
     }
-    Ok(results.exit_code(runner.opts.flaky_is_failure))
+    Ok(crate::judge::RunVerdict::of_with(&results, runner.opts.flaky_is_failure, None).exit_code())
 }

@@ -1,8 +1,43 @@
 //! `vkgate __worker`: a worker process of `vkgate run`.
 
-use crate::cli::*;
 use crate::runner::{self};
+use clap::Args;
+use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+
+#[derive(Args, Debug)]
+pub struct WorkerArgs {
+    #[arg(long)]
+    pub suite: PathBuf,
+    #[arg(long)]
+    pub device: String,
+    #[arg(long)]
+    pub validation: String,
+    #[arg(long)]
+    pub references: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+    /// `--timeout` of the run, in milliseconds: the frame wait's limit.
+    #[arg(long)]
+    pub timeout_ms: Option<u64>,
+    /// The target profile has no timelineSemaphore: fences and binary semaphores.
+    #[arg(long)]
+    pub no_timeline_semaphore: bool,
+    /// The target profile has no D32_SFLOAT depth attachment: D16_UNORM.
+    #[arg(long)]
+    pub depth_d16: bool,
+    /// The target profile has no timestamps: CPU-side timings only.
+    #[arg(long)]
+    pub no_timestamps: bool,
+    /// This worker's share of the host's cores (when several workers run
+    /// at once).
+    #[arg(long)]
+    pub cores: Option<usize>,
+    #[arg(long)]
+    pub inject: Vec<String>,
+}
 
 pub(crate) fn worker(a: WorkerArgs) -> i32 {
     let validation = match a.validation.as_str() {

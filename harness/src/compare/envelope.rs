@@ -196,11 +196,7 @@ fn share(part: u64, of: u64) -> f64 {
     }
 }
 
-/// How many of 16 sub-pixels a grey level of `msaa-N.background.png`
-/// stands for (written by [`crate::envelope_build::background_share`]).
-pub fn background_count(grey: u8) -> u8 {
-    ((u32::from(grey) * 16 + 127) / 255) as u8
-}
+pub use super::envelope_checks::background_count;
 
 fn default_one() -> f64 {
     1.0

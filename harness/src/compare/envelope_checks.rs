@@ -257,6 +257,12 @@ impl Widths {
     }
 }
 
+/// How many of 16 sub-pixels a grey level of `msaa-N.background.png`
+/// stands for (written by [`crate::envelope_build::background_share`]).
+pub fn background_count(grey: u8) -> u8 {
+    ((u32::from(grey) * 16 + 127) / 255) as u8
+}
+
 /// A derived level's silhouette must hold every pixel that its background
 /// share says is partly covered: the coverage pass marks each such pixel,
 /// where the mesh meets the clear colour.
@@ -269,7 +275,7 @@ pub fn silhouette_holds_the_edges(
         .pixels()
         .enumerate()
         .filter(|(i, p)| {
-            let n = super::envelope::background_count(p.0[0]);
+            let n = background_count(p.0[0]);
             (1..16).contains(&n) && silhouette.get(*i) != Some(&true)
         })
         .map(|(i, _)| i)

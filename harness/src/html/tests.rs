@@ -543,7 +543,7 @@ fn noise_that_hides_any_slowdown_is_not_called_unchanged() {
 fn the_verdict_comes_first() {
     let mut run = sample_run();
     let html = render_html(&run, &[], &ReportOptions::default());
-    let failed = run.exit_code(false) != crate::exit::SUCCESS;
+    let failed = !crate::judge::RunVerdict::of_with(&run, false, None).passed();
     assert!(failed, "the sample run has a regression");
     let banner = html.find("class=\"banner").expect("a banner");
     assert!(

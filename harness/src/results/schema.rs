@@ -604,12 +604,6 @@ impl Results {
             .collect()
     }
 
-    /// [`crate::exit::REGRESSION`] when any case regressed or the run was cut short, else [`crate::exit::SUCCESS`].
-    pub fn exit_code(&self, flaky_is_failure: bool) -> i32 {
-        // One verdict: the writers read the same (`crate::judge::RunVerdict`).
-        crate::judge::RunVerdict::of_with(self, flaky_is_failure, None).exit_code()
-    }
-
     /// The case with this name.
     pub fn case(&self, name: &str) -> Option<&CaseResult> {
         self.cases.iter().find(|c| c.name == name)
@@ -748,7 +742,6 @@ fn is_zero(n: &usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exit;
     use std::time::Duration;
 
     #[test]
@@ -796,29 +789,6 @@ mod tests {
 
     fn case(verdict: Verdict) -> CaseResult {
         CaseResult::new("x", Outcome::Fail, verdict)
-    }
-
-    #[test]
-    fn exit_code_table() {
-        use Verdict::*;
-        // (verdict, exit with flakes passing, exit with --flaky-result=fail)
-        let table = [
-            (Pass, 0, 0),
-            (Skip, 0, 0),
-            (ExpectedFail, 0, 0),
-            (KnownFlake, 0, 0),
-            (Flake, 0, 1),
-            (UnexpectedPass, 1, 1),
-            (Regression, 1, 1),
-        ];
-        for (v, lenient, strict) in table {
-            let r = Results::new(RunHeader::new(), vec![case(Pass), case(v)], 1.0);
-            assert_eq!(r.exit_code(false), lenient, "{v} lenient");
-            assert_eq!(r.exit_code(true), strict, "{v} strict");
-            assert_eq!(r.regressions(true).len(), strict as usize, "{v}");
-        }
-        let empty = Results::new(RunHeader::new(), vec![], 0.0);
-        assert_eq!(empty.exit_code(true), exit::SUCCESS);
     }
 
     #[test]

@@ -148,11 +148,11 @@ pub fn record_inputs(r: &Runner, cases: &[&crate::suite::Case], h: &mut RunHeade
             .to_string(),
     );
     h.suite_digest = file_digest(&r.opts.suite);
-    let overrides = super::execute::override_dir(&r.device.driver);
+    let overrides = crate::references::override_dir(&r.device.driver);
     let folders: std::collections::BTreeSet<PathBuf> = cases
         .iter()
         .filter_map(|c| {
-            super::execute::reference_path(&r.suite, c)
+            crate::references::reference_path(&r.suite, c)
                 .parent()
                 .map(Path::to_owned)
         })

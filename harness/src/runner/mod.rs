@@ -394,9 +394,14 @@ impl Runner {
         findings
     }
 
+    /// Runs every selected case and judges them; writes the results files
+    /// (results.json, junit.xml, summary.md, failures.csv, results.csv),
+    /// then calls `finish` (the caller's writers, report.html) while the
+    /// run still holds its folder.
     pub fn run_all(
         &self,
         on_case: &mut dyn FnMut(&CaseResult, usize, usize),
+        finish: &mut dyn FnMut(&Results) -> Result<(), String>,
     ) -> Result<Results, RunError> {
         let start = Instant::now();
         // Held until the run's files are written: a second run into the
@@ -584,8 +589,7 @@ impl Runner {
             .unwrap_or_else(|e| e.into_inner());
         results.interrupted.sort();
         results::write_all(&self.opts.out, &results)?;
-        crate::run_folder::write_report(&self.opts.out, &results, &[], false, None)
-            .map_err(RunError::Worker)?;
+        finish(&results).map_err(RunError::Worker)?;
         Ok(results)
     }
 }
