@@ -9,6 +9,13 @@ use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 
+/// What a flake (a failure a rerun did not reproduce) counts as.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlakyResult {
+    Pass,
+    Fail,
+}
+
 #[derive(Args, Debug)]
 pub struct RunArgs {
     #[command(flatten)]
@@ -49,8 +56,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1)]
     pub reruns: u32,
     /// `fail` makes a flake a regression.
-    #[arg(long, default_value = "pass")]
-    pub flaky_result: String,
+    #[arg(long, value_enum, default_value_t = FlakyResult::Pass)]
+    pub flaky_result: FlakyResult,
     /// Run without the validation layers.
     #[arg(long)]
     pub no_validation: bool,
@@ -94,7 +101,7 @@ impl RunArgs {
             jobs: 1,
             timeout: None,
             reruns: 1,
-            flaky_result: "pass".into(),
+            flaky_result: FlakyResult::Pass,
             no_validation: false,
             no_isolation: false,
             gate_timing: false,
@@ -152,15 +159,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         })
         .transpose()?;
     o.reruns = a.reruns;
-    o.flaky_is_failure = match a.flaky_result.as_str() {
-        "pass" => false,
-        "fail" => true,
-        other => {
-            return Err(CommandError::usage(format!(
-                "--flaky-result {other}: expected pass or fail"
-            )))
-        }
-    };
+    o.flaky_is_failure = a.flaky_result == FlakyResult::Fail;
     if a.no_validation {
         o.validation = Validation::Off;
     }

@@ -40,6 +40,12 @@ pub struct WorkerArgs {
 }
 
 pub(crate) fn worker(a: WorkerArgs) -> i32 {
+    // The parent parsed these already; a worker never drops one it cannot
+    // read (it would run without the fault the run header names).
+    let inject = match super::parse_injections(&a.inject) {
+        Ok(i) => i,
+        Err(e) => return runner::worker::fatal(&e.to_string()),
+    };
     let validation = match a.validation.as_str() {
         "off" => Validation::Off,
         "on" => Validation::On,
@@ -60,7 +66,7 @@ pub(crate) fn worker(a: WorkerArgs) -> i32 {
             out: a.out,
             repeat: a.repeat,
             timeout: a.timeout_ms.map(std::time::Duration::from_millis),
-            inject: a.inject.iter().filter_map(|i| i.parse().ok()).collect(),
+            inject,
         },
     })
 }

@@ -18,6 +18,15 @@ pub struct WorkerArgs {
     pub exec: ExecOptions,
 }
 
+/// Tells the parent the worker cannot go on (`why`), as the first line it
+/// reads; returns the exit code to leave with.
+pub fn fatal(why: &str) -> i32 {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{PREFIX}{}", encode(&Reply::Fatal(why.to_owned())));
+    let _ = out.flush();
+    crate::exit::WORKER_FATAL
+}
+
 /// Runs the worker loop on stdin/stdout; returns the process exit code.
 pub fn worker_main(args: WorkerArgs) -> i32 {
     let mut out = std::io::stdout().lock();
