@@ -115,11 +115,12 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
         .iter()
         .filter_map(|r| {
             let t = r.timings.as_ref()?;
-            let threads = r.key.as_ref()?.threads;
+            let key = r.key.as_ref()?;
+            let threads = key.threads;
             let b = breakdown(&t.threads);
             let finite = |v: f64| if v.is_finite() { v.max(0.0) } else { 0.0 };
             Some(Row {
-                config: crate::scaling::config_of(&r.name, threads),
+                config: crate::scaling::config_of(key),
                 dispatch_ms: finite(b.first_start),
                 start_skew_ms: finite(b.last_start - b.first_start),
                 end_spread_ms: finite(b.last_end - b.first_end),

@@ -33,13 +33,16 @@ pub struct Scaling {
 
 /// `case`'s name with its thread count replaced by `*`.
 pub fn group_name(case: &Case) -> String {
-    config_of(&case.name, case.threads)
+    config_of(&case.key())
 }
 
-/// A case name with its thread count (`threads`) replaced by `*`: its
-/// configuration.
-pub fn config_of(name: &str, threads: u32) -> String {
-    name.replace(&format!("/threads-{threads}/"), "/threads-*/")
+/// A case's name with its thread count replaced by `*`: its
+/// configuration, from its key (no name is taken apart).
+pub fn config_of(key: &crate::results::schema::CaseKey) -> String {
+    format!(
+        "{}/{}/{}x{}/threads-*/msaa-{}/pass-{}",
+        key.fixture, key.view, key.size[0], key.size[1], key.msaa, key.pass
+    )
 }
 
 /// The configurations of `cases` that can be measured: those with a
