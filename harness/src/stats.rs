@@ -563,70 +563,24 @@ impl PooledNoise {
     }
 }
 
-/// The `p` quantile of Student's t with `dof` degrees of freedom, by the
-/// Cornish-Fisher expansion around the normal quantile (Abramowitz & Stegun
-/// 26.7.5): within 0.3 % of the exact value for 3+ degrees of freedom at
-/// the quantiles used here. Infinite dof is the normal quantile.
+/// The `p` quantile of Student's t with `dof` degrees of freedom (statrs);
+/// infinite dof is the normal quantile.
 fn student_t_quantile(p: f64, dof: f64) -> f64 {
-    let z = normal_quantile(p);
+    use statrs::distribution::{ContinuousCDF, StudentsT};
     if !dof.is_finite() {
-        return z;
+        return normal_quantile(p);
     }
-    let (z2, n) = (z * z, dof.max(1.0));
-    let g1 = (z2 + 1.0) * z / 4.0;
-    let g2 = ((5.0 * z2 + 16.0) * z2 + 3.0) * z / 96.0;
-    let g3 = (((3.0 * z2 + 19.0) * z2 + 17.0) * z2 - 15.0) * z / 384.0;
-    let g4 = ((((79.0 * z2 + 776.0) * z2 + 1482.0) * z2 - 1920.0) * z2 - 945.0) * z / 92160.0;
-    z + g1 / n + g2 / (n * n) + g3 / (n * n * n) + g4 / (n * n * n * n)
+    match StudentsT::new(0.0, 1.0, dof.max(1.0)) {
+        Ok(t) => t.inverse_cdf(p.clamp(1e-12, 1.0 - 1e-12)),
+        Err(_) => normal_quantile(p),
+    }
 }
 
-/// The standard normal quantile (Acklam's rational approximation, relative
-/// error below 1.2e-9), for turning a confidence into a z factor.
+/// The standard normal quantile (statrs), for turning a confidence into a
+/// z factor.
 fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
-    ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
-    ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
-    ];
-    let p = p.clamp(1e-12, 1.0 - 1e-12);
-    let tail = |q: f64| {
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    };
-    if p < 0.02425 {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - 0.02425 {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    }
+    use statrs::distribution::{ContinuousCDF, Normal};
+    Normal::standard().inverse_cdf(p.clamp(1e-12, 1.0 - 1e-12))
 }
 
 /// Compares a metric of the current run with the same metric of base runs,
@@ -1095,7 +1049,7 @@ mod tests {
             (30.0, 2.042),
         ] {
             let t = student_t_quantile(0.975, dof);
-            assert!((t - exact).abs() / exact < 0.003, "{dof}: {t} vs {exact}");
+            assert!((t - exact).abs() < 0.0006, "{dof}: {t} vs {exact}");
         }
         assert!(close(
             student_t_quantile(0.975, f64::INFINITY),
