@@ -5,8 +5,8 @@
 //! the exit status is 128 + the signal (130, 143, 129). A second signal
 //! kills the workers at once.
 //!
-//! The handler only records the signal (all a handler may safely do); a
-//! watcher thread acts on it. Workers are registered here by process group
+//! signal-hook's handler only records the signal (all a handler may safely
+//! do); a watcher thread reads what it recorded and acts on it. Workers are registered here by process group
 //! so that the watcher can kill them; they also die with their parent on
 //! their own (`PR_SET_PDEATHSIG` on Linux, and end of stdin everywhere:
 //! see `runner::process`).
@@ -26,8 +26,8 @@ static WORKERS: Mutex<Option<HashSet<u32>>> = Mutex::new(None);
 /// How long the cases in flight may take to finish after the first signal.
 pub const GRACE: Duration = Duration::from_millis(1500);
 
-#[cfg(unix)]
-extern "C" fn on_signal(sig: libc::c_int) {
+/// Records a signal received (the watcher thread acts on it).
+fn record(sig: i32) {
     let _ = FIRST.compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst);
     COUNT.fetch_add(1, Ordering::SeqCst);
 }
@@ -37,26 +37,29 @@ extern "C" fn on_signal(sig: libc::c_int) {
 /// signal, until `done` is set.
 pub fn install(interrupted: Arc<AtomicBool>, done: Arc<AtomicBool>) {
     #[cfg(unix)]
-    {
-        for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
-            // SAFETY: the handler only touches atomics (async-signal-safe).
-            unsafe {
-                libc::signal(sig, on_signal as *const () as libc::sighandler_t);
+    let mut signals = {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                crate::errln!("vkgate: warning: cannot watch for signals: {e}");
+                None
             }
         }
-    }
+    };
     #[cfg(not(unix))]
     {
-        let _ = ctrlc::set_handler(|| {
-            let _ = FIRST.compare_exchange(0, 2, Ordering::SeqCst, Ordering::SeqCst);
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        });
+        let _ = ctrlc::set_handler(|| record(2));
     }
     std::thread::spawn(move || {
         let mut deadline: Option<Instant> = None;
         let mut second: Option<Instant> = None;
         while !done.load(Ordering::SeqCst) {
             std::thread::sleep(Duration::from_millis(20));
+            #[cfg(unix)]
+            for sig in signals.iter_mut().flat_map(|s| s.pending()) {
+                record(sig);
+            }
             let n = COUNT.load(Ordering::SeqCst);
             if n == 0 {
                 continue;
