@@ -1,4 +1,5 @@
-//! No module imports one that imports it back (ARCHITECTURE.md, "Layers").
+//! No module imports one that imports it back (ARCHITECTURE.md, "Layers"),
+//! and no source file is over 900 lines.
 //!
 //! The graph is read from the sources of both crates: each file is a
 //! module, and it depends on every module that a `crate::…`, `super::…`
@@ -296,4 +297,23 @@ fn paths_are_read_and_a_cycle_is_found() {
     g.entry("c".into()).or_default().insert("d".into());
     assert_eq!(cycles(&g), [vec!["a".to_string(), "b".into(), "c".into()]]);
     assert!(related("runner", "runner::execute") && !related("runner::execute", "runner::header"));
+}
+
+/// Every source file stays small enough to read in one sitting: at most
+/// 900 lines, inline tests included.
+#[test]
+fn no_source_file_is_over_900_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut long = vec![];
+    for krate in ["harness", "renderer"] {
+        let mut files = vec![];
+        sources(&root.join(krate).join("src"), &mut files);
+        for f in files {
+            let n = std::fs::read_to_string(&f).unwrap().lines().count();
+            if n > 900 {
+                long.push(format!("{} ({n} lines)", f.display()));
+            }
+        }
+    }
+    assert!(long.is_empty(), "files over 900 lines: {long:#?}");
 }

@@ -18,6 +18,7 @@ mod pipeline;
 mod queue_sync;
 mod record;
 mod record_pool;
+mod render_config;
 mod render_pass;
 mod renderer;
 pub mod scene;

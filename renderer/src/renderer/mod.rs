@@ -3,7 +3,6 @@
 //! semaphore value that the next waits on; the host waits on values, never on
 //! device idle (except in teardown).
 
-use crate::camera::Camera;
 use crate::chunk::{pieces, thread_ranges};
 use crate::commands::{self, QUERIES};
 use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
@@ -14,8 +13,8 @@ use crate::pipeline::{
     create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
 };
 use crate::record::{
-    plan_floor, record_floor, record_parallel, DrawContext, Inheritance, Redraw, ThreadSpan,
-    Worker, FRAMES_IN_FLIGHT,
+    plan_floor, record_floor, record_parallel, DrawContext, Inheritance, Redraw, Worker,
+    FRAMES_IN_FLIGHT,
 };
 use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
 use crate::scene::Scene;
@@ -24,222 +23,19 @@ use crate::DeviceInfo;
 use ash::vk;
 use glam::Mat4;
 use image::RgbaImage;
-use serde::Serialize;
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// What to render.
-#[derive(Clone, Debug)]
-pub struct RenderConfig {
-    pub width: u32,
-    pub height: u32,
-    /// Recording threads (≥ 1).
-    pub threads: usize,
-    /// MSAA sample count: 1, 2, 4 or 8.
-    pub samples: u32,
-    pub pass: PassKind,
-    pub camera: Camera,
-    /// Model matrices of the instances drawn (the draw-heavy fixture); empty
-    /// draws the scene once, untransformed.
-    pub instances: Vec<Mat4>,
-    /// Bounds the camera frames instead of the scene's own (a grid of
-    /// instances is larger than the mesh it repeats).
-    pub bounds: Option<crate::scene::Aabb>,
-    /// Untimed frames before the timed ones.
-    pub warmup: u32,
-    /// Timed frames (≥ 1); each one's picture is kept.
-    pub frames: u32,
-    /// sRGB-encoded clear colour (stored as the linear value the attachment
-    /// encodes back to these bytes).
-    pub clear: [u8; 4],
-    /// `dont-care` only: poison the colour attachment through an earlier
-    /// pass and leave out the background draw — a deliberately wrong variant
-    /// that the reference and equivalence checks must catch.
-    pub dont_care_poison: Option<[u8; 4]>,
-    pub recorder: Recorder,
-    /// Replaces the materials' texture filtering (accuracy measurements).
-    pub texture_override: Option<crate::gpu_scene::TextureOverride>,
-    /// A dependency left out on purpose (synchronisation self-tests only).
-    #[doc(hidden)]
-    pub sync_fault: Option<crate::render_pass::SyncFault>,
-    /// How long the host waits for one frame before giving up.
-    pub frame_timeout: Duration,
-    /// The `slow-gpu` fault, for calibrating the timing gate: a fraction P
-    /// in (0, 1] of the draws (every one whose index × P crosses an integer,
-    /// spread over the mesh) is drawn a second time, after each recording
-    /// thread's own draws, with a mesh pipeline whose depth test is
-    /// LESS_OR_EQUAL (depth write on, colour writes on). The redrawn
-    /// fragments win exactly where the first draw won, with the same depth
-    /// and colour, so the picture is bit-identical (wherever no two
-    /// fragments of a sample have exactly equal depth) while the GPU does
-    /// the work again. `None`: no redraws.
-    pub slow_gpu: Option<f32>,
-    /// A deliberately wrong variant: the last recording thread's secondary
-    /// is recorded but not executed, so its range of draws is missing. Only
-    /// with more than one thread (at one thread nothing would be drawn), so
-    /// that the equivalence check across thread counts must catch it.
-    pub drop_last_secondary: bool,
-    /// Envelope variations of the blessing device (legal freedoms, never a
-    /// case's own setting): the whole picture shifted by this many pixels
-    /// (sub-pixel vertex precision, sample positions)...
-    pub subpixel_jitter: [f32; 2],
-    /// ...and every texture coordinate moved by this many texels of the
-    /// level sampled (sub-texel precision).
-    pub texel_offset: [f32; 2],
-    /// Injected fault: texture V flipped in the fragment shader.
-    pub flip_v: bool,
-    /// Injected fault: the draw in the middle of the draw order is left out.
-    pub drop_middle_draw: bool,
-    /// The coverage pass of derived MSAA envelopes: every draw in a flat
-    /// colour of its index instead of its texture.
-    pub draw_ids: bool,
-    /// The mesh pipeline's depth test and culling: a fixture's culling, or
-    /// an injected fault.
-    pub mesh_state: MeshState,
-    /// Injected fault: the mesh's colour reaches the sRGB attachment
-    /// without its encode, or encoded twice.
-    pub srgb_fault: Option<SrgbFault>,
-    /// Injected fault: the first and the last material draw with each
-    /// other's texture.
-    pub swap_materials: bool,
-}
+pub use crate::render_config::{Recorder, RenderConfig, SrgbFault};
 
-/// How an injected fault mistreats the sRGB encode of the mesh's colour.
-/// Emulated in the fragment shader, where the stored bytes come out as a
-/// driver bug would store them; the clear colour and the background keep
-/// their encode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SrgbFault {
-    /// Stored as if through a UNORM view: the linear values (darker).
-    SkipEncode,
-    /// Encoded twice (lighter).
-    EncodeTwice,
-}
+use output::process_cpu_time;
+pub use output::{Frame, FrameTimings};
 
-impl RenderConfig {
-    pub fn new(width: u32, height: u32) -> RenderConfig {
-        RenderConfig {
-            width,
-            height,
-            threads: 1,
-            samples: 1,
-            pass: PassKind::Tiled,
-            camera: Camera::FRONT,
-            instances: vec![],
-            bounds: None,
-            warmup: 0,
-            frames: 1,
-            clear: [40, 44, 52, 255],
-            dont_care_poison: None,
-            sync_fault: None,
-            recorder: Recorder::default(),
-            texture_override: None,
-            frame_timeout: Duration::from_secs(60),
-            slow_gpu: None,
-            drop_last_secondary: false,
-            subpixel_jitter: [0.0, 0.0],
-            texel_offset: [0.0, 0.0],
-            flip_v: false,
-            drop_middle_draw: false,
-            draw_ids: false,
-            mesh_state: MeshState::default(),
-            srgb_fault: None,
-            swap_materials: false,
-        }
-    }
-}
-
-/// How the worker threads that record secondaries are provided.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Recorder {
-    /// Threads that live as long as the renderer (no spawn per frame), the
-    /// calling thread among them, recording the frame in pieces claimed
-    /// from a shared counter; a thread that comes after every piece is
-    /// claimed is not waited for (`record_pool`).
-    #[default]
-    Pool,
-    /// `std::thread::scope` threads spawned and joined every frame, one
-    /// contiguous range each: the simplest correct recorder, kept as the
-    /// reference the pool is measured against.
-    Scoped,
-    /// The floor of a draw's cost (`vkgate bench --floor`): the same calls
-    /// as the others, so the same picture, issued from a plan made before
-    /// the timed part, with nothing of the recorder's own work inside the
-    /// timing. One thread issues them on the calling thread; several issue
-    /// one contiguous range each (as `Scoped`) on scoped threads, whose
-    /// spans then say what the driver's calls cost with that many threads
-    /// issuing them at once.
-    Floor,
-}
-
-/// Timings of one frame, in milliseconds.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct FrameTimings {
-    /// Wall time of the parallel recording, spawn to join.
-    pub record_ms: f64,
-    pub threads: Vec<ThreadSpan>,
-    /// The serial part: recording the primary (and the background secondary).
-    pub primary_ms: f64,
-    pub submit_ms: f64,
-    /// Host wait on the frame's last timeline value.
-    pub wait_ms: f64,
-    /// After the wait: resetting the recording threads' pools for the
-    /// frame's slot, so that the next recording does not pay for it.
-    pub reset_ms: f64,
-    /// Copying the mapped readback buffer into the picture.
-    pub readback_ms: f64,
-    /// The whole frame on the CPU, recording to picture.
-    pub frame_ms: f64,
-    /// GPU time of the frame's work from timestamps, when the queue has them.
-    pub gpu_ms: Option<f64>,
-    /// clear, pass, resolve, post (those the configuration has).
-    pub gpu_segments: Vec<(String, f64)>,
-    /// Process CPU time over wall time during the frame (1.0 = one core
-    /// busy), less the time idle recording threads spent spinning for the
-    /// next frame: the "total CPU usage" of the paper's Table 1. `None`
-    /// where not measurable.
-    pub cpu_utilisation: Option<f64>,
-}
-
-/// CPU time of the whole process (all threads), for the utilisation figure.
-fn process_cpu_time() -> Option<Duration> {
-    #[cfg(unix)]
-    {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: clock_gettime writes one timespec into the valid pointer.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-        (rc == 0).then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
-    }
-    #[cfg(not(unix))]
-    {
-        None
-    }
-}
-
-/// The result of a render: a picture per timed frame and their timings.
-pub struct Frame {
-    pub pictures: Vec<RgbaImage>,
-    pub timings: Vec<FrameTimings>,
-    /// Facts about how the configuration was realised on this device.
-    pub notes: Vec<String>,
-    /// Whether the transient attachments got lazily allocated memory.
-    pub lazily_allocated: Option<bool>,
-    /// The attachments' memory traffic per frame, from the plan drawn
-    /// with (its depth format included: D16 where the target lacks D32).
-    pub traffic: crate::traffic::Traffic,
-}
-
-impl Frame {
-    pub fn picture(&self) -> &RgbaImage {
-        self.pictures
-            .last()
-            .expect("a frame has at least one picture")
-    }
-}
+mod draw_state;
+mod output;
+mod teardown;
+use draw_state::{jitter, main_target, mesh_fragment_flags, redraw_state};
 
 /// A loaded scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -1075,95 +871,4 @@ impl Uploader for Renderer {
         let value = self.submit(cb, self.value, "upload")?;
         self.wait_value(value, Duration::from_secs(120), "the scene upload")
     }
-}
-
-impl Drop for Renderer {
-    fn drop(&mut self) {
-        // A bounded wait for the last submission, never an unbounded
-        // vkDeviceWaitIdle: if it times out (or the renderer is wedged
-        // already) the GPU may still use any of the objects below, so they
-        // are leaked, and so is the Device (its Drop sees the mark).
-        if !self.is_wedged()
-            && self
-                .wait_value(self.value, TEARDOWN_TIMEOUT, "teardown")
-                .is_err()
-        {
-            self.dev.mark_wedged(Wedged::TimedOut);
-        }
-        if self.is_wedged() {
-            return;
-        }
-        // Every submission has finished (the last timeline value, which each
-        // submission's chain of waits leads to, is reached): destroy the
-        // children in reverse creation order; the recording pool's threads
-        // are joined and the Device goes last (field drop, in declaration
-        // order).
-        for s in self.scenes.iter_mut().flatten() {
-            s.destroy(&self.dev);
-        }
-        for set in self.passes.values() {
-            set.destroy(&self.dev);
-        }
-        for w in &self.workers {
-            w.destroy(&self.dev.raw);
-        }
-        // SAFETY: every submission finished (above); null handles are ignored.
-        unsafe {
-            for s in &self.slots {
-                self.dev.raw.destroy_command_pool(s.pool, None);
-            }
-            self.dev.raw.destroy_query_pool(self.queries, None);
-            self.dev.raw.destroy_semaphore(self.hang, None);
-        }
-        self.sync.destroy(&self.dev);
-        self.layouts.destroy(&self.dev);
-    }
-}
-
-/// The clip-space translation that shifts the picture by
-/// `cfg.subpixel_jitter` pixels (identity when there is none).
-/// The mesh fragment shader's flags of a config (its injected faults).
-fn mesh_fragment_flags(cfg: &RenderConfig) -> u32 {
-    use crate::pipeline::mesh_flags::{DOUBLE_SRGB, FLIP_V, SKIP_SRGB};
-    let flip = if cfg.flip_v { FLIP_V } else { 0 };
-    let srgb = match cfg.srgb_fault {
-        None => 0,
-        Some(SrgbFault::SkipEncode) => SKIP_SRGB,
-        Some(SrgbFault::EncodeTwice) => DOUBLE_SRGB,
-    };
-    flip | srgb
-}
-
-/// The `slow-gpu` redraws' pipeline state: the case's, with LESS_OR_EQUAL.
-fn redraw_state(cfg: &RenderConfig) -> MeshState {
-    MeshState {
-        depth: DepthTest::LessOrEqual,
-        ..cfg.mesh_state
-    }
-}
-
-/// Where the mesh (and `dont-care`'s background) draws in a plan.
-fn main_target(plan: Plan, set: &PassSet) -> PipelineTarget {
-    match plan.kind {
-        PassKind::Dynamic => PipelineTarget::Dynamic {
-            colour: COLOUR_FORMAT,
-            depth: plan.depth_format,
-        },
-        _ => PipelineTarget::RenderPass {
-            pass: set.objects.main,
-            subpass: 0,
-        },
-    }
-}
-
-fn jitter(cfg: &RenderConfig) -> Mat4 {
-    let [x, y] = cfg.subpixel_jitter;
-    if x == 0.0 && y == 0.0 {
-        return Mat4::IDENTITY;
-    }
-    Mat4::from_translation(glam::Vec3::new(
-        2.0 * x / cfg.width as f32,
-        2.0 * y / cfg.height as f32,
-        0.0,
-    ))
 }
