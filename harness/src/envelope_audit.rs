@@ -4,7 +4,7 @@
 //! stated limits, so that a reviewer (and CI) sees the figures that justify
 //! the constants, and any envelope that breaks them. Needs no device.
 
-use crate::compare::envelope::{silhouette_path, Envelope};
+use crate::compare::envelope::Envelope;
 use crate::compare::envelope_checks::{self, Widths};
 use crate::compare::load_png;
 use std::fmt::Write as _;
@@ -17,7 +17,8 @@ pub struct Audited {
     /// references folder; a derived level has no file there.
     pub reference: PathBuf,
     pub derived: bool,
-    /// What was measured (None where the files could not be read).
+    /// What was measured (None for a refused envelope: its reason says
+    /// what failed).
     pub widths: Option<Widths>,
     /// Why a run would refuse it; None when it loads.
     pub refused: Option<String>,
@@ -57,7 +58,10 @@ pub fn audit(references: &Path) -> Result<Vec<Audited>, String> {
             Some(p) => Envelope::load(&reference, p, w, h),
             None => Envelope::load_derived(&reference, w, h),
         };
-        let widths = measure(&reference, picture.as_ref(), &sidecar);
+        let (widths, refused) = match loaded {
+            Ok(env) => (env.widths, None),
+            Err(e) => (None, Some(e.to_string())),
+        };
         out.push(Audited {
             reference: reference
                 .strip_prefix(references)
@@ -65,42 +69,10 @@ pub fn audit(references: &Path) -> Result<Vec<Audited>, String> {
                 .to_owned(),
             derived,
             widths,
-            refused: loaded.err().map(|e| e.to_string()),
+            refused,
         });
     }
     Ok(out)
-}
-
-/// The widths of the envelope beside `reference`, measured whether or not
-/// it loads (a refused one shows how far off it is).
-fn measure(reference: &Path, picture: Option<&image::RgbaImage>, sidecar: &Path) -> Option<Widths> {
-    let lo = load_png(&crate::compare::envelope::lo_path(reference)).ok()?;
-    let hi = load_png(&crate::compare::envelope::hi_path(reference)).ok()?;
-    if let Some(p) = picture {
-        return Some(envelope_checks::widths(&lo, &hi, &[p], None));
-    }
-    let meta: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(sidecar).ok()?).ok()?;
-    // A derived level is measured against its sources' bounds.
-    let sources: Vec<image::RgbaImage> = meta["sources"]
-        .as_object()?
-        .keys()
-        .flat_map(|f| {
-            let source = reference.with_file_name(f);
-            [
-                crate::compare::envelope::lo_path(&source),
-                crate::compare::envelope::hi_path(&source),
-            ]
-        })
-        .filter_map(|p| load_png(&p).ok())
-        .collect();
-    let silhouette: Vec<bool> = load_png(&silhouette_path(reference))
-        .ok()?
-        .pixels()
-        .map(|p| p.0[0] >= 128)
-        .collect();
-    let refs: Vec<&image::RgbaImage> = sources.iter().collect();
-    (!refs.is_empty()).then(|| envelope_checks::widths(&lo, &hi, &refs, Some(&silhouette)))
 }
 
 /// The audit as a Markdown table, with the limits.
@@ -218,7 +190,7 @@ mod tests {
             }
         }
         let reference = dir.join("msaa-2.png");
-        let path = silhouette_path(&reference);
+        let path = crate::compare::envelope::silhouette_path(&reference);
         let blank = image::RgbaImage::from_pixel(256, 256, image::Rgba([0, 0, 0, 255]));
         crate::compare::save_png(&path, &blank).unwrap();
         let refused = |dir: &Path| {

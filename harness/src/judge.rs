@@ -241,9 +241,12 @@ pub struct TimingRegression {
 pub struct RunVerdict {
     /// The run was cut short: the cases that did not run passed nothing.
     pub incomplete: Option<String>,
-    /// Why it fails, each a phrase: `2 regressions`, `1 flake`,
-    /// `1 case newly failing against 3 base runs`, …; empty when it passes.
+    /// Why its cases fail it, each a phrase: `2 regressions`, `1 flake`;
+    /// empty when none does.
     pub failing: Vec<String>,
+    /// Why the comparison with base runs fails it: `1 case newly failing
+    /// against 3 base runs`, `2 timings regressed against 3 base runs`.
+    pub against: Vec<String>,
 }
 
 fn plural(n: usize, one: &str, many: &str) -> String {
@@ -281,10 +284,11 @@ impl RunVerdict {
                 failing.push(plural(n, one, many));
             }
         }
+        let mut reasons = vec![];
         if let Some(a) = against {
             let bases = plural(a.bases, "base run", "base runs");
             if !a.newly_failing.is_empty() {
-                failing.push(format!(
+                reasons.push(format!(
                     "{} against {bases}",
                     plural(
                         a.newly_failing.len(),
@@ -294,7 +298,7 @@ impl RunVerdict {
                 ));
             }
             if !a.timing_regressions.is_empty() {
-                failing.push(format!(
+                reasons.push(format!(
                     "{} against {bases}",
                     plural(
                         a.timing_regressions.len(),
@@ -314,11 +318,12 @@ impl RunVerdict {
         RunVerdict {
             incomplete,
             failing,
+            against: reasons,
         }
     }
 
     pub fn passed(&self) -> bool {
-        self.incomplete.is_none() && self.failing.is_empty()
+        self.incomplete.is_none() && self.failing.is_empty() && self.against.is_empty()
     }
 
     /// 0 when it passed, 1 otherwise (SPEC: a cut-short run passed nothing).
@@ -333,7 +338,7 @@ impl RunVerdict {
     /// `passed`, `failed: 2 regressions, …`, `incomplete: 7 cases of 12
     /// planned, …`: the summary's title and the banner's word after it.
     pub fn title(&self) -> String {
-        let reasons = self.failing.join(", ");
+        let reasons = [&self.failing[..], &self.against[..]].concat().join(", ");
         match (&self.incomplete, reasons.is_empty()) {
             (Some(i), true) => format!("incomplete: {i}"),
             (Some(i), false) => format!("incomplete: {i}, {reasons}"),

@@ -115,7 +115,10 @@ pub fn report(
     for b in bases {
         base_runs.push(results::load_results(b).map_err(|e| crate::error_text::with_causes(&e))?);
     }
-    results::write_all(dir, &results).map_err(|e| crate::error_text::with_causes(&e))?;
+    // With bases, `write_report` writes the files with what they found.
+    if base_runs.is_empty() {
+        results::write_all(dir, &results).map_err(|e| crate::error_text::with_causes(&e))?;
+    }
     let code = write_report(
         dir,
         &results,

@@ -228,6 +228,10 @@ pub struct Envelope {
     /// (`msaa-N.background.png`, see [`background_count`]). None for an
     /// envelope blessed from renders.
     pub background: Option<RgbaImage>,
+    /// How far the bounds reach beyond what explains them, as measured
+    /// when they were loaded (`vkgate envelope --check` prints it). None for
+    /// bounds made here ([`Envelope::of`]).
+    pub widths: Option<super::envelope_checks::Widths>,
 }
 
 /// `msaa-8.png` → `msaa-8.background.png` (derived envelopes).
@@ -348,7 +352,7 @@ impl Envelope {
                 reference: reference_path.to_owned(),
             });
         }
-        let env = read_bounds(reference_path, width, height)?;
+        let mut env = read_bounds(reference_path, width, height)?;
         env.check_digests(reference_path, &sidecar, &meta)?;
         let unexplained = |why| EnvelopeError::Unexplained {
             file: lo_path(reference_path),
@@ -359,9 +363,9 @@ impl Envelope {
         {
             return Err(unexplained(why));
         }
-        super::envelope_checks::widths(&env.lo, &env.hi, &[reference], None)
-            .judge()
-            .map_err(unexplained)?;
+        let widths = super::envelope_checks::widths(&env.lo, &env.hi, &[reference], None);
+        widths.judge().map_err(unexplained)?;
+        env.widths = Some(widths);
         Ok(env)
     }
 
@@ -454,9 +458,12 @@ impl Envelope {
             }
         }
         let bounds: Vec<&RgbaImage> = source_bounds.iter().collect();
-        super::envelope_checks::widths(&env.lo, &env.hi, &bounds, Some(&on_silhouette))
+        let widths =
+            super::envelope_checks::widths(&env.lo, &env.hi, &bounds, Some(&on_silhouette));
+        widths
             .judge_derived()
             .map_err(unexplained(lo_path(reference)))?;
+        env.widths = Some(widths);
         env.silhouette = Some(silhouette);
         env.background = Some(background);
         Ok(env)
@@ -481,6 +488,7 @@ impl Envelope {
             hi,
             silhouette: None,
             background: None,
+            widths: None,
         })
     }
 
@@ -545,6 +553,7 @@ fn read_bounds(reference: &Path, width: u32, height: u32) -> Result<Envelope, En
         hi,
         silhouette: None,
         background: None,
+        widths: None,
     })
 }
 

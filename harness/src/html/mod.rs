@@ -264,13 +264,7 @@ fn write_verdict_banner(
         ));
     }
     // What the comparison with the base runs adds to the verdict.
-    parts.extend(
-        verdict
-            .failing
-            .iter()
-            .filter(|f| f.contains(" against "))
-            .cloned(),
-    );
+    parts.extend(verdict.against.iter().cloned());
     writeln!(
         out,
         "<p class=\"banner {}\"><strong>{}</strong>: {}</p>",

@@ -581,7 +581,26 @@ pub(crate) fn write_artifacts(
     reference: Option<&RgbaImage>,
     diff: Option<&RgbaImage>,
 ) {
-    let dir = out.join("artifacts").join(&result.name);
+    write_artifacts_of(
+        out,
+        &result.name,
+        &mut result.images,
+        actual,
+        reference,
+        diff,
+    );
+}
+
+/// [`write_artifacts`] for the case `name`, recording the paths in `images`.
+pub(crate) fn write_artifacts_of(
+    out: &Path,
+    name: &str,
+    images: &mut crate::results::schema::CaseImages,
+    actual: &RgbaImage,
+    reference: Option<&RgbaImage>,
+    diff: Option<&RgbaImage>,
+) {
+    let dir = out.join("artifacts").join(name);
     if std::fs::create_dir_all(&dir).is_err() {
         return;
     }
@@ -589,9 +608,9 @@ pub(crate) fn write_artifacts(
         let path = dir.join(name);
         compare::save_png(&path, img).ok().map(|()| rel(out, &path))
     };
-    result.images.actual = save("actual.png", actual);
-    result.images.reference = reference.and_then(|r| save("reference.png", r));
-    result.images.diff = diff.and_then(|d| save("diff.png", d));
+    images.actual = save("actual.png", actual);
+    images.reference = reference.and_then(|r| save("reference.png", r));
+    images.diff = diff.and_then(|d| save("diff.png", d));
 }
 
 fn rel(base: &Path, path: &Path) -> String {

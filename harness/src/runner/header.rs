@@ -159,8 +159,9 @@ pub fn record_inputs(r: &Runner, cases: &[&crate::suite::Case], h: &mut RunHeade
         .flat_map(|f| [overrides.join(&f), f])
         .collect();
     let folders: Vec<PathBuf> = folders.into_iter().collect();
-    h.references_digest = Some(references_digest(&r.opts.references, &folders));
-    h.reference_files = reference_files(&r.opts.references, &folders);
+    let (all, each) = reference_digests(&r.opts.references, &folders);
+    h.references_digest = Some(all);
+    h.reference_files = each;
     let repo = crate::suite::root_of(&r.opts.suite);
     h.meshes_outside_suite = r
         .suite
@@ -189,7 +190,17 @@ pub fn file_digest(path: &std::path::Path) -> Option<String> {
 /// splitting bytes between files changes the digest. Folders that do not
 /// exist add nothing: a case without its reference fails on its own.
 pub fn references_digest(root: &std::path::Path, folders: &[std::path::PathBuf]) -> String {
+    reference_digests(root, folders).0
+}
+
+/// [`references_digest`], and each of its files with the `blake3:<hex>` of
+/// its bytes, by its path relative to `root`: every file read once.
+pub fn reference_digests(
+    root: &std::path::Path,
+    folders: &[std::path::PathBuf],
+) -> (String, std::collections::BTreeMap<String, String>) {
     let mut h = blake3::Hasher::new();
+    let mut each = std::collections::BTreeMap::new();
     for rel in &files_in(root, folders) {
         let Ok(bytes) = std::fs::read(root.join(rel)) else {
             continue;
@@ -199,8 +210,12 @@ pub fn references_digest(root: &std::path::Path, folders: &[std::path::PathBuf])
         h.update(name.as_bytes());
         h.update(&(bytes.len() as u64).to_le_bytes());
         h.update(&bytes);
+        each.insert(
+            name.into_owned(),
+            format!("blake3:{}", blake3::hash(&bytes).to_hex()),
+        );
     }
-    format!("blake3:{}", h.finalize().to_hex())
+    (format!("blake3:{}", h.finalize().to_hex()), each)
 }
 
 /// Every regular file in `folders` (relative to `root`), relative, sorted.
@@ -219,21 +234,6 @@ fn files_in(root: &std::path::Path, folders: &[std::path::PathBuf]) -> Vec<std::
     files.sort();
     files.dedup();
     files
-}
-
-/// Each file of [`references_digest`] with the `blake3:<hex>` of its
-/// bytes, by its path relative to `root`.
-pub fn reference_files(
-    root: &std::path::Path,
-    folders: &[std::path::PathBuf],
-) -> std::collections::BTreeMap<String, String> {
-    files_in(root, folders)
-        .into_iter()
-        .filter_map(|rel| {
-            let digest = file_digest(&root.join(&rel))?;
-            Some((rel.to_string_lossy().into_owned(), digest))
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -132,15 +132,16 @@ fn compare_member(c: &CaseResult, a: &CaseResult, out: &Path) -> Findings {
     }
     f.failures.push(match &compared {
         Ok((n, mine, theirs)) => {
-            let mut with_artifacts = c.clone();
-            super::execute::write_artifacts(
+            let mut images = c.images.clone();
+            super::execute::write_artifacts_of(
                 out,
-                &mut with_artifacts,
+                &c.name,
+                &mut images,
                 mine,
                 Some(theirs),
                 Some(&compare::diff_heatmap(mine, theirs)),
             );
-            f.images = Some(with_artifacts.images);
+            f.images = Some(images);
             let beyond = if steps == 0 {
                 String::new()
             } else {
