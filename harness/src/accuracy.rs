@@ -12,13 +12,13 @@
 //! Pareto front (metric `ground_truth_flip_mean`).
 
 use crate::compare::{self, FlipParams, Method};
-use crate::outcome::{Outcome, Verdict};
-use crate::results::schema::{CaseResult, CaseTimings, Results, RunHeader, Samples};
 use crate::suite::{Case, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::BTreeSet;
 use vkgate_renderer::scene::detail::{self, Detail};
 use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
+use vkgate_schema::{CaseResult, CaseTimings, Results, RunHeader, Samples};
+use vkgate_schema::{Outcome, Verdict};
 
 pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
 /// Detail levels beside full (scale 1, mipmapped): a half, a quarter, and

@@ -2,8 +2,8 @@
 //! and frame time against thread count, with speedup, parallel efficiency
 //! and the Karp–Flatt serial fraction — printed last.
 
-use crate::results::schema::{CaseResult, CaseTimings, Results};
 use crate::stats;
+use vkgate_schema::{CaseResult, CaseTimings, Results};
 
 /// One row of Table 2.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,7 +43,7 @@ pub struct Row {
 
 fn median_of(
     r: &CaseResult,
-    pick: impl Fn(&crate::results::schema::Samples) -> &Vec<f64>,
+    pick: impl Fn(&vkgate_schema::Samples) -> &Vec<f64>,
     single: f64,
 ) -> f64 {
     r.timings
@@ -85,7 +85,7 @@ struct Breakdown {
     threads: usize,
 }
 
-fn breakdown(spans: &[crate::results::schema::ThreadSpan]) -> Breakdown {
+fn breakdown(spans: &[vkgate_schema::ThreadSpan]) -> Breakdown {
     let mut per_thread: std::collections::HashMap<&str, (f64, f64)> = Default::default();
     for s in spans {
         let e = per_thread
@@ -231,7 +231,7 @@ fn config_table(rows: &[&Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::results::schema::ThreadSpan;
+    use vkgate_schema::ThreadSpan;
 
     /// Several pieces per thread: the slowest thread is measured from its
     /// first piece's start to its last piece's end, the skew between the

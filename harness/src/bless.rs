@@ -2,10 +2,11 @@
 
 use crate::compare;
 use crate::references::reference_path;
-use crate::results::{self, schema::Results};
+use crate::results;
 use crate::suite::{LoadOptions, Suite};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use vkgate_schema::Results;
 
 /// A case sharing a reference file.
 struct Sharer<'a> {
@@ -77,8 +78,8 @@ fn repository_of(dir: &Path) -> Option<PathBuf> {
 /// not: a run that crashed, timed out, raised validation errors or drew
 /// different pictures on its repeats drew nothing trustworthy; a picture
 /// of one colour drew nothing.
-fn unfit(r: &crate::results::schema::CaseResult) -> Option<String> {
-    use crate::outcome::Outcome;
+fn unfit(r: &vkgate_schema::CaseResult) -> Option<String> {
+    use vkgate_schema::Outcome;
     match r.outcome {
         Outcome::Crash => Some(format!("{} crashed: {}", r.name, r.message)),
         Outcome::Timeout => Some(format!("{} timed out", r.name)),
@@ -205,7 +206,7 @@ Why this device family's legitimate differences exceed the tolerance:
             });
             text.push_str(&format!(
                 "\n- {} ({} {}, {}): {}\n",
-                results::format_rfc3339(std::time::SystemTime::now()),
+                vkgate_schema::format_rfc3339(std::time::SystemTime::now()),
                 results.header.device.name,
                 results.header.device.driver_version,
                 results.header.started_at,
@@ -226,7 +227,7 @@ Why this device family's legitimate differences exceed the tolerance:
         if case.fixture.source.fault().is_some() {
             continue; // fault fixtures draw no reference of their own
         }
-        if r.outcome == crate::outcome::Outcome::Skip {
+        if r.outcome == vkgate_schema::Outcome::Skip {
             // The device cannot render it: neither blessed nor a disagreement.
             unsupported += usize::from(case.is_canonical());
             continue;
@@ -388,7 +389,7 @@ Why this device family's legitimate differences exceed the tolerance:
         if dry_run { "dry run: " } else { "" },
         references.display()
     );
-    Ok(crate::exit::SUCCESS)
+    Ok(vkgate_schema::exit::SUCCESS)
 }
 
 /// Where a reference came from: the run, its case and picture digest, the
@@ -406,7 +407,7 @@ fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String
         "api_version": h.device.api_version,
         "vkgate_commit": h.vkgate_commit,
         "run_started_at": h.started_at,
-        "blessed_at": results::format_rfc3339(std::time::SystemTime::now()),
+        "blessed_at": vkgate_schema::format_rfc3339(std::time::SystemTime::now()),
         "validation": h.validation.layer_version,
         // A CPU implementation's pictures can follow the host's vector
         // instructions (lavapipe's differ by one step between hosts).
@@ -419,8 +420,8 @@ fn provenance(results: &Results, case: &str, digest: &str, run: &Path) -> String
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outcome::{Outcome, Verdict};
-    use crate::results::schema::CaseResult;
+    use vkgate_schema::CaseResult;
+    use vkgate_schema::{Outcome, Verdict};
 
     #[test]
     fn unfit_cases_are_refused_with_their_reason() {

@@ -9,12 +9,12 @@
 //! the mesh pipeline has). No recording cost to speak of (one draw) and no
 //! overdraw beyond one layer: what is left is vertex and raster throughput.
 
-use crate::results::schema::Results;
 use crate::stats;
 use crate::suite::Suite;
 use std::path::PathBuf;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Scene, Vertex};
 use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer};
+use vkgate_schema::Results;
 
 /// The camera sees ±tan(30°) = ±0.577 of the plane vertically at distance
 /// 1; the grid reaches ±0.6, so it covers every pixel with a thin margin.

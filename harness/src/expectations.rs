@@ -38,7 +38,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::outcome::{Outcome, Verdict};
+use vkgate_schema::{Outcome, Verdict};
 
 /// The expectations folder a device's files live in, under `root`
 /// (normally `ci/expectations`).

@@ -9,9 +9,9 @@
 //! after the checks), `merge`, and `cargo test`'s suite all call it, and
 //! nothing else writes a verdict.
 
-use crate::outcome::{Outcome, Verdict};
-use crate::results::schema::{CaseImages, CaseKey, CaseResult, Equivalence};
 use serde::{Deserialize, Serialize};
+use vkgate_schema::{CaseImages, CaseKey, CaseResult, Equivalence};
+use vkgate_schema::{Outcome, Verdict};
 
 /// One run of a case: the worker's answer, or the parent's word that the
 /// worker died, hung or could not start. It holds no verdict.
@@ -255,16 +255,13 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 impl RunVerdict {
     /// The verdict, with flakes failing as the run's header says.
-    pub fn of(
-        results: &crate::results::schema::Results,
-        against: Option<&AgainstBases>,
-    ) -> RunVerdict {
+    pub fn of(results: &vkgate_schema::Results, against: Option<&AgainstBases>) -> RunVerdict {
         RunVerdict::of_with(results, results.header.flaky_is_failure, against)
     }
 
     /// The verdict, with flakes failing if `flaky` (`--flaky-result=fail`).
     pub fn of_with(
-        results: &crate::results::schema::Results,
+        results: &vkgate_schema::Results,
         flaky: bool,
         against: Option<&AgainstBases>,
     ) -> RunVerdict {
@@ -329,9 +326,9 @@ impl RunVerdict {
     /// 0 when it passed, 1 otherwise (SPEC: a cut-short run passed nothing).
     pub fn exit_code(&self) -> i32 {
         if self.passed() {
-            crate::exit::SUCCESS
+            vkgate_schema::exit::SUCCESS
         } else {
-            crate::exit::REGRESSION
+            vkgate_schema::exit::REGRESSION
         }
     }
 
@@ -644,7 +641,7 @@ mod tests {
     }
     #[test]
     fn exit_code_table() {
-        use crate::results::schema::{Results, RunHeader};
+        use vkgate_schema::{Results, RunHeader};
         use Verdict::*;
         // (verdict, exit with flakes passing, exit with --flaky-result=fail)
         let table = [
@@ -680,13 +677,13 @@ mod tests {
         let empty = Results::new(RunHeader::new(), vec![], 0.0);
         assert_eq!(
             RunVerdict::of_with(&empty, true, None).exit_code(),
-            crate::exit::SUCCESS
+            vkgate_schema::exit::SUCCESS
         );
     }
 
     #[test]
     fn a_cut_short_run_or_a_regression_against_bases_fails_with_its_reasons() {
-        use crate::results::schema::{Results, RunHeader};
+        use vkgate_schema::{Results, RunHeader};
         let mut r = Results::new(
             RunHeader::new(),
             vec![CaseResult::new("a", Outcome::Pass, Verdict::Pass)],

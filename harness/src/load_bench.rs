@@ -105,7 +105,7 @@ pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> CliResult {
         peak_rss_bytes: peak_rss_bytes(),
     };
     crate::outln!("{}", serde_json::to_string(&report).unwrap_or_default());
-    Ok(crate::exit::SUCCESS)
+    Ok(vkgate_schema::exit::SUCCESS)
 }
 
 /// The whole benchmark: every phase `rounds` times, interleaved.
@@ -160,7 +160,7 @@ pub fn run(mesh: &Path, rounds: u32, device: Option<&str>) -> CliResult {
     }
     let _ = std::fs::remove_dir_all(&cache);
     crate::outln!("{}", table(mesh, len, &reports));
-    Ok(crate::exit::SUCCESS)
+    Ok(vkgate_schema::exit::SUCCESS)
 }
 
 fn median(v: &mut [f64]) -> f64 {

@@ -8,10 +8,10 @@
 //! (a case failing in one of them is an old failure), and is fixed only
 //! when it failed in every base that ran it.
 
-use crate::outcome::Verdict;
-use crate::results::schema::{CaseResult, Results};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use vkgate_schema::Verdict;
+use vkgate_schema::{CaseResult, Results};
 
 /// One case whose outcome changed.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -254,8 +254,8 @@ fn write_markdown(out: &mut String, d: &OutcomeDiff, bases: usize) -> std::fmt::
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outcome::Outcome;
-    use crate::results::schema::RunHeader;
+    use vkgate_schema::Outcome;
+    use vkgate_schema::RunHeader;
 
     fn run(cases: &[(&str, Outcome, Verdict)]) -> Results {
         Results::new(

@@ -3,10 +3,10 @@
 //! did not pass is printed as it finishes; and, at the end, the list of
 //! failed cases, nextest style.
 
-use crate::outcome::Verdict;
-use crate::results::schema::{CaseResult, Results};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
+use vkgate_schema::Verdict;
+use vkgate_schema::{CaseResult, Results};
 
 pub struct Progress {
     bar: Option<ProgressBar>,
@@ -119,8 +119,8 @@ pub fn failed_list(results: &Results) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outcome::Outcome;
-    use crate::results::schema::RunHeader;
+    use vkgate_schema::Outcome;
+    use vkgate_schema::RunHeader;
 
     #[test]
     fn failed_cases_are_listed_with_their_reference_and_a_rerun() {

@@ -3,9 +3,10 @@
 //! the writer of report.html that `run` and `accuracy` share.
 
 use crate::html::{self, ReportOptions};
-use crate::results::{self, schema::Results};
+use crate::results;
 use crate::timing_compare::{self, CompareOptions};
 use std::path::{Path, PathBuf};
+use vkgate_schema::Results;
 
 /// Writes `DIR/report.html`; with bases, compares outcomes and timings,
 /// and writes the run's files again with what that found, so that every

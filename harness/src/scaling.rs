@@ -38,7 +38,7 @@ pub fn group_name(case: &Case) -> String {
 
 /// A case's name with its thread count replaced by `*`: its
 /// configuration, from its key (no name is taken apart).
-pub fn config_of(key: &crate::results::schema::CaseKey) -> String {
+pub fn config_of(key: &vkgate_schema::CaseKey) -> String {
     format!(
         "{}/{}/{}x{}/threads-*/msaa-{}/pass-{}",
         key.fixture, key.view, key.size[0], key.size[1], key.msaa, key.pass

@@ -2,11 +2,11 @@
 //! beyond the run-to-run noise ([`crate::stats::compare_runs`]), and whether
 //! any got slower by more than the gate allows.
 
-use crate::results::schema::{CaseResult, Results, RunHeader};
 use crate::stats::{self, Moved};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use thiserror::Error;
+use vkgate_schema::{CaseResult, Results, RunHeader};
 
 /// The timing metrics compared, in the order they are listed.
 pub const METRICS: [&str; 3] = ["gpu_ms", "frame_ms", "record_ms"];

@@ -10,10 +10,10 @@
 //! gate declines ("noise too large to gate") counts as neither flagged nor
 //! missed and is reported on its own.
 
-use crate::results::schema::Results;
 use crate::timing_compare::{compare_with_bases, CompareOptions, Comparison, METRICS};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use vkgate_schema::Results;
 
 /// The decisions on one metric over every comparison of one kind.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -153,9 +153,9 @@ pub fn table(c: &Calibration, injected: &str, margin: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outcome::{Outcome, Verdict};
-    use crate::results::schema::{CaseResult, CaseTimings, RunHeader, Samples};
     use crate::stats::SplitMix64;
+    use vkgate_schema::{CaseResult, CaseTimings, RunHeader, Samples};
+    use vkgate_schema::{Outcome, Verdict};
 
     fn run(median: f64, seed: u64) -> Results {
         let mut rng = SplitMix64::new(seed);

@@ -254,7 +254,7 @@ fn cycles(edges: &BTreeMap<Module, BTreeSet<Module>>) -> Vec<Vec<Module>> {
 #[test]
 fn no_module_imports_one_that_imports_it_back() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    for krate in ["harness", "renderer"] {
+    for krate in ["schema", "renderer", "harness"] {
         let edges = graph(&root.join(krate).join("src"));
         assert!(edges.len() > 5, "{krate}: the graph was not read");
         let found = cycles(&edges);
@@ -305,7 +305,7 @@ fn paths_are_read_and_a_cycle_is_found() {
 fn no_source_file_is_over_900_lines() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut long = vec![];
-    for krate in ["harness", "renderer"] {
+    for krate in ["schema", "renderer", "harness"] {
         let mut files = vec![];
         sources(&root.join(krate).join("src"), &mut files);
         for f in files {

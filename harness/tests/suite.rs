@@ -26,8 +26,8 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 use vkgate::judge::Attempts;
-use vkgate::results::CaseResult;
 use vkgate::runner::{verdict, RunOptions, Runner};
+use vkgate_schema::CaseResult;
 
 /// The runner, and each case's result once some test has run it.
 struct Shared {

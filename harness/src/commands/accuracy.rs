@@ -2,11 +2,11 @@
 
 use super::ProfileArgs;
 use super::{split_args, CliResult, CommandError};
-use crate::exit;
 use crate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, Validation};
+use vkgate_schema::exit;
 
 pub(crate) fn accuracy(
     args: &[String],

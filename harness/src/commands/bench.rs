@@ -121,7 +121,7 @@ pub(crate) fn bench(
                     // the bench, with Table 2 still written.
                     crate::errln!("vkgate: {group}: interleaved speedup not measured: {e}");
                     table += &format!("\n## Speedup, interleaved: {group}\n\nNot measured: {e}\n");
-                    code = code.max(crate::exit::REGRESSION);
+                    code = code.max(vkgate_schema::exit::REGRESSION);
                 }
             }
         }

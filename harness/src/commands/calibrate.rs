@@ -4,11 +4,11 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{check_selection, split_args, CliResult, CommandError};
-use crate::exit;
 use crate::runner::{self, Runner};
 use crate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+use vkgate_schema::exit;
 
 pub(crate) fn calibrate(
     args: &[String],

@@ -2,8 +2,8 @@
 
 use super::CliResult;
 use super::ProfileArgs;
-use crate::exit;
 use vkgate_renderer::{DeviceChoice, Instance, Validation};
+use vkgate_schema::exit;
 
 pub(crate) fn devices(json: bool, profile: &ProfileArgs) -> CliResult {
     let target = profile.load()?;

@@ -1,10 +1,10 @@
 //! `vkgate envelope`: build the envelopes beside the references, or check them (`--check`).
 
 use super::{check_selection, split_args, CliResult, CommandError};
-use crate::exit;
 use crate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+use vkgate_schema::exit;
 
 /// `vkgate envelope --check`: the envelopes of the suite's references
 /// folder (or `--references`), checked as a run loads them.

@@ -1,9 +1,9 @@
 //! `vkgate gen-mesh`: the seed-scale fixture.
 
 use super::{CliResult, CommandError};
-use crate::exit;
 use std::path::Path;
 use std::time::Instant;
+use vkgate_schema::exit;
 
 pub(crate) fn gen_mesh(vertices: u64, out: &Path, texture_size: u32) -> CliResult {
     let start = Instant::now();

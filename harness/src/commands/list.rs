@@ -2,8 +2,8 @@
 
 use super::SelectArgs;
 use super::{check_selection, split_args, CliResult};
-use crate::exit;
 use crate::suite::{Filter, LoadOptions, Shard, Suite};
+use vkgate_schema::exit;
 
 pub(crate) fn list(a: &SelectArgs) -> CliResult {
     let (suite_path, filters) = split_args(&a.args);

@@ -14,11 +14,11 @@ pub mod render;
 pub mod run;
 pub mod worker;
 
-use crate::exit;
 use crate::runner;
 use crate::suite::Shard;
 use clap::Args;
 use std::path::{Path, PathBuf};
+use vkgate_schema::exit;
 
 #[derive(Args, Debug, Clone)]
 pub struct SelectArgs {

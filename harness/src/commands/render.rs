@@ -1,13 +1,13 @@
 //! `vkgate render`: one case, or any mesh file, to a PNG.
 
 use super::{parse_injections, CliResult, CommandError, MAX_REPEAT};
-use crate::exit;
 use crate::runner::{self};
 use crate::suite::{Resolution, Suite};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, PassKind, Validation};
+use vkgate_schema::exit;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {

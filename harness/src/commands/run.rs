@@ -2,12 +2,12 @@
 
 use super::{check_selection, parse_injections, split_args, CliResult, CommandError, MAX_REPEAT};
 use super::{ProfileArgs, SelectArgs};
-use crate::exit;
 use crate::runner::{RunOptions, Runner};
 use crate::suite::Shard;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+use vkgate_schema::exit;
 
 /// What a flake (a failure a rerun did not reproduce) counts as.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -223,7 +223,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         crate::count(counts.total, "case"),
         results.wall_ms / 1e3,
         harness,
-        crate::results::VERDICTS
+        vkgate_schema::VERDICTS
             .iter()
             .map(|v| (v, counts.verdict(*v)))
             .filter(|(_, n)| *n > 0)

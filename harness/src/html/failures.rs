@@ -8,11 +8,11 @@
 //! case; and every case of the group.
 
 use super::esc;
-use crate::outcome::Verdict;
 use crate::results::rerun::rerun_command;
-use crate::results::schema::{CaseResult, Results};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use vkgate_schema::Verdict;
+use vkgate_schema::{CaseResult, Results};
 
 /// The verdicts the section lists, worst first.
 const LISTED: [Verdict; 4] = [

@@ -36,12 +36,12 @@ pub use crate::timing_compare::{
 };
 pub use names::CaseName;
 
-use crate::results::schema::{CaseResult, Results, VERDICTS};
 use crate::stats::{self, Moved, Summary};
 use crate::timing_compare::{change, num3};
 use charts::{Line, Point, Span};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
+use vkgate_schema::{CaseResult, Results, VERDICTS};
 
 /// The accuracy metrics of the speed-against-accuracy section, preferred
 /// first: a case's error against a ground-truth image.
@@ -235,7 +235,7 @@ fn write_verdict_banner(
     run: &Results,
     against: Option<&crate::judge::AgainstBases>,
 ) -> std::fmt::Result {
-    use crate::outcome::Verdict;
+    use vkgate_schema::Verdict;
     let c = run.counts();
     let verdict = crate::judge::RunVerdict::of(run, against);
     let failed = !verdict.passed();

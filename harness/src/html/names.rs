@@ -38,8 +38,8 @@ impl CaseName {
     /// (accuracy points such as `mask/front/256x256/msaa-4/scale-0.5`), by
     /// taking the name apart leniently.
     ///
-    /// [`CaseKey`]: crate::results::schema::CaseKey
-    pub fn of(c: &crate::results::schema::CaseResult) -> CaseName {
+    /// [`CaseKey`]: vkgate_schema::CaseKey
+    pub fn of(c: &vkgate_schema::CaseResult) -> CaseName {
         match &c.key {
             Some(k) => CaseName {
                 fixture: k.fixture.clone(),

@@ -17,7 +17,7 @@ fn enough_chunks(c: &CaseResult, threads: u32) -> bool {
 
 /// The timeline's rows (a thread each, in the order they first appear,
 /// labelled with its chunk count) and its bars (a piece each).
-fn thread_rows(spans: &[crate::results::schema::ThreadSpan]) -> (Vec<String>, Vec<Span>) {
+fn thread_rows(spans: &[vkgate_schema::ThreadSpan]) -> (Vec<String>, Vec<Span>) {
     let mut order: Vec<&str> = vec![];
     let mut chunks: Vec<u32> = vec![];
     let bars = spans

@@ -2,12 +2,12 @@
 //! asserted: every figure comes from hand-made results.
 
 use super::*;
-use crate::outcome::{Outcome, Verdict};
-use crate::results::schema::{
+use crate::stats::SplitMix64;
+use vkgate_schema::{
     AttachmentBytes, CaseImages, CaseTimings, DeviceInfo, HostInfo, RunHeader, Samples, ThreadSpan,
     ValidationInfo,
 };
-use crate::stats::SplitMix64;
+use vkgate_schema::{Outcome, Verdict};
 
 fn header() -> RunHeader {
     let mut h = RunHeader::new();

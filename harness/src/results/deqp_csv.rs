@@ -4,8 +4,8 @@
 //! `Timeout`, `Skip`, `Flake`, `KnownFlake`, `ExpectedFail`,
 //! `UnexpectedPass`); the duration in seconds.
 
-use super::schema::{CaseResult, Results};
-use crate::outcome::{Outcome, Verdict};
+use vkgate_schema::{CaseResult, Results};
+use vkgate_schema::{Outcome, Verdict};
 
 fn status(c: &CaseResult) -> &'static str {
     match c.verdict {
@@ -42,7 +42,7 @@ pub fn render(results: &Results) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::results::schema::RunHeader;
+    use vkgate_schema::RunHeader;
 
     #[test]
     fn deqp_runner_statuses_and_seconds() {

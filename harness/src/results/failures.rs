@@ -6,9 +6,9 @@
 //! the next time it passes, so flakes are listed as comments for
 //! `flakes.txt` instead.
 
-use super::schema::Results;
-use crate::outcome::Verdict;
 use std::fmt::Write;
+use vkgate_schema::Results;
+use vkgate_schema::Verdict;
 
 /// How the message of a case that hit an internal error of vkgate starts.
 pub const INTERNAL_ERROR: &str = "internal error";
@@ -70,8 +70,8 @@ pub fn render(results: &Results) -> String {
 #[cfg(test)]
 mod internal_tests {
     use super::*;
-    use crate::outcome::Outcome;
-    use crate::results::schema::{CaseResult, RunHeader};
+    use vkgate_schema::Outcome;
+    use vkgate_schema::{CaseResult, RunHeader};
 
     #[test]
     fn an_internal_error_is_never_suggested_for_fails_csv() {

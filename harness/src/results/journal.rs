@@ -21,18 +21,17 @@
 //! with a warning naming its line and byte offset, and keeps the records
 //! after it.
 
-use super::schema::{CaseResult, RunHeader, VerdictRecord};
 use super::{
     sync_dir, ResultsError, FAILURES_FILE, JOURNAL_FILE, JUNIT_FILE, RESULTS_CSV_FILE,
     RESULTS_FILE, SUMMARY_FILE,
 };
-use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fmt;
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use vkgate_schema::{CaseResult, JournalLine, JournalLineRef, RunHeader, VerdictRecord};
 
 /// What a run writes at its end, made stale by a new journal.
 const FINAL_FILES: [&str; 6] = [
@@ -43,24 +42,6 @@ const FINAL_FILES: [&str; 6] = [
     RESULTS_CSV_FILE,
     "report.html",
 ];
-
-/// One line of the journal.
-#[derive(Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-enum Line {
-    Header(RunHeader),
-    Case(CaseResult),
-    Verdict(VerdictRecord),
-}
-
-/// The borrowed form, so that appending does not clone the case.
-#[derive(Serialize)]
-#[serde(rename_all = "kebab-case")]
-enum LineRef<'a> {
-    Header(&'a RunHeader),
-    Case(&'a CaseResult),
-    Verdict(&'a VerdictRecord),
-}
 
 /// An open journal. `append` takes `&self`, so worker threads may share one.
 #[derive(Debug)]
@@ -101,7 +82,7 @@ impl Journal {
             path,
             file: Mutex::new((file, 0)),
         };
-        journal.write_line(&LineRef::Header(header))?;
+        journal.write_line(&JournalLineRef::Header(header))?;
         sync_dir(dir);
         Ok(journal)
     }
@@ -117,7 +98,7 @@ impl Journal {
 
     /// Appends a finished case; it is on disk when this returns.
     pub fn append(&self, case: &CaseResult) -> Result<(), ResultsError> {
-        self.write_line(&LineRef::Case(case))
+        self.write_line(&JournalLineRef::Case(case))
     }
 
     /// Appends the parent's judgements of cases appended earlier, in one
@@ -126,7 +107,7 @@ impl Journal {
         if verdicts.is_empty() {
             return Ok(());
         }
-        let lines: Vec<LineRef> = verdicts.iter().map(LineRef::Verdict).collect();
+        let lines: Vec<JournalLineRef> = verdicts.iter().map(JournalLineRef::Verdict).collect();
         self.write_lines(&lines)
     }
 
@@ -134,13 +115,13 @@ impl Journal {
         &self.path
     }
 
-    fn write_line(&self, line: &LineRef<'_>) -> Result<(), ResultsError> {
+    fn write_line(&self, line: &JournalLineRef<'_>) -> Result<(), ResultsError> {
         self.write_lines(std::slice::from_ref(line))
     }
 
     /// Writes `lines` and syncs once; a failure cuts the file back to its
     /// last whole line, so none of them is half there.
-    fn write_lines(&self, lines: &[LineRef<'_>]) -> Result<(), ResultsError> {
+    fn write_lines(&self, lines: &[JournalLineRef<'_>]) -> Result<(), ResultsError> {
         let mut bytes = vec![];
         for line in lines {
             serde_json::to_writer(&mut bytes, line).map_err(|source| ResultsError::Serialize {
@@ -294,7 +275,7 @@ fn parse_journal(
                 line: n,
             })
             .and_then(|text| {
-                serde_json::from_str::<Line>(text).map_err(|source| ResultsError::Parse {
+                JournalLine::parse(text).map_err(|source| ResultsError::Parse {
                     path: path.to_owned(),
                     line: n,
                     source,
@@ -340,26 +321,26 @@ fn parse_journal(
             Err(e) => return Err(e),
         };
         match (line, &header) {
-            (Line::Header(h), None) => header = Some(h),
-            (Line::Header(_), Some(_)) => {
+            (JournalLine::Header(h), None) => header = Some(h),
+            (JournalLine::Header(_), Some(_)) => {
                 return Err(ResultsError::SecondHeader {
                     path: path.to_owned(),
                     line: n,
                 })
             }
-            (Line::Case(_) | Line::Verdict(_), None) => {
+            (JournalLine::Case(_) | JournalLine::Verdict(_), None) => {
                 return Err(ResultsError::MissingHeader {
                     path: path.to_owned(),
                     detail: format!("line {n} is a case"),
                 })
             }
-            (Line::Verdict(v), Some(_)) => {
+            (JournalLine::Verdict(v), Some(_)) => {
                 // The parent's judgement of a case journaled earlier.
                 if let Some(&i) = index.get(&v.name) {
                     v.apply(&mut cases[i]);
                 }
             }
-            (Line::Case(case), Some(_)) => {
+            (JournalLine::Case(case), Some(_)) => {
                 seen_on.entry(case.name.clone()).or_default().push(n);
                 match index.get(&case.name) {
                     Some(&i) => cases[i] = case,

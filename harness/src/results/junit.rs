@@ -13,15 +13,15 @@
 //!
 //! Reruns of a regression are `<rerunFailure>`/`<rerunError>` entries.
 
-use super::schema::{CaseResult, Results};
 use super::WriteOptions;
-use crate::outcome::{Outcome, Verdict};
 use quick_junit::{
     NonSuccessKind, Property, Report, SerializeError, TestCase, TestCaseStatus, TestRerun,
     TestSuite,
 };
 use std::collections::BTreeMap;
 use std::time::Duration;
+use vkgate_schema::{CaseResult, Results};
+use vkgate_schema::{Outcome, Verdict};
 
 /// How cases are grouped into `<testsuite>`s.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -90,7 +90,7 @@ fn with_message(mut status: TestCaseStatus, case: &CaseResult, prefix: &str) -> 
 fn test_case(
     case: &CaseResult,
     flaky_is_failure: bool,
-    header: &super::schema::RunHeader,
+    header: &vkgate_schema::RunHeader,
     run_folder: Option<&std::path::Path>,
 ) -> TestCase {
     let mut note: Option<String> = None;
@@ -170,7 +170,7 @@ fn test_case(
 
 /// The text of a `<failure>`/`<error>`: the message, where its pictures
 /// are, and the command that draws the case again.
-fn failure_body(case: &CaseResult, header: &super::schema::RunHeader) -> String {
+fn failure_body(case: &CaseResult, header: &vkgate_schema::RunHeader) -> String {
     let mut lines = vec![];
     if !case.message.is_empty() {
         lines.push(case.message.clone());

@@ -1,8 +1,8 @@
 //! `vkgate merge`: the results of shards of one run, made one.
 
-use super::schema::{Results, RunHeader};
 use std::collections::HashMap;
 use thiserror::Error;
+use vkgate_schema::{Results, RunHeader};
 
 /// Why shards could not be merged.
 #[derive(Debug, Error, PartialEq, Eq)]

@@ -20,7 +20,6 @@ pub mod journal;
 pub mod junit;
 pub mod merge;
 pub mod rerun;
-pub mod schema;
 pub mod summary;
 
 #[cfg(test)]
@@ -28,7 +27,7 @@ mod tests;
 
 pub use journal::{read_journal, Journal, JournalWarning, JournalWarnings};
 pub use merge::{merge, merge_labelled, MergeError};
-pub use schema::*;
+use vkgate_schema::{CaseKey, CaseResult, Results};
 
 use std::fs::{self, File};
 use std::io::{self, Write};

@@ -3,8 +3,8 @@
 //! failure groups, in junit.xml's failure bodies and at the end of a run,
 //! so it must work as printed.
 
-use super::schema::RunHeader;
 use std::path::Path;
+use vkgate_schema::RunHeader;
 
 /// `vkgate run SUITE --exact CASE --device D [--references R]
 /// [--no-validation] [--inject K]… --out rerun-DIR`.

@@ -6,11 +6,11 @@
 //! reason, and time.
 
 use super::junit::attempts_text;
-use super::schema::{CaseResult, Results, VERDICTS};
 use super::WriteOptions;
-use crate::outcome::{Outcome, Verdict};
 use std::collections::BTreeMap;
 use std::fmt::Write;
+use vkgate_schema::{CaseResult, Results, VERDICTS};
+use vkgate_schema::{Outcome, Verdict};
 
 /// How many case names a skip reason lists before "… and N more".
 const SKIP_NAMES_LISTED: usize = 20;

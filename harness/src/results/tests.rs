@@ -2,13 +2,13 @@
 //! crash safety, atomic writes, loading and merging.
 
 use super::*;
-use crate::outcome::{Outcome, Verdict};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
+use vkgate_schema::*;
 
 /// A folder under the system temp dir, removed when dropped.
 struct TempDir(PathBuf);
@@ -661,7 +661,7 @@ fn outcome() -> impl Strategy<Value = Outcome> {
 }
 
 fn verdict() -> impl Strategy<Value = Verdict> {
-    prop::sample::select(schema::VERDICTS.to_vec())
+    prop::sample::select(VERDICTS.to_vec())
 }
 
 fn timings() -> impl Strategy<Value = CaseTimings> {

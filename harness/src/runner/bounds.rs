@@ -5,10 +5,10 @@
 //! shared machines they are reported; with `gate` they fail their case.
 
 use crate::judge::Findings;
-use crate::outcome::Outcome;
-use crate::results::schema::CaseResult;
 use crate::stats::{self, BoundVerdict, Measured};
 use crate::suite::{Bound, DeviceClass, Limit, Metric, Suite};
+use vkgate_schema::CaseResult;
+use vkgate_schema::Outcome;
 
 /// Minimum effect beyond a bound before it fails: 5 %.
 pub const MIN_EFFECT: f64 = 0.05;
@@ -163,9 +163,9 @@ pub fn not_evaluated(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::results::schema::{CaseTimings, Samples};
     use crate::suite::LoadOptions;
     use std::path::Path;
+    use vkgate_schema::{CaseTimings, Samples};
 
     const SUITE: &str = r#"
 [defaults]
@@ -183,7 +183,7 @@ min_cores = 4
 "#;
 
     fn case(name: &str, record: &[f64]) -> CaseResult {
-        let mut r = CaseResult::new(name, Outcome::Pass, crate::outcome::Verdict::Pass);
+        let mut r = CaseResult::new(name, Outcome::Pass, vkgate_schema::Verdict::Pass);
         r.timings = Some(CaseTimings {
             samples: Some(Samples {
                 record_ms: record.to_vec(),
@@ -239,7 +239,7 @@ min_cores = 4
         let gated = run(&slow, 16, true);
         assert_eq!(gated[1].outcome, Outcome::Fail);
         assert_eq!(gated[1].attempts, vec![Outcome::Fail]);
-        assert_eq!(gated[1].verdict, crate::outcome::Verdict::Regression);
+        assert_eq!(gated[1].verdict, vkgate_schema::Verdict::Regression);
         assert!(
             gated[1].message.starts_with("timing: "),
             "{}",

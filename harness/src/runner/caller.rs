@@ -14,11 +14,11 @@
 use super::process::Answer;
 use super::{Runner, Slot};
 use crate::judge::{judge, Attempt, Attempts, Findings};
-use crate::outcome::Outcome;
-use crate::results::schema::CaseResult;
 use crate::suite::Case;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
+use vkgate_schema::CaseResult;
+use vkgate_schema::Outcome;
 
 /// A caller's worker between cases, and what it was sent ahead.
 #[derive(Default)]

@@ -5,9 +5,7 @@
 use super::render_config::{self, SceneSpec};
 use crate::compare::{self, Comparison};
 use crate::judge::Attempt;
-use crate::outcome::Outcome;
 use crate::references::{override_dir, reference_path};
-use crate::results::schema::{AttachmentBytes, CaseResult, CaseTimings, Samples, ThreadSpan};
 use crate::suite::{Case, FaultKind, Suite};
 use image::RgbaImage;
 use std::collections::HashMap;
@@ -17,6 +15,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use vkgate_renderer::scene::Aabb;
 use vkgate_renderer::{RenderError, Renderer, SceneId};
+use vkgate_schema::Outcome;
+use vkgate_schema::{AttachmentBytes, CaseResult, CaseTimings, Samples, ThreadSpan};
 
 /// Where a worker reads references and writes artifacts, and how it renders.
 #[derive(Clone, Debug)]
@@ -486,8 +486,8 @@ fn provenance_notes(
 }
 
 /// This host, read once.
-fn host() -> &'static crate::results::schema::HostInfo {
-    static HOST: std::sync::OnceLock<crate::results::schema::HostInfo> = std::sync::OnceLock::new();
+fn host() -> &'static vkgate_schema::HostInfo {
+    static HOST: std::sync::OnceLock<vkgate_schema::HostInfo> = std::sync::OnceLock::new();
     HOST.get_or_init(super::header::host_info)
 }
 
@@ -595,7 +595,7 @@ pub(crate) fn write_artifacts(
 pub(crate) fn write_artifacts_of(
     out: &Path,
     name: &str,
-    images: &mut crate::results::schema::CaseImages,
+    images: &mut vkgate_schema::CaseImages,
     actual: &RgbaImage,
     reference: Option<&RgbaImage>,
     diff: Option<&RgbaImage>,

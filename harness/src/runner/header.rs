@@ -2,8 +2,8 @@
 //! results from different machines and runs can be told apart and compared.
 
 use super::Runner;
-use crate::results::schema::{DeviceInfo, ExpectationsInfo, HostInfo, RunHeader, ValidationInfo};
 use vkgate_renderer::Validation;
+use vkgate_schema::{DeviceInfo, ExpectationsInfo, HostInfo, RunHeader, ValidationInfo};
 
 /// The commit vkgate was built from (or "unknown").
 pub const COMMIT: &str = env!("VKGATE_COMMIT");

@@ -19,8 +19,6 @@ pub mod worker;
 
 use crate::expectations::Expectations;
 use crate::judge::{Attempts, Findings};
-use crate::outcome::Outcome;
-use crate::results::schema::{CaseResult, Results, RunHeader};
 use crate::results::{self, journal::Journal};
 use crate::suite::{Case, Filter, LoadOptions, Shard, Suite};
 pub use caller::Caller;
@@ -31,6 +29,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use vkgate_renderer::{DeviceChoice, DeviceInfo, Instance, PassKind, Validation};
+use vkgate_schema::Outcome;
+use vkgate_schema::{CaseResult, Results, RunHeader};
 
 /// Everything `vkgate run` (and the `cargo test` harness) can be told.
 #[derive(Clone, Debug)]
@@ -104,7 +104,7 @@ impl RunOptions {
 
 /// `run-YYYYMMDD-HHMMSS` in UTC.
 pub fn default_run_name() -> String {
-    let stamp = results::format_rfc3339(std::time::SystemTime::now());
+    let stamp = vkgate_schema::format_rfc3339(std::time::SystemTime::now());
     let digits: String = stamp
         .chars()
         .filter(|c| c.is_ascii_digit())

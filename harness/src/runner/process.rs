@@ -315,7 +315,7 @@ fn describe_exit(s: ExitStatus) -> String {
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
-    use crate::outcome::Outcome;
+    use vkgate_schema::Outcome;
 
     fn line(reply: &Reply) -> String {
         format!("{PREFIX}{}", encode(reply))

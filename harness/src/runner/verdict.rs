@@ -9,12 +9,12 @@
 
 use crate::compare;
 use crate::judge::{judge, Attempts, Expected, Findings};
-use crate::outcome::Outcome;
-pub use crate::results::schema::VerdictRecord;
-use crate::results::schema::{CaseResult, Equivalence};
 use std::collections::BTreeMap;
 use std::path::Path;
 use vkgate_renderer::PassKind;
+use vkgate_schema::Outcome;
+pub use vkgate_schema::VerdictRecord;
+use vkgate_schema::{CaseResult, Equivalence};
 
 /// Which cases must draw one picture: fixture, view, size and MSAA, within
 /// the plain or the post-processed family. Threads and the pass
@@ -26,7 +26,7 @@ fn group_of(c: &CaseResult) -> Option<(String, bool)> {
 
 /// [`group_of`] for a case's key: the picture group and whether it is
 /// the post-processed family.
-pub fn group_of_key(key: &crate::results::schema::CaseKey) -> Option<(String, bool)> {
+pub fn group_of_key(key: &vkgate_schema::CaseKey) -> Option<(String, bool)> {
     let pass: PassKind = key.pass.parse().ok()?;
     Some((key.picture_group(), pass.is_post()))
 }
@@ -48,7 +48,7 @@ fn is_canonical(c: &CaseResult) -> bool {
 /// `two-pass` (sampled) pictures differ by one step at ~0.5 % of pixels.
 /// Members on the same path as their anchor must match bit for bit;
 /// thread counts always share the path.
-fn path_of(key: &crate::results::schema::CaseKey) -> &'static str {
+fn path_of(key: &vkgate_schema::CaseKey) -> &'static str {
     match key.pass.as_str() {
         "two-pass" => "sampled post",
         "subpass" => "input-attachment post",

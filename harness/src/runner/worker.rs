@@ -24,7 +24,7 @@ pub fn fatal(why: &str) -> i32 {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{PREFIX}{}", encode(&Reply::Fatal(why.to_owned())));
     let _ = out.flush();
-    crate::exit::WORKER_FATAL
+    vkgate_schema::exit::WORKER_FATAL
 }
 
 /// Runs the worker loop on stdin/stdout; returns the process exit code.
@@ -43,7 +43,7 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         Ok(s) => s,
         Err(e) => {
             send(&Reply::Fatal(e.to_string()));
-            return crate::exit::WORKER_FATAL;
+            return vkgate_schema::exit::WORKER_FATAL;
         }
     };
     let renderer = match Renderer::with_options(&args.device, args.validation, args.device_options)
@@ -51,7 +51,7 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         Ok(r) => r,
         Err(e) => {
             send(&Reply::Fatal(format!("cannot create the device: {e}")));
-            return crate::exit::WORKER_FATAL;
+            return vkgate_schema::exit::WORKER_FATAL;
         }
     };
     send(&Reply::Ready {
@@ -73,19 +73,19 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
                 return;
             }
         }
-        exit_now(crate::exit::WORKER_ORPHANED);
+        exit_now(vkgate_schema::exit::WORKER_ORPHANED);
     });
     for line in requests {
         let req: Request = match serde_json::from_str(&line) {
             Ok(r) => r,
             Err(e) => {
                 send(&Reply::Fatal(format!("bad request {line:?}: {e}")));
-                return crate::exit::WORKER_FATAL;
+                return vkgate_schema::exit::WORKER_FATAL;
             }
         };
         let Some(case) = suite.case(&req.case) else {
             send(&Reply::Fatal(format!("no case named {}", req.case)));
-            return crate::exit::WORKER_FATAL;
+            return vkgate_schema::exit::WORKER_FATAL;
         };
         let (result, after) = exec.run(&suite, case, req.attempt);
         send(&Reply::Result {
@@ -96,7 +96,7 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
             // The device is lost or a frame wait timed out: the GPU may still
             // use what the renderer holds, so nothing is destroyed (no Drop,
             // no atexit handler of the driver): the reply is out, leave now.
-            exit_now(crate::exit::WORKER_DEVICE_GONE);
+            exit_now(vkgate_schema::exit::WORKER_DEVICE_GONE);
         }
     }
     0

@@ -165,8 +165,8 @@ impl Case {
     }
 
     /// The case's axes as the results record them.
-    pub fn key(&self) -> crate::results::CaseKey {
-        crate::results::CaseKey::new(
+    pub fn key(&self) -> vkgate_schema::CaseKey {
+        vkgate_schema::CaseKey::new(
             self.fixture.name.as_str(),
             self.view.name.as_str(),
             [self.width, self.height],

@@ -7,8 +7,11 @@
 //!   breaks readers bumps [`SCHEMA_VERSION`];
 //! - readers ignore fields they do not know, and every field added after
 //!   version 1 has a serde default, so older files still read;
-//! - types are `#[non_exhaustive]`: crates outside vkgate read them, and
-//!   build them only through the constructors.
+//! - the on-disk format is the contract. The Rust types are not
+//!   `#[non_exhaustive]`, because vkgate, in another crate, writes them
+//!   with struct literals; a reader outside vkgate should match them with
+//!   `..` and build them with the constructors or `..Default::default()`,
+//!   so that an added field does not break it.
 //!
 //! Times are milliseconds as `f64` unless the name says otherwise; paths are
 //! relative to the run folder, with `/` separators.
@@ -28,7 +31,6 @@ pub const SCHEMA_VERSION: u32 = 2;
 /// Everything known about a run before its first case: what ran, where, how.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct RunHeader {
     pub schema_version: u32,
     /// `CARGO_PKG_VERSION` of the vkgate that ran.
@@ -114,7 +116,6 @@ impl RunHeader {
 /// The Vulkan device a run used.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct DeviceInfo {
     /// `VkPhysicalDeviceProperties::deviceName`.
     pub name: String,
@@ -144,7 +145,6 @@ impl DeviceInfo {
 /// Whether the validation layers watched the run.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct ValidationInfo {
     pub enabled: bool,
     /// Synchronisation validation on.
@@ -172,7 +172,6 @@ impl ValidationInfo {
 /// The machine the run was on.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct HostInfo {
     pub cpu: String,
     /// The vector instruction sets the CPU offers, of those a CPU Vulkan
@@ -190,7 +189,6 @@ pub struct HostInfo {
 /// Which expectations judged the run.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct ExpectationsInfo {
     /// `ci/expectations/<device>` as looked up (found or not).
     pub device_folder: Option<String>,
@@ -200,7 +198,6 @@ pub struct ExpectationsInfo {
 
 /// One finished case.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
 pub struct CaseResult {
     /// `fixture/view/WxH/threads-N/msaa-M/pass-P`.
     pub name: String,
@@ -303,7 +300,6 @@ impl CaseResult {
 /// The axes of a case: one point of fixture × view × size × threads × MSAA
 /// × pass configuration.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[non_exhaustive]
 pub struct CaseKey {
     /// May hold slashes (`fault/wrong-image`).
     pub fixture: String,
@@ -363,7 +359,6 @@ impl CaseKey {
 /// Attachment traffic of one frame, from the load/store model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct AttachmentBytes {
     pub loaded: u64,
     pub stored: u64,
@@ -378,7 +373,6 @@ impl AttachmentBytes {
 /// Where a case's pictures were written, relative to the run folder.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct CaseImages {
     /// The case's picture, kept for every case that drew one, so that the
     /// parent (and `merge`) can compare equivalence groups across workers.
@@ -393,7 +387,6 @@ pub struct CaseImages {
 /// configuration.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct Equivalence {
     /// The other case's name.
     pub against: String,
@@ -414,7 +407,6 @@ impl Equivalence {
 /// Where a case's time went. Milliseconds.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct CaseTimings {
     /// The scene's upload, on the case that loaded it; `None` when the
     /// scene came from the worker's cache (its upload was another case's).
@@ -453,7 +445,6 @@ pub struct CaseTimings {
 /// What one recording thread did.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct ThreadSpan {
     /// OS thread id.
     pub thread: String,
@@ -489,7 +480,6 @@ impl ThreadSpan {
 /// Raw samples of repeated frames, one entry per frame.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-#[non_exhaustive]
 pub struct Samples {
     pub gpu_ms: Vec<f64>,
     pub frame_ms: Vec<f64>,
@@ -503,7 +493,6 @@ pub struct Samples {
 
 /// A whole run: `results.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
 pub struct Results {
     pub header: RunHeader,
     pub cases: Vec<CaseResult>,
@@ -528,7 +517,6 @@ pub struct Results {
 /// How many cases ended in each outcome and each verdict. Every outcome and
 /// verdict has an entry, zero or not.
 #[derive(Clone, Debug, PartialEq, Eq)]
-#[non_exhaustive]
 pub struct Counts {
     pub total: usize,
     pub outcomes: BTreeMap<Outcome, usize>,
@@ -688,7 +676,6 @@ mod float_map {
 
 /// What the parent's checks may change in a case, journaled after them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
 pub struct VerdictRecord {
     pub name: String,
     pub outcome: Outcome,
