@@ -256,7 +256,10 @@ fn no_module_imports_one_that_imports_it_back() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for krate in ["schema", "renderer", "harness"] {
         let edges = graph(&root.join(krate).join("src"));
-        assert!(edges.len() > 5, "{krate}: the graph was not read");
+        // Modules that import another: two in the small schema crate
+        // (journal and records), many in the others.
+        let least = if krate == "schema" { 2 } else { 6 };
+        assert!(edges.len() >= least, "{krate}: the graph was not read");
         let found = cycles(&edges);
         assert!(
             found.is_empty(),
