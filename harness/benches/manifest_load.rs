@@ -6,7 +6,7 @@
 //! MB staying flat is what "linear" means. Absolute times are this machine's.
 
 use std::time::Instant;
-use vkgate::suite::{LoadOptions, Suite};
+use vkgate::gate::suite::{LoadOptions, Suite};
 /// The binary's allocator (harness/src/main.rs says why).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

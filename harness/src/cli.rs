@@ -30,7 +30,7 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "BYTES")]
     pub max_mesh_bytes: Option<u64>,
     /// The most cases a manifest may expand to (checked before expanding).
-    #[arg(long, global = true, value_name = "N", default_value_t = crate::suite::MAX_CASES)]
+    #[arg(long, global = true, value_name = "N", default_value_t = crate::gate::suite::MAX_CASES)]
     pub max_cases: usize,
     /// The mesh cache's folder (default $XDG_CACHE_HOME/vkgate/meshes, else
     /// ~/.cache/vkgate/meshes): loaded scenes with their decoded textures,
@@ -255,11 +255,13 @@ pub enum Command {
 pub fn main_with(cli: Cli) -> i32 {
     vkgate_renderer::scene::confine::allow_outside_paths(cli.allow_outside_paths);
     vkgate_renderer::scene::set_max_mesh_bytes(cli.max_mesh_bytes.unwrap_or(0));
-    crate::suite::set_max_cases(cli.max_cases);
-    crate::mesh_cache::configure(if cli.no_cache {
+    crate::gate::suite::set_max_cases(cli.max_cases);
+    crate::gate::mesh_cache::configure(if cli.no_cache {
         None
     } else {
-        cli.cache.clone().or_else(crate::mesh_cache::default_dir)
+        cli.cache
+            .clone()
+            .or_else(crate::gate::mesh_cache::default_dir)
     });
     let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
         Command::Devices { json, profile } => commands::devices::devices(json, &profile),
@@ -272,10 +274,10 @@ pub fn main_with(cli: Cli) -> i32 {
             dry_run,
             r#override,
             allow_partial,
-        } => crate::bless::bless(
+        } => crate::gate::bless::bless(
             &dir,
             references.as_deref(),
-            crate::bless::BlessOptions {
+            crate::gate::bless::BlessOptions {
                 dry_run,
                 override_reason: r#override.as_deref(),
                 allow_partial,
@@ -287,13 +289,16 @@ pub fn main_with(cli: Cli) -> i32 {
             bases,
             allow_mismatch,
             calibration,
-        } => crate::run_folder::report(&dir, &bases, allow_mismatch, calibration.as_deref())
-            .map_err(CommandError::usage),
+        } => {
+            crate::writers::run_folder::report(&dir, &bases, allow_mismatch, calibration.as_deref())
+                .map_err(CommandError::usage)
+        }
         Command::Merge {
             dirs,
             out,
             allow_mismatch,
-        } => crate::run_folder::merge(&dirs, &out, allow_mismatch).map_err(CommandError::usage),
+        } => crate::writers::run_folder::merge(&dirs, &out, allow_mismatch)
+            .map_err(CommandError::usage),
         Command::Bench {
             suite,
             repeat,
@@ -350,8 +355,10 @@ pub fn main_with(cli: Cli) -> i32 {
             device,
             phase,
         } => match phase {
-            Some(p) => crate::load_bench::run_phase(&mesh, &p, device.as_deref()),
-            None => crate::load_bench::run(&mesh, rounds, device.as_deref()),
+            Some(p) => crate::measure::load_bench::run_phase(&mesh, &p, device.as_deref())
+                .map_err(Into::into),
+            None => crate::measure::load_bench::run(&mesh, rounds, device.as_deref())
+                .map_err(Into::into),
         },
         Command::Worker(a) => Ok(commands::worker::worker(a)),
     };

@@ -30,35 +30,24 @@ pub fn count(n: usize, singular: &str) -> String {
     }
 }
 
-pub mod accuracy;
-pub mod bench;
-pub mod bless;
-pub mod calibrate;
-pub mod ceiling;
+/// The gate: the suite, the runner and its workers, the comparison, the
+/// expectations and the one judge; the references it compares with (bless,
+/// envelopes).
+pub mod gate;
+/// Measuring commands: benches, floors, ceilings, scaling, the timing gate
+/// and its statistics, the load bench, accuracy and calibration.
+pub mod measure;
+/// The run's records on disk: the journal, results.json, merge.
+pub mod results;
+/// Writers of what people read: report.html, summary.md, junit.xml, the CSVs,
+/// the outcome diff and the rerun command.
+pub mod writers;
+
+/// The command line: clap definitions and the dispatch, then one file per
+/// subcommand.
 pub mod cli;
 pub mod commands;
-pub mod compare;
-pub mod draw_cost;
-pub mod envelope_audit;
-pub mod envelope_build;
 pub mod error_text;
-pub mod expectations;
-pub mod gen_mesh;
-pub mod html;
-pub mod judge;
-pub mod load_bench;
-pub mod mesh_cache;
-pub mod outcome_diff;
-pub mod profile;
-pub mod progress;
-pub mod references;
-pub mod render_timings;
-pub mod results;
-pub mod run_folder;
-pub mod runner;
-pub mod scaling;
+pub mod shell;
 pub mod signals;
 pub mod stats;
-pub mod suite;
-pub mod timing_compare;
-pub mod timing_gate;

@@ -650,7 +650,7 @@ fn bless_verifies_what_it_blesses() {
     );
     // A run folder from before the BLAKE3 picture digest (FNV-1a) still
     // blesses.
-    let fnv = vkgate::compare::digest(&image::load_from_memory(&good).unwrap().to_rgba8());
+    let fnv = vkgate::gate::compare::digest(&image::load_from_memory(&good).unwrap().to_rgba8());
     for c in v["cases"].as_array_mut().unwrap() {
         if c["picture_digest"].is_string() {
             c["picture_digest"] = Value::String(fnv.clone());

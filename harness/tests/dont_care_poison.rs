@@ -6,8 +6,8 @@
 //! to produce the right pixels the test says so.
 
 use std::path::PathBuf;
-use vkgate::compare;
-use vkgate::suite::{Camera as SuiteCamera, Suite};
+use vkgate::gate::compare;
+use vkgate::gate::suite::{Camera as SuiteCamera, Suite};
 use vkgate_renderer::scene::Scene;
 use vkgate_renderer::{Camera, DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
 

@@ -175,9 +175,9 @@ fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
             "uncontained",
             // One channel of one pixel below the reference's own value.
             |d| {
-                let lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
-                let mut hi = vkgate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
-                let r = vkgate::compare::load_png(&d.join("msaa-1.png")).unwrap();
+                let lo = vkgate::gate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+                let mut hi = vkgate::gate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
+                let r = vkgate::gate::compare::load_png(&d.join("msaa-1.png")).unwrap();
                 let mut p = r.get_pixel(128, 128).0;
                 p[0] = p[0].saturating_sub(1);
                 *hi.get_pixel_mut(128, 128) = image::Rgba(p);
@@ -192,10 +192,10 @@ fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
             "edited",
             // A bound changed without its sidecar.
             |d| {
-                let mut lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+                let mut lo = vkgate::gate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
                 let l = lo.get_pixel_mut(3, 3);
                 l.0[1] = if l.0[1] == 0 { 1 } else { l.0[1] - 1 };
-                vkgate::compare::save_png(&d.join("msaa-1.lo.png"), &lo).unwrap();
+                vkgate::gate::compare::save_png(&d.join("msaa-1.lo.png"), &lo).unwrap();
             },
             "msaa-1.lo.png: its pixels are not those",
         ),
@@ -252,13 +252,13 @@ fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
 /// Writes `lo` and `hi` beside `d/msaa-1.png` and records their digests
 /// in its sidecar, as `vkgate envelope` would.
 fn rewrite_bounds(d: &Path, lo: &image::RgbaImage, hi: &image::RgbaImage) {
-    vkgate::compare::save_png(&d.join("msaa-1.lo.png"), lo).unwrap();
-    vkgate::compare::save_png(&d.join("msaa-1.hi.png"), hi).unwrap();
+    vkgate::gate::compare::save_png(&d.join("msaa-1.lo.png"), lo).unwrap();
+    vkgate::gate::compare::save_png(&d.join("msaa-1.hi.png"), hi).unwrap();
     let sidecar = d.join("msaa-1.envelope.json");
     let mut meta: Value =
         serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
-    meta["lo_digest"] = vkgate::compare::picture_digest(lo).into();
-    meta["hi_digest"] = vkgate::compare::picture_digest(hi).into();
+    meta["lo_digest"] = vkgate::gate::compare::picture_digest(lo).into();
+    meta["hi_digest"] = vkgate::gate::compare::picture_digest(hi).into();
     std::fs::write(sidecar, meta.to_string()).unwrap();
 }
 
@@ -441,8 +441,8 @@ fn report_against_a_base_names_a_changed_envelope() {
     };
     let base = run("changed-base");
     let d = refs.join(dir);
-    let mut lo = vkgate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
-    let hi = vkgate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
+    let mut lo = vkgate::gate::compare::load_png(&d.join("msaa-1.lo.png")).unwrap();
+    let hi = vkgate::gate::compare::load_png(&d.join("msaa-1.hi.png")).unwrap();
     let l = lo.get_pixel_mut(0, 0);
     l.0[0] = l.0[0].saturating_sub(4);
     rewrite_bounds(&d, &lo, &hi);

@@ -320,3 +320,36 @@ fn no_source_file_is_over_900_lines() {
     }
     assert!(long.is_empty(), "files over 900 lines: {long:#?}");
 }
+
+/// The harness's layers, lowest first: each may use the ones before it,
+/// never one after it (ARCHITECTURE.md, "Layers"). The leaves (`stats`,
+/// `shell`, `error_text`, `signals`) sit below them all.
+const LAYERS: [&str; 6] = ["results", "gate", "measure", "writers", "commands", "cli"];
+
+#[test]
+fn no_layer_uses_one_above_it() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut found = vec![];
+    for (i, layer) in LAYERS.iter().enumerate() {
+        let mut files = vec![];
+        let dir = src.join(layer);
+        if dir.is_dir() {
+            sources(&dir, &mut files);
+        } else {
+            files.push(src.join(format!("{layer}.rs")));
+        }
+        assert!(!files.is_empty(), "{layer}: no sources read");
+        for file in files {
+            let text = code(&std::fs::read_to_string(&file).unwrap());
+            for (_, path) in paths_after(&text, "crate::") {
+                let top = path.split("::").next().unwrap_or_default();
+                if LAYERS[i + 1..].contains(&top) {
+                    found.push(format!("{} uses crate::{path}", file.display()));
+                }
+            }
+        }
+    }
+    found.sort();
+    found.dedup();
+    assert!(found.is_empty(), "layers used from below: {found:#?}");
+}

@@ -4,7 +4,7 @@
 //! several cases. `cargo test mask`, `cargo test -- --list` and `--skip`
 //! behave as usual.
 //!
-//! - Each case is a test, judged on its own (`vkgate::judge`).
+//! - Each case is a test, judged on its own (`vkgate::gate::judge`).
 //! - Each equivalence group (the cases that must draw one picture: a
 //!   fixture, view, size and MSAA level, plain or post-processed) is a test
 //!   of its own, `…/msaa-N/equivalence` (or `equivalence-post`): it takes
@@ -25,8 +25,8 @@ use libtest_mimic::{Arguments, Failed, Trial};
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
-use vkgate::judge::Attempts;
-use vkgate::runner::{verdict, RunOptions, Runner};
+use vkgate::gate::judge::Attempts;
+use vkgate::gate::runner::{verdict, RunOptions, Runner};
 use vkgate_schema::CaseResult;
 
 /// The runner, and each case's result once some test has run it.
@@ -49,7 +49,7 @@ impl Shared {
             .case(name)
             .ok_or_else(|| Failed::from(format!("no case {name}")))?;
         Ok(cell.get_or_init(|| {
-            let mut caller = vkgate::runner::Caller::default();
+            let mut caller = vkgate::gate::runner::Caller::default();
             let r = self.runner.run_case(case, &mut caller, None);
             self.runner.release(caller);
             r

@@ -2,7 +2,7 @@
 
 use super::ProfileArgs;
 use super::{split_args, CliResult, CommandError};
-use crate::suite::{Filter, Suite};
+use crate::gate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, Validation};
@@ -20,7 +20,8 @@ pub(crate) fn accuracy(
     let (suite_path, filters) = split_args(args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
-    let cases = crate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
+    let cases =
+        crate::gate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
     let device = device
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
@@ -28,17 +29,25 @@ pub(crate) fn accuracy(
     let mut renderer = vkgate_renderer::Renderer::with_options(
         &device,
         Validation::Off,
-        crate::profile::intersect::device_options(target.as_ref()),
+        crate::gate::profile::intersect::device_options(target.as_ref()),
     )?;
     let out = out.unwrap_or_else(|| {
-        crate::suite::root_of(&suite_path)
+        crate::gate::suite::root_of(&suite_path)
             .join("results")
-            .join(format!("accuracy-{}", crate::runner::default_run_name()))
+            .join(format!(
+                "accuracy-{}",
+                crate::gate::runner::default_run_name()
+            ))
     });
     std::fs::create_dir_all(&out)?;
     let samples = target.as_ref().map(|t| t.sample_counts.clone());
-    let measured =
-        crate::accuracy::measure(&mut renderer, &suite, &cases, repeat, samples.as_deref());
+    let measured = crate::measure::accuracy::measure(
+        &mut renderer,
+        &suite,
+        &cases,
+        repeat,
+        samples.as_deref(),
+    );
     // Checked, not assumed: nothing the target's portability subset lacks
     // was created.
     let no_bias = target
@@ -52,12 +61,13 @@ pub(crate) fn accuracy(
         )));
     }
     let (cases, points) = measured.map_err(CommandError::usage)?;
-    let header = crate::accuracy::header(&renderer, &suite);
-    let results = crate::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
-    crate::results::write_all(&out, &results)?;
-    crate::run_folder::write_report(&out, &results, &[], false, None)
+    let header = crate::measure::accuracy::header(&renderer, &suite);
+    let results =
+        crate::measure::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
+    crate::writers::run_folder::write_all(&out, &results)?;
+    crate::writers::run_folder::write_report(&out, &results, &[], false, None)
         .map_err(CommandError::usage)?;
-    let table = crate::accuracy::table(&points);
+    let table = crate::measure::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));
     crate::outln!("{table}");

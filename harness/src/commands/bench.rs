@@ -4,8 +4,8 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{CliResult, CommandError};
-use crate::runner::Runner;
-use crate::suite::Suite;
+use crate::gate::runner::Runner;
+use crate::gate::suite::Suite;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
@@ -74,14 +74,16 @@ pub(crate) fn bench(
     opts.skips = over;
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
-    let mut progress = crate::progress::Progress::new(runner.selected().len());
-    let results = runner.run_all(
-        &mut |r, n, total| progress.case(r, n, total),
-        &mut crate::run_folder::report_html_in(&runner.opts.out),
-    )?;
+    let mut progress = crate::writers::progress::Progress::new(runner.selected().len());
+    let held = runner.claim_out()?;
+    let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total))?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)
+        .map_err(CommandError::usage)?;
+    drop(held);
     progress.finish();
-    let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
-    let mut code = crate::judge::RunVerdict::of_with(&results, false, None).exit_code();
+    let mut table =
+        crate::measure::bench::table(&crate::measure::bench::table_rows(&results), cores);
+    let mut code = crate::gate::judge::RunVerdict::of_with(&results, false, None).exit_code();
     // Interleaved: the cases the run drew (a skipped case, say an MSAA level
     // the device lacks, would only fail again here).
     let drawn: std::collections::HashSet<&str> = results
@@ -90,7 +92,7 @@ pub(crate) fn bench(
         .filter(|r| r.timings.is_some())
         .map(|r| r.name.as_str())
         .collect();
-    let measurable: Vec<&crate::suite::Case> = suite
+    let measurable: Vec<&crate::gate::suite::Case> = suite
         .cases()
         .iter()
         .filter(|c| drawn.contains(c.name.as_str()))
@@ -98,7 +100,7 @@ pub(crate) fn bench(
     let interleaved = if extra.no_interleaved {
         vec![]
     } else {
-        crate::scaling::groups(&measurable)
+        crate::measure::scaling::groups(&measurable)
     };
     if !interleaved.is_empty() || extra.floor || extra.ceiling {
         let mut renderer = vkgate_renderer::Renderer::with_options(
@@ -106,15 +108,20 @@ pub(crate) fn bench(
             Validation::Off,
             runner.device_options(),
         )?;
-        let mut scenes = crate::runner::render_config::SceneCache::default();
+        let mut scenes = crate::gate::runner::render_config::SceneCache::default();
         for cases in &interleaved {
-            let group = crate::scaling::group_name(cases[0]);
+            let group = crate::measure::scaling::group_name(cases[0]);
             crate::errln!(
                 "vkgate: measuring {group} interleaved over {} thread counts",
                 cases.len()
             );
-            match crate::scaling::measure(&mut renderer, &mut scenes, cases, runner.opts.repeat) {
-                Ok(scaling) => table += &crate::scaling::table(&scaling),
+            match crate::measure::scaling::measure(
+                &mut renderer,
+                &mut scenes,
+                cases,
+                runner.opts.repeat,
+            ) {
+                Ok(scaling) => table += &crate::measure::scaling::table(&scaling),
                 Err(e) => {
                     // These cases drew in the run: failing now (another
                     // picture at some thread count, a lost device) fails
@@ -137,14 +144,18 @@ pub(crate) fn bench(
                     ))
                 })?;
             crate::errln!("vkgate: measuring the floor of a draw on {}", case.name);
-            let cost =
-                crate::draw_cost::measure(&mut renderer, &mut scenes, case, runner.opts.repeat)
-                    .map_err(CommandError::usage)?;
-            table += &crate::draw_cost::table(&cost);
+            let cost = crate::measure::draw_cost::measure(
+                &mut renderer,
+                &mut scenes,
+                case,
+                runner.opts.repeat,
+            )
+            .map_err(CommandError::usage)?;
+            table += &crate::measure::draw_cost::table(&cost);
             // The same at every thread count of that configuration: whether
             // the driver's own calls slow down as more threads issue them.
-            let all: Vec<&crate::suite::Case> = suite.cases().iter().collect();
-            let group = crate::scaling::groups(&all)
+            let all: Vec<&crate::gate::suite::Case> = suite.cases().iter().collect();
+            let group = crate::measure::scaling::groups(&all)
                 .into_iter()
                 .find(|g| g[0].name == case.name);
             if let Some(cases) = group {
@@ -152,14 +163,14 @@ pub(crate) fn bench(
                     "vkgate: measuring the floor at {} thread counts",
                     cases.len()
                 );
-                let by = crate::draw_cost::measure_threads(
+                let by = crate::measure::draw_cost::measure_threads(
                     &mut renderer,
                     &mut scenes,
                     &cases,
                     runner.opts.repeat,
                 )
                 .map_err(CommandError::usage)?;
-                table += &crate::draw_cost::threads_table(&by);
+                table += &crate::measure::draw_cost::threads_table(&by);
             }
         }
         if extra.ceiling {
@@ -169,7 +180,7 @@ pub(crate) fn bench(
                 extra.ceiling_triangles.iter().copied().map(Some).collect()
             };
             for triangles in counts {
-                table += &crate::ceiling::bench(
+                table += &crate::measure::ceiling::bench(
                     &mut renderer,
                     &suite,
                     &results,

@@ -4,8 +4,8 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{check_selection, split_args, CliResult, CommandError};
-use crate::runner::{self, Runner};
-use crate::suite::{Filter, Suite};
+use crate::gate::runner::{self, Runner};
+use crate::gate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 use vkgate_schema::exit;
@@ -21,9 +21,10 @@ pub(crate) fn calibrate(
     let (suite_path, filters) = split_args(args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
-    let cases = crate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
+    let cases =
+        crate::gate::profile::intersect::runnable(target.as_ref(), suite.select(&filter, None));
     check_selection(cases.len(), &suite_path, &filters, None, false)?;
-    let root = crate::suite::root_of(&suite_path);
+    let root = crate::gate::suite::root_of(&suite_path);
     let references = references.unwrap_or_else(|| root.join("reference-images"));
     let out = out.unwrap_or_else(|| {
         root.join("results")
@@ -35,17 +36,22 @@ pub(crate) fn calibrate(
     let mut renderer = vkgate_renderer::Renderer::with_options(
         &device,
         Validation::On,
-        crate::profile::intersect::device_options(target.as_ref()),
+        crate::gate::profile::intersect::device_options(target.as_ref()),
     )?;
-    let expectations = crate::expectations::Expectations::load(
+    let expectations = crate::gate::expectations::Expectations::load(
         &root.join("ci").join("expectations"),
         &renderer.info().driver,
     )
     .map_err(|e| CommandError::usage(e.to_string()))?
     .for_driver_version(&renderer.info().driver_version);
-    let records =
-        crate::calibrate::calibrate(&mut renderer, &suite, &cases, &references, &expectations)
-            .map_err(CommandError::usage)?;
+    let records = crate::measure::calibrate::calibrate(
+        &mut renderer,
+        &suite,
+        &cases,
+        &references,
+        &expectations,
+    )
+    .map_err(CommandError::usage)?;
     if records.is_empty() {
         return Err(CommandError::usage(format!(
             "{}: no canonical case with a reference picture to calibrate on this device",
@@ -57,13 +63,13 @@ pub(crate) fn calibrate(
     let tolerances = cases
         .iter()
         .filter_map(|c| match &*c.compare {
-            crate::compare::Method::Envelope(p) => Some((c.fixture.name.clone(), p.clone())),
+            crate::gate::compare::Method::Envelope(p) => Some((c.fixture.name.clone(), p.clone())),
             _ => None,
         })
         .collect();
-    let cal = crate::calibrate::analysis::Calibration {
+    let cal = crate::measure::calibrate::analysis::Calibration {
         device: format!("{} ({} {})", info.name, info.driver, info.driver_version),
-        vkgate_commit: crate::runner::header::COMMIT.to_string(),
+        vkgate_commit: crate::gate::runner::header::COMMIT.to_string(),
         tolerances,
         records,
     };
@@ -71,14 +77,14 @@ pub(crate) fn calibrate(
         &out.join("calibration.json"),
         (serde_json::to_string_pretty(&cal)? + "\n").as_bytes(),
     )?;
-    let md = crate::calibrate::analysis::summary(&cal);
+    let md = crate::measure::calibrate::analysis::summary(&cal);
     crate::results::write_atomic(&out.join("calibration.md"), md.as_bytes())?;
     crate::results::write_atomic(
         &out.join("calibration.html"),
-        crate::html::calibration::page(&cal).as_bytes(),
+        crate::writers::html::calibration::page(&cal).as_bytes(),
     )?;
     crate::outln!("{md}");
-    let defects = crate::calibrate::analysis::defects(&cal.records);
+    let defects = crate::measure::calibrate::analysis::defects(&cal.records);
     for d in &defects {
         crate::errln!("vkgate: calibration: {d}");
     }
@@ -98,10 +104,10 @@ pub(crate) fn calibrate_timing(
     device: Option<String>,
     out: Option<PathBuf>,
 ) -> CliResult {
-    if runs < crate::timing_compare::MIN_BASE_RUNS as u32 {
+    if runs < crate::measure::timing_compare::MIN_BASE_RUNS as u32 {
         return Err(CommandError::usage(format!(
             "--runs {runs}: the gate needs at least {} base runs",
-            crate::timing_compare::MIN_BASE_RUNS
+            crate::measure::timing_compare::MIN_BASE_RUNS
         )));
     }
     let injection: runner::inject::Injection = inject.parse()?;
@@ -140,10 +146,11 @@ pub(crate) fn calibrate_timing(
                 "vkgate: round {round}/{runs}: {label} ({} cases)",
                 runner.selected().len()
             );
-            let results = runner.run_all(
-                &mut |_, _, _| {},
-                &mut crate::run_folder::report_html_in(&runner.opts.out),
-            )?;
+            let held = runner.claim_out()?;
+            let results = runner.run_all(&held, &mut |_, _, _| {})?;
+            crate::writers::run_folder::write_run(&runner.opts.out, &results)
+                .map_err(CommandError::usage)?;
+            drop(held);
             match label {
                 "A" => a_runs.push(results),
                 "B" => b_runs.push(results),
@@ -151,10 +158,10 @@ pub(crate) fn calibrate_timing(
             }
         }
     }
-    let opts = crate::timing_compare::CompareOptions::default();
-    let cal = crate::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts)
+    let opts = crate::measure::timing_compare::CompareOptions::default();
+    let cal = crate::measure::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts)
         .map_err(CommandError::usage)?;
-    let table = crate::timing_gate::table(&cal, &injection.to_string(), opts.max_slowdown);
+    let table = crate::measure::timing_gate::table(&cal, &injection.to_string(), opts.max_slowdown);
     let text = format!(
         "# Timing gate calibration on {device_line}\n\nvkgate {} ({}), `--repeat {repeat}`, validation off, {} cores.\n\n{table}",
         env!("CARGO_PKG_VERSION"),

@@ -13,7 +13,10 @@ pub(crate) fn devices(json: bool, profile: &ProfileArgs) -> CliResult {
         // What the profile removes from each device, what each lacks of
         // it, and what of the profile vkgate does not consult.
         for d in &list {
-            crate::outln!("{}", crate::profile::intersect::describe(t, d).trim_end());
+            crate::outln!(
+                "{}",
+                crate::gate::profile::intersect::describe(t, d).trim_end()
+            );
         }
         return Ok(exit::SUCCESS);
     }

@@ -1,7 +1,7 @@
 //! `vkgate envelope`: build the envelopes beside the references, or check them (`--check`).
 
 use super::{check_selection, split_args, CliResult, CommandError};
-use crate::suite::{Filter, Suite};
+use crate::gate::suite::{Filter, Suite};
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 use vkgate_schema::exit;
@@ -10,10 +10,10 @@ use vkgate_schema::exit;
 /// folder (or `--references`), checked as a run loads them.
 pub(crate) fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
     let (suite_path, _) = split_args(args);
-    let references =
-        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
-    let rows = crate::envelope_audit::audit(&references).map_err(CommandError::usage)?;
-    crate::outln!("{}", crate::envelope_audit::table(&rows));
+    let references = references
+        .unwrap_or_else(|| crate::gate::suite::root_of(&suite_path).join("reference-images"));
+    let rows = crate::gate::envelope_audit::audit(&references).map_err(CommandError::usage)?;
+    crate::outln!("{}", crate::gate::envelope_audit::table(&rows));
     let refused = rows.iter().filter(|r| r.refused.is_some()).count();
     crate::outln!(
         "{} checked in {}, {refused} refused",
@@ -40,14 +40,14 @@ pub(crate) fn envelope(
     let filter = Filter::new(&filters, &[] as &[String], false)?;
     let cases = suite.select(&filter, None);
     check_selection(cases.len(), &suite_path, &filters, None, false)?;
-    let references =
-        references.unwrap_or_else(|| crate::suite::root_of(&suite_path).join("reference-images"));
+    let references = references
+        .unwrap_or_else(|| crate::gate::suite::root_of(&suite_path).join("reference-images"));
     let device = device
         .as_deref()
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
     let mut built = if derive.is_empty() {
-        crate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
+        crate::gate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
             .map_err(CommandError::usage)?
     } else {
         Default::default()
@@ -71,7 +71,7 @@ pub(crate) fn envelope(
     };
     if !targets.is_empty() && !sources.is_empty() {
         built.extend(
-            crate::envelope_build::derive(
+            crate::gate::envelope_build::derive(
                 &mut renderer,
                 &suite,
                 &cases,
@@ -86,18 +86,18 @@ pub(crate) fn envelope(
     let mut refused = 0;
     for (rel, b) in &built {
         match b {
-            crate::envelope_build::Built::Written { widened_pixels } => crate::outln!(
+            crate::gate::envelope_build::Built::Written { widened_pixels } => crate::outln!(
                 "{}: envelope of {} variations, {} widened",
                 rel.display(),
-                crate::envelope_build::variations().len(),
+                crate::gate::envelope_build::variations().len(),
                 crate::count(*widened_pixels as usize, "pixel")
             ),
-            crate::envelope_build::Built::Derived { silhouette_pixels } => crate::outln!(
+            crate::gate::envelope_build::Built::Derived { silhouette_pixels } => crate::outln!(
                 "{}: derived envelope, {} on silhouettes",
                 rel.display(),
                 crate::count(*silhouette_pixels as usize, "pixel")
             ),
-            crate::envelope_build::Built::Refused(why) => {
+            crate::gate::envelope_build::Built::Refused(why) => {
                 refused += 1;
                 crate::errln!("vkgate: envelope refused: {why}");
             }

@@ -7,9 +7,9 @@ use vkgate_schema::exit;
 
 pub(crate) fn gen_mesh(vertices: u64, out: &Path, texture_size: u32) -> CliResult {
     let start = Instant::now();
-    let g = crate::gen_mesh::generate(
+    let g = crate::measure::gen_mesh::generate(
         out,
-        &crate::gen_mesh::GenOptions {
+        &crate::measure::gen_mesh::GenOptions {
             vertices,
             texture_size,
         },

@@ -2,7 +2,7 @@
 
 use super::SelectArgs;
 use super::{check_selection, split_args, CliResult};
-use crate::suite::{Filter, LoadOptions, Shard, Suite};
+use crate::gate::suite::{Filter, LoadOptions, Shard, Suite};
 use vkgate_schema::exit;
 
 pub(crate) fn list(a: &SelectArgs) -> CliResult {
@@ -19,7 +19,7 @@ pub(crate) fn list(a: &SelectArgs) -> CliResult {
         // Under a profile, what the target itself cannot run is said on the
         // case's line (the host's limits are known only when it runs).
         let skip = target.as_ref().and_then(|t| {
-            crate::profile::intersect::target_skip(
+            crate::gate::profile::intersect::target_skip(
                 t,
                 case.msaa,
                 case.pass == vkgate_renderer::PassKind::Dynamic,

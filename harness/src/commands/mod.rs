@@ -14,8 +14,8 @@ pub mod render;
 pub mod run;
 pub mod worker;
 
-use crate::runner;
-use crate::suite::Shard;
+use crate::gate::runner;
+use crate::gate::suite::Shard;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use vkgate_schema::exit;
@@ -58,10 +58,10 @@ pub struct ProfileArgs {
 }
 
 impl ProfileArgs {
-    pub fn load(&self) -> Result<Option<crate::profile::TargetProfile>, CommandError> {
+    pub fn load(&self) -> Result<Option<crate::gate::profile::TargetProfile>, CommandError> {
         self.profile
             .as_deref()
-            .map(|p| crate::profile::load(p, self.profile_name.as_deref()))
+            .map(|p| crate::gate::profile::load(p, self.profile_name.as_deref()))
             .transpose()
             .map_err(|e| CommandError::usage(e.to_string()))
     }
@@ -173,7 +173,7 @@ pub(crate) fn split_args(args: &[String]) -> (PathBuf, Vec<String>) {
         }
     }
     (
-        suite.unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE)),
+        suite.unwrap_or_else(|| PathBuf::from(crate::gate::suite::DEFAULT_SUITE)),
         filters,
     )
 }

@@ -1,8 +1,8 @@
 //! `vkgate render`: one case, or any mesh file, to a PNG.
 
 use super::{parse_injections, CliResult, CommandError, MAX_REPEAT};
-use crate::runner::{self};
-use crate::suite::{Resolution, Suite};
+use crate::gate::runner::{self};
+use crate::gate::suite::{Resolution, Suite};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -121,7 +121,10 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     }
     // What to draw: a suite case exactly as the run draws it, or any mesh.
     enum What {
-        Case(Box<crate::suite::Case>, runner::render_config::SceneSpec),
+        Case(
+            Box<crate::gate::suite::Case>,
+            runner::render_config::SceneSpec,
+        ),
         Mesh(vkgate_renderer::RenderConfig),
     }
     let (mesh_label, what) = match (&a.case, &a.mesh) {
@@ -146,12 +149,12 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             let suite_path = a
                 .suite
                 .clone()
-                .unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE));
+                .unwrap_or_else(|| PathBuf::from(crate::gate::suite::DEFAULT_SUITE));
             let suite = Suite::load(&suite_path)?;
             let case = suite.case(name).ok_or_else(|| {
                 CommandError::usage(format!("{}: no case named {name}", suite_path.display()))
             })?;
-            if case.fixture.source.fault() == Some(crate::suite::FaultKind::Crash) {
+            if case.fixture.source.fault() == Some(crate::gate::suite::FaultKind::Crash) {
                 return Err(CommandError::usage(format!(
                     "{name}: this fault case aborts its process on purpose and draws no picture"
                 )));
@@ -180,7 +183,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
                     cfg.samples
                 )));
             }
-            let max = crate::suite::MAX_THREADS as usize;
+            let max = crate::gate::suite::MAX_THREADS as usize;
             if cfg.threads == 0 || cfg.threads > max {
                 return Err(CommandError::usage(format!(
                     "--threads {}: between 1 and {max} recording threads, as in manifests",
@@ -209,8 +212,8 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             (scene, per)
         }
         What::Mesh(_) => {
-            let (scene, cached) = crate::mesh_cache::load(Path::new(&mesh_label))?;
-            crate::mesh_cache::say(&cached);
+            let (scene, cached) = crate::gate::mesh_cache::load(Path::new(&mesh_label))?;
+            crate::gate::mesh_cache::say(&cached);
             (scene, vkgate_renderer::chunk::CHUNK_TRIANGLES)
         }
     };
@@ -241,7 +244,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
         }
     }
     let errors = renderer.take_validation_errors();
-    crate::compare::save_png(&a.out, frame.picture())?;
+    crate::gate::compare::save_png(&a.out, frame.picture())?;
     let clear = image::Rgba(cfg.clear);
     if frame.picture().pixels().all(|p| *p == clear) {
         // A camera that misses the mesh, a mesh of no triangles: say so
@@ -251,7 +254,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             a.out.display()
         );
     }
-    let t = crate::render_timings::median_timings(&frame.timings);
+    let t = crate::measure::render_timings::median_timings(&frame.timings);
     crate::outln!(
         "{mesh_label} ({} triangles, {} draws) on {} ({} {})",
         scene.triangle_count(),
@@ -262,7 +265,12 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     );
     crate::outln!(
         "{}",
-        crate::render_timings::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
+        crate::measure::render_timings::format(
+            load_ms,
+            renderer.upload_ms,
+            &t,
+            frame.timings.len()
+        )
     );
     for note in &frame.notes {
         crate::outln!("note: {note}");

@@ -2,8 +2,8 @@
 
 use super::{check_selection, parse_injections, split_args, CliResult, CommandError, MAX_REPEAT};
 use super::{ProfileArgs, SelectArgs};
-use crate::runner::{RunOptions, Runner};
-use crate::suite::Shard;
+use crate::gate::runner::{RunOptions, Runner};
+use crate::gate::suite::Shard;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
@@ -113,7 +113,7 @@ impl RunArgs {
 
 pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     let (suite, filters) = split_args(&a.select.args);
-    let root = crate::suite::root_of(&suite);
+    let root = crate::gate::suite::root_of(&suite);
     let exe = std::env::current_exe()?;
     let mut o = RunOptions::new(&root, exe);
     o.suite = suite;
@@ -154,7 +154,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         .timeout
         .as_deref()
         .map(|t| {
-            crate::suite::parse_duration(t)
+            crate::gate::suite::parse_duration(t)
                 .map_err(|e| CommandError::usage(format!("--timeout {t}: {e}")))
         })
         .transpose()?;
@@ -198,7 +198,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
     );
     if let Some(p) = &runner.opts.profile {
         crate::errln!("vkgate: as target {} ({})", p.name, p.file.display());
-        for path in crate::profile::intersect::paths(p) {
+        for path in crate::gate::profile::intersect::paths(p) {
             crate::errln!("vkgate:   {path}");
         }
     }
@@ -208,13 +208,14 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
             runner.device.driver
         );
     }
-    let mut progress = crate::progress::Progress::new(total);
-    let results = runner.run_all(
-        &mut |r, n, total| progress.case(r, n, total),
-        &mut crate::run_folder::report_html_in(&runner.opts.out),
-    );
+    let mut progress = crate::writers::progress::Progress::new(total);
+    let held = runner.claim_out()?;
+    let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total));
     done.store(true, std::sync::atomic::Ordering::SeqCst);
     let results = results?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)
+        .map_err(CommandError::usage)?;
+    drop(held);
     progress.finish();
     let counts = results.counts();
     let harness = results.harness_percent().unwrap_or(0.0);
@@ -243,7 +244,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
             runner.opts.suite.display()
         );
     }
-    let failed = crate::progress::failed_list(&results);
+    let failed = crate::writers::progress::failed_list(&results);
     if !failed.is_empty() {
         crate::errln!("{}", failed.trim_end());
     }
@@ -254,5 +255,8 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         }
         return Ok(crate::signals::received().map_or(exit::INTERRUPTED, crate::signals::exit_code));
     }
-    Ok(crate::judge::RunVerdict::of_with(&results, runner.opts.flaky_is_failure, None).exit_code())
+    Ok(
+        crate::gate::judge::RunVerdict::of_with(&results, runner.opts.flaky_is_failure, None)
+            .exit_code(),
+    )
 }

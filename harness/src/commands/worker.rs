@@ -1,6 +1,6 @@
 //! `vkgate __worker`: a worker process of `vkgate run`.
 
-use crate::runner::{self};
+use crate::gate::runner::{self};
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};

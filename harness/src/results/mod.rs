@@ -14,16 +14,11 @@
 //! string, so that `vkgate report` rebuilds the same files from a run folder
 //! and tests snapshot them.
 
-pub mod deqp_csv;
-pub mod failures;
 pub mod journal;
-pub mod junit;
 pub mod merge;
-pub mod rerun;
-pub mod summary;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use journal::{read_journal, Journal, JournalWarning, JournalWarnings};
 pub use merge::{merge, merge_labelled, MergeError};
@@ -118,35 +113,6 @@ impl ResultsError {
     }
 }
 
-/// Options of the writers.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-#[non_exhaustive]
-pub struct WriteOptions {
-    /// Flakes fail the run (`--flaky-result=fail`).
-    pub flaky_is_failure: bool,
-    /// How `junit.xml` groups cases into test suites.
-    pub junit_grouping: junit::Grouping,
-    /// The run folder as the run named it: junit.xml's
-    /// `[[ATTACHMENT|path]]` lines start from it, so that GitLab and
-    /// Jenkins, which resolve them from the job's folder, find the images.
-    pub run_folder: Option<PathBuf>,
-    /// What a comparison with base runs found (`report NEW BASE…`): part
-    /// of the verdict every file states.
-    pub against: Option<crate::judge::AgainstBases>,
-}
-
-impl WriteOptions {
-    /// The options the run itself used, as its header records them.
-    pub fn for_results(results: &Results) -> Self {
-        WriteOptions {
-            flaky_is_failure: results.header.flaky_is_failure,
-            junit_grouping: junit::Grouping::default(),
-            run_folder: None,
-            against: None,
-        }
-    }
-}
-
 /// Writes `path` so that readers see the old file or the whole new one, never
 /// a part: a temporary file in the same folder, synced, then renamed over.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), ResultsError> {
@@ -204,45 +170,6 @@ pub fn write_results(dir: &Path, results: &Results) -> Result<(), ResultsError> 
         })?;
     json.push(b'\n');
     write_atomic(&path, &json)
-}
-
-/// Writes `results.json`, `junit.xml`, `summary.md` and `failures.csv` into
-/// `dir`, each atomically, with the options the run recorded.
-pub fn write_all(dir: &Path, results: &Results) -> Result<(), ResultsError> {
-    write_all_with(dir, results, &WriteOptions::for_results(results))
-}
-
-/// [`write_all`] with explicit options.
-pub fn write_all_with(
-    dir: &Path,
-    results: &Results,
-    options: &WriteOptions,
-) -> Result<(), ResultsError> {
-    fs::create_dir_all(dir).map_err(|e| ResultsError::io("create folder", dir, e))?;
-    write_results(dir, results)?;
-    let junit_path = dir.join(JUNIT_FILE);
-    let options = &WriteOptions {
-        run_folder: Some(options.run_folder.clone().unwrap_or_else(|| dir.to_owned())),
-        ..options.clone()
-    };
-    let xml = junit::render(results, options).map_err(|source| ResultsError::Junit {
-        path: junit_path.clone(),
-        source,
-    })?;
-    write_atomic(&junit_path, xml.as_bytes())?;
-    write_atomic(
-        &dir.join(SUMMARY_FILE),
-        summary::render(results, options).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join(FAILURES_FILE),
-        failures::render(results).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join(RESULTS_CSV_FILE),
-        deqp_csv::render(results).as_bytes(),
-    )?;
-    Ok(())
 }
 
 /// Reads a run folder: `results.json`, or, where the run did not get to

@@ -11,10 +11,10 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use vkgate_schema::*;
 
 /// A folder under the system temp dir, removed when dropped.
-struct TempDir(PathBuf);
+pub(crate) struct TempDir(PathBuf);
 
 impl TempDir {
-    fn new(tag: &str) -> TempDir {
+    pub(crate) fn new(tag: &str) -> TempDir {
         static N: AtomicU32 = AtomicU32::new(0);
         let dir = std::env::temp_dir().join(format!(
             "vkgate-results-{tag}-{}-{}",
@@ -26,7 +26,7 @@ impl TempDir {
         TempDir(dir)
     }
 
-    fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.0
     }
 }
@@ -37,7 +37,7 @@ impl Drop for TempDir {
     }
 }
 
-fn header() -> RunHeader {
+pub(crate) fn header() -> RunHeader {
     let mut h = RunHeader::new();
     h.vkgate_version = "0.1.0".into();
     h.vkgate_commit = Some("0123456789abcdef0123456789abcdef01234567".into());
@@ -78,7 +78,7 @@ fn header() -> RunHeader {
     h
 }
 
-fn case(name: &str, outcome: Outcome, verdict: Verdict, message: &str) -> CaseResult {
+pub(crate) fn case(name: &str, outcome: Outcome, verdict: Verdict, message: &str) -> CaseResult {
     let mut c = CaseResult::new(name, outcome, verdict);
     c.key = CaseKey::from_legacy_name(name);
     c.message = message.into();
@@ -86,7 +86,7 @@ fn case(name: &str, outcome: Outcome, verdict: Verdict, message: &str) -> CaseRe
     c
 }
 
-fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult {
+pub(crate) fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult {
     c.attachment_bytes = Some(AttachmentBytes::new(loaded, stored));
     c.timings = Some(CaseTimings {
         upload_ms: Some(1.5),
@@ -115,7 +115,7 @@ fn timed(mut c: CaseResult, loaded: u64, stored: u64, gpu_ms: f64) -> CaseResult
 const MIB: u64 = 1024 * 1024;
 
 /// The small run the snapshots show: one case of each kind.
-fn sample() -> Results {
+pub(crate) fn sample() -> Results {
     let mut fail = case(
         "mask/front/256x256/threads-4/msaa-4/pass-tiled",
         Outcome::Fail,
@@ -223,78 +223,7 @@ fn sample() -> Results {
     r
 }
 
-fn opts(flaky_is_failure: bool) -> WriteOptions {
-    WriteOptions {
-        flaky_is_failure,
-        ..WriteOptions::default()
-    }
-}
-
-// ---- writers ------------------------------------------------------------
-
-#[test]
-fn summary_snapshot() {
-    insta::assert_snapshot!("summary", summary::render(&sample(), &opts(false)));
-}
-
-#[test]
-fn summary_without_expectations_snapshot() {
-    let mut r = sample();
-    r.cases.truncate(2);
-    r.header.expectations = ExpectationsInfo {
-        device_folder: Some("ci/expectations/turnip".into()),
-        found: false,
-    };
-    r.header.validation = ValidationInfo::default();
-    r.header.shard = Some((2, 4));
-    r.partial = true;
-    r.wall_ms = 0.0;
-    insta::assert_snapshot!("summary_no_expectations", summary::render(&r, &opts(true)));
-}
-
-#[test]
-fn junit_snapshot() {
-    let xml = junit::render(&sample(), &opts(false)).unwrap();
-    insta::assert_snapshot!("junit", xml);
-}
-
-#[test]
-fn junit_flakes_fail_when_asked() {
-    let xml = junit::render(&sample(), &opts(true)).unwrap();
-    assert!(xml.contains(r#"type="flake""#), "{xml}");
-    assert!(xml.contains("rerunError") || xml.contains("rerunFailure"));
-}
-
-#[test]
-fn junit_one_suite_per_run() {
-    let options = WriteOptions {
-        junit_grouping: junit::Grouping::PerRun,
-        ..WriteOptions::default()
-    };
-    let xml = junit::render(&sample(), &options).unwrap();
-    assert_eq!(xml.matches("<testsuite ").count(), 1, "{xml}");
-    assert!(xml.contains(r#"name="fixtures/default.toml""#));
-}
-
-#[test]
-fn failures_snapshot() {
-    insta::assert_snapshot!("failures", failures::render(&sample()));
-}
-
-#[test]
-fn failures_csv_reads_as_case_outcome_lines() {
-    let csv = failures::render(&sample());
-    for line in csv.lines().filter(|l| !l.starts_with('#')) {
-        let (name, outcome) = line.split_once(',').unwrap();
-        assert!(name.contains('/'));
-        assert!(outcome.parse::<Outcome>().unwrap().is_failure());
-    }
-    assert!(!csv
-        .lines()
-        .any(|l| l.starts_with("cube/front/256x256/threads-2")));
-}
-
-// ---- results.json and write_all -----------------------------------------
+// ---- results.json -----------------------------------------
 
 #[test]
 fn results_json_round_trip() {
@@ -302,29 +231,6 @@ fn results_json_round_trip() {
     let r = sample();
     write_results(dir.path(), &r).unwrap();
     assert_eq!(load_results(dir.path()).unwrap(), r);
-}
-
-#[test]
-fn write_all_leaves_no_temp_file() {
-    let dir = TempDir::new("atomic");
-    write_all(dir.path(), &sample()).unwrap();
-    // A second write replaces the first.
-    write_all(dir.path(), &sample()).unwrap();
-    let mut names: Vec<String> = fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    assert_eq!(
-        names,
-        [
-            "failures.csv",
-            "junit.xml",
-            "results.csv",
-            "results.json",
-            "summary.md"
-        ]
-    );
 }
 
 #[test]
@@ -561,7 +467,10 @@ fn journal_skips_record_kinds_it_does_not_know() {
 #[test]
 fn new_journal_removes_stale_final_files() {
     let dir = TempDir::new("stale");
-    write_all(dir.path(), &sample()).unwrap();
+    write_results(dir.path(), &sample()).unwrap();
+    for name in [JUNIT_FILE, SUMMARY_FILE, FAILURES_FILE] {
+        fs::write(dir.path().join(name), "an earlier run's").unwrap();
+    }
     let journal = Journal::create(dir.path(), &header()).unwrap();
     journal
         .append(&case("new/case", Outcome::Pass, Verdict::Pass, ""))

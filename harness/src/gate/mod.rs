@@ -1,0 +1,11 @@
+pub mod bless;
+pub mod compare;
+pub mod envelope_audit;
+pub mod envelope_build;
+pub mod expectations;
+pub mod judge;
+pub mod mesh_cache;
+pub mod profile;
+pub mod references;
+pub mod runner;
+pub mod suite;

@@ -1,0 +1,11 @@
+pub mod accuracy;
+pub mod bench;
+pub mod calibrate;
+pub mod ceiling;
+pub mod draw_cost;
+pub mod gen_mesh;
+pub mod load_bench;
+pub mod render_timings;
+pub mod scaling;
+pub mod timing_compare;
+pub mod timing_gate;
