@@ -10,7 +10,8 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use vkgate_renderer::scene::{Scene, SceneErrorKind, TextureLimits};
+use vkgate_renderer::scene::confine::Confinement;
+use vkgate_renderer::scene::{LoadOptions, Scene, SceneErrorKind, TextureLimits};
 
 /// Splits a multi-file input: the mesh file before the first such byte, the
 /// companion file (.mtl, .bin) after it.
@@ -25,10 +26,14 @@ pub const PNG_NAME: &str = "t.png";
 pub const TINY_PNG: &[u8] = include_bytes!("../../fixtures/malformed/vkgate/tiny-ok.png");
 
 /// Small limits, so the fuzzer does not spend its time on huge decodes.
-pub const LIMITS: TextureLimits = TextureLimits {
-    max_width: 1024,
-    max_height: 1024,
-    max_decoded_bytes: 16 << 20,
+pub const LIMITS: LoadOptions = LoadOptions {
+    textures: TextureLimits {
+        max_width: 1024,
+        max_height: 1024,
+        max_decoded_bytes: 16 << 20,
+    },
+    max_mesh_bytes: None,
+    confinement: Confinement::MeshFolder,
 };
 
 /// `(mesh, companion)`: the companion is `None` without a separator.

@@ -34,6 +34,7 @@ fn main() {
     let path = std::path::Path::new("bench.toml");
     let options = LoadOptions {
         check_meshes: false,
+        ..LoadOptions::default()
     };
     println!("| manifest | fixtures | cases | TOML to a generic table | load | per MB |");
     println!("|---:|---:|---:|---:|---:|---:|");

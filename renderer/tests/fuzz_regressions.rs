@@ -9,13 +9,18 @@
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use vkgate_renderer::scene::{Scene, SceneErrorKind, TextureLimits};
+use vkgate_renderer::scene::confine::Confinement;
+use vkgate_renderer::scene::{LoadOptions, Scene, SceneErrorKind, TextureLimits};
 
 /// The fuzz targets' limits (fuzz/src/lib.rs).
-const LIMITS: TextureLimits = TextureLimits {
-    max_width: 1024,
-    max_height: 1024,
-    max_decoded_bytes: 16 << 20,
+const LIMITS: LoadOptions = LoadOptions {
+    textures: TextureLimits {
+        max_width: 1024,
+        max_height: 1024,
+        max_decoded_bytes: 16 << 20,
+    },
+    max_mesh_bytes: None,
+    confinement: Confinement::MeshFolder,
 };
 
 fn fuzz_dir() -> PathBuf {

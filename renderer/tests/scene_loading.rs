@@ -3,9 +3,10 @@
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use vkgate_renderer::scene::confine::Confinement;
 use vkgate_renderer::scene::{
-    load_texture_file, Filter, MipmapMode, SamplerDesc, Scene, SceneError, TextureLimits, Vertex,
-    Wrap,
+    load_texture_file, Filter, LoadOptions, MipmapMode, SamplerDesc, Scene, SceneError,
+    TextureLimits, Vertex, Wrap,
 };
 
 fn fixture(rel: &str) -> PathBuf {
@@ -98,12 +99,15 @@ fn mask_obj_and_gltf_agree() {
 fn mask_4k_gltf_references_the_original_texture() {
     // Parse only (4096² decode is for large-scale work, not this suite): a
     // tight limit rejects the texture from its header, naming its size.
-    let limits = TextureLimits {
-        max_width: 1024,
-        max_height: 1024,
-        ..TextureLimits::default()
+    let opts = LoadOptions {
+        textures: TextureLimits {
+            max_width: 1024,
+            max_height: 1024,
+            ..TextureLimits::default()
+        },
+        ..LoadOptions::default()
     };
-    let e = Scene::load_with(&fixture("mask/mask-4k.gltf"), &limits)
+    let e = Scene::load_with(&fixture("mask/mask-4k.gltf"), &opts)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
@@ -367,6 +371,57 @@ fn references_outside_the_mesh_folder_are_refused() {
         assert!(e.contains(reference), "{name}: {e}");
         assert!(e.contains("--allow-outside-paths"), "{name}: {e}");
     }
+}
+
+/// Confinement and the mesh size limit are options of each load, not of the
+/// process: in one process, one load refuses what the next one, asking for
+/// it, reads, and the first's answer is unchanged after.
+#[test]
+fn each_load_states_its_own_confinement_and_size_limit() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("load-options");
+    let _ = std::fs::remove_dir_all(&dir);
+    for sub in ["mesh", "shared"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    std::fs::write(dir.join("shared/m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj = dir.join("mesh/tri.obj");
+    std::fs::write(
+        &obj,
+        "mtllib ../shared/m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+    )
+    .unwrap();
+    let confined = || Scene::load(&obj).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        confined().contains("leaves the mesh's folder"),
+        "{}",
+        confined()
+    );
+    let anywhere = LoadOptions {
+        confinement: Confinement::Anywhere,
+        ..LoadOptions::default()
+    };
+    let s = Scene::load_with(&obj, &anywhere).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.triangle_count(), 1);
+    assert!(
+        confined().contains("leaves the mesh's folder"),
+        "the first load's answer holds"
+    );
+    let tiny = LoadOptions {
+        max_mesh_bytes: Some(8),
+        ..anywhere
+    };
+    let e = Scene::load_with(&obj, &tiny)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("above the 8 bytes") && e.contains("--max-mesh-bytes"),
+        "{e}"
+    );
+    assert!(
+        Scene::load_with(&obj, &anywhere).is_ok(),
+        "no limit left behind"
+    );
 }
 
 /// A material name that two libraries define is the later library's, with

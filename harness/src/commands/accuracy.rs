@@ -2,22 +2,45 @@
 
 use super::ProfileArgs;
 use super::{split_args, CliResult, CommandError};
+use crate::gate::inputs::Inputs;
 use crate::gate::suite::{Filter, Suite};
+use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, Validation};
 use vkgate_schema::exit;
 
-pub(crate) fn accuracy(
-    args: &[String],
-    repeat: u32,
-    device: Option<String>,
-    out: Option<PathBuf>,
-    profile: &ProfileArgs,
-) -> CliResult {
+/// Speed against accuracy: each fixture's error against a ground truth
+/// (4x resolution, highest MSAA) over MSAA × render scale × texture
+/// filtering, with GPU time; writes results and report.html.
+#[derive(Args, Debug, Clone)]
+pub struct AccuracyArgs {
+    /// A suite (default fixtures/default.toml) and/or filters.
+    pub args: Vec<String>,
+    /// Timed frames per point.
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Results folder (default: results/accuracy-<date>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+}
+
+pub(crate) fn accuracy(a: AccuracyArgs, inputs: &Inputs) -> CliResult {
+    let AccuracyArgs {
+        args,
+        repeat,
+        device,
+        out,
+        profile,
+    } = a;
     let start = Instant::now();
     let target = profile.load()?;
-    let (suite_path, filters) = split_args(args);
+    let (suite_path, filters) = split_args(&args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
     let cases =
@@ -47,6 +70,7 @@ pub(crate) fn accuracy(
         &cases,
         repeat,
         samples.as_deref(),
+        inputs,
     );
     // Checked, not assumed: nothing the target's portability subset lacks
     // was created.

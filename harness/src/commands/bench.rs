@@ -4,14 +4,36 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{CliResult, CommandError};
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::Runner;
 use crate::gate::suite::Suite;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 
+/// Reproduces Table 2 of the paper vkgate started from (render time per recording thread count) on the draw-heavy fixture (threads
+/// capped at the machine's cores), validation off, one case at a time.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// The bench suite (default fixtures/bench.toml).
+    pub suite: Option<PathBuf>,
+    /// Timed frames per case.
+    #[arg(long, default_value_t = 20)]
+    pub repeat: u32,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Results folder (default: results/run-<date>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+    #[command(flatten)]
+    pub extra: BenchExtras,
+}
+
 /// What `vkgate bench` measures beside Table 2.
-#[derive(Args, Debug, Default)]
+#[derive(Args, Debug, Default, Clone)]
 pub struct BenchExtras {
     /// Also measure the floor of a draw's cost: the suite's one-thread case
     /// recorded from calls planned beforehand (the same push constants and
@@ -37,14 +59,15 @@ pub struct BenchExtras {
     pub no_interleaved: bool,
 }
 
-pub(crate) fn bench(
-    suite: Option<PathBuf>,
-    repeat: u32,
-    device: Option<String>,
-    out: Option<PathBuf>,
-    profile: ProfileArgs,
-    extra: BenchExtras,
-) -> CliResult {
+pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
+    let BenchArgs {
+        suite,
+        repeat,
+        device,
+        out,
+        profile,
+        extra,
+    } = a;
     let mut a = RunArgs::default_args();
     a.select.profile = profile;
     a.select.args = vec![suite
@@ -56,7 +79,7 @@ pub(crate) fn bench(
     a.repeat = repeat.max(3);
     a.reruns = 0;
     a.no_validation = true; // timed cases run with validation off
-    let mut opts = run_options(&a)?;
+    let mut opts = run_options(&a, inputs)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let suite = Suite::load(&opts.suite)?;
     let over: Vec<String> = suite
@@ -108,7 +131,7 @@ pub(crate) fn bench(
             Validation::Off,
             runner.device_options(),
         )?;
-        let mut scenes = crate::gate::runner::render_config::SceneCache::default();
+        let mut scenes = crate::gate::runner::render_config::SceneCache::new(inputs);
         for cases in &interleaved {
             let group = crate::measure::scaling::group_name(cases[0]);
             crate::errln!(
@@ -186,6 +209,7 @@ pub(crate) fn bench(
                     &results,
                     triangles,
                     runner.opts.repeat,
+                    inputs,
                 )
                 .map_err(CommandError::usage)?;
             }

@@ -4,21 +4,71 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{check_selection, split_args, CliResult, CommandError};
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::{self, Runner};
 use crate::gate::suite::{Filter, Suite};
+use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 use vkgate_schema::exit;
 
-pub(crate) fn calibrate(
-    args: &[String],
-    device: Option<String>,
-    references: Option<PathBuf>,
-    out: Option<PathBuf>,
-    profile: &ProfileArgs,
-) -> CliResult {
+/// How often the timing gate is wrong: interleaved rounds of a plain
+/// run (A), another plain run (B) and a run with an injected slowdown
+/// (S); each B and S run is compared with all A runs, as
+/// `report NEW BASE…` would. Prints false-alarm and detection rates.
+#[derive(Args, Debug, Clone)]
+pub struct CalibrateTimingArgs {
+    /// A suite (default fixtures/default.toml) and/or filters.
+    pub args: Vec<String>,
+    /// Rounds of A, B, S (at least 3: the gate needs 3 base runs).
+    #[arg(long, default_value_t = 5)]
+    pub runs: u32,
+    /// Timed frames per case in every run.
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+    /// The slowdown the S runs inject.
+    #[arg(long, default_value = "slow-gpu=25%")]
+    pub inject: String,
+    /// Device: index, canonical driver name or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Folder for the runs and `timing-gate.md`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// How each comparison method separates legal differences from faults
+/// on this device: held-out legal variations and every picture fault,
+/// scored by every method; writes calibration.json and calibration.md,
+/// exits 1 if the suite's envelope fails a legal picture or misses a
+/// visible fault.
+#[derive(Args, Debug, Clone)]
+pub struct CalibrateArgs {
+    /// A suite (default fixtures/default.toml) and/or filters.
+    pub args: Vec<String>,
+    /// Device: index, canonical driver name or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Where the references are (default: the suite's reference-images/).
+    #[arg(long)]
+    pub references: Option<PathBuf>,
+    /// Folder for calibration.json and calibration.md.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+}
+
+pub(crate) fn calibrate(a: CalibrateArgs, inputs: &Inputs) -> CliResult {
+    let CalibrateArgs {
+        args,
+        device,
+        references,
+        out,
+        profile,
+    } = a;
     let target = profile.load()?;
-    let (suite_path, filters) = split_args(args);
+    let (suite_path, filters) = split_args(&args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
     let cases =
@@ -50,6 +100,7 @@ pub(crate) fn calibrate(
         &cases,
         &references,
         &expectations,
+        inputs,
     )
     .map_err(CommandError::usage)?;
     if records.is_empty() {
@@ -96,14 +147,15 @@ pub(crate) fn calibrate(
     })
 }
 
-pub(crate) fn calibrate_timing(
-    args: Vec<String>,
-    runs: u32,
-    repeat: u32,
-    inject: &str,
-    device: Option<String>,
-    out: Option<PathBuf>,
-) -> CliResult {
+pub(crate) fn calibrate_timing(a: CalibrateTimingArgs, inputs: &Inputs) -> CliResult {
+    let CalibrateTimingArgs {
+        args,
+        runs,
+        repeat,
+        inject,
+        device,
+        out,
+    } = a;
     if runs < crate::measure::timing_compare::MIN_BASE_RUNS as u32 {
         return Err(CommandError::usage(format!(
             "--runs {runs}: the gate needs at least {} base runs",
@@ -126,7 +178,7 @@ pub(crate) fn calibrate_timing(
             a.reruns = 0;
             a.no_validation = true; // timings mean something only without the layers
             a.force = true; // its own rounds, replaced when it runs again
-            let mut opts = run_options(&a)?;
+            let mut opts = run_options(&a, inputs)?;
             if slowed {
                 opts.inject = vec![injection];
             }

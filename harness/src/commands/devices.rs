@@ -2,11 +2,23 @@
 
 use super::CliResult;
 use super::ProfileArgs;
+use clap::Args;
 use vkgate_renderer::{DeviceChoice, Instance, Validation};
 use vkgate_schema::exit;
 
-pub(crate) fn devices(json: bool, profile: &ProfileArgs) -> CliResult {
-    let target = profile.load()?;
+/// The Vulkan devices found, with what the suite needs of each.
+#[derive(Args, Debug, Clone)]
+pub struct DevicesArgs {
+    /// Print the devices as JSON (one object each), for scripts.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+}
+
+pub(crate) fn devices(a: &DevicesArgs) -> CliResult {
+    let json = a.json;
+    let target = a.profile.load()?;
     let instance = Instance::new(Validation::Off)?;
     let list: Vec<_> = instance.devices().cloned().collect();
     if let Some(t) = &target {

@@ -1,14 +1,56 @@
 //! `vkgate envelope`: build the envelopes beside the references, or check them (`--check`).
 
 use super::{check_selection, split_args, CliResult, CommandError};
+use crate::gate::inputs::Inputs;
 use crate::gate::suite::{Filter, Suite};
+use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 use vkgate_schema::exit;
 
+/// Builds the envelope (per-pixel bounds under every legal variation:
+/// sub-pixel position, sub-texel coordinate, level of detail) beside
+/// each reference, on the device that blessed the references.
+#[derive(Args, Debug, Clone)]
+pub struct EnvelopeArgs {
+    /// A suite (default fixtures/default.toml) and/or filters.
+    pub args: Vec<String>,
+    /// Where the references are (default: the suite's reference-images/).
+    #[arg(long)]
+    pub references: Option<PathBuf>,
+    /// Device: index, canonical driver name or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Say what would be written without writing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// MSAA levels to derive, without pictures, from the levels the
+    /// device has (default: the suite's levels the device lacks).
+    #[arg(long, value_delimiter = ',')]
+    pub derive: Vec<u32>,
+    /// The levels derived ones come from (default: the suite's levels
+    /// the device has).
+    #[arg(long, value_delimiter = ',')]
+    pub from: Vec<u32>,
+    /// Build nothing: check every envelope in the references folder as
+    /// a run loads it (digests, containment, width against the stated
+    /// limits) and print the measured widths; exit 1 if any is refused.
+    /// Needs no device.
+    #[arg(long, conflicts_with_all = ["device", "dry_run", "derive", "from"])]
+    pub check: bool,
+}
+
 /// `vkgate envelope --check`: the envelopes of the suite's references
 /// folder (or `--references`), checked as a run loads them.
-pub(crate) fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
+pub(crate) fn envelope(a: EnvelopeArgs, inputs: &Inputs) -> CliResult {
+    if a.check {
+        envelope_check(&a.args, a.references)
+    } else {
+        envelope_build(a, inputs)
+    }
+}
+
+fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
     let (suite_path, _) = split_args(args);
     let references = references
         .unwrap_or_else(|| crate::gate::suite::root_of(&suite_path).join("reference-images"));
@@ -27,15 +69,17 @@ pub(crate) fn envelope_check(args: &[String], references: Option<PathBuf>) -> Cl
     })
 }
 
-pub(crate) fn envelope(
-    args: &[String],
-    references: Option<PathBuf>,
-    device: Option<String>,
-    dry_run: bool,
-    derive: &[u32],
-    from: &[u32],
-) -> CliResult {
-    let (suite_path, filters) = split_args(args);
+fn envelope_build(a: EnvelopeArgs, inputs: &Inputs) -> CliResult {
+    let EnvelopeArgs {
+        args,
+        references,
+        device,
+        dry_run,
+        derive,
+        from,
+        check: _,
+    } = a;
+    let (suite_path, filters) = split_args(&args);
     let suite = Suite::load(&suite_path)?;
     let filter = Filter::new(&filters, &[] as &[String], false)?;
     let cases = suite.select(&filter, None);
@@ -47,8 +91,15 @@ pub(crate) fn envelope(
         .map_or(DeviceChoice::Default, DeviceChoice::parse);
     let mut renderer = vkgate_renderer::Renderer::new(&device, Validation::On)?;
     let mut built = if derive.is_empty() {
-        crate::gate::envelope_build::build(&mut renderer, &suite, &cases, &references, dry_run)
-            .map_err(CommandError::usage)?
+        crate::gate::envelope_build::build(
+            &mut renderer,
+            &suite,
+            &cases,
+            &references,
+            dry_run,
+            inputs,
+        )
+        .map_err(CommandError::usage)?
     } else {
         Default::default()
     };
@@ -76,9 +127,12 @@ pub(crate) fn envelope(
                 &suite,
                 &cases,
                 &references,
-                &targets,
-                &sources,
+                crate::gate::envelope_build::Levels {
+                    targets: &targets,
+                    sources: &sources,
+                },
                 dry_run,
+                inputs,
             )
             .map_err(CommandError::usage)?,
         );

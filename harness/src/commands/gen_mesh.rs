@@ -1,11 +1,29 @@
 //! `vkgate gen-mesh`: the seed-scale fixture.
 
 use super::{CliResult, CommandError};
-use std::path::Path;
+use clap::Args;
+use std::path::PathBuf;
 use std::time::Instant;
 use vkgate_schema::exit;
 
-pub(crate) fn gen_mesh(vertices: u64, out: &Path, texture_size: u32) -> CliResult {
+/// Writes the seed-scale fixture: a deterministic, textured,
+/// photogrammetry-like OBJ (v/vt/vn) with its MTL and JPEG texture;
+/// about 225 bytes of OBJ a vertex (4M vertices: about 900 MB).
+#[derive(Args, Debug, Clone)]
+pub struct GenMeshArgs {
+    /// Vertices at least (the grid's side is rounded up).
+    #[arg(long)]
+    pub vertices: u64,
+    /// The folder for seed.obj, seed.mtl and seed.jpg.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Side of the square texture, in texels.
+    #[arg(long, default_value_t = 4096)]
+    pub texture_size: u32,
+}
+
+pub(crate) fn gen_mesh(a: &GenMeshArgs) -> CliResult {
+    let (vertices, out, texture_size) = (a.vertices, a.out.as_path(), a.texture_size);
     let start = Instant::now();
     let g = crate::measure::gen_mesh::generate(
         out,

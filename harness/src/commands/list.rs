@@ -2,12 +2,13 @@
 
 use super::SelectArgs;
 use super::{check_selection, split_args, CliResult};
-use crate::gate::suite::{Filter, LoadOptions, Shard, Suite};
+use crate::gate::inputs::Inputs;
+use crate::gate::suite::{Filter, Shard, Suite};
 use vkgate_schema::exit;
 
-pub(crate) fn list(a: &SelectArgs) -> CliResult {
+pub(crate) fn list(a: &SelectArgs, inputs: &Inputs) -> CliResult {
     let (suite_path, filters) = split_args(&a.args);
-    let suite = Suite::load_with(&suite_path, LoadOptions { check_meshes: true })?;
+    let suite = Suite::load_with(&suite_path, inputs.suite())?;
     let filter = Filter::new(&filters, &a.skip, a.exact)?;
     let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
     let cases = suite.select(&filter, shard);

@@ -5,12 +5,16 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod bless;
 pub mod calibrate;
 pub mod devices;
 pub mod envelope;
 pub mod gen_mesh;
 pub mod list;
+pub mod load_bench;
+pub mod merge;
 pub mod render;
+pub mod report;
 pub mod run;
 pub mod worker;
 

@@ -1,6 +1,7 @@
 //! `vkgate render`: one case, or any mesh file, to a PNG.
 
 use super::{parse_injections, CliResult, CommandError, MAX_REPEAT};
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::{self};
 use crate::gate::suite::{Resolution, Suite};
 use clap::Args;
@@ -84,7 +85,7 @@ pub(crate) fn with_detail(
     s.scene
 }
 
-pub(crate) fn render(a: &RenderArgs) -> CliResult {
+pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
     let validation = if a.no_validation {
         Validation::Off
     } else {
@@ -207,12 +208,12 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     let t0 = Instant::now();
     let (scene, per_chunk) = match &what {
         What::Case(_, spec) => {
-            let scene = spec.load().map_err(CommandError::usage)?;
+            let scene = spec.load(inputs).map_err(CommandError::usage)?;
             let per = spec.per_chunk(&scene);
             (scene, per)
         }
         What::Mesh(_) => {
-            let (scene, cached) = crate::gate::mesh_cache::load(Path::new(&mesh_label))?;
+            let (scene, cached) = inputs.load_scene(Path::new(&mesh_label))?;
             crate::gate::mesh_cache::say(&cached);
             (scene, vkgate_renderer::chunk::CHUNK_TRIANGLES)
         }

@@ -2,6 +2,7 @@
 
 use super::{check_selection, parse_injections, split_args, CliResult, CommandError, MAX_REPEAT};
 use super::{ProfileArgs, SelectArgs};
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::{RunOptions, Runner};
 use crate::gate::suite::Shard;
 use clap::Args;
@@ -111,11 +112,12 @@ impl RunArgs {
     }
 }
 
-pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
+pub fn run_options(a: &RunArgs, inputs: &Inputs) -> Result<RunOptions, CommandError> {
     let (suite, filters) = split_args(&a.select.args);
     let root = crate::gate::suite::root_of(&suite);
     let exe = std::env::current_exe()?;
     let mut o = RunOptions::new(&root, exe);
+    o.inputs = inputs.clone();
     o.suite = suite;
     o.filters = filters;
     o.skips = a.select.skip.clone();
@@ -170,8 +172,8 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     Ok(o)
 }
 
-pub(crate) fn run(a: RunArgs) -> CliResult {
-    let opts = run_options(&a)?;
+pub(crate) fn run(a: RunArgs, inputs: &Inputs) -> CliResult {
+    let opts = run_options(&a, inputs)?;
     let runner = Runner::prepare(opts)?;
     check_selection(
         runner.selected().len(),

@@ -1,5 +1,6 @@
 //! `vkgate __worker`: a worker process of `vkgate run`.
 
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::{self};
 use clap::Args;
 use std::path::PathBuf;
@@ -39,7 +40,7 @@ pub struct WorkerArgs {
     pub inject: Vec<String>,
 }
 
-pub(crate) fn worker(a: WorkerArgs) -> i32 {
+pub(crate) fn worker(a: WorkerArgs, inputs: &Inputs) -> i32 {
     // The parent parsed these already; a worker never drops one it cannot
     // read (it would run without the fault the run header names).
     let inject = match super::parse_injections(&a.inject) {
@@ -67,6 +68,7 @@ pub(crate) fn worker(a: WorkerArgs) -> i32 {
             repeat: a.repeat,
             timeout: a.timeout_ms.map(std::time::Duration::from_millis),
             inject,
+            inputs: inputs.clone(),
         },
     })
 }

@@ -25,6 +25,8 @@ pub struct BlessOptions<'a> {
     pub override_reason: Option<&'a str>,
     /// Bless from an interrupted run.
     pub allow_partial: bool,
+    /// The case cap the run's suite loads under (`--max-cases`).
+    pub max_cases: usize,
 }
 
 /// Where a run's references go when `--references` is not given: the
@@ -146,6 +148,7 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
         dry_run,
         override_reason,
         allow_partial,
+        max_cases,
     } = opts;
     let results = results::load_results(dir).map_err(|e| e.to_string())?;
     // A run with injected faults drew what the faults made of it (the
@@ -178,6 +181,7 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
         &suite_path,
         LoadOptions {
             check_meshes: false,
+            max_cases,
         },
     )
     .map_err(|e| format!("{e} (bless from the directory the run was started in)"))?;

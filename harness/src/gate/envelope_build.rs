@@ -23,6 +23,7 @@ use crate::gate::compare::envelope::{
     LO_DIGEST, SILHOUETTE_DIGEST,
 };
 use crate::gate::compare::{self, load_png};
+use crate::gate::inputs::Inputs;
 use crate::gate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::gate::suite::{Case, Suite};
 use crate::stats::SplitMix64;
@@ -116,11 +117,12 @@ pub fn build(
     cases: &[&Case],
     references: &Path,
     dry_run: bool,
+    inputs: &Inputs,
 ) -> Result<BTreeMap<PathBuf, Built>, String> {
     let mut out = BTreeMap::new();
     let driver = renderer.info().driver.clone();
     let version = renderer.info().driver_version.clone();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(inputs);
     for case in cases {
         if !case.is_canonical() || case.fixture.source.fault().is_some() {
             continue;
@@ -340,6 +342,12 @@ pub fn derive_bounds(sources: &[Envelope], interior: &[bool]) -> Option<Envelope
     Some(out)
 }
 
+/// The MSAA levels a derivation writes (`targets`) and reads (`sources`).
+pub struct Levels<'a> {
+    pub targets: &'a [u32],
+    pub sources: &'a [u32],
+}
+
 /// Derives the envelope of every `targets` MSAA level of the canonical
 /// cases from the envelopes of the `sources` levels beside the references,
 /// writing `msaa-N.lo.png`, `msaa-N.hi.png` and a sidecar that names the
@@ -349,12 +357,13 @@ pub fn derive(
     suite: &Suite,
     cases: &[&Case],
     references: &Path,
-    targets: &[u32],
-    sources: &[u32],
+    levels: Levels<'_>,
     dry_run: bool,
+    inputs: &Inputs,
 ) -> Result<BTreeMap<PathBuf, Built>, String> {
+    let Levels { targets, sources } = levels;
     let mut out = BTreeMap::new();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(inputs);
     for case in cases {
         if !case.is_canonical()
             || case.fixture.source.fault().is_some()

@@ -3,6 +3,7 @@ pub mod compare;
 pub mod envelope_audit;
 pub mod envelope_build;
 pub mod expectations;
+pub mod inputs;
 pub mod judge;
 pub mod mesh_cache;
 pub mod profile;

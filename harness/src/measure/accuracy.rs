@@ -116,6 +116,7 @@ pub fn measure(
     cases: &[&Case],
     repeat: u32,
     target_samples: Option<&[u32]>,
+    inputs: &crate::gate::inputs::Inputs,
 ) -> Result<(Vec<CaseResult>, Vec<Point>), String> {
     let mut seen = BTreeSet::new();
     let mut results = vec![];
@@ -141,7 +142,7 @@ pub fn measure(
         if !seen.insert(group.clone()) {
             continue;
         }
-        let (scene, _) = crate::gate::mesh_cache::load(mesh).map_err(|e| e.to_string())?;
+        let (scene, _) = inputs.load_scene(mesh).map_err(|e| e.to_string())?;
         let id = renderer.load(&scene).map_err(|e| e.to_string())?;
         // The case as the run draws it; accuracy varies only its size,
         // sample count and texture filtering, on one thread and `tiled`.

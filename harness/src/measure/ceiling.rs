@@ -144,6 +144,7 @@ pub fn bench(
     results: &Results,
     triangles: Option<u64>,
     frames: u32,
+    inputs: &crate::gate::inputs::Inputs,
 ) -> Result<String, String> {
     let first = suite
         .cases()
@@ -151,7 +152,7 @@ pub fn bench(
         .ok_or("--ceiling: the suite has no cases")?;
     let triangles = match triangles {
         Some(t) => t,
-        None => suite_triangles(first)?,
+        None => suite_triangles(first, inputs)?,
     };
     if !(2..=200_000_000).contains(&triangles) {
         return Err(format!(
@@ -218,9 +219,12 @@ pub fn against(results: &Results, levels: &[Level]) -> String {
 }
 
 /// Triangles a case draws: its mesh's, times a grid fixture's instances.
-fn suite_triangles(case: &crate::gate::suite::Case) -> Result<u64, String> {
+fn suite_triangles(
+    case: &crate::gate::suite::Case,
+    inputs: &crate::gate::inputs::Inputs,
+) -> Result<u64, String> {
     let spec = crate::gate::runner::render_config::SceneSpec::of(case);
-    let scene = spec.load()?;
+    let scene = spec.load(inputs)?;
     let instances = match &case.fixture.source {
         crate::gate::suite::FixtureSource::Grid(g) => g.instances(),
         _ => 1,

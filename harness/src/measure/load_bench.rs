@@ -60,7 +60,12 @@ fn peak_rss_bytes() -> u64 {
 /// Runs one phase in this process and prints its report as one JSON line.
 /// The cache is the process's (`--cache DIR` or `--no-cache`, which the
 /// benchmark passes each child).
-pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> BenchResult {
+pub fn run_phase(
+    mesh: &Path,
+    phase: &str,
+    device: Option<&str>,
+    inputs: &crate::gate::inputs::Inputs,
+) -> BenchResult {
     let mut parts = vec![];
     let ms = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
     match phase {
@@ -76,7 +81,8 @@ pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> BenchResult 
         }
         "load" | "cached" => {
             let t = Instant::now();
-            let (scene, outcome) = crate::gate::mesh_cache::load(mesh)
+            let (scene, outcome) = inputs
+                .load_scene(mesh)
                 .map_err(|e| LoadBenchError::Message(e.to_string()))?;
             parts.push(("load".into(), ms(t)));
             if phase == "cached" && outcome != crate::gate::mesh_cache::Outcome::Hit {
@@ -86,7 +92,7 @@ pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> BenchResult 
         }
         "first-frame" => {
             let t = Instant::now();
-            let scene = vkgate_renderer::scene::Scene::load(mesh)
+            let scene = vkgate_renderer::scene::Scene::load_with(mesh, &inputs.scene)
                 .map_err(|e| LoadBenchError::Message(e.to_string()))?;
             parts.push(("load".into(), ms(t)));
             let choice = device.map_or(

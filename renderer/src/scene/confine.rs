@@ -3,22 +3,41 @@
 //! repository that takes pull requests must not let an asset read any file
 //! the CI user can read and put it into a picture and a report. Absolute
 //! paths and `..` that leave the folder (also through a symlink) are
-//! refused, naming the reference, unless the process allows them
-//! (`--allow-outside-paths`).
+//! refused, naming the reference, unless the load allows them
+//! ([`Confinement::Anywhere`], `--allow-outside-paths`).
 
 use std::path::{Component, Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 
-static ALLOW_OUTSIDE: AtomicBool = AtomicBool::new(false);
-
-/// Lets meshes refer to files anywhere (`--allow-outside-paths`).
-pub fn allow_outside_paths(allow: bool) {
-    ALLOW_OUTSIDE.store(allow, Ordering::SeqCst);
+/// Where a mesh's assets may lie: part of every load's options, never a
+/// setting of the process.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Confinement {
+    /// Inside the mesh's own folder tree.
+    #[default]
+    MeshFolder,
+    /// Anywhere the user can read (`--allow-outside-paths`).
+    Anywhere,
 }
 
-/// Whether meshes may read files outside their folder.
-pub fn outside_allowed() -> bool {
-    ALLOW_OUTSIDE.load(Ordering::SeqCst)
+impl Confinement {
+    /// Whether assets may lie outside the mesh's folder.
+    pub fn allows_outside(self) -> bool {
+        self == Confinement::Anywhere
+    }
+
+    /// `base.join(reference)`, if this confinement lets the mesh read it
+    /// (see [`resolve_inside`]).
+    pub(crate) fn resolve(
+        self,
+        root: &Path,
+        base: &Path,
+        reference: &str,
+    ) -> Result<PathBuf, String> {
+        match self {
+            Confinement::Anywhere => Ok(base.join(reference)),
+            Confinement::MeshFolder => resolve_inside(root, base, reference),
+        }
+    }
 }
 
 /// `.` and `..` resolved without the file system (`..` past the start kept).
@@ -87,11 +106,8 @@ pub(crate) fn asset_list<'a>(files: impl IntoIterator<Item = &'a Path>) -> Vec<P
 /// The decision is made on the canonical forms of `root` and `base`, so a
 /// bare mesh name decides as its absolute path does; the path returned
 /// keeps the caller's form (for messages and reading).
-pub(crate) fn resolve(root: &Path, base: &Path, reference: &str) -> Result<PathBuf, String> {
+fn resolve_inside(root: &Path, base: &Path, reference: &str) -> Result<PathBuf, String> {
     let file = base.join(reference);
-    if outside_allowed() {
-        return Ok(file);
-    }
     let real_root = canonical_folder(root);
     let refuse = |why: &str| {
         Err(format!(
@@ -120,12 +136,12 @@ mod tests {
     fn references_inside_the_folder_resolve_and_others_are_refused() {
         let root = Path::new("fixtures/mask");
         assert_eq!(
-            resolve(root, root, "tex/a.jpg").unwrap(),
+            resolve_inside(root, root, "tex/a.jpg").unwrap(),
             Path::new("fixtures/mask/tex/a.jpg")
         );
-        assert!(resolve(root, &root.join("sub"), "../b.png").is_ok());
+        assert!(resolve_inside(root, &root.join("sub"), "../b.png").is_ok());
         for bad in ["../../../../etc/passwd", "/etc/passwd", "sub/../../x.bin"] {
-            let e = resolve(root, root, bad).unwrap_err();
+            let e = resolve_inside(root, root, bad).unwrap_err();
             assert!(
                 e.contains(bad) && e.contains("--allow-outside-paths"),
                 "{e}"
@@ -140,13 +156,13 @@ mod tests {
     fn a_bare_names_folder_decides_as_its_absolute_path() {
         let cwd = std::env::current_dir().unwrap();
         for bad in ["../secret.png", "a/../../secret.png"] {
-            let e = resolve(Path::new(""), Path::new(""), bad).unwrap_err();
+            let e = resolve_inside(Path::new(""), Path::new(""), bad).unwrap_err();
             assert!(e.contains("leaves the mesh's folder"), "{e}");
             assert!(e.contains(&format!("({})", cwd.display())), "{e}");
         }
-        assert!(resolve(Path::new(""), Path::new(""), "/etc/passwd").is_err());
+        assert!(resolve_inside(Path::new(""), Path::new(""), "/etc/passwd").is_err());
         assert_eq!(
-            resolve(Path::new(""), Path::new(""), "tex.png").unwrap(),
+            resolve_inside(Path::new(""), Path::new(""), "tex.png").unwrap(),
             Path::new("tex.png")
         );
         assert_eq!(canonical_folder(Path::new("")), cwd.canonicalize().unwrap());
@@ -161,7 +177,7 @@ mod tests {
         std::os::unix::fs::symlink(dir.join("secret.png"), dir.join("mesh/tex.png")).unwrap();
         std::os::unix::fs::symlink(dir.join("mesh"), dir.join("link")).unwrap();
         for root in [dir.join("mesh"), dir.join("link"), dir.join("mesh/./")] {
-            let e = resolve(&root, &root, "tex.png").unwrap_err();
+            let e = resolve_inside(&root, &root, "tex.png").unwrap_err();
             assert!(e.contains("symlink"), "{e}");
         }
         let _ = std::fs::remove_dir_all(&dir);

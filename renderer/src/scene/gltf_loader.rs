@@ -23,6 +23,7 @@
 //! Every reference is checked (see `gltf_refs`) before the crate's wrappers
 //! are used, since they index without checking.
 
+use super::confine::Confinement;
 use super::gltf_refs::{check_document, element_size};
 use super::texture::{
     apply_factor, decode_texture, read_mesh_file, read_regular_file, solid_texture,
@@ -41,8 +42,8 @@ const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_unlit"];
 /// from many nodes, and running out of memory aborts rather than unwinds.
 const MAX_VERTICES: usize = 1 << 26;
 
-pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
-    let bytes = read_mesh_file(path)?;
+pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let bytes = read_mesh_file(path, opts.max_mesh_bytes)?;
     if bytes.is_empty() {
         return Err(SceneError::invalid(path, "file is empty"));
     }
@@ -82,14 +83,15 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
     }
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut assets = vec![];
-    let buffers = load_buffers(path, dir, root, blob, &mut assets)?;
+    let buffers = load_buffers(path, dir, root, blob, opts.confinement, &mut assets)?;
 
     let mut b = Builder {
         path,
         dir,
         root,
         buffers: &buffers,
-        limits,
+        limits: &opts.textures,
+        confinement: opts.confinement,
         groups: Vec::new(),
         materials: Vec::new(),
         textures: Vec::new(),
@@ -167,6 +169,7 @@ fn load_buffers(
     dir: &Path,
     root: &gltf::json::Root,
     mut blob: Option<Vec<u8>>,
+    confinement: Confinement,
     assets: &mut Vec<PathBuf>,
 ) -> Result<Vec<Vec<u8>>, SceneError> {
     let mut out = Vec::with_capacity(root.buffers.len());
@@ -176,7 +179,7 @@ fn load_buffers(
             None => blob.take().ok_or_else(|| {
                 SceneError::invalid(path, format!("{what} refers to a missing GLB BIN chunk"))
             })?,
-            Some(uri) => read_uri(dir, uri, assets).map_err(|e| {
+            Some(uri) => read_uri(dir, uri, confinement, assets).map_err(|e| {
                 SceneError::new(
                     path,
                     SceneErrorKind::Io {
@@ -212,7 +215,12 @@ fn short_uri(uri: &str) -> String {
 
 /// Reads a data URI (base64 only) or a relative/`file:` path, adding a
 /// file read to `assets`.
-fn read_uri(dir: &Path, uri: &str, assets: &mut Vec<PathBuf>) -> Result<Vec<u8>, String> {
+fn read_uri(
+    dir: &Path,
+    uri: &str,
+    confinement: Confinement,
+    assets: &mut Vec<PathBuf>,
+) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
@@ -226,13 +234,13 @@ fn read_uri(dir: &Path, uri: &str, assets: &mut Vec<PathBuf>) -> Result<Vec<u8>,
     if rel.contains(':') && !uri.starts_with("file:") {
         return Err(format!("unsupported uri scheme in '{uri}'"));
     }
-    if uri.starts_with("file:") && !super::confine::outside_allowed() {
+    if uri.starts_with("file:") && !confinement.allows_outside() {
         return Err(format!(
             "`{uri}`: file: URIs are refused: a mesh may read only files in its own folder ({}); --allow-outside-paths lifts this",
             super::confine::canonical_folder(dir).display()
         ));
     }
-    let file = super::confine::resolve(dir, dir, &percent_decode(rel)?)?;
+    let file = confinement.resolve(dir, dir, &percent_decode(rel)?)?;
     let bytes = read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))?;
     assets.push(file);
     Ok(bytes)
@@ -321,6 +329,8 @@ struct Builder<'a> {
     root: &'a gltf::json::Root,
     buffers: &'a [Vec<u8>],
     limits: &'a TextureLimits,
+    /// Where image files may lie.
+    confinement: Confinement,
     groups: Vec<DrawGroup>,
     materials: Vec<Material>,
     textures: Vec<Texture>,
@@ -513,12 +523,12 @@ impl Builder<'_> {
                 let rel = percent_decode(uri).unwrap_or_else(|_| uri.clone());
                 (
                     self.dir.join(rel).display().to_string(),
-                    read_uri(self.dir, uri, &mut self.assets),
+                    read_uri(self.dir, uri, self.confinement, &mut self.assets),
                 )
             }
             (Some(uri), _) => (
                 format!("{}#image{image}", self.path.display()),
-                read_uri(self.dir, uri, &mut self.assets),
+                read_uri(self.dir, uri, self.confinement, &mut self.assets),
             ),
             (None, Some(view)) => {
                 let v = &self.root.buffer_views[view.value()];

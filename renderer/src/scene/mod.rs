@@ -24,10 +24,7 @@ mod panic_guard;
 
 pub use error::{SceneError, SceneErrorKind};
 pub use mip::{build_mip_chain, mip_level_count};
-pub use texture::{
-    decode_texture, load_texture_file, max_mesh_bytes, max_mesh_bytes_set, set_max_mesh_bytes,
-    TextureError, TextureLimits,
-};
+pub use texture::{decode_texture, load_texture_file, max_mesh_bytes, TextureError, TextureLimits};
 
 use std::path::{Path, PathBuf};
 
@@ -143,6 +140,20 @@ pub struct Scene {
     pub assets: Vec<PathBuf>,
 }
 
+/// What a load may read: one value from the command line down to the
+/// loaders (no setting of the process), so that two loads in one process
+/// can differ and a test states what it loads under.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// Limits on decoding each texture.
+    pub textures: TextureLimits,
+    /// The largest mesh file read, in bytes (`--max-mesh-bytes`); `None`:
+    /// a quarter of this machine's memory ([`max_mesh_bytes`]).
+    pub max_mesh_bytes: Option<u64>,
+    /// Where the mesh's assets may lie (`--allow-outside-paths`).
+    pub confinement: confine::Confinement,
+}
+
 impl Scene {
     /// Loads an OBJ (+MTL), glTF or GLB file, chosen by extension.
     ///
@@ -153,10 +164,10 @@ impl Scene {
     /// says. Every format is then checked the same way: indices in range,
     /// positions and UVs finite, at least one triangle.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        Self::load_with(path, &TextureLimits::default())
+        Self::load_with(path, &LoadOptions::default())
     }
 
-    /// As [`Scene::load`], with explicit limits on texture decoding.
+    /// As [`Scene::load`], with the limits and the confinement `opts` gives.
     ///
     /// Never panics on bad input: the loaders check what they read, and as a
     /// last resort a panic inside a parser (the gltf crate indexes without
@@ -164,17 +175,17 @@ impl Scene {
     /// [`SceneErrorKind::Panicked`], with the default panic message
     /// suppressed for this thread. (With `panic = "abort"` nothing can be
     /// caught; vkgate does not build that way.)
-    pub fn load_with(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
+    pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        let (parser, load): (&'static str, fn(&Path, &TextureLimits) -> _) = match ext.as_deref() {
+        let (parser, load): (&'static str, fn(&Path, &LoadOptions) -> _) = match ext.as_deref() {
             Some("obj") => ("obj", obj_loader::load),
             Some("gltf") | Some("glb") => ("gltf", gltf_loader::load),
             _ => return Err(SceneError::new(path, SceneErrorKind::UnknownFormat)),
         };
-        panic_guard::contain(|| load(path, limits)).unwrap_or_else(|message| {
+        panic_guard::contain(|| load(path, opts)).unwrap_or_else(|message| {
             Err(SceneError::new(
                 path,
                 SceneErrorKind::Panicked { parser, message },

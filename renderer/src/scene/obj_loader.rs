@@ -23,6 +23,7 @@
 //! A `mtllib` that cannot be read or parsed is an error, not a silent white
 //! mesh: a gate must not bless a picture of the wrong material.
 
+use super::confine::Confinement;
 use super::obj_parse::ObjModel;
 use super::texture::{load_texture_file, open_mesh_file, read_regular_file, solid_texture};
 use super::*;
@@ -41,9 +42,10 @@ pub const TOBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
 };
 
 /// Loads an OBJ file and the MTL files and textures it names.
-pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
+pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let (limits, confinement) = (&opts.textures, opts.confinement);
     // Streamed: the file is never in memory whole (see `obj_parse`).
-    let (file, len) = open_mesh_file(path)?;
+    let (file, len) = open_mesh_file(path, opts.max_mesh_bytes)?;
     let reader = std::io::BufReader::with_capacity(1 << 20, file.take(len));
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     // Which MTL each material came from, by its index in the parser's list
@@ -67,7 +69,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             });
             Err(e)
         };
-        if let Err(e) = super::confine::resolve(&dir, &dir, &written) {
+        if let Err(e) = confinement.resolve(&dir, &dir, &written) {
             return fail(e, tobj::LoadError::OpenFileFailed);
         }
         let text = match read_regular_file(&mtl_path) {
@@ -85,7 +87,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
             Ok((mats, ids)) => {
                 for m in &mats {
                     origins.push(mtl_path.clone());
-                    prefetch.start(path, Some(&mtl_path), m, limits);
+                    prefetch.start(path, Some(&mtl_path), m, limits, confinement);
                 }
                 Ok((mats, ids))
             }
@@ -115,6 +117,7 @@ pub fn load(path: &Path, limits: &TextureLimits) -> Result<Scene, SceneError> {
 
     let mut builder = Builder {
         prefetch,
+        confinement,
         ..Builder::default()
     };
     for model in parsed.models {
@@ -189,6 +192,8 @@ struct Builder {
     by_material: HashMap<Option<usize>, usize>,
     /// Resolved texture path (and sampler-neutral) → index in `textures`.
     by_texture: HashMap<PathBuf, usize>,
+    /// Where texture files may lie.
+    confinement: Confinement,
     prefetch: Prefetch,
 }
 
@@ -207,13 +212,14 @@ impl Prefetch {
         mtl: Option<&Path>,
         m: &tobj::Material,
         limits: &TextureLimits,
+        confinement: Confinement,
     ) {
         let Some(map_kd) = &m.diffuse_texture else {
             return;
         };
         let Ok(file) = parse_texture_map(map_kd)
             .map_err(|p| (map_kd.clone(), p))
-            .and_then(|map| texture_path(path, mtl, &map))
+            .and_then(|map| texture_path(path, mtl, &map, confinement))
         else {
             return; // `material` reports it
         };
@@ -247,13 +253,16 @@ fn texture_path(
     path: &Path,
     mtl: Option<&Path>,
     map: &TextureMap,
+    confinement: Confinement,
 ) -> Result<PathBuf, (String, String)> {
     let base = mtl
         .and_then(|p| p.parent())
         .or_else(|| path.parent())
         .unwrap_or(Path::new(""));
     let root = path.parent().unwrap_or(Path::new(""));
-    super::confine::resolve(root, base, &normalise(&map.file)).map_err(|p| (map.file.clone(), p))
+    confinement
+        .resolve(root, base, &normalise(&map.file))
+        .map_err(|p| (map.file.clone(), p))
 }
 
 impl Builder {
@@ -320,7 +329,7 @@ impl Builder {
             )
         };
         let map = parse_texture_map(map_kd).map_err(|p| tex_error(map_kd.clone(), p))?;
-        let file = texture_path(path, mtl.map(PathBuf::as_path), &map)
+        let file = texture_path(path, mtl.map(PathBuf::as_path), &map, self.confinement)
             .map_err(|(what, p)| tex_error(what, p))?;
         let texture = match self.by_texture.get(&file) {
             Some(&t) => t,

@@ -73,28 +73,13 @@ pub fn load_texture_file(
     decode_texture(&bytes, name, limits)
 }
 
-/// The largest mesh file read, in bytes; 0: a quarter of this machine's
-/// memory. Measured on the 890 MB seed-scale OBJ (`vkgate load-bench`):
-/// loading peaks at 0.63× the file, and the first frame on lavapipe, whose
-/// device memory is the host's, at 2.4×.
-static MAX_MESH_BYTES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-/// Sets the largest mesh file read (`--max-mesh-bytes`; 0: from memory).
-pub fn set_max_mesh_bytes(bytes: u64) {
-    MAX_MESH_BYTES.store(bytes, std::sync::atomic::Ordering::SeqCst);
-}
-
-/// The limit `--max-mesh-bytes` set, if it set one (workers are given it).
-pub fn max_mesh_bytes_set() -> Option<u64> {
-    match MAX_MESH_BYTES.load(std::sync::atomic::Ordering::SeqCst) {
-        0 => None,
-        n => Some(n),
-    }
-}
-
-/// The largest mesh file read, and what it comes from.
-pub fn max_mesh_bytes() -> (u64, &'static str) {
-    if let Some(n) = max_mesh_bytes_set() {
+/// The largest mesh file read, and what it comes from: `set`
+/// (`--max-mesh-bytes`), else a quarter of this machine's memory. Measured
+/// on the 890 MB seed-scale OBJ (`vkgate load-bench`): loading peaks at
+/// 0.63× the file, and the first frame on lavapipe, whose device memory is
+/// the host's, at 2.4×.
+pub fn max_mesh_bytes(set: Option<u64>) -> (u64, &'static str) {
+    if let Some(n) = set {
         return (n, "--max-mesh-bytes");
     }
     // Read once: the machine's memory does not change under a run.
@@ -119,8 +104,8 @@ pub fn max_mesh_bytes() -> (u64, &'static str) {
 }
 
 /// Reads the mesh file itself (a glTF), as a scene error naming it.
-pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> {
-    let (file, len) = open_mesh_file(path)?;
+pub(crate) fn read_mesh_file(path: &Path, max: Option<u64>) -> Result<Vec<u8>, super::SceneError> {
+    let (file, len) = open_mesh_file(path, max)?;
     let mut out = Vec::with_capacity(len.min(1 << 30) as usize);
     use std::io::Read;
     file.take(len).read_to_end(&mut out).map_err(|e| {
@@ -138,7 +123,10 @@ pub(crate) fn read_mesh_file(path: &Path) -> Result<Vec<u8>, super::SceneError> 
 /// Opens a mesh file to stream it: a regular file no larger than the mesh
 /// limit (refused before anything is read), with its length; reading stops
 /// there (pseudo-files that claim to be regular read without end).
-pub(crate) fn open_mesh_file(path: &Path) -> Result<(std::fs::File, u64), super::SceneError> {
+pub(crate) fn open_mesh_file(
+    path: &Path,
+    max: Option<u64>,
+) -> Result<(std::fs::File, u64), super::SceneError> {
     let io_error = |error: String| {
         super::SceneError::new(
             path,
@@ -148,7 +136,7 @@ pub(crate) fn open_mesh_file(path: &Path) -> Result<(std::fs::File, u64), super:
             },
         )
     };
-    let (max, why) = max_mesh_bytes();
+    let (max, why) = max_mesh_bytes(max);
     if let Ok(meta) = std::fs::metadata(path) {
         if meta.is_file() && meta.len() > max {
             return Err(super::SceneError::new(

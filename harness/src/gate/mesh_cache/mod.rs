@@ -30,9 +30,10 @@
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+
 use vkgate_renderer::scene::{
-    Aabb, DrawGroup, Filter, Material, MipmapMode, SamplerDesc, Scene, Texture, Vertex, Wrap,
+    Aabb, DrawGroup, Filter, LoadOptions, Material, MipmapMode, SamplerDesc, Scene, Texture,
+    Vertex, Wrap,
 };
 
 /// Bumped whenever the loaders or this format change what a scene holds.
@@ -41,23 +42,6 @@ const FORMAT: u32 = 2;
 const MAGIC: &[u8; 8] = b"VKGMESH\0";
 /// The most bytes of asset lines an entry's key may hold.
 const MAX_ASSET_LINES: usize = 1 << 20;
-
-static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
-
-/// Sets the cache folder for this process (`None`: no cache). Call once,
-/// before the first load; later calls are ignored.
-pub fn configure(dir: Option<PathBuf>) {
-    let _ = DIR.set(dir);
-}
-
-fn cache_dir() -> Option<PathBuf> {
-    DIR.get_or_init(default_dir).clone()
-}
-
-/// The cache folder in use (`None`: off), to pass on to workers.
-pub fn configured() -> Option<PathBuf> {
-    cache_dir()
-}
 
 /// Says on stderr what the cache did, when there is something to say.
 pub fn say(outcome: &Outcome) {
@@ -94,11 +78,16 @@ pub enum Outcome {
     NotStored(String),
 }
 
-/// Loads `path` through the cache.
-pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
-    match cache_dir() {
-        Some(dir) => load_in(&dir, path),
-        None => Ok((Scene::load(path)?, Outcome::Off)),
+/// Loads `path` under `opts`, through the cache in `cache` (`None`: no
+/// cache).
+pub fn load(
+    path: &Path,
+    opts: &LoadOptions,
+    cache: Option<&Path>,
+) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
+    match cache {
+        Some(dir) => load_in(dir, path, opts),
+        None => Ok((Scene::load_with(path, opts)?, Outcome::Off)),
     }
 }
 
@@ -113,16 +102,17 @@ pub fn load(path: &Path) -> Result<(Scene, Outcome), vkgate_renderer::scene::Sce
 fn load_in(
     dir: &Path,
     path: &Path,
+    opts: &LoadOptions,
 ) -> Result<(Scene, Outcome), vkgate_renderer::scene::SceneError> {
     // The cache serves only what loading would accept: a mesh above the
     // size limit goes to the loader, which refuses it.
-    let (max, _) = vkgate_renderer::scene::max_mesh_bytes();
+    let (max, _) = vkgate_renderer::scene::max_mesh_bytes(opts.max_mesh_bytes);
     if std::fs::metadata(path).is_ok_and(|m| m.len() > max) {
-        return Ok((Scene::load(path)?, Outcome::Off));
+        return Ok((Scene::load_with(path, opts)?, Outcome::Off));
     }
-    let Ok(stamps) = stamps_of(path, dir) else {
+    let Ok(stamps) = stamps_of(path, dir, opts) else {
         // The loader will say what is wrong with the file.
-        return Ok((Scene::load(path)?, Outcome::Off));
+        return Ok((Scene::load_with(path, opts)?, Outcome::Off));
     };
     let entry = dir.join(format!("{}.bin", blake3::hash(stamps.as_bytes()).to_hex()));
     let (content, read) = std::thread::scope(|s| {
@@ -136,12 +126,12 @@ fn load_in(
         (content, read)
     });
     let Some(content) = content else {
-        return Ok((Scene::load(path)?, Outcome::Off));
+        return Ok((Scene::load_with(path, opts)?, Outcome::Off));
     };
     let key = full_key(&stamps, &content);
     let stale = match read {
         Ok(Some((mut scene, made_for))) if made_for.starts_with(&key) => {
-            match served_assets(&made_for[key.len()..], path) {
+            match served_assets(&made_for[key.len()..], path, opts) {
                 Ok(assets) => {
                     scene.source = path.to_owned();
                     scene.assets = assets;
@@ -154,7 +144,7 @@ fn load_in(
         Ok(None) => None,
         Err(why) => Some(why),
     };
-    let scene = Scene::load(path)?;
+    let scene = Scene::load_with(path, opts)?;
     let outcome = match write_entry(dir, &entry, &(key + &asset_lines(&scene)), &scene) {
         Ok(()) => match stale {
             Some(why) => Outcome::Rebuilt(why),
@@ -197,10 +187,10 @@ fn asset_lines(scene: &Scene) -> String {
 /// loading `mesh` now would do: each still lies inside the mesh's folder
 /// (resolved as the loaders resolve it, whatever form `mesh` takes) unless
 /// meshes may read outside it, and each is unchanged since. Else why not.
-fn served_assets(lines: &str, mesh: &Path) -> Result<Vec<PathBuf>, String> {
+fn served_assets(lines: &str, mesh: &Path, opts: &LoadOptions) -> Result<Vec<PathBuf>, String> {
     let folder =
         vkgate_renderer::scene::confine::canonical_folder(mesh.parent().unwrap_or(Path::new("")));
-    let outside = vkgate_renderer::scene::confine::outside_allowed();
+    let outside = opts.confinement.allows_outside();
     let mut assets = vec![];
     for line in lines.lines() {
         let mut parts = line.splitn(4, ' ');
@@ -234,7 +224,7 @@ fn served_assets(lines: &str, mesh: &Path) -> Result<Vec<PathBuf>, String> {
 /// file cannot change without its mtime. The cache's own entries are left
 /// out, should the cache folder `cache` lie beside the mesh (or be its
 /// folder): each store would change the key.
-fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
+fn stamps_of(path: &Path, cache: &Path, opts: &LoadOptions) -> std::io::Result<String> {
     let mesh = std::path::absolute(path)?;
     let folder = mesh.parent().unwrap_or(Path::new("/")).to_owned();
     let mut files = vec![];
@@ -248,7 +238,7 @@ fn stamps_of(path: &Path, cache: &Path) -> std::io::Result<String> {
         "vkgate-mesh-cache {FORMAT} loader {} revision {} outside-paths {}\n",
         env!("CARGO_PKG_VERSION"),
         vkgate_renderer::scene::LOADER_REVISION,
-        vkgate_renderer::scene::confine::outside_allowed()
+        opts.confinement.allows_outside()
     );
     key.push_str(&format!(
         "{} {}\n",

@@ -30,7 +30,7 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     let dir = std::env::temp_dir().join(format!("vkgate-meshcache-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mesh = fixture("cornell/cornell_box.obj");
-    let key = stamps_of(&mesh, &dir).unwrap();
+    let key = stamps_of(&mesh, &dir, &LoadOptions::default()).unwrap();
     let entry = dir.join("entry.bin");
     let scene = Scene::load(&mesh).unwrap();
     let whole = full_key(&key, &hash_file(&mesh).unwrap());
@@ -39,7 +39,7 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     let (mut read, made_for) = read_entry(&entry, &key).unwrap().unwrap();
     assert_eq!(made_for, stored);
     read.source = scene.source.clone();
-    read.assets = served_assets(&made_for[whole.len()..], &mesh).unwrap();
+    read.assets = served_assets(&made_for[whole.len()..], &mesh, &LoadOptions::default()).unwrap();
     assert!(
         !read.assets.is_empty(),
         "the cornell box reads its material library"
@@ -97,25 +97,33 @@ fn the_stamps_change_with_a_file_beside_the_mesh_not_with_cache_entries() {
         std::fs::copy(fixture("cornell").join(f), dir.join(f)).unwrap();
     }
     let mesh = dir.join("cornell_box.obj");
-    let k1 = stamps_of(&mesh, &dir.join("cache")).unwrap();
-    assert_eq!(stamps_of(&mesh, &dir.join("cache")).unwrap(), k1);
+    let k1 = stamps_of(&mesh, &dir.join("cache"), &LoadOptions::default()).unwrap();
+    assert_eq!(
+        stamps_of(&mesh, &dir.join("cache"), &LoadOptions::default()).unwrap(),
+        k1
+    );
     let mtl = std::fs::read_to_string(dir.join("cornell_box.mtl")).unwrap();
     std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd ", 1)).unwrap();
-    let k2 = stamps_of(&mesh, &dir.join("cache")).unwrap();
+    let k2 = stamps_of(&mesh, &dir.join("cache"), &LoadOptions::default()).unwrap();
     assert_ne!(k2, k1);
     // The mesh's own folder as the cache: its entries are not part of the
     // key, its material libraries still are.
     let name = format!("{}.bin", "a".repeat(64));
     std::fs::write(dir.join(&name), b"entry").unwrap();
     std::fs::write(dir.join(format!("{}.tmp.1.0", "b".repeat(64))), b"x").unwrap();
-    assert_eq!(stamps_of(&mesh, &dir).unwrap(), k2);
+    assert_eq!(stamps_of(&mesh, &dir, &LoadOptions::default()).unwrap(), k2);
     std::fs::create_dir_all(dir.join("sub")).unwrap();
-    assert_eq!(stamps_of(&mesh, &dir.join("sub").join("..")).unwrap(), k2);
+    assert_eq!(
+        stamps_of(&mesh, &dir.join("sub").join(".."), &LoadOptions::default()).unwrap(),
+        k2
+    );
     std::fs::write(dir.join("cornell_box.mtl"), mtl.replacen("Kd", "Kd  ", 1)).unwrap();
-    assert_ne!(stamps_of(&mesh, &dir).unwrap(), k2);
+    assert_ne!(stamps_of(&mesh, &dir, &LoadOptions::default()).unwrap(), k2);
     // Any other file beside the mesh is part of the key.
     std::fs::write(dir.join("notes.bin"), b"x").unwrap();
-    assert!(stamps_of(&mesh, &dir).unwrap().contains("notes.bin"));
+    assert!(stamps_of(&mesh, &dir, &LoadOptions::default())
+        .unwrap()
+        .contains("notes.bin"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -133,9 +141,9 @@ fn a_mesh_changed_under_the_same_size_and_mtime_is_rebuilt() {
     }
     let mesh = dir.join("cornell_box.obj");
     // The cache lies in the mesh's folder: its entries are not the mesh's.
-    let (first, outcome) = load_in(&cache, &mesh).unwrap();
+    let (first, outcome) = load_in(&cache, &mesh, &LoadOptions::default()).unwrap();
     assert_eq!(outcome, Outcome::Stored);
-    let (again, outcome) = load_in(&cache, &mesh).unwrap();
+    let (again, outcome) = load_in(&cache, &mesh, &LoadOptions::default()).unwrap();
     assert_eq!(outcome, Outcome::Hit);
     assert!(again == first);
     // Same length: one vertex coordinate's digit changed.
@@ -154,12 +162,15 @@ fn a_mesh_changed_under_the_same_size_and_mtime_is_rebuilt() {
     let f = std::fs::File::options().write(true).open(&mesh).unwrap();
     f.set_modified(mtime).unwrap();
     drop(f);
-    let (changed, outcome) = load_in(&cache, &mesh).unwrap();
+    let (changed, outcome) = load_in(&cache, &mesh, &LoadOptions::default()).unwrap();
     match &outcome {
         Outcome::Rebuilt(why) => assert!(why.contains("other file contents"), "{why}"),
         other => panic!("expected a rebuild, got {other:?}"),
     }
     assert!(changed != first, "the edited mesh loaded as before");
-    assert_eq!(load_in(&cache, &mesh).unwrap().1, Outcome::Hit);
+    assert_eq!(
+        load_in(&cache, &mesh, &LoadOptions::default()).unwrap().1,
+        Outcome::Hit
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

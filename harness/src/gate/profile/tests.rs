@@ -195,6 +195,7 @@ fn default_suite_skips_per_profile_snapshot() {
         )),
         crate::gate::suite::LoadOptions {
             check_meshes: false,
+            ..crate::gate::suite::LoadOptions::default()
         },
     )
     .unwrap();

@@ -200,6 +200,7 @@ min_cores = 4
             Path::new("bounds.toml"),
             LoadOptions {
                 check_meshes: false,
+                ..LoadOptions::default()
             },
         )
         .unwrap();

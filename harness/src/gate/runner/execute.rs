@@ -29,6 +29,8 @@ pub struct ExecOptions {
     pub timeout: Option<Duration>,
     /// Faults injected into every case (`--inject`).
     pub inject: Vec<super::inject::Injection>,
+    /// What cases may read: limits, confinement, the mesh cache.
+    pub inputs: crate::gate::inputs::Inputs,
 }
 
 /// A worker's state across cases: the renderer, loaded scenes, and the
@@ -378,7 +380,7 @@ impl Executor {
         let spec = SceneSpec::of(case);
         let fresh = !self.scenes.contains_key(&spec);
         if fresh {
-            let uploaded = spec.load().and_then(|scene| {
+            let uploaded = spec.load(&self.opts.inputs).and_then(|scene| {
                 self.renderer
                     .load_chunked(&scene, spec.per_chunk(&scene))
                     .map(|id| (id, scene.bounds))

@@ -47,22 +47,7 @@ pub fn worker_command(opts: &RunOptions, device: &DeviceChoice) -> WorkerCommand
     for i in &opts.inject {
         args.extend(["--inject".into(), i.to_string().into()]);
     }
-    if vkgate_renderer::scene::confine::outside_allowed() {
-        args.push("--allow-outside-paths".into());
-    }
-    if crate::gate::suite::max_cases() != crate::gate::suite::MAX_CASES {
-        args.extend([
-            "--max-cases".into(),
-            crate::gate::suite::max_cases().to_string().into(),
-        ]);
-    }
-    if let Some(max) = vkgate_renderer::scene::max_mesh_bytes_set() {
-        args.extend(["--max-mesh-bytes".into(), max.to_string().into()]);
-    }
-    match crate::gate::mesh_cache::configured() {
-        Some(dir) => args.extend(["--cache".into(), dir.into()]),
-        None => args.push("--no-cache".into()),
-    }
+    args.extend(opts.inputs.worker_args());
     if let Some(t) = opts.timeout {
         // The worker's own frame wait must give up before the parent's
         // kill timer, so that a hang is reported rather than killed.

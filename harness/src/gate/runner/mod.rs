@@ -19,7 +19,7 @@ pub mod worker;
 
 use crate::gate::expectations::Expectations;
 use crate::gate::judge::{Attempts, Findings};
-use crate::gate::suite::{Case, Filter, LoadOptions, Shard, Suite};
+use crate::gate::suite::{Case, Filter, Shard, Suite};
 use crate::results::journal::Journal;
 pub use caller::Caller;
 use process::{WorkerCommand, WorkerProcess};
@@ -70,6 +70,8 @@ pub struct RunOptions {
     /// Replace an earlier run in `out` (`--force`); a foreign folder is
     /// never replaced.
     pub force: bool,
+    /// What the run may read: limits, confinement, the mesh cache.
+    pub inputs: crate::gate::inputs::Inputs,
 }
 
 impl RunOptions {
@@ -98,6 +100,7 @@ impl RunOptions {
             gate_timing: false,
             inject: vec![],
             force: false,
+            inputs: crate::gate::inputs::Inputs::default(),
         }
     }
 }
@@ -153,7 +156,7 @@ pub struct Runner {
 
 impl Runner {
     pub fn prepare(opts: RunOptions) -> Result<Runner, RunError> {
-        let suite = Suite::load_with(&opts.suite, LoadOptions { check_meshes: true })?;
+        let suite = Suite::load_with(&opts.suite, opts.inputs.suite())?;
         let filter = Filter::new(&opts.filters, &opts.skips, opts.exact)
             .map_err(|e| RunError::Filter(e.to_string()))?;
         // The workers start now, on the user's device choice, while this
@@ -341,6 +344,7 @@ impl Runner {
             repeat: self.opts.repeat,
             timeout: self.opts.timeout,
             inject: self.opts.inject.clone(),
+            inputs: self.opts.inputs.clone(),
         }
     }
 

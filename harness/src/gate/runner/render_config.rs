@@ -107,11 +107,12 @@ impl SceneSpec {
     }
 
     /// Loads the scene (no device involved), simplified to its detail.
-    pub fn load(&self) -> Result<Scene, String> {
+    pub fn load(&self, inputs: &crate::gate::inputs::Inputs) -> Result<Scene, String> {
         use vkgate_renderer::scene::detail::{self, Detail};
         let scene = match &self.mesh {
             None => return Ok(builtin_scene()),
-            Some(p) => crate::gate::mesh_cache::load(p)
+            Some(p) => inputs
+                .load_scene(p)
                 .map(|(scene, _)| scene)
                 .map_err(|e| e.to_string())?,
         };
@@ -147,24 +148,34 @@ impl SceneSpec {
 
 /// Scenes uploaded to one renderer, once per [`SceneSpec`] (the commands
 /// that drive a renderer directly: `envelope`, `calibrate`).
-#[derive(Default)]
-pub struct SceneCache(std::collections::HashMap<SceneSpec, (vkgate_renderer::SceneId, Aabb)>);
+pub struct SceneCache {
+    uploaded: std::collections::HashMap<SceneSpec, (vkgate_renderer::SceneId, Aabb)>,
+    /// What the loads may read.
+    inputs: crate::gate::inputs::Inputs,
+}
 
 impl SceneCache {
+    pub fn new(inputs: &crate::gate::inputs::Inputs) -> SceneCache {
+        SceneCache {
+            uploaded: Default::default(),
+            inputs: inputs.clone(),
+        }
+    }
+
     /// The scene of `spec` on `renderer`, loaded and uploaded the first time.
     pub fn upload(
         &mut self,
         renderer: &mut vkgate_renderer::Renderer,
         spec: &SceneSpec,
     ) -> Result<(vkgate_renderer::SceneId, Aabb), String> {
-        if let Some(s) = self.0.get(spec) {
+        if let Some(s) = self.uploaded.get(spec) {
             return Ok(*s);
         }
-        let scene = spec.load()?;
+        let scene = spec.load(&self.inputs)?;
         let id = renderer
             .load_chunked(&scene, spec.per_chunk(&scene))
             .map_err(|e| e.to_string())?;
-        self.0.insert(spec.clone(), (id, scene.bounds));
+        self.uploaded.insert(spec.clone(), (id, scene.bounds));
         Ok((id, scene.bounds))
     }
 }

@@ -38,6 +38,7 @@ pub fn worker_main(args: WorkerArgs) -> i32 {
         &args.suite,
         LoadOptions {
             check_meshes: false,
+            max_cases: args.exec.inputs.max_cases,
         },
     ) {
         Ok(s) => s,

@@ -102,19 +102,6 @@ pub const DEFAULT_SUITE: &str = "fixtures/default.toml";
 /// (the default has 448), and still a few hundred MB of case list.
 pub const MAX_CASES: usize = 1_000_000;
 
-/// The cap in force (`--max-cases`; [`MAX_CASES`] unless set).
-static CASE_CAP: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(MAX_CASES);
-
-/// Sets the most cases a manifest may expand to (`--max-cases`).
-pub fn set_max_cases(n: usize) {
-    CASE_CAP.store(n, std::sync::atomic::Ordering::SeqCst);
-}
-
-/// The cap in force.
-pub fn max_cases() -> usize {
-    CASE_CAP.load(std::sync::atomic::Ordering::SeqCst)
-}
-
 /// One point of the suite's matrix: what the runner renders and compares.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Case {
@@ -196,11 +183,16 @@ pub struct LoadOptions {
     /// look at a manifest's shape (and tests of shipped manifests whose
     /// meshes live elsewhere) turn it off.
     pub check_meshes: bool,
+    /// The most cases the manifest may expand to (`--max-cases`).
+    pub max_cases: usize,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { check_meshes: true }
+        LoadOptions {
+            check_meshes: true,
+            max_cases: MAX_CASES,
+        }
     }
 }
 
@@ -262,6 +254,7 @@ impl Suite {
             base: Path::new("."),
             options: LoadOptions {
                 check_meshes: false,
+                ..LoadOptions::default()
             },
         };
         let names: HashSet<String> = self.cases.iter().map(|c| c.name.clone()).collect();
@@ -393,7 +386,7 @@ impl Builder<'_> {
             ]
             .iter()
             .fold(1u128, |n, &k| n.saturating_mul(k as u128));
-            let cap = max_cases();
+            let cap = self.options.max_cases;
             if cases.len() as u128 + adds > cap as u128 {
                 return Err(self.err(
                     Some(span.clone()),

@@ -381,6 +381,7 @@ proptest! {
 fn shipped_manifests() {
     let opts = LoadOptions {
         check_meshes: false,
+        ..LoadOptions::default()
     };
     let load = |name: &str| match Suite::load_with(&repo(name), opts) {
         Ok(s) => s,
@@ -440,7 +441,10 @@ proptest! {
     #[test]
     fn arbitrary_manifest_text_never_panics(src in "(?s).{0,400}") {
         let path = std::path::Path::new("fuzzed.toml");
-        if let Err(e) = Suite::parse(&src, path, LoadOptions { check_meshes: false }) {
+        if let Err(e) = Suite::parse(&src, path, LoadOptions {
+            check_meshes: false,
+            ..LoadOptions::default()
+        }) {
             prop_assert!(e.to_string().contains("fuzzed.toml"));
         }
     }
@@ -458,7 +462,10 @@ proptest! {
              compare = {{ method = \"{method}\" }}\n[[fixture]]\nname = \"f\"\nmesh = \"m.obj\"\n"
         );
         let path = std::path::Path::new("fuzzed.toml");
-        if let Err(e) = Suite::parse(&src, path, LoadOptions { check_meshes: false }) {
+        if let Err(e) = Suite::parse(&src, path, LoadOptions {
+            check_meshes: false,
+            ..LoadOptions::default()
+        }) {
             prop_assert!(e.to_string().contains("fuzzed.toml"));
         }
     }
@@ -472,6 +479,7 @@ fn device_bounds_are_absolute_and_skip_cases_the_suite_lacks() {
         Path::new("s.toml"),
         LoadOptions {
             check_meshes: false,
+            ..LoadOptions::default()
         },
     )
     .unwrap();

@@ -170,9 +170,10 @@ pub fn calibrate(
     cases: &[&Case],
     references: &Path,
     expectations: &crate::gate::expectations::Expectations,
+    inputs: &crate::gate::inputs::Inputs,
 ) -> Result<Vec<Record>, String> {
     let mut out = vec![];
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(inputs);
     let renderer_driver = renderer.info().driver.clone();
     for case in cases {
         let Method::Envelope(env_params) = &*case.compare else {
