@@ -106,6 +106,22 @@ pub enum Command {
     Worker(WorkerArgs),
 }
 
+impl Command {
+    /// The commands that may exit with an environment or device failure's
+    /// own status (SPEC, "Commands"); the others keep 0, 1 and 2.
+    fn is_single_shot(&self) -> bool {
+        matches!(
+            self,
+            Command::Render(_)
+                | Command::Bless(_)
+                | Command::Merge(_)
+                | Command::Report(_)
+                | Command::Envelope(_)
+                | Command::Calibrate(_)
+        )
+    }
+}
+
 impl Cli {
     /// What the commands may read, from the global flags: built once here
     /// and handed down (no setting of the process).
@@ -136,7 +152,9 @@ impl Cli {
 /// Runs the command `cli` names; returns the exit status.
 pub fn main_with(cli: Cli) -> i32 {
     let inputs = cli.inputs();
-    let result = match cli.command.unwrap_or(Command::Run(RunArgs::default_args())) {
+    let command = cli.command.unwrap_or(Command::Run(RunArgs::default_args()));
+    let single_shot = command.is_single_shot();
+    let result = match command {
         Command::Devices(a) => commands::devices::devices(&a),
         Command::List(a) => commands::list::list(&a, &inputs),
         Command::Run(a) => commands::run::run(a, &inputs),
@@ -157,7 +175,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Ok(code) => code,
         Err(e) => {
             crate::errln!("vkgate: {e}");
-            e.exit_code()
+            e.exit_code(single_shot)
         }
     }
 }

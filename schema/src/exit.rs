@@ -19,3 +19,11 @@ pub const WORKER_ORPHANED: i32 = 4;
 pub const WORKER_DEVICE_GONE: i32 = 3;
 /// A worker that could not start (suite, device) or got a bad request.
 pub const WORKER_FATAL: i32 = USAGE;
+/// A single-shot command (`render`, `bless`, `merge`, `report`,
+/// `envelope`, `calibrate`) failed because of the machine, not its input:
+/// out of space, a read-only folder, a file-size or quota limit, an I/O
+/// error. `run` exits 2 for these, as SPEC says.
+pub const ENVIRONMENT: i32 = 5;
+/// A single-shot command lost its Vulkan device (or the device stopped
+/// answering: a wait timed out). In `run` this is a case's `crash`.
+pub const DEVICE_FAILED: i32 = 6;

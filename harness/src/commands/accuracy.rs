@@ -89,8 +89,7 @@ pub(crate) fn accuracy(a: AccuracyArgs, inputs: &Inputs) -> CliResult {
     let results =
         crate::measure::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);
     crate::writers::run_folder::write_all(&out, &results)?;
-    crate::writers::run_folder::write_report(&out, &results, &[], false, None)
-        .map_err(CommandError::usage)?;
+    crate::writers::run_folder::write_report(&out, &results, &[], false, None)?;
     let table = crate::measure::accuracy::table(&points);
     crate::results::write_atomic(&out.join("accuracy.md"), table.as_bytes())?;
     crate::outln!("speed against accuracy on {} ({} {}), ground truth: 4x resolution, MSAA {}, trilinear with LOD bias +2, box-downsampled in linear light; error: mean FLIP", renderer.info().name, renderer.info().driver, renderer.info().driver_version, renderer.info().sample_counts.iter().filter(|&&s| s <= 8).max().unwrap_or(&1));

@@ -100,8 +100,7 @@ pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
     let mut progress = crate::writers::progress::Progress::new(runner.selected().len());
     let held = runner.claim_out()?;
     let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total))?;
-    crate::writers::run_folder::write_run(&runner.opts.out, &results)
-        .map_err(CommandError::usage)?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)?;
     drop(held);
     progress.finish();
     let mut table =

@@ -1,6 +1,6 @@
 //! `vkgate bless DIR`: a finished run's pictures become references.
 
-use super::{CliResult, CommandError};
+use super::CliResult;
 use crate::gate::inputs::Inputs;
 use clap::Args;
 use std::path::PathBuf;
@@ -28,7 +28,7 @@ pub struct BlessArgs {
 }
 
 pub(crate) fn bless(a: &BlessArgs, inputs: &Inputs) -> CliResult {
-    crate::gate::bless::bless(
+    Ok(crate::gate::bless::bless(
         &a.dir,
         a.references.as_deref(),
         crate::gate::bless::BlessOptions {
@@ -37,6 +37,5 @@ pub(crate) fn bless(a: &BlessArgs, inputs: &Inputs) -> CliResult {
             allow_partial: a.allow_partial,
             max_cases: inputs.max_cases,
         },
-    )
-    .map_err(CommandError::usage)
+    )?)
 }

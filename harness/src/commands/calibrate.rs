@@ -200,8 +200,7 @@ pub(crate) fn calibrate_timing(a: CalibrateTimingArgs, inputs: &Inputs) -> CliRe
             );
             let held = runner.claim_out()?;
             let results = runner.run_all(&held, &mut |_, _, _| {})?;
-            crate::writers::run_folder::write_run(&runner.opts.out, &results)
-                .map_err(CommandError::usage)?;
+            crate::writers::run_folder::write_run(&runner.opts.out, &results)?;
             drop(held);
             match label {
                 "A" => a_runs.push(results),

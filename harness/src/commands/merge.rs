@@ -1,6 +1,6 @@
 //! `vkgate merge --out DIR SHARD…`: shards into one run folder.
 
-use super::{CliResult, CommandError};
+use super::CliResult;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -19,6 +19,5 @@ pub struct MergeArgs {
 }
 
 pub(crate) fn merge(a: &MergeArgs) -> CliResult {
-    crate::writers::run_folder::merge(&a.dirs, &a.out, a.allow_mismatch)
-        .map_err(CommandError::usage)
+    Ok(crate::writers::run_folder::merge(&a.dirs, &a.out, a.allow_mismatch)?)
 }

@@ -75,12 +75,68 @@ impl ProfileArgs {
 /// that repeats agree, so memory grows with it.
 pub(crate) const MAX_REPEAT: u32 = 1000;
 
+/// What kind of failure ended a command: it decides the exit status, and
+/// the message says which it was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// Bad arguments or input: a file's content, a missing file, an
+    /// unsupported configuration. Exit status 2.
+    Usage,
+    /// The machine failed the command: out of space, a read-only folder, a
+    /// file-size or quota limit, an I/O error.
+    Environment,
+    /// The Vulkan device was lost or stopped answering.
+    Device,
+}
+
+/// OS errors that are the machine's state, not the input's: ENOSPC,
+/// EROFS, EDQUOT, EFBIG, EIO.
+const ENVIRONMENT_ERRNOS: [i32; 5] = [28, 30, 122, 27, 5];
+
+impl Failure {
+    /// The failure an error's chain of causes shows: the first I/O error of
+    /// the machine's or device failure found, else a usage error.
+    pub fn of(e: &(dyn std::error::Error + 'static)) -> Failure {
+        let mut cause = Some(e);
+        while let Some(c) = cause {
+            if let Some(io) = c.downcast_ref::<std::io::Error>() {
+                if io.raw_os_error().is_some_and(|n| ENVIRONMENT_ERRNOS.contains(&n)) {
+                    return Failure::Environment;
+                }
+            }
+            if let Some(r) = c.downcast_ref::<vkgate_renderer::RenderError>() {
+                if matches!(
+                    r,
+                    vkgate_renderer::RenderError::DeviceLost(_)
+                        | vkgate_renderer::RenderError::Timeout(_)
+                ) {
+                    return Failure::Device;
+                }
+            }
+            cause = c.source();
+        }
+        Failure::Usage
+    }
+
+    /// The exit status: single-shot commands tell the machine's and the
+    /// device's failures apart (README, "Exit status"); `run` and the
+    /// commands that run suites keep SPEC's 2.
+    pub fn exit_code(self, single_shot: bool) -> i32 {
+        match (self, single_shot) {
+            (Failure::Environment, true) => exit::ENVIRONMENT,
+            (Failure::Device, true) => exit::DEVICE_FAILED,
+            _ => exit::USAGE,
+        }
+    }
+}
+
 /// Why a command could not do its work: printed as one line (with the
-/// chain of causes the error carries), with the exit status it names.
+/// chain of causes the error carries), with the exit status its failure
+/// gives.
 #[derive(Debug)]
 pub struct CommandError {
     message: String,
-    code: i32,
+    failure: Failure,
 }
 
 impl CommandError {
@@ -88,27 +144,40 @@ impl CommandError {
     pub fn usage(message: impl Into<String>) -> CommandError {
         CommandError {
             message: message.into(),
-            code: exit::USAGE,
+            failure: Failure::Usage,
         }
     }
 
-    /// The exit status the error ends the command with.
-    pub fn exit_code(&self) -> i32 {
-        self.code
+    pub fn failure(&self) -> Failure {
+        self.failure
+    }
+
+    /// The exit status the error ends a command with.
+    pub fn exit_code(&self, single_shot: bool) -> i32 {
+        self.failure.exit_code(single_shot)
     }
 }
 
+/// The message, after what kind of failure it was when that is not the
+/// input's: "environment failure: …", "device failure: …".
 impl std::fmt::Display for CommandError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
+        match self.failure {
+            Failure::Usage => f.write_str(&self.message),
+            Failure::Environment => write!(f, "environment failure: {}", self.message),
+            Failure::Device => write!(f, "device failure: {}", self.message),
+        }
     }
 }
 
 /// Any error: its message, then each cause it names that the message does
-/// not already hold ("caused by: …"), as input errors are (exit status 2).
-impl<E: std::error::Error> From<E> for CommandError {
+/// not already hold ("caused by: …"), with the failure its causes show.
+impl<E: std::error::Error + 'static> From<E> for CommandError {
     fn from(e: E) -> Self {
-        CommandError::usage(crate::error_text::with_causes(&e))
+        CommandError {
+            message: crate::error_text::with_causes(&e),
+            failure: Failure::of(&e),
+        }
     }
 }
 
@@ -198,8 +267,13 @@ mod tests {
     fn a_command_error_names_its_causes_once() {
         let full = std::io::Error::from_raw_os_error(28); // ENOSPC
         let e = CommandError::from(Wrapping(Outer(full)));
-        assert_eq!(e.exit_code(), exit::USAGE);
+        // Out of space is the machine's failure: its own status for a
+        // single-shot command, SPEC's 2 for `run`.
+        assert_eq!(e.failure(), Failure::Environment);
+        assert_eq!(e.exit_code(true), exit::ENVIRONMENT);
+        assert_eq!(e.exit_code(false), exit::USAGE);
         let text = e.to_string();
+        assert!(text.starts_with("environment failure: "), "{text}");
         // The outer message already holds the middle one; the OS error is new.
         assert_eq!(
             text.matches("failed to write /out/results.json.tmp")
@@ -212,5 +286,24 @@ mod tests {
             "{text}"
         );
         assert_eq!(CommandError::usage("plain").to_string(), "plain");
+    }
+
+    #[test]
+    fn failures_are_told_by_their_causes() {
+        let io = |n| std::io::Error::from_raw_os_error(n);
+        for (errno, failure) in [
+            (28, Failure::Environment), // ENOSPC
+            (30, Failure::Environment), // EROFS
+            (27, Failure::Environment), // EFBIG
+            (2, Failure::Usage),        // ENOENT: a path the user gave
+            (13, Failure::Usage),       // EACCES
+        ] {
+            assert_eq!(Failure::of(&Outer(io(errno))), failure, "errno {errno}");
+        }
+        let lost = vkgate_renderer::RenderError::DeviceLost("vkQueueSubmit");
+        assert_eq!(Failure::of(&lost), Failure::Device);
+        assert_eq!(CommandError::from(lost).exit_code(true), exit::DEVICE_FAILED);
+        let unsupported = vkgate_renderer::RenderError::NotSupported("msaa 16".into());
+        assert_eq!(Failure::of(&unsupported), Failure::Usage);
     }
 }

@@ -1,7 +1,7 @@
 //! `vkgate report DIR [BASE…]`: a run's files rebuilt, and compared with
 //! base runs.
 
-use super::{CliResult, CommandError};
+use super::CliResult;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -23,6 +23,10 @@ pub struct ReportArgs {
 }
 
 pub(crate) fn report(a: &ReportArgs) -> CliResult {
-    crate::writers::run_folder::report(&a.dir, &a.bases, a.allow_mismatch, a.calibration.as_deref())
-        .map_err(CommandError::usage)
+    Ok(crate::writers::run_folder::report(
+        &a.dir,
+        &a.bases,
+        a.allow_mismatch,
+        a.calibration.as_deref(),
+    )?)
 }

@@ -215,8 +215,7 @@ pub(crate) fn run(a: RunArgs, inputs: &Inputs) -> CliResult {
     let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total));
     done.store(true, std::sync::atomic::Ordering::SeqCst);
     let results = results?;
-    crate::writers::run_folder::write_run(&runner.opts.out, &results)
-        .map_err(CommandError::usage)?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)?;
     drop(held);
     progress.finish();
     let counts = results.counts();

@@ -8,6 +8,34 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use vkgate_schema::Results;
 
+/// Why a run could not be blessed. Refusals (`Refused`) are the run's or
+/// the references' state; the others keep the error they came from, so
+/// that a full disk tells itself from a bad run folder.
+#[derive(Debug, thiserror::Error)]
+pub enum BlessError {
+    #[error(transparent)]
+    Results(#[from] results::ResultsError),
+    #[error("{0} (bless from the directory the run was started in)")]
+    Suite(#[source] crate::gate::suite::ManifestError),
+    #[error(transparent)]
+    Picture(#[from] compare::ImageFileError),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Refused(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BlessError + '_ {
+    move |source| BlessError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
 /// A case sharing a reference file.
 struct Sharer<'a> {
     name: &'a str,
@@ -36,7 +64,7 @@ pub struct BlessOptions<'a> {
 /// `reference-images/`). A run folder from another checkout, or a crafted
 /// results.json, cannot choose where bless writes; from outside any
 /// repository (`/tmp`, `$HOME`), `--references` is always needed.
-fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, String> {
+fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, BlessError> {
     let recorded = results
         .header
         .references
@@ -45,22 +73,22 @@ fn default_references(results: &Results, suite_root: &Path) -> Result<PathBuf, S
         .unwrap_or_else(|| suite_root.join("reference-images"));
     let here = std::env::current_dir()
         .and_then(std::fs::canonicalize)
-        .map_err(|e| format!("cannot resolve the current directory: {e}"))?;
+        .map_err(io(Path::new("the current directory")))?;
     let Some(repo) = repository_of(&here) else {
-        return Err(format!(
+        return Err(BlessError::Refused(format!(
             "{} is in no vkgate repository (no .git, fixtures/ or reference-images/ above it): give --references DIR to say where to bless",
             here.display()
-        ));
+        )));
     };
     let inside = std::fs::canonicalize(&recorded)
         .or_else(|_| std::fs::canonicalize(suite_root).map(|r| r.join("reference-images")))
         .is_ok_and(|p| p.starts_with(&repo));
     if !inside {
-        return Err(format!(
+        return Err(BlessError::Refused(format!(
             "the run's references {} lie outside this repository ({}): give --references DIR to say where to bless",
             recorded.display(),
             repo.display()
-        ));
+        )));
     }
     Ok(recorded)
 }
@@ -143,25 +171,29 @@ fn verified_picture(
 /// or drew nothing, when the run is partial (without `allow_partial`), and
 /// when the references were blessed on another driver (without an
 /// override). Says what changed and by how much.
-pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> Result<i32, String> {
+pub fn bless(
+    dir: &Path,
+    references: Option<&Path>,
+    opts: BlessOptions<'_>,
+) -> Result<i32, BlessError> {
     let BlessOptions {
         dry_run,
         override_reason,
         allow_partial,
         max_cases,
     } = opts;
-    let results = results::load_results(dir).map_err(|e| e.to_string())?;
+    let results = results::load_results(dir)?;
     // A run with injected faults drew what the faults made of it (the
     // gate's own tests use them): never a reference.
     if !results.header.injected.is_empty() {
-        return Err(format!(
+        return Err(BlessError::Refused(format!(
             "{} ran with injected faults ({}): its pictures are never blessed",
             dir.display(),
             results.header.injected.join(", ")
-        ));
+        )));
     }
     if results.partial && !allow_partial {
-        return Err(format!(
+        return Err(BlessError::Refused(format!(
             "{} is an incomplete run ({} of {} cases): bless it only with --allow-partial",
             dir.display(),
             results.cases.len(),
@@ -169,7 +201,7 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
                 .header
                 .planned_cases
                 .map_or("?".into(), |n| n.to_string())
-        ));
+        )));
     }
     let suite_path = PathBuf::from(&results.header.suite);
     let root = crate::gate::suite::root_of(&suite_path);
@@ -184,20 +216,19 @@ pub fn bless(dir: &Path, references: Option<&Path>, opts: BlessOptions<'_>) -> R
             max_cases,
         },
     )
-    .map_err(|e| format!("{e} (bless from the directory the run was started in)"))?;
+    .map_err(BlessError::Suite)?;
     if let Some(reason) = override_reason {
         // The run's device family gets its own references, with the reason.
         references = references.join(crate::gate::references::override_dir(
             &results.header.device.driver,
         ));
         if reason.trim().is_empty() {
-            return Err(
+            return Err(BlessError::Refused(
                 "--override needs a reason: why this device family legitimately differs".into(),
-            );
+            ));
         }
         if !dry_run {
-            std::fs::create_dir_all(&references)
-                .map_err(|e| format!("{}: {e}", references.display()))?;
+            std::fs::create_dir_all(&references).map_err(io(&references))?;
             let note = references.join("REASON.md");
             let mut text = std::fs::read_to_string(&note).unwrap_or_else(|_| {
                 format!(
@@ -216,7 +247,7 @@ Why this device family's legitimate differences exceed the tolerance:
                 results.header.started_at,
                 reason.trim()
             ));
-            results::write_atomic(&note, text.as_bytes()).map_err(|e| e.to_string())?;
+            results::write_atomic(&note, text.as_bytes())?;
         }
     }
 
@@ -318,10 +349,10 @@ Why this device family's legitimate differences exceed the tolerance:
         for r in &refused {
             crate::errln!("vkgate: bless refused: {r}");
         }
-        return Err(format!(
+        return Err(BlessError::Refused(format!(
             "{} cannot be blessed; nothing written",
             crate::count(refused.len(), "reference file")
-        ));
+        )));
     }
     let (mut new, mut changed, mut same) = (0, 0, 0);
     for (rel, canonical, actual, _) in plan {
@@ -335,8 +366,7 @@ Why this device family's legitimate differences exceed the tolerance:
                 let recorded = compare::provenance(&dest).and_then(|p| p.picture_digest);
                 if !dry_run && recorded.as_deref() != Some(digest.as_str()) {
                     let sidecar = provenance(&results, &canonical, &digest, dir);
-                    results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
-                        .map_err(|e| e.to_string())?;
+                    results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())?;
                     crate::outln!("{}: unchanged; its sidecar rewritten", rel.display());
                 }
                 continue;
@@ -373,9 +403,9 @@ Why this device family's legitimate differences exceed the tolerance:
             continue;
         }
         if let Some(parent) = dest.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
         }
-        compare::save_png(&dest, &actual).map_err(|e| e.to_string())?;
+        compare::save_png(&dest, &actual)?;
         if compare::envelope::sidecar_path(&dest).is_file() {
             // Its bounds were drawn around the old picture: runs now fail
             // the cases that share it as "stale envelope" until rebuilt.
@@ -385,8 +415,7 @@ Why this device family's legitimate differences exceed the tolerance:
             );
         }
         let sidecar = provenance(&results, &canonical, &digest, dir);
-        results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())
-            .map_err(|e| e.to_string())?;
+        results::write_atomic(&dest.with_extension("png.json"), sidecar.as_bytes())?;
     }
     crate::outln!(
         "{}{new} new, {changed} changed, {same} unchanged reference(s) in {}; {unsupported} skipped on this device",

@@ -10,6 +10,41 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use vkgate_schema::Results;
 
+/// Why a run folder's files could not be rebuilt, merged or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    #[error(transparent)]
+    Results(#[from] results::ResultsError),
+    /// The runs compared differ in device, driver or validation.
+    #[error(transparent)]
+    Mismatch(#[from] timing_compare::HeaderMismatch),
+    #[error(transparent)]
+    Calibration(#[from] crate::measure::calibrate::analysis::CalibrationFileError),
+    #[error("{error}{}", if *.allowed { "" } else { "; --allow-mismatch merges anyway (never across devices)" })]
+    Merge {
+        #[source]
+        error: results::MergeError,
+        /// Whether `--allow-mismatch` was given (then it is not suggested).
+        allowed: bool,
+    },
+    /// A folder or picture could not be read, created or copied.
+    #[error("{what} `{}`: {source}", path.display())]
+    Io {
+        what: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> FolderError + 'a {
+    move |source| FolderError::Io {
+        what,
+        path: path.to_owned(),
+        source,
+    }
+}
+
 /// Writes `DIR/report.html`; with bases, compares outcomes and timings,
 /// and writes the run's files again with what that found, so that every
 /// file states the one verdict (`crate::gate::judge::RunVerdict`). Returns its
@@ -22,15 +57,14 @@ pub fn write_report(
     bases: &[Results],
     allow_mismatch: bool,
     calibration: Option<&crate::measure::calibrate::analysis::Calibration>,
-) -> Result<i32, String> {
+) -> Result<i32, FolderError> {
     let compare = CompareOptions {
         allow_mismatch,
         ..CompareOptions::default()
     };
     let mut against = None;
     if !bases.is_empty() {
-        let cmp = timing_compare::compare_with_bases(run, bases, &compare)
-            .map_err(|e| crate::error_text::with_causes(&e))?;
+        let cmp = timing_compare::compare_with_bases(run, bases, &compare)?;
         let outcomes = crate::writers::outcome_diff::diff(run, bases);
         let md = format!(
             "{}\n{}",
@@ -43,13 +77,13 @@ pub fn write_report(
             against: Some(found.clone()),
             ..WriteOptions::for_results(run)
         };
-        write_all_with(dir, run, &options).map_err(|e| crate::error_text::with_causes(&e))?;
+        write_all_with(dir, run, &options)?;
         let summary = dir.join(results::SUMMARY_FILE);
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');
         text.push_str(&md);
         results::write_atomic(&summary, text.as_bytes())
-            .map_err(|e| crate::error_text::with_causes(&e))?;
+            ?;
         against = Some(found);
     }
     let opts = ReportOptions {
@@ -60,15 +94,15 @@ pub fn write_report(
     };
     let html = html::render_html(run, bases, &opts);
     results::write_atomic(&dir.join("report.html"), html.as_bytes())
-        .map_err(|e| crate::error_text::with_causes(&e))?;
+        ?;
     Ok(crate::gate::judge::RunVerdict::of(run, against.as_ref()).exit_code())
 }
 
 /// Every file of a run just finished, in its folder `dir`: results.json,
 /// junit.xml, summary.md, the CSVs and report.html. The commands that run
 /// suites call it while they hold the folder's claim.
-pub fn write_run(dir: &Path, results: &Results) -> Result<(), String> {
-    write_all(dir, results).map_err(|e| crate::error_text::with_causes(&e))?;
+pub fn write_run(dir: &Path, results: &Results) -> Result<(), FolderError> {
+    write_all(dir, results)?;
     write_report(dir, results, &[], false, None).map(|_| ())
 }
 
@@ -144,23 +178,23 @@ pub fn report(
     bases: &[PathBuf],
     allow_mismatch: bool,
     calibration: Option<&Path>,
-) -> Result<i32, String> {
+) -> Result<i32, FolderError> {
     // Read before anything is written: a bad file changes nothing.
     let calibration = calibration
         .map(crate::measure::calibrate::analysis::load)
         .transpose()?;
     let (results, warnings) =
-        results::load_results_with_warnings(dir).map_err(|e| crate::error_text::with_causes(&e))?;
+        results::load_results_with_warnings(dir)?;
     for w in &warnings.warnings {
         crate::errln!("vkgate: warning: {w}");
     }
     let mut base_runs = vec![];
     for b in bases {
-        base_runs.push(results::load_results(b).map_err(|e| crate::error_text::with_causes(&e))?);
+        base_runs.push(results::load_results(b)?);
     }
     // With bases, `write_report` writes the files with what they found.
     if base_runs.is_empty() {
-        write_all(dir, &results).map_err(|e| crate::error_text::with_causes(&e))?;
+        write_all(dir, &results)?;
     }
     let code = write_report(
         dir,
@@ -189,22 +223,20 @@ const IMAGE_DIRS: [&str; 3] = ["pictures", "actual", "artifacts"];
 
 /// Merges shard folders into one: their results, their pictures, and the
 /// equivalence groups that span shards, checked again on the merged cases.
-pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, FolderError> {
     let mut runs = vec![];
     for d in dirs {
         runs.push((
             d.display().to_string(),
-            results::load_results(d).map_err(|e| crate::error_text::with_causes(&e))?,
+            results::load_results(d)?,
         ));
     }
     let missing =
         results::merge::missing_shards(&runs.iter().map(|(_, r)| &r.header).collect::<Vec<_>>());
     let (mut merged, warnings) =
-        results::merge::merge_checked(runs, allow_mismatch).map_err(|e| {
-            format!(
-                "{}; --allow-mismatch merges anyway (never across devices)",
-                crate::error_text::with_causes(&e)
-            )
+        results::merge::merge_checked(runs, allow_mismatch).map_err(|error| FolderError::Merge {
+            error,
+            allowed: allow_mismatch,
         })?;
     for w in &warnings {
         crate::errln!("vkgate: warning: {w}");
@@ -214,7 +246,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, 
         // Cases of the missing shards are missing: never a whole run.
         merged.partial = true;
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(io("cannot create", out))?;
     for d in dirs {
         for sub in IMAGE_DIRS {
             copy_tree(&d.join(sub), &out.join(sub))?;
@@ -235,7 +267,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, 
         .zip(&findings)
         .map(|((attempts, expected), f)| crate::gate::judge::judge(attempts, f, expected))
         .collect();
-    write_all(out, &merged).map_err(|e| crate::error_text::with_causes(&e))?;
+    write_all(out, &merged)?;
     write_report(out, &merged, &[], false, None)?;
     crate::outln!(
         "merged {} ({}) into {}",
@@ -248,29 +280,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, 
 
 /// Copies the regular files under `from` into `to` (a missing `from` is
 /// nothing to copy); symbolic links and other special files are left out.
-fn copy_tree(from: &Path, to: &Path) -> Result<(), String> {
+fn copy_tree(from: &Path, to: &Path) -> Result<(), FolderError> {
     let entries = match std::fs::read_dir(from) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(format!("{}: {e}", from.display())),
+        Err(e) => return Err(io("cannot read", from)(e)),
     };
-    std::fs::create_dir_all(to).map_err(|e| format!("{}: {e}", to.display()))?;
+    std::fs::create_dir_all(to).map_err(io("cannot create", to))?;
     for entry in entries {
-        let entry = entry.map_err(|e| format!("{}: {e}", from.display()))?;
-        let kind = entry
-            .file_type()
-            .map_err(|e| format!("{}: {e}", entry.path().display()))?;
+        let entry = entry.map_err(io("cannot read", from))?;
+        let kind = entry.file_type().map_err(io("cannot read", &entry.path()))?;
         let dest = to.join(entry.file_name());
         if kind.is_dir() {
             copy_tree(&entry.path(), &dest)?;
         } else if kind.is_file() {
-            std::fs::copy(entry.path(), &dest).map_err(|e| {
-                format!(
-                    "cannot copy {} to {}: {e}",
-                    entry.path().display(),
-                    dest.display()
-                )
-            })?;
+            std::fs::copy(entry.path(), &dest).map_err(io("cannot copy a picture to", &dest))?;
         }
     }
     Ok(())

@@ -25,10 +25,32 @@ pub struct Calibration {
 }
 
 /// Reads `calibration.json`; the error names the file and the problem.
-pub fn load(path: &Path) -> Result<Calibration, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text)
-        .map_err(|e| format!("{}: not a calibration file: {e}", path.display()))
+pub fn load(path: &Path) -> Result<Calibration, CalibrationFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CalibrationFileError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|source| CalibrationFileError::Parse {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Why a `calibration.json` could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationFileError {
+    #[error("{}: {source}", path.display())]
+    Read {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: not a calibration file: {source}", path.display())]
+    Parse {
+        path: std::path::PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
 }
 
 /// One method's figures over all its records.
@@ -475,7 +497,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("calibration.json");
         std::fs::write(&p, "{\"device\": 3}").unwrap();
-        let e = load(&p).unwrap_err();
+        let e = load(&p).unwrap_err().to_string();
         assert!(e.starts_with(&p.display().to_string()), "{e}");
         assert!(e.contains("not a calibration file"), "{e}");
     }
