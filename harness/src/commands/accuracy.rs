@@ -84,7 +84,7 @@ pub(crate) fn accuracy(a: AccuracyArgs, inputs: &Inputs) -> CliResult {
             "a sampler used a LOD bias ({biases:?}), which the target lacks (samplerMipLodBias)"
         )));
     }
-    let (cases, points) = measured.map_err(CommandError::usage)?;
+    let (cases, points) = measured?;
     let header = crate::measure::accuracy::header(&renderer, &suite);
     let results =
         crate::measure::accuracy::results(header, cases, start.elapsed().as_secs_f64() * 1e3);

@@ -171,8 +171,7 @@ pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
                 &mut scenes,
                 case,
                 runner.opts.repeat,
-            )
-            .map_err(CommandError::usage)?;
+            )?;
             table += &crate::measure::draw_cost::table(&cost);
             // The same at every thread count of that configuration: whether
             // the driver's own calls slow down as more threads issue them.
@@ -190,8 +189,7 @@ pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
                     &mut scenes,
                     &cases,
                     runner.opts.repeat,
-                )
-                .map_err(CommandError::usage)?;
+                )?;
                 table += &crate::measure::draw_cost::threads_table(&by);
             }
         }
@@ -209,8 +207,7 @@ pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
                     triangles,
                     runner.opts.repeat,
                     inputs,
-                )
-                .map_err(CommandError::usage)?;
+                )?;
             }
         }
     }

@@ -101,8 +101,7 @@ pub(crate) fn calibrate(a: CalibrateArgs, inputs: &Inputs) -> CliResult {
         &references,
         &expectations,
         inputs,
-    )
-    .map_err(CommandError::usage)?;
+    )?;
     if records.is_empty() {
         return Err(CommandError::usage(format!(
             "{}: no canonical case with a reference picture to calibrate on this device",
@@ -210,8 +209,7 @@ pub(crate) fn calibrate_timing(a: CalibrateTimingArgs, inputs: &Inputs) -> CliRe
         }
     }
     let opts = crate::measure::timing_compare::CompareOptions::default();
-    let cal = crate::measure::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts)
-        .map_err(CommandError::usage)?;
+    let cal = crate::measure::timing_gate::calibrate(&a_runs, &b_runs, &s_runs, &opts)?;
     let table = crate::measure::timing_gate::table(&cal, &injection.to_string(), opts.max_slowdown);
     let text = format!(
         "# Timing gate calibration on {device_line}\n\nvkgate {} ({}), `--repeat {repeat}`, validation off, {} cores.\n\n{table}",

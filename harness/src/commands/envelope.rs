@@ -1,6 +1,6 @@
 //! `vkgate envelope`: build the envelopes beside the references, or check them (`--check`).
 
-use super::{check_selection, split_args, CliResult, CommandError};
+use super::{check_selection, split_args, CliResult};
 use crate::gate::inputs::Inputs;
 use crate::gate::suite::{Filter, Suite};
 use clap::Args;
@@ -54,7 +54,7 @@ fn envelope_check(args: &[String], references: Option<PathBuf>) -> CliResult {
     let (suite_path, _) = split_args(args);
     let references = references
         .unwrap_or_else(|| crate::gate::suite::root_of(&suite_path).join("reference-images"));
-    let rows = crate::gate::envelope_audit::audit(&references).map_err(CommandError::usage)?;
+    let rows = crate::gate::envelope_audit::audit(&references)?;
     crate::outln!("{}", crate::gate::envelope_audit::table(&rows));
     let refused = rows.iter().filter(|r| r.refused.is_some()).count();
     crate::outln!(
@@ -98,8 +98,7 @@ fn envelope_build(a: EnvelopeArgs, inputs: &Inputs) -> CliResult {
             &references,
             dry_run,
             inputs,
-        )
-        .map_err(CommandError::usage)?
+        )?
     } else {
         Default::default()
     };
@@ -121,21 +120,18 @@ fn envelope_build(a: EnvelopeArgs, inputs: &Inputs) -> CliResult {
         from.to_vec()
     };
     if !targets.is_empty() && !sources.is_empty() {
-        built.extend(
-            crate::gate::envelope_build::derive(
-                &mut renderer,
-                &suite,
-                &cases,
-                &references,
-                crate::gate::envelope_build::Levels {
-                    targets: &targets,
-                    sources: &sources,
-                },
-                dry_run,
-                inputs,
-            )
-            .map_err(CommandError::usage)?,
-        );
+        built.extend(crate::gate::envelope_build::derive(
+            &mut renderer,
+            &suite,
+            &cases,
+            &references,
+            crate::gate::envelope_build::Levels {
+                targets: &targets,
+                sources: &sources,
+            },
+            dry_run,
+            inputs,
+        )?);
     }
     let mut refused = 0;
     for (rel, b) in &built {

@@ -1,6 +1,6 @@
 //! `vkgate gen-mesh`: the seed-scale fixture.
 
-use super::{CliResult, CommandError};
+use super::CliResult;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -31,8 +31,7 @@ pub(crate) fn gen_mesh(a: &GenMeshArgs) -> CliResult {
             vertices,
             texture_size,
         },
-    )
-    .map_err(CommandError::usage)?;
+    )?;
     crate::outln!(
         "wrote {} ({} vertices, {} triangles, {:.1} MB) in {:.1} s",
         g.obj.display(),

@@ -19,5 +19,9 @@ pub struct MergeArgs {
 }
 
 pub(crate) fn merge(a: &MergeArgs) -> CliResult {
-    Ok(crate::writers::run_folder::merge(&a.dirs, &a.out, a.allow_mismatch)?)
+    Ok(crate::writers::run_folder::merge(
+        &a.dirs,
+        &a.out,
+        a.allow_mismatch,
+    )?)
 }

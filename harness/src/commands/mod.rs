@@ -100,7 +100,10 @@ impl Failure {
         let mut cause = Some(e);
         while let Some(c) = cause {
             if let Some(io) = c.downcast_ref::<std::io::Error>() {
-                if io.raw_os_error().is_some_and(|n| ENVIRONMENT_ERRNOS.contains(&n)) {
+                if io
+                    .raw_os_error()
+                    .is_some_and(|n| ENVIRONMENT_ERRNOS.contains(&n))
+                {
                     return Failure::Environment;
                 }
             }
@@ -302,7 +305,10 @@ mod tests {
         }
         let lost = vkgate_renderer::RenderError::DeviceLost("vkQueueSubmit");
         assert_eq!(Failure::of(&lost), Failure::Device);
-        assert_eq!(CommandError::from(lost).exit_code(true), exit::DEVICE_FAILED);
+        assert_eq!(
+            CommandError::from(lost).exit_code(true),
+            exit::DEVICE_FAILED
+        );
         let unsupported = vkgate_renderer::RenderError::NotSupported("msaa 16".into());
         assert_eq!(Failure::of(&unsupported), Failure::Usage);
     }

@@ -208,7 +208,7 @@ pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
     let t0 = Instant::now();
     let (scene, per_chunk) = match &what {
         What::Case(_, spec) => {
-            let scene = spec.load(inputs).map_err(CommandError::usage)?;
+            let scene = spec.load(inputs)?;
             let per = spec.per_chunk(&scene);
             (scene, per)
         }

@@ -7,6 +7,7 @@
 use crate::gate::compare::envelope::Envelope;
 use crate::gate::compare::envelope_checks::{self, Widths};
 use crate::gate::compare::load_png;
+use crate::gate::error::GateError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -39,9 +40,12 @@ fn sidecars(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 }
 
 /// Checks every envelope under `references`.
-pub fn audit(references: &Path) -> Result<Vec<Audited>, String> {
+pub fn audit(references: &Path) -> Result<Vec<Audited>, GateError> {
     let mut found = vec![];
-    sidecars(references, &mut found).map_err(|e| format!("{}: {e}", references.display()))?;
+    sidecars(references, &mut found).map_err(|source| GateError::Io {
+        path: references.to_owned(),
+        source,
+    })?;
     found.sort();
     let mut out = vec![];
     for sidecar in found {

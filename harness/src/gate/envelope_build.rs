@@ -23,6 +23,7 @@ use crate::gate::compare::envelope::{
     LO_DIGEST, SILHOUETTE_DIGEST,
 };
 use crate::gate::compare::{self, load_png};
+use crate::gate::error::GateError;
 use crate::gate::inputs::Inputs;
 use crate::gate::runner::render_config::{render_config, SceneCache, SceneSpec};
 use crate::gate::suite::{Case, Suite};
@@ -118,7 +119,7 @@ pub fn build(
     references: &Path,
     dry_run: bool,
     inputs: &Inputs,
-) -> Result<BTreeMap<PathBuf, Built>, String> {
+) -> Result<BTreeMap<PathBuf, Built>, GateError> {
     let mut out = BTreeMap::new();
     let driver = renderer.info().driver.clone();
     let version = renderer.info().driver_version.clone();
@@ -160,7 +161,7 @@ pub fn build(
         for (i, v) in variations().into_iter().enumerate() {
             let frame = renderer
                 .render(id, &apply(&base, v))
-                .map_err(|e| format!("{}: {e}", case.name))?;
+                .map_err(GateError::drawing(&case.name, ""))?;
             let picture = frame.picture();
             if i == 0 && *picture != reference {
                 refused = Some(format!(
@@ -178,7 +179,11 @@ pub fn build(
         }
         let errors = renderer.take_validation_errors();
         if !errors.is_empty() {
-            return Err(format!("{}: validation: {}", case.name, errors.join(" | ")));
+            return Err(GateError::Input(format!(
+                "{}: validation: {}",
+                case.name,
+                errors.join(" | ")
+            )));
         }
         let built = match (refused, env) {
             (Some(why), _) => Built::Refused(why),
@@ -193,8 +198,7 @@ pub fn build(
                     .count() as u64;
                 if !dry_run {
                     compare::save_png(&lo_path(&reference_file), &env.lo)
-                        .and_then(|()| compare::save_png(&hi_path(&reference_file), &env.hi))
-                        .map_err(|e| e.to_string())?;
+                        .and_then(|()| compare::save_png(&hi_path(&reference_file), &env.hi))?;
                     let meta = serde_json::json!({
                         "reference_digest": crate::gate::compare::digest(&reference),
                         LO_DIGEST: compare::picture_digest(&env.lo),
@@ -208,8 +212,7 @@ pub fn build(
                         "vkgate_commit": crate::gate::runner::header::COMMIT,
                     });
                     let text = serde_json::to_string_pretty(&meta).unwrap_or_default() + "\n";
-                    crate::results::write_atomic(&sidecar_path(&reference_file), text.as_bytes())
-                        .map_err(|e| e.to_string())?;
+                    crate::results::write_atomic(&sidecar_path(&reference_file), text.as_bytes())?;
                 }
                 Built::Written {
                     widened_pixels: widened,
@@ -360,7 +363,7 @@ pub fn derive(
     levels: Levels<'_>,
     dry_run: bool,
     inputs: &Inputs,
-) -> Result<BTreeMap<PathBuf, Built>, String> {
+) -> Result<BTreeMap<PathBuf, Built>, GateError> {
     let Levels { targets, sources } = levels;
     let mut out = BTreeMap::new();
     let mut scenes = SceneCache::new(inputs);
@@ -416,7 +419,7 @@ pub fn derive(
         cfg.draw_ids = true;
         let coverage = renderer
             .render(id, &cfg)
-            .map_err(|e| format!("{}: coverage pass: {e}", case.name))?;
+            .map_err(GateError::drawing(&case.name, "coverage pass: "))?;
         let interior = interior_pixels(coverage.picture(), case.width, case.height);
         let background = background_share(coverage.picture(), case.width, case.height, cfg.clear);
         let Some(env) = derive_bounds(&envs, &interior) else {
@@ -435,8 +438,7 @@ pub fn derive(
             compare::save_png(&lo_path(&target), &env.lo)
                 .and_then(|()| compare::save_png(&hi_path(&target), &env.hi))
                 .and_then(|()| compare::save_png(&silhouette_path(&target), &mask))
-                .and_then(|()| compare::save_png(&background_path(&target), &background))
-                .map_err(|e| e.to_string())?;
+                .and_then(|()| compare::save_png(&background_path(&target), &background))?;
             let meta = serde_json::json!({
                 "derived": true,
                 "sources": digests,
@@ -453,8 +455,7 @@ pub fn derive(
                 "vkgate_commit": crate::gate::runner::header::COMMIT,
             });
             let text = serde_json::to_string_pretty(&meta).unwrap_or_default() + "\n";
-            crate::results::write_atomic(&sidecar_path(&target), text.as_bytes())
-                .map_err(|e| e.to_string())?;
+            crate::results::write_atomic(&sidecar_path(&target), text.as_bytes())?;
         }
         out.insert(
             rel,
@@ -465,7 +466,10 @@ pub fn derive(
     }
     let errors = renderer.take_validation_errors();
     if !errors.is_empty() {
-        return Err(format!("validation: {}", errors.join(" | ")));
+        return Err(GateError::Input(format!(
+            "validation: {}",
+            errors.join(" | ")
+        )));
     }
     Ok(out)
 }

@@ -2,6 +2,7 @@ pub mod bless;
 pub mod compare;
 pub mod envelope_audit;
 pub mod envelope_build;
+pub mod error;
 pub mod expectations;
 pub mod inputs;
 pub mod judge;

@@ -117,7 +117,7 @@ pub fn measure(
     repeat: u32,
     target_samples: Option<&[u32]>,
     inputs: &crate::gate::inputs::Inputs,
-) -> Result<(Vec<CaseResult>, Vec<Point>), String> {
+) -> Result<(Vec<CaseResult>, Vec<Point>), crate::measure::error::MeasureError> {
     let mut seen = BTreeSet::new();
     let mut results = vec![];
     let mut points = vec![];

@@ -84,7 +84,7 @@ pub fn measure(
     height: u32,
     levels: &[u32],
     frames: u32,
-) -> Result<(u64, Vec<Level>), String> {
+) -> Result<(u64, Vec<Level>), crate::measure::error::MeasureError> {
     let scene = grid_scene(triangles, width, height);
     let drawn = scene.triangle_count() as u64;
     let id = renderer
@@ -116,7 +116,7 @@ pub fn measure(
         if uncovered > 0 {
             return Err(format!(
                 "the ceiling grid left {uncovered} pixels uncovered at MSAA {msaa}: it must fill the screen"
-            ));
+            ).into());
         }
         let gpu: Vec<f64> = frame.timings.iter().filter_map(|t| t.gpu_ms).collect();
         let gpu_timed = gpu.len() == frame.timings.len() && !gpu.is_empty();
@@ -145,7 +145,7 @@ pub fn bench(
     triangles: Option<u64>,
     frames: u32,
     inputs: &crate::gate::inputs::Inputs,
-) -> Result<String, String> {
+) -> Result<String, crate::measure::error::MeasureError> {
     let first = suite
         .cases()
         .first()
@@ -155,9 +155,7 @@ pub fn bench(
         None => suite_triangles(first, inputs)?,
     };
     if !(2..=200_000_000).contains(&triangles) {
-        return Err(format!(
-            "--ceiling-triangles {triangles}: expected 2 to 200,000,000"
-        ));
+        return Err(format!("--ceiling-triangles {triangles}: expected 2 to 200,000,000").into());
     }
     let mut levels: Vec<u32> = suite.cases().iter().map(|c| c.msaa).collect();
     levels.extend([1, 4, 8]);
@@ -222,7 +220,7 @@ pub fn against(results: &Results, levels: &[Level]) -> String {
 fn suite_triangles(
     case: &crate::gate::suite::Case,
     inputs: &crate::gate::inputs::Inputs,
-) -> Result<u64, String> {
+) -> Result<u64, crate::measure::error::MeasureError> {
     let spec = crate::gate::runner::render_config::SceneSpec::of(case);
     let scene = spec.load(inputs)?;
     let instances = match &case.fixture.source {

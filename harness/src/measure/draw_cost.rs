@@ -43,12 +43,9 @@ pub fn measure(
     scenes: &mut SceneCache,
     case: &Case,
     frames: u32,
-) -> Result<DrawCost, String> {
+) -> Result<DrawCost, crate::measure::error::MeasureError> {
     if case.threads != 1 {
-        return Err(format!(
-            "{}: the floor is measured on one thread",
-            case.name
-        ));
+        return Err(format!("{}: the floor is measured on one thread", case.name).into());
     }
     let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
     let base = render_config(case, &bounds, FRAMES_PER_ROUND, case.timeout);
@@ -121,7 +118,7 @@ pub fn measure_threads(
     scenes: &mut SceneCache,
     cases: &[&Case],
     frames: u32,
-) -> Result<ByThreads, String> {
+) -> Result<ByThreads, crate::measure::error::MeasureError> {
     let first = cases.first().ok_or("no cases to measure")?;
     let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(first))?;
     let mut configs: Vec<RenderConfig> = cases

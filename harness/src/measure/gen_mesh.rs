@@ -61,24 +61,28 @@ fn normal(u: f64, v: f64, step: f64) -> [f64; 3] {
     [n[0] / len, n[1] / len, n[2] / len]
 }
 
-pub fn check(o: &GenOptions) -> Result<(), String> {
+pub fn check(o: &GenOptions) -> Result<(), crate::measure::error::MeasureError> {
     if !(MIN_VERTICES..=MAX_VERTICES).contains(&o.vertices) {
         return Err(format!(
             "--vertices {}: between {MIN_VERTICES} and {MAX_VERTICES} (about {} GB of OBJ at the most)",
             o.vertices,
             MAX_VERTICES * 225 / 1_000_000_000
-        ));
+        ).into());
     }
     if !(16..=16384).contains(&o.texture_size) {
         return Err(format!(
             "--texture-size {}: between 16 and 16384 texels",
             o.texture_size
-        ));
+        )
+        .into());
     }
     Ok(())
 }
 
-pub fn generate(dir: &Path, o: &GenOptions) -> Result<Generated, String> {
+pub fn generate(
+    dir: &Path,
+    o: &GenOptions,
+) -> Result<Generated, crate::measure::error::MeasureError> {
     check(o)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let io = |path: &Path| {
@@ -212,7 +216,8 @@ mod tests {
                 vertices: v,
                 texture_size: 1024,
             })
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
             assert!(
                 e.starts_with(&format!("--vertices {v}: between 4 and 50000000")),
                 "{e}"

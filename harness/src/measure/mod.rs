@@ -3,6 +3,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod ceiling;
 pub mod draw_cost;
+pub mod error;
 pub mod gen_mesh;
 pub mod load_bench;
 pub mod render_timings;

@@ -88,7 +88,7 @@ pub fn interleave(
     frames: u32,
     label: impl Fn(usize) -> String,
     differs: impl Fn(usize) -> String,
-) -> Result<Rounds, String> {
+) -> Result<Rounds, crate::measure::error::MeasureError> {
     let rounds = frames.div_ceil(FRAMES_PER_ROUND).max(2);
     let mut record_ms = vec![vec![]; configs.len()];
     let mut thread_ns_per_draw = vec![vec![]; configs.len()];
@@ -117,7 +117,7 @@ pub fn interleave(
             }));
             match &picture {
                 None => picture = Some(frame.picture().clone()),
-                Some(p) if p != frame.picture() => return Err(differs(i)),
+                Some(p) if p != frame.picture() => return Err(differs(i).into()),
                 Some(_) => {}
             }
         }
@@ -139,7 +139,7 @@ pub fn measure(
     scenes: &mut SceneCache,
     cases: &[&Case],
     frames: u32,
-) -> Result<Scaling, String> {
+) -> Result<Scaling, crate::measure::error::MeasureError> {
     let first = cases.first().ok_or("no cases to measure")?;
     let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(first))?;
     let mut configs: Vec<RenderConfig> = cases

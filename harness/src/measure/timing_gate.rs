@@ -75,7 +75,7 @@ pub fn calibrate(
     b: &[Results],
     s: &[Results],
     opts: &CompareOptions,
-) -> Result<Calibration, String> {
+) -> Result<Calibration, crate::measure::error::MeasureError> {
     let mut out = Calibration {
         rounds: b.len().min(s.len()),
         ..Calibration::default()

@@ -82,8 +82,7 @@ pub fn write_report(
         let mut text = std::fs::read_to_string(&summary).unwrap_or_default();
         text.push('\n');
         text.push_str(&md);
-        results::write_atomic(&summary, text.as_bytes())
-            ?;
+        results::write_atomic(&summary, text.as_bytes())?;
         against = Some(found);
     }
     let opts = ReportOptions {
@@ -93,8 +92,7 @@ pub fn write_report(
         ..ReportOptions::default()
     };
     let html = html::render_html(run, bases, &opts);
-    results::write_atomic(&dir.join("report.html"), html.as_bytes())
-        ?;
+    results::write_atomic(&dir.join("report.html"), html.as_bytes())?;
     Ok(crate::gate::judge::RunVerdict::of(run, against.as_ref()).exit_code())
 }
 
@@ -183,8 +181,7 @@ pub fn report(
     let calibration = calibration
         .map(crate::measure::calibrate::analysis::load)
         .transpose()?;
-    let (results, warnings) =
-        results::load_results_with_warnings(dir)?;
+    let (results, warnings) = results::load_results_with_warnings(dir)?;
     for w in &warnings.warnings {
         crate::errln!("vkgate: warning: {w}");
     }
@@ -226,17 +223,16 @@ const IMAGE_DIRS: [&str; 3] = ["pictures", "actual", "artifacts"];
 pub fn merge(dirs: &[PathBuf], out: &Path, allow_mismatch: bool) -> Result<i32, FolderError> {
     let mut runs = vec![];
     for d in dirs {
-        runs.push((
-            d.display().to_string(),
-            results::load_results(d)?,
-        ));
+        runs.push((d.display().to_string(), results::load_results(d)?));
     }
     let missing =
         results::merge::missing_shards(&runs.iter().map(|(_, r)| &r.header).collect::<Vec<_>>());
     let (mut merged, warnings) =
-        results::merge::merge_checked(runs, allow_mismatch).map_err(|error| FolderError::Merge {
-            error,
-            allowed: allow_mismatch,
+        results::merge::merge_checked(runs, allow_mismatch).map_err(|error| {
+            FolderError::Merge {
+                error,
+                allowed: allow_mismatch,
+            }
         })?;
     for w in &warnings {
         crate::errln!("vkgate: warning: {w}");
@@ -289,7 +285,9 @@ fn copy_tree(from: &Path, to: &Path) -> Result<(), FolderError> {
     std::fs::create_dir_all(to).map_err(io("cannot create", to))?;
     for entry in entries {
         let entry = entry.map_err(io("cannot read", from))?;
-        let kind = entry.file_type().map_err(io("cannot read", &entry.path()))?;
+        let kind = entry
+            .file_type()
+            .map_err(io("cannot read", &entry.path()))?;
         let dest = to.join(entry.file_name());
         if kind.is_dir() {
             copy_tree(&entry.path(), &dest)?;

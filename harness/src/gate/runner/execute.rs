@@ -380,12 +380,16 @@ impl Executor {
         let spec = SceneSpec::of(case);
         let fresh = !self.scenes.contains_key(&spec);
         if fresh {
-            let uploaded = spec.load(&self.opts.inputs).and_then(|scene| {
-                self.renderer
-                    .load_chunked(&scene, spec.per_chunk(&scene))
-                    .map(|id| (id, scene.bounds))
-                    .map_err(|e| e.to_string())
-            });
+            // The case's message: what the load or the upload said.
+            let uploaded = spec
+                .load(&self.opts.inputs)
+                .map_err(|e| e.to_string())
+                .and_then(|scene| {
+                    self.renderer
+                        .load_chunked(&scene, spec.per_chunk(&scene))
+                        .map(|id| (id, scene.bounds))
+                        .map_err(|e| e.to_string())
+                });
             self.scenes.insert(spec.clone(), uploaded);
         }
         let (id, bounds) = self.scenes[&spec].clone().map_err(Failure::fail)?;

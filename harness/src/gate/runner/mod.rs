@@ -22,7 +22,7 @@ use crate::gate::judge::{Attempts, Findings};
 use crate::gate::suite::{Case, Filter, Shard, Suite};
 use crate::results::journal::Journal;
 pub use caller::Caller;
-use process::{WorkerCommand, WorkerProcess};
+use process::{StartError, WorkerCommand, WorkerProcess};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -291,14 +291,13 @@ impl Runner {
         launch::worker_command(&self.opts, &DeviceChoice::Index(self.device.index))
     }
 
-    fn start_slot(&self) -> Result<Slot, String> {
+    fn start_slot(&self) -> Result<Slot, SlotError> {
         if !self.opts.isolation {
             let renderer = vkgate_renderer::Renderer::with_options(
                 &DeviceChoice::Index(self.device.index),
                 self.opts.validation,
                 self.device_options(),
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             return Ok(Slot::InProcess(Box::new(execute::Executor::new(
                 renderer,
                 self.exec_options(),
@@ -310,7 +309,7 @@ impl Runner {
         if let Some(w) = self.started_worker() {
             return Ok(Slot::Process(w));
         }
-        self.spawn_worker().map(Slot::Process)
+        Ok(Slot::Process(self.spawn_worker()?))
     }
 
     /// A worker started early, once ready, if its device is the one chosen
@@ -333,7 +332,7 @@ impl Runner {
     }
 
     /// A fresh worker process, ready for cases.
-    fn spawn_worker(&self) -> Result<WorkerProcess, String> {
+    fn spawn_worker(&self) -> Result<WorkerProcess, StartError> {
         WorkerProcess::spawn(&self.worker_command(), WORKER_STARTUP)
     }
 
@@ -599,6 +598,16 @@ impl Runner {
 
 /// How long a worker may take to create its device.
 const WORKER_STARTUP: Duration = Duration::from_secs(120);
+
+/// Why a caller got no worker: the case's `crash` says it.
+#[derive(Debug, thiserror::Error)]
+pub enum SlotError {
+    /// The in-process renderer (`--no-isolation`) could not be created.
+    #[error(transparent)]
+    Device(#[from] vkgate_renderer::RenderError),
+    #[error(transparent)]
+    Start(#[from] StartError),
+}
 
 /// A caller's worker: a process (isolated) or an executor in this process.
 pub enum Slot {

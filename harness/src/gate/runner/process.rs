@@ -36,6 +36,29 @@ const STDERR_TAIL: usize = 2048;
 /// this process. `PR_SET_PDEATHSIG` fires when the *thread* that started a
 /// child ends, not the process, so a worker started from a job thread or a
 /// test harness's thread would be killed when that thread finished, even
+/// Why a worker could not be started: said as the reason of the case
+/// that needed it, or of the run when none can start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("cannot start {}: {source}", exe.display())]
+    Launch {
+        exe: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("worker pipes unavailable")]
+    Pipes,
+    /// The worker's own reason (its suite or device could not be loaded).
+    #[error("{0}")]
+    Fatal(String),
+    #[error("unexpected first message from a worker: {0}")]
+    Unexpected(String),
+    #[error("a worker did not start within {0:?}")]
+    Timeout(Duration),
+    #[error("a worker died while starting: {0}")]
+    Died(String),
+}
+
 /// while another thread used it.
 fn launch(command: Command) -> std::io::Result<Child> {
     type Request = (Command, mpsc::Sender<std::io::Result<Child>>);
@@ -74,13 +97,13 @@ pub struct WorkerProcess {
 
 impl WorkerProcess {
     /// Starts a worker and waits (up to `startup`) until its device is ready.
-    pub fn spawn(cmd: &WorkerCommand, startup: Duration) -> Result<WorkerProcess, String> {
+    pub fn spawn(cmd: &WorkerCommand, startup: Duration) -> Result<WorkerProcess, StartError> {
         WorkerProcess::start(cmd)?.ready(startup)
     }
 
     /// Starts a worker without waiting for it: several start side by side,
     /// and each is then waited for with [`WorkerProcess::ready`].
-    pub fn start(cmd: &WorkerCommand) -> Result<WorkerProcess, String> {
+    pub fn start(cmd: &WorkerCommand) -> Result<WorkerProcess, StartError> {
         let mut command = Command::new(&cmd.exe);
         command
             .args(&cmd.args)
@@ -107,14 +130,16 @@ impl WorkerProcess {
                 });
             }
         }
-        let mut child =
-            launch(command).map_err(|e| format!("cannot start {}: {e}", cmd.exe.display()))?;
+        let mut child = launch(command).map_err(|source| StartError::Launch {
+            exe: cmd.exe.clone(),
+            source,
+        })?;
         crate::signals::register_worker(child.id());
         let (Some(stdin), Some(stdout), Some(mut stderr_pipe)) =
             (child.stdin.take(), child.stdout.take(), child.stderr.take())
         else {
             let _ = child.kill();
-            return Err("worker pipes unavailable".into());
+            return Err(StartError::Pipes);
         };
         let (tx, lines) = mpsc::channel();
         std::thread::spawn(move || {
@@ -153,7 +178,7 @@ impl WorkerProcess {
     }
 
     /// Waits (up to `startup`) until a started worker's device is ready.
-    pub fn ready(mut self, startup: Duration) -> Result<WorkerProcess, String> {
+    pub fn ready(mut self, startup: Duration) -> Result<WorkerProcess, StartError> {
         match self.lines.recv_timeout(startup) {
             Ok(line) => match serde_json::from_str::<Reply>(&line) {
                 Ok(Reply::Ready { index, uuid, .. }) => {
@@ -162,20 +187,20 @@ impl WorkerProcess {
                 }
                 Ok(Reply::Fatal(why)) => {
                     self.kill();
-                    Err(why)
+                    Err(StartError::Fatal(why))
                 }
                 _ => {
                     self.kill();
-                    Err(format!("unexpected first message from a worker: {line}"))
+                    Err(StartError::Unexpected(line))
                 }
             },
             Err(RecvTimeoutError::Timeout) => {
                 self.kill();
-                Err(format!("a worker did not start within {startup:?}"))
+                Err(StartError::Timeout(startup))
             }
             Err(RecvTimeoutError::Disconnected) => {
                 let how = self.reap();
-                Err(format!("a worker died while starting: {how}"))
+                Err(StartError::Died(how))
             }
         }
     }

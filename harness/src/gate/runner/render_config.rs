@@ -4,6 +4,7 @@
 //! all go through here, so that rendering a case by hand
 //! draws the run's picture bit for bit.
 
+use crate::gate::error::GateError;
 use crate::gate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Grid};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -107,14 +108,11 @@ impl SceneSpec {
     }
 
     /// Loads the scene (no device involved), simplified to its detail.
-    pub fn load(&self, inputs: &crate::gate::inputs::Inputs) -> Result<Scene, String> {
+    pub fn load(&self, inputs: &crate::gate::inputs::Inputs) -> Result<Scene, GateError> {
         use vkgate_renderer::scene::detail::{self, Detail};
         let scene = match &self.mesh {
             None => return Ok(builtin_scene()),
-            Some(p) => inputs
-                .load_scene(p)
-                .map(|(scene, _)| scene)
-                .map_err(|e| e.to_string())?,
+            Some(p) => inputs.load_scene(p).map(|(scene, _)| scene)?,
         };
         let triangles = scene.triangle_count();
         let budget = match &self.detail {
@@ -167,14 +165,12 @@ impl SceneCache {
         &mut self,
         renderer: &mut vkgate_renderer::Renderer,
         spec: &SceneSpec,
-    ) -> Result<(vkgate_renderer::SceneId, Aabb), String> {
+    ) -> Result<(vkgate_renderer::SceneId, Aabb), GateError> {
         if let Some(s) = self.uploaded.get(spec) {
             return Ok(*s);
         }
         let scene = spec.load(&self.inputs)?;
-        let id = renderer
-            .load_chunked(&scene, spec.per_chunk(&scene))
-            .map_err(|e| e.to_string())?;
+        let id = renderer.load_chunked(&scene, spec.per_chunk(&scene))?;
         self.uploaded.insert(spec.clone(), (id, scene.bounds));
         Ok((id, scene.bounds))
     }

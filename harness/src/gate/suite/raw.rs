@@ -170,12 +170,27 @@ impl<'de> Deserialize<'de> for BoundValue {
     }
 }
 
+/// Why a duration was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum DurationError {
+    #[error("invalid duration `{text}`: {source} (write e.g. \"60s\" or \"250ms\")")]
+    Unreadable {
+        text: String,
+        #[source]
+        source: humantime::DurationError,
+    },
+    #[error("invalid duration `{0}`: must be greater than zero")]
+    Zero(String),
+}
+
 /// A duration as manifests and `--timeout` take it: humantime, above zero.
-pub fn parse_duration(s: &str) -> Result<Duration, String> {
-    let d = humantime::parse_duration(s)
-        .map_err(|e| format!("invalid duration `{s}`: {e} (write e.g. \"60s\" or \"250ms\")"))?;
+pub fn parse_duration(s: &str) -> Result<Duration, DurationError> {
+    let d = humantime::parse_duration(s).map_err(|source| DurationError::Unreadable {
+        text: s.to_owned(),
+        source,
+    })?;
     if d.is_zero() {
-        return Err(format!("invalid duration `{s}`: must be greater than zero"));
+        return Err(DurationError::Zero(s.to_owned()));
     }
     Ok(d)
 }

@@ -171,16 +171,13 @@ pub fn calibrate(
     references: &Path,
     expectations: &crate::gate::expectations::Expectations,
     inputs: &crate::gate::inputs::Inputs,
-) -> Result<Vec<Record>, String> {
+) -> Result<Vec<Record>, crate::measure::error::MeasureError> {
     let mut out = vec![];
     let mut scenes = SceneCache::new(inputs);
     let renderer_driver = renderer.info().driver.clone();
     for case in cases {
         let Method::Envelope(env_params) = &*case.compare else {
-            return Err(format!(
-                "{}: calibrate needs the envelope method",
-                case.name
-            ));
+            return Err(format!("{}: calibrate needs the envelope method", case.name).into());
         };
         if !case.is_canonical()
             || case.fixture.source.fault().is_some()
@@ -258,7 +255,7 @@ pub fn calibrate(
     }
     let errors = renderer.take_validation_errors();
     if !errors.is_empty() {
-        return Err(format!("validation: {}", errors.join(" | ")));
+        return Err(format!("validation: {}", errors.join(" | ")).into());
     }
     Ok(out)
 }
