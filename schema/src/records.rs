@@ -205,6 +205,10 @@ pub struct CaseResult {
     /// `None` only for results that are not suite cases (accuracy points).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub key: Option<CaseKey>,
+    /// The axes of a result that is not a suite case (an accuracy point),
+    /// so that readers never take its name apart either.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<PointKey>,
     /// The first run's outcome: what the expectations judged.
     pub outcome: Outcome,
     pub verdict: Verdict,
@@ -259,6 +263,7 @@ impl CaseResult {
         CaseResult {
             name: name.into(),
             key: None,
+            point: None,
             outcome,
             verdict,
             expected: None,
@@ -354,6 +359,20 @@ impl CaseKey {
             self.fixture, self.view, self.size[0], self.size[1], self.msaa
         )
     }
+}
+
+/// The axes of a measured point that is not a suite case (`vkgate
+/// accuracy`): the case it comes from, the MSAA level it drew at, and the
+/// settings it varied, in order (`scale` `0.5`, `filter` `nearest`,
+/// `detail` `auto`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PointKey {
+    pub fixture: String,
+    pub view: String,
+    /// The case's width and height, in pixels (before any render scale).
+    pub size: [u32; 2],
+    pub msaa: u32,
+    pub knobs: Vec<(String, String)>,
 }
 
 /// Attachment traffic of one frame, from the load/store model.

@@ -17,7 +17,7 @@ use image::RgbaImage;
 use std::collections::BTreeSet;
 use vkgate_renderer::scene::detail::{self, Detail};
 use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
-use vkgate_schema::{CaseResult, CaseTimings, Results, RunHeader, Samples};
+use vkgate_schema::{CaseResult, CaseTimings, PointKey, Results, RunHeader, Samples};
 use vkgate_schema::{Outcome, Verdict};
 
 pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
@@ -186,9 +186,11 @@ pub fn measure(
                         filter,
                         lod_bias_milli: 0,
                     });
-                    let name =
-                        format!("{group}/msaa-{msaa}/scale-{scale}/filter-{}", filter.name());
-                    let (r, p) = score(renderer, id, &cfg, &truth, &name, &group, case)?;
+                    let knobs = vec![
+                        ("scale".to_owned(), scale.to_string()),
+                        ("filter".to_owned(), filter.name().to_owned()),
+                    ];
+                    let (r, p) = score(renderer, id, &cfg, &truth, (&group, knobs), case)?;
                     results.push(r);
                     points.push(p);
                 }
@@ -224,8 +226,12 @@ pub fn measure(
                     filter: TextureFilter::Mipmapped,
                     lod_bias_milli: 0,
                 });
-                let name = format!("{group}/msaa-{msaa}/scale-1/filter-mipmapped/detail-{detail}");
-                let (mut r, p) = score(renderer, sid, &cfg, &truth, &name, &group, case)?;
+                let knobs = vec![
+                    ("scale".to_owned(), "1".to_owned()),
+                    ("filter".to_owned(), "mipmapped".to_owned()),
+                    ("detail".to_owned(), detail.to_string()),
+                ];
+                let (mut r, p) = score(renderer, sid, &cfg, &truth, (&group, knobs), case)?;
                 r.metrics.insert("triangles".into(), drawn as f64);
                 results.push(r);
                 points.push(p);
@@ -240,16 +246,23 @@ pub fn measure(
 }
 
 /// Renders `cfg`, scores it against `truth` (mean FLIP at the case's size)
-/// and times it: one result and one chart point.
+/// and times it: one result and one chart point. The point is named by its
+/// group (`fixture/view/WxH`), its MSAA level and its `knobs`, in order,
+/// and carries them as its [`PointKey`], so that no reader parses the name.
 fn score(
     renderer: &mut Renderer,
     id: vkgate_renderer::SceneId,
     cfg: &vkgate_renderer::RenderConfig,
     truth: &RgbaImage,
-    name: &str,
-    group: &str,
+    (group, knobs): (&str, Vec<(String, String)>),
     case: &Case,
 ) -> Result<(CaseResult, Point), String> {
+    let msaa = cfg.samples;
+    let mut name = format!("{group}/msaa-{msaa}");
+    for (k, v) in &knobs {
+        name.push_str(&format!("/{k}-{v}"));
+    }
+    let name = name.as_str();
     let frame = renderer
         .render(id, cfg)
         .map_err(|e| format!("{name}: {e}"))?;
@@ -267,6 +280,13 @@ fn score(
         .or_else(|| crate::stats::median(&frame_ms))
         .unwrap_or(f64::NAN);
     let mut r = CaseResult::new(name, Outcome::Pass, Verdict::Pass);
+    r.point = Some(PointKey {
+        fixture: case.fixture.name.clone(),
+        view: case.view.name.clone(),
+        size: [case.width, case.height],
+        msaa,
+        knobs,
+    });
     r.metrics.insert("ground_truth_flip_mean".into(), error);
     r.timings = Some(CaseTimings {
         gpu_ms: crate::stats::median(&gpu),

@@ -1,9 +1,9 @@
-//! The parts of a result's name for the report's grouping: from the case's
-//! key for suite cases, and for other results (accuracy points) the name
-//! taken apart: `fixture/view/WxH/threads-N/msaa-M/pass-P`, read
-//! from the right so that a fixture holding a slash (`fault/crash`) stays
-//! whole, and leniently: a name that does not follow the pattern still gives
-//! a fixture (the whole name) and no knobs, never an error.
+//! The parts of a result for the report's grouping, from its structured
+//! axes: the case's key for suite cases, the point's key for accuracy
+//! points. A result with neither (a run written before results carried
+//! them, that is not a suite case) is its name as a whole: nothing is taken
+//! apart here (schema-1 suite cases get their keys when they are loaded,
+//! `CaseKey::from_legacy_name`).
 
 /// The parts of a case name.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -22,26 +22,16 @@ pub struct CaseName {
     pub other_knobs: Vec<(String, String)>,
 }
 
-fn is_resolution(s: &str) -> bool {
-    let Some((w, h)) = s.split_once('x') else {
-        return false;
-    };
-    !w.is_empty()
-        && !h.is_empty()
-        && w.bytes().all(|b| b.is_ascii_digit())
-        && h.bytes().all(|b| b.is_ascii_digit())
-}
-
 impl CaseName {
-    /// The parts of a result's name: from its [`CaseKey`] for a suite case
-    /// (nothing is parsed), else, for results that are not suite cases
-    /// (accuracy points such as `mask/front/256x256/msaa-4/scale-0.5`), by
-    /// taking the name apart leniently.
+    /// The parts of a result: from its [`CaseKey`] for a suite case, from
+    /// its [`PointKey`] for an accuracy point, else its whole name as the
+    /// fixture.
     ///
     /// [`CaseKey`]: vkgate_schema::CaseKey
+    /// [`PointKey`]: vkgate_schema::PointKey
     pub fn of(c: &vkgate_schema::CaseResult) -> CaseName {
-        match &c.key {
-            Some(k) => CaseName {
+        match (&c.key, &c.point) {
+            (Some(k), _) => CaseName {
                 fixture: k.fixture.clone(),
                 view: k.view.clone(),
                 res: format!("{}x{}", k.size[0], k.size[1]),
@@ -50,59 +40,19 @@ impl CaseName {
                 pass: Some(k.pass.clone()),
                 other_knobs: vec![],
             },
-            None => CaseName::parse(&c.name),
-        }
-    }
-
-    /// Parses a result name; never fails.
-    pub fn parse(name: &str) -> CaseName {
-        let parts: Vec<&str> = name.split('/').collect();
-        let mut out = CaseName::default();
-        // The resolution: the rightmost `WxH` component with a view and a
-        // fixture left of it.
-        let res_at = (2..parts.len()).rev().find(|&i| is_resolution(parts[i]));
-        let Some(r) = res_at else {
-            // No resolution: the knobs are the trailing `key-value` parts
-            // that we know; the rest is the fixture.
-            let mut end = parts.len();
-            while end > 1 {
-                let p = parts[end - 1];
-                if p.starts_with("threads-") || p.starts_with("msaa-") || p.starts_with("pass-") {
-                    end -= 1;
-                } else {
-                    break;
-                }
-            }
-            out.fixture = parts[..end].join("/");
-            out.take_knobs(&parts[end..]);
-            return out;
-        };
-        out.res = parts[r].to_owned();
-        out.view = parts[r - 1].to_owned();
-        out.fixture = parts[..r - 1].join("/");
-        out.take_knobs(&parts[r + 1..]);
-        out
-    }
-
-    fn take_knobs(&mut self, parts: &[&str]) {
-        for p in parts {
-            if let Some(v) = p.strip_prefix("threads-") {
-                match v.parse() {
-                    Ok(n) => self.threads = Some(n),
-                    Err(_) => self.other_knobs.push(("threads".into(), v.into())),
-                }
-            } else if let Some(v) = p.strip_prefix("msaa-") {
-                match v.parse() {
-                    Ok(n) => self.msaa = Some(n),
-                    Err(_) => self.other_knobs.push(("msaa".into(), v.into())),
-                }
-            } else if let Some(v) = p.strip_prefix("pass-") {
-                self.pass = Some(v.to_owned());
-            } else if let Some((k, v)) = p.split_once('-') {
-                self.other_knobs.push((k.to_owned(), v.to_owned()));
-            } else {
-                self.other_knobs.push(((*p).to_owned(), String::new()));
-            }
+            (None, Some(p)) => CaseName {
+                fixture: p.fixture.clone(),
+                view: p.view.clone(),
+                res: format!("{}x{}", p.size[0], p.size[1]),
+                threads: None,
+                msaa: Some(p.msaa),
+                pass: None,
+                other_knobs: p.knobs.clone(),
+            },
+            (None, None) => CaseName {
+                fixture: c.name.clone(),
+                ..CaseName::default()
+            },
         }
     }
 
@@ -166,46 +116,52 @@ impl CaseName {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vkgate_schema::{CaseKey, CaseResult, Outcome, PointKey, Verdict};
+
+    fn result(name: &str) -> CaseResult {
+        CaseResult::new(name, Outcome::Pass, Verdict::Pass)
+    }
 
     #[test]
-    fn standard_name() {
-        let n = CaseName::parse("mask/front/256x256/threads-4/msaa-4/pass-tiled");
-        assert_eq!(n.fixture, "mask");
-        assert_eq!(n.view, "front");
-        assert_eq!(n.res, "256x256");
-        assert_eq!(n.threads, Some(4));
-        assert_eq!(n.msaa, Some(4));
-        assert_eq!(n.pass.as_deref(), Some("tiled"));
+    fn a_suite_case_is_read_from_its_key() {
+        let mut c = result("anything: the name is not read");
+        c.key = Some(CaseKey::new("mask", "front", [256, 256], 4, 4, "tiled"));
+        let n = CaseName::of(&c);
+        assert_eq!(
+            (n.fixture.as_str(), n.view.as_str(), n.res.as_str()),
+            ("mask", "front", "256x256")
+        );
+        assert_eq!(
+            (n.threads, n.msaa, n.pass.as_deref()),
+            (Some(4), Some(4), Some("tiled"))
+        );
         assert_eq!(n.without_threads(), "mask/front/256x256/msaa-4/pass-tiled");
         assert_eq!(n.without_threads_and_pass(), "mask/front/256x256/msaa-4");
         assert_eq!(n.knob_label(), "msaa-4 pass-tiled");
     }
 
     #[test]
-    fn fixture_with_slash_and_extra_knobs() {
-        let n = CaseName::parse("fault/crash/side/64x64/threads-1/msaa-1/scale-0.5/pass-load");
+    fn an_accuracy_point_is_read_from_its_point_key() {
+        let mut c = result("fault/crash/side/64x64/msaa-1/scale-0.5");
+        c.point = Some(PointKey {
+            fixture: "fault/crash".into(),
+            view: "side".into(),
+            size: [64, 64],
+            msaa: 1,
+            knobs: vec![("scale".into(), "0.5".into())],
+        });
+        let n = CaseName::of(&c);
         assert_eq!(n.fixture, "fault/crash");
         assert_eq!(n.view, "side");
-        assert_eq!(n.other_knobs, vec![("scale".to_owned(), "0.5".to_owned())]);
-        assert_eq!(n.knob_label(), "msaa-1 scale-0.5 pass-load");
+        assert_eq!(n.threads, None);
+        assert_eq!(n.knob_label(), "msaa-1 scale-0.5");
     }
 
     #[test]
-    fn odd_names_do_not_panic() {
-        for s in [
-            "",
-            "/",
-            "x",
-            "a/b",
-            "a/1x1",
-            "threads-x/msaa-",
-            "a/b/c/threads-2",
-        ] {
-            let n = CaseName::parse(s);
-            let _ = (n.without_threads(), n.knob_label());
-        }
-        let n = CaseName::parse("a/b/c/threads-2");
-        assert_eq!(n.fixture, "a/b/c");
-        assert_eq!(n.threads, Some(2));
+    fn a_result_with_neither_key_is_its_whole_name() {
+        let n = CaseName::of(&result("a/b/c/threads-2"));
+        assert_eq!(n.fixture, "a/b/c/threads-2");
+        assert_eq!((n.threads, n.msaa, n.pass.as_deref()), (None, None, None));
+        assert_eq!(n.without_threads(), "a/b/c/threads-2");
     }
 }

@@ -49,6 +49,16 @@ fn noisy(level: f64, noise: f64, n: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
+/// A run whose cases carry the keys of their names, as a run (or a
+/// schema-1 run, when loaded) gives them: the writers read keys, never
+/// names.
+fn keyed(header: RunHeader, mut cases: Vec<CaseResult>, wall_ms: f64) -> Results {
+    for c in cases.iter_mut().filter(|c| c.key.is_none()) {
+        c.key = vkgate_schema::CaseKey::from_legacy_name(&c.name);
+    }
+    Results::new(header, cases, wall_ms)
+}
+
 fn timed(name: &str, gpu: Vec<f64>, frame: Vec<f64>, record: Vec<f64>) -> CaseResult {
     let mut c = CaseResult::new(name, Outcome::Pass, Verdict::Pass);
     c.timings = Some(CaseTimings {
@@ -139,7 +149,7 @@ fn sample_run() -> Results {
         vec![f64::NAN],
     ));
     cases.push(CaseResult::new("weird", Outcome::Skip, Verdict::Skip));
-    Results::new(header(), cases, 1234.0)
+    keyed(header(), cases, 1234.0)
 }
 
 fn parse(html: &str) -> roxmltree::Document<'_> {
@@ -300,7 +310,7 @@ fn html_with_bases_shows_moved_cases() {
 
 #[test]
 fn odd_runs_do_not_panic() {
-    let empty = Results::new(RunHeader::default(), vec![], 0.0);
+    let empty = keyed(RunHeader::default(), vec![], 0.0);
     let html = render_html(&empty, &[], &ReportOptions::default());
     parse(&html);
     assert!(html.contains("No configuration ran at more than one thread count."));
@@ -323,12 +333,12 @@ fn odd_runs_do_not_panic() {
         vec![],
     );
     let html = render_html(
-        &Results::new(header(), vec![one.clone()], 1.0),
+        &keyed(header(), vec![one.clone()], 1.0),
         &[],
         &ReportOptions::default(),
     );
     assert_eq!(svg_count(&parse(&html)), 1);
-    let r = Results::new(header(), vec![c, d, one], f64::NAN);
+    let r = keyed(header(), vec![c, d, one], f64::NAN);
     let html = render_html(&r, std::slice::from_ref(&r), &ReportOptions::default());
     parse(&html);
     assert!(!html.contains("chart not drawn"), "{html}");
@@ -338,7 +348,7 @@ fn odd_runs_do_not_panic() {
 
 /// A run of one case whose samples are `gpu`.
 fn one_case(name: &str, gpu: Vec<f64>) -> Results {
-    Results::new(header(), vec![timed(name, gpu, vec![], vec![])], 1.0)
+    keyed(header(), vec![timed(name, gpu, vec![], vec![])], 1.0)
 }
 
 #[test]
@@ -440,7 +450,7 @@ fn too_few_samples_are_not_comparable() {
         .contains("have 1 (run) and 1 (base)"));
     assert!(!c.regressed(1.0));
     // Missing timings: nothing to compare, no panic.
-    let a = Results::new(
+    let a = keyed(
         header(),
         vec![CaseResult::new("a", Outcome::Pass, Verdict::Pass)],
         0.0,
@@ -454,7 +464,7 @@ fn too_few_samples_are_not_comparable() {
 #[test]
 fn comparison_markdown_snapshot() {
     let name = |t: u32| format!("mask/front/256x256/threads-{t}/msaa-1/pass-tiled");
-    let base = Results::new(
+    let base = keyed(
         header(),
         vec![
             timed(
@@ -469,7 +479,7 @@ fn comparison_markdown_snapshot() {
         ],
         1.0,
     );
-    let mut run = Results::new(
+    let mut run = keyed(
         header(),
         vec![
             timed(
@@ -584,7 +594,7 @@ fn failures_are_grouped_by_cause_with_captions_legend_reference_and_rerun_comman
     );
     other.message = "worker died: signal 11 (SIGSEGV)".into();
     cases.push(other);
-    let run = Results::new(header(), cases, 10.0);
+    let run = keyed(header(), cases, 10.0);
     let html = render_html(&run, &[], &ReportOptions::default());
     parse(&html);
     let failures =
