@@ -13,8 +13,43 @@ pub mod rerun;
 pub mod run_folder;
 pub mod summary;
 
+use crate::measure::timing_compare::{self, CompareOptions, Comparison, HeaderMismatch};
 use std::path::PathBuf;
 use vkgate_schema::Results;
+
+/// What a comparison with base runs found, computed once
+/// ([`Compared::of`]) and rendered by every writer: the outcome diff and
+/// the timing diff.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compared {
+    pub outcomes: outcome_diff::OutcomeDiff,
+    pub timings: Comparison,
+}
+
+impl Compared {
+    /// Compares `run` with `bases`; refused when their headers differ and
+    /// `opts` does not allow it.
+    pub fn of(
+        run: &Results,
+        bases: &[Results],
+        opts: &CompareOptions,
+    ) -> Result<Compared, HeaderMismatch> {
+        Ok(Compared {
+            timings: timing_compare::compare_with_bases(run, bases, opts)?,
+            outcomes: outcome_diff::diff(run, bases),
+        })
+    }
+
+    /// Both diffs in Markdown, as `report` prints them and appends to
+    /// summary.md.
+    pub fn markdown(&self) -> String {
+        format!(
+            "{}\n{}",
+            outcome_diff::markdown(&self.outcomes, self.timings.bases),
+            timing_compare::comparison_markdown(&self.timings)
+        )
+    }
+}
 
 /// Options of the writers.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

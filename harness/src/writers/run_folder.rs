@@ -5,7 +5,7 @@
 use crate::measure::timing_compare::{self, CompareOptions};
 use crate::results;
 use crate::writers::html::{self, ReportOptions};
-use crate::writers::{deqp_csv, failures, junit, summary, WriteOptions};
+use crate::writers::{deqp_csv, failures, junit, summary, Compared, WriteOptions};
 use std::fs;
 use std::path::{Path, PathBuf};
 use vkgate_schema::Results;
@@ -63,16 +63,14 @@ pub fn write_report(
         ..CompareOptions::default()
     };
     let mut against = None;
+    let mut compared = None;
     if !bases.is_empty() {
-        let cmp = timing_compare::compare_with_bases(run, bases, &compare)?;
-        let outcomes = crate::writers::outcome_diff::diff(run, bases);
-        let md = format!(
-            "{}\n{}",
-            crate::writers::outcome_diff::markdown(&outcomes, bases.len()),
-            timing_compare::comparison_markdown(&cmp)
-        );
+        let found = Compared::of(run, bases, &compare)?;
+        let md = found.markdown();
         crate::outln!("{md}");
-        let found = against_bases(&outcomes, &cmp);
+        let verdict = against_bases(&found.outcomes, &found.timings);
+        compared = Some(found);
+        let found = verdict;
         let options = WriteOptions {
             against: Some(found.clone()),
             ..WriteOptions::for_results(run)
@@ -89,6 +87,7 @@ pub fn write_report(
         compare,
         calibration: calibration.cloned(),
         against: against.clone(),
+        compared,
         ..ReportOptions::default()
     };
     let html = html::render_html(run, bases, &opts);

@@ -68,7 +68,6 @@ fn write_outcome_changes(
 
 pub(super) fn write_comparison(
     out: &mut String,
-    run: &Results,
     bases: &[Results],
     opts: &ReportOptions,
 ) -> std::fmt::Result {
@@ -79,19 +78,14 @@ pub(super) fn write_comparison(
             "<p class=\"muted\">No base run given (<code>vkgate report DIR BASE_DIR</code> compares).</p>"
         );
     }
-    write_outcome_changes(
-        out,
-        &crate::writers::outcome_diff::diff(run, bases),
-        bases.len(),
-    )?;
-    let copts = CompareOptions {
-        allow_mismatch: true,
-        ..opts.compare.clone()
+    let Some(compared) = &opts.compared else {
+        return writeln!(
+            out,
+            "<p class=\"bad\">Base runs given, but not compared.</p>"
+        );
     };
-    let c = match compare_with_bases(run, bases, &copts) {
-        Ok(c) => c,
-        Err(e) => return writeln!(out, "<p class=\"bad\">{}</p>", esc(&e.to_string())),
-    };
+    write_outcome_changes(out, &compared.outcomes, bases.len())?;
+    let c = &compared.timings;
     for m in &c.mismatches {
         writeln!(
             out,

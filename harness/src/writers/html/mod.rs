@@ -64,6 +64,10 @@ pub struct ReportOptions {
     /// What the comparison with the base runs found: part of the verdict
     /// the banner states, as the exit status does.
     pub against: Option<crate::gate::judge::AgainstBases>,
+    /// The outcome and timing diffs against the base runs, computed once
+    /// by the caller ([`crate::writers::Compared::of`]); `None` without
+    /// bases.
+    pub compared: Option<crate::writers::Compared>,
 }
 
 impl Default for ReportOptions {
@@ -74,6 +78,7 @@ impl Default for ReportOptions {
             title: None,
             calibration: None,
             against: None,
+            compared: None,
         }
     }
 }
@@ -214,7 +219,7 @@ fn write_html(
         }
     )?;
     failures::write(out, run)?;
-    write_comparison(out, run, bases, opts)?;
+    write_comparison(out, bases, opts)?;
     write_header(out, run)?;
     write_performance_caveat(out, run)?;
     write_table1(out, run, bases)?;

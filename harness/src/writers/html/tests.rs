@@ -152,6 +152,19 @@ fn sample_run() -> Results {
     keyed(header(), cases, 1234.0)
 }
 
+/// The report's options with its comparison against `bases` made, as
+/// `vkgate report` makes it (header differences shown, not refused).
+fn compared(run: &Results, bases: &[Results]) -> ReportOptions {
+    let opts = CompareOptions {
+        allow_mismatch: true,
+        ..CompareOptions::default()
+    };
+    ReportOptions {
+        compared: crate::writers::Compared::of(run, bases, &opts).ok(),
+        ..ReportOptions::default()
+    }
+}
+
 fn parse(html: &str) -> roxmltree::Document<'_> {
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
@@ -272,7 +285,8 @@ fn html_scatter_with_ground_truth_and_pareto_front() {
     for (c, err) in run.cases.iter_mut().zip([0.02, 0.05, 0.01, 0.01]) {
         c.metrics.insert("ground_truth_flip_mean".into(), err);
     }
-    let html = render_html(&run, &[sample_run()], &ReportOptions::default());
+    let bases = [sample_run()];
+    let html = render_html(&run, &bases, &compared(&run, &bases));
     let doc = parse(&html);
     assert_eq!(svg_count(&doc), 4);
     assert!(!html.contains("No ground-truth error measured"));
@@ -295,11 +309,8 @@ fn html_with_bases_shows_moved_cases() {
     s.gpu_ms = noisy(6.0, 0.01, 5, 99);
     let mut other = base.clone();
     other.header.device.driver_version = "25.0.0".into();
-    let html = render_html(
-        &run,
-        &[base.clone(), base, other],
-        &ReportOptions::default(),
-    );
+    let bases = [base.clone(), base, other];
+    let html = render_html(&run, &bases, &compared(&run, &bases));
     parse(&html);
     assert!(html.contains("differs in device.driver_version"));
     assert!(html.contains("slower (regression)"));
@@ -339,10 +350,18 @@ fn odd_runs_do_not_panic() {
     );
     assert_eq!(svg_count(&parse(&html)), 1);
     let r = keyed(header(), vec![c, d, one], f64::NAN);
-    let html = render_html(&r, std::slice::from_ref(&r), &ReportOptions::default());
+    let html = render_html(
+        &r,
+        std::slice::from_ref(&r),
+        &compared(&r, std::slice::from_ref(&r)),
+    );
     parse(&html);
     assert!(!html.contains("chart not drawn"), "{html}");
-    let html = render_html(&r, std::slice::from_ref(&empty), &ReportOptions::default());
+    let html = render_html(
+        &r,
+        std::slice::from_ref(&empty),
+        &compared(&r, std::slice::from_ref(&empty)),
+    );
     parse(&html);
 }
 
