@@ -39,6 +39,85 @@ pub struct Row {
     pub recording_threads: f64,
     /// Every timed frame's record time, for the speedup's interval.
     pub record_samples: Vec<f64>,
+    /// The recording threads' spans of the frame kept (its timeline).
+    pub spans: Vec<vkgate_schema::ThreadSpan>,
+}
+
+/// A row's figures against its configuration's base, the row of the
+/// fewest threads: computed here once, for table2.md and report.html.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Figures {
+    /// t_base / t_n of the record time.
+    pub speedup: Option<f64>,
+    /// The speedup's 95 % bootstrap lower bound over the frames (with a
+    /// one-thread base, for rows of more threads).
+    pub speedup_lo: Option<f64>,
+    /// speedup × base threads / threads.
+    pub efficiency: Option<f64>,
+    /// Karp–Flatt's serial fraction (with a one-thread base).
+    pub serial_fraction: Option<f64>,
+    /// t_base / t_n of the frame time.
+    pub frame_speedup: Option<f64>,
+}
+
+/// One configuration of Table 2: its rows by thread count, fewest first,
+/// each with its figures against the first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group<'a> {
+    pub config: &'a str,
+    pub rows: Vec<(&'a Row, Figures)>,
+}
+
+impl Group<'_> {
+    /// The thread count the figures are against.
+    pub fn base_threads(&self) -> u32 {
+        self.rows.first().map_or(1, |(r, _)| r.threads)
+    }
+}
+
+/// `rows` (as [`table_rows`] sorts them) by configuration, with figures.
+pub fn groups(rows: &[Row]) -> Vec<Group<'_>> {
+    let mut out: Vec<Group<'_>> = vec![];
+    for r in rows {
+        match out.last_mut() {
+            Some(g) if g.config == r.config => g.rows.push((r, Figures::default())),
+            _ => out.push(Group {
+                config: &r.config,
+                rows: vec![(r, Figures::default())],
+            }),
+        }
+    }
+    for g in &mut out {
+        let base = g.rows[0].0;
+        for (r, f) in &mut g.rows {
+            *f = figures(base, r);
+        }
+    }
+    out
+}
+
+fn figures(base: &Row, r: &Row) -> Figures {
+    let ratio =
+        |b: f64, t: f64| (b.is_finite() && t.is_finite() && t > 0.0).then(|| stats::speedup(b, t));
+    let speedup = ratio(base.record_ms, r.record_ms);
+    let one_thread_base = base.threads == 1;
+    Figures {
+        speedup,
+        speedup_lo: stats::ratio_ci(
+            &base.record_samples,
+            &r.record_samples,
+            0.95,
+            2000,
+            stats::DEFAULT_SEED,
+        )
+        .filter(|_| one_thread_base && r.threads != 1)
+        .map(|e| e.lo),
+        efficiency: speedup.map(|s| s * f64::from(base.threads) / f64::from(r.threads.max(1))),
+        serial_fraction: speedup
+            .filter(|_| one_thread_base)
+            .and_then(|s| stats::amdahl_serial_fraction(s, r.threads)),
+        frame_speedup: ratio(base.frame_ms, r.frame_ms),
+    }
 }
 
 fn median_of(
@@ -143,6 +222,7 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
                     .as_ref()
                     .map(|s| s.record_ms.clone())
                     .unwrap_or_default(),
+                spans: t.threads.clone(),
             })
         })
         .collect();
@@ -154,15 +234,13 @@ pub fn table_rows(results: &Results) -> Vec<Row> {
 /// per configuration (a suite with several MSAA levels, say), each speedup
 /// against the one-thread row of its own configuration.
 pub fn table(rows: &[Row], cores: usize) -> String {
-    let mut configs: Vec<&str> = rows.iter().map(|r| r.config.as_str()).collect();
-    configs.dedup();
+    let groups = groups(rows);
     let mut s = String::new();
-    for config in &configs {
-        let group: Vec<&Row> = rows.iter().filter(|r| r.config == *config).collect();
-        if configs.len() > 1 {
-            s += &format!("\n### {config}\n\n");
+    for g in &groups {
+        if groups.len() > 1 {
+            s += &format!("\n### {}\n\n", g.config);
         }
-        s += &config_table(&group);
+        s += &config_table(g);
     }
     s += &format!(
         "\nseed (Table 2, 4M-vertex mesh, time to first frame): 454.07 / 233.85 / 173.52 / 125.22 ms at 1–4 threads = 1.94× / 2.61× / 3.63×. Cores here: {cores}.\n"
@@ -170,44 +248,25 @@ pub fn table(rows: &[Row], cores: usize) -> String {
     s
 }
 
-/// One configuration's rows as a markdown table.
-fn config_table(rows: &[&Row]) -> String {
-    let base = rows.iter().find(|r| r.threads == 1).map(|r| r.record_ms);
-    let base_samples = rows
-        .iter()
-        .find(|r| r.threads == 1)
-        .map_or(&[][..], |r| &r.record_samples[..]);
+/// One configuration's rows as a markdown table; its speedups only against
+/// a one-thread row.
+fn config_table(g: &Group<'_>) -> String {
+    let with_base = g.base_threads() == 1;
     let mut s = String::from(
         "| threads | record ms (median) | speedup | speedup, 95 % lower bound | efficiency | serial fraction (Karp–Flatt) | dispatch ms | start skew ms | slowest worker ms | end spread ms | join ms | primary+submit ms | pool reset ms (after the wait) | frame ms | GPU ms | record CV | threads that recorded (median frame) |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
-    for r in rows {
-        let (sp, eff, kf) = match base {
-            Some(b) if r.record_ms > 0.0 => {
-                let sp = stats::speedup(b, r.record_ms);
-                let kf = stats::amdahl_serial_fraction(sp, r.threads)
-                    .map_or("–".into(), |f| format!("{:.1} %", f * 100.0));
-                (
-                    format!("{sp:.2}×"),
-                    format!(
-                        "{:.0} %",
-                        100.0 * stats::parallel_efficiency(b, r.record_ms, r.threads)
-                    ),
-                    kf,
-                )
-            }
-            _ => ("–".into(), "–".into(), "–".into()),
+    for (r, f) in &g.rows {
+        let (sp, eff, kf) = match f.speedup.filter(|_| with_base) {
+            Some(sp) => (
+                format!("{sp:.2}×"),
+                f.efficiency
+                    .map_or("–".into(), |e| format!("{:.0} %", 100.0 * e)),
+                f.serial_fraction
+                    .map_or("–".into(), |k| format!("{:.1} %", k * 100.0)),
+            ),
+            None => ("–".into(), "–".into(), "–".into()),
         };
-        // The speedup's bootstrap interval over the frames (t1 / tn with
-        // both resampled): the acceptance is judged on its lower end.
-        let lo = stats::ratio_ci(
-            base_samples,
-            &r.record_samples,
-            0.95,
-            2000,
-            stats::DEFAULT_SEED,
-        )
-        .filter(|_| r.threads != 1)
-        .map_or("–".into(), |e| format!("{:.2}×", e.lo));
+        let lo = f.speedup_lo.map_or("–".into(), |lo| format!("{lo:.2}×"));
         s += &format!(
             "| {} | {:.3} | {sp} | {lo} | {eff} | {kf} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
             r.threads,
@@ -276,6 +335,7 @@ mod tests {
             cv: None,
             recording_threads: f64::from(threads),
             record_samples: samples,
+            spans: vec![],
         };
         let noisy = |m: f64| {
             (0..50)
@@ -325,6 +385,7 @@ mod tests {
             cv: None,
             recording_threads: f64::from(threads),
             record_samples: vec![],
+            spans: vec![],
         };
         let (one, four) = ("seed/msaa-1", "seed/msaa-4");
         let t = table(

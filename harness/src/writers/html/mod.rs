@@ -470,14 +470,6 @@ fn write_table1(out: &mut String, run: &Results, bases: &[Results]) -> std::fmt:
     writeln!(out, "</table>")
 }
 
-/// One row of Table 2.
-struct ThreadRow<'a> {
-    threads: u32,
-    case: &'a CaseResult,
-    record: Option<f64>,
-    frame: Option<f64>,
-}
-
 /// Marks the points no other point beats in both time and error.
 fn pareto(points: &mut [Point]) {
     let coords: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.y)).collect();

@@ -2,17 +2,15 @@
 //! speedup charts.
 
 use super::*;
+use crate::measure::bench::Row;
 
-/// Whether the case's frame had at least one chunk for each of its
-/// `threads` (a case without per-thread timings has nothing to chart
-/// either). A frame may be recorded by fewer threads than it was given
-/// (the pool does not wait for a thread that comes after every piece is
-/// claimed); that is part of what the speedup measures, not a reason to
-/// leave it out.
-fn enough_chunks(c: &CaseResult, threads: u32) -> bool {
-    c.timings.as_ref().is_some_and(|t| {
-        !t.threads.is_empty() && t.threads.iter().map(|s| s.chunks).sum::<u32>() >= threads
-    })
+/// Whether the row's frame had at least one chunk for each of its threads
+/// (a case without per-thread timings has nothing to chart either). A
+/// frame may be recorded by fewer threads than it was given (the pool does
+/// not wait for a thread that comes after every piece is claimed); that is
+/// part of what the speedup measures, not a reason to leave it out.
+fn enough_chunks(r: &Row) -> bool {
+    !r.spans.is_empty() && r.spans.iter().map(|s| s.chunks).sum::<u32>() >= r.threads
 }
 
 /// The timeline's rows (a thread each, in the order they first appear,
@@ -59,18 +57,11 @@ pub(super) fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result 
          t<sub>1</sub>/t<sub>n</sub>, parallel efficiency speedup/n, and the Karp–Flatt serial \
          fraction (1/S − 1/n)/(1 − 1/n), all from record time.</p>"
     )?;
-    let mut groups: BTreeMap<String, BTreeMap<u32, &CaseResult>> = BTreeMap::new();
-    for c in &run.cases {
-        let n = CaseName::of(c);
-        if let Some(t) = n.threads {
-            groups
-                .entry(n.without_threads())
-                .or_default()
-                .entry(t)
-                .or_insert(c);
-        }
-    }
-    groups.retain(|_, g| g.len() >= 2);
+    // One model with table2.md: the rows and their figures, from the
+    // cases' keys (`crate::measure::bench`).
+    let rows = crate::measure::bench::table_rows(run);
+    let mut groups = crate::measure::bench::groups(&rows);
+    groups.retain(|g| g.rows.len() >= 2);
     if groups.is_empty() {
         return writeln!(
             out,
@@ -81,7 +72,7 @@ pub(super) fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result 
     // mesh of fewer chunks than threads leaves threads idle, and its
     // "speedup" measures dispatch, not recording.
     let total = groups.len();
-    groups.retain(|_, g| g.iter().all(|(&t, c)| enough_chunks(c, t)));
+    groups.retain(|g| g.rows.iter().all(|(r, _)| enough_chunks(r)));
     if groups.len() < total {
         writeln!(
             out,
@@ -91,24 +82,15 @@ pub(super) fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result 
             total - groups.len()
         )?;
     }
-    for (group, cases) in &groups {
-        let rows: Vec<ThreadRow<'_>> = cases
-            .iter()
-            .map(|(&threads, c)| ThreadRow {
-                threads,
-                case: c,
-                record: case_median(c, "record_ms"),
-                frame: case_median(c, "frame_ms"),
-            })
-            .collect();
-        writeln!(out, "<h3><code>{}</code></h3>", esc(group))?;
-        let base = &rows[0];
-        if base.threads != 1 {
+    let known = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
+    for g in &groups {
+        writeln!(out, "<h3><code>{}</code></h3>", esc(g.config))?;
+        let base_threads = g.base_threads();
+        if base_threads != 1 {
             writeln!(
                 out,
-                "<p class=\"warn\">No 1-thread case: speedups are relative to {} threads, \
-                 efficiency is scaled to it, and the serial fraction is not computed.</p>",
-                base.threads
+                "<p class=\"warn\">No 1-thread case: speedups are relative to {base_threads} threads, \
+                 efficiency is scaled to it, and the serial fraction is not computed.</p>"
             )?;
         }
         writeln!(
@@ -118,48 +100,33 @@ pub(super) fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result 
         )?;
         let mut record_pts = Vec::new();
         let mut frame_pts = Vec::new();
-        for r in &rows {
-            let s = match (base.record, r.record) {
-                (Some(b), Some(t)) if t > 0.0 => Some(stats::speedup(b, t)),
-                _ => None,
-            };
-            let fs = match (base.frame, r.frame) {
-                (Some(b), Some(t)) if t > 0.0 => Some(stats::speedup(b, t)),
-                _ => None,
-            };
-            let eff = s.map(|s| s * f64::from(base.threads) / f64::from(r.threads.max(1)));
-            let kf = if base.threads == 1 {
-                s.and_then(|s| stats::amdahl_serial_fraction(s, r.threads))
-            } else {
-                None
-            };
-            if let Some(s) = s.filter(|s| s.is_finite()) {
+        for (r, f) in &g.rows {
+            if let Some(s) = f.speedup.filter(|s| s.is_finite()) {
                 record_pts.push((f64::from(r.threads), s));
             }
-            if let Some(s) = fs.filter(|s| s.is_finite()) {
+            if let Some(s) = f.frame_speedup.filter(|s| s.is_finite()) {
                 frame_pts.push((f64::from(r.threads), s));
             }
+            let v = r.recording_threads;
             writeln!(
                 out,
                 "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
                  <td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
                 r.threads,
-                r.case
-                    .timings
-                    .as_ref()
-                    .and_then(crate::measure::bench::recording_threads)
-                    .map_or("n/a".into(), |v| if v.fract() == 0.0 {
-                        format!("{v:.0}")
-                    } else {
-                        format!("{v:.1}")
-                    }),
-                ms(r.record),
-                ms(r.frame),
-                opt_num(s, 2),
-                opt_num(eff, 2),
-                opt_num(kf, 3),
-                opt_num(fs, 2)
+                if v <= 0.0 {
+                    "n/a".into()
+                } else if v.fract() == 0.0 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.1}")
+                },
+                ms(known(r.record_ms)),
+                ms(known(r.frame_ms)),
+                opt_num(f.speedup, 2),
+                opt_num(f.efficiency, 2),
+                opt_num(f.serial_fraction, 3),
+                opt_num(f.frame_speedup, 2)
             )?;
         }
         writeln!(out, "</table>")?;
@@ -183,22 +150,17 @@ pub(super) fn write_table2(out: &mut String, run: &Results) -> std::fmt::Result 
             )?;
         } else {
             let chart = charts::line_chart(
-                &format!("speedup against threads: {group}"),
+                &format!("speedup against threads: {}", g.config),
                 "recording threads",
                 "speedup over the fewest threads",
                 &lines,
-                Some(f64::from(base.threads)),
+                Some(f64::from(base_threads)),
             );
             writeln!(out, "{chart}")?;
         }
         // The recording timeline of the largest thread count.
-        if let Some(last) = rows.last() {
-            let (rows, spans) = last
-                .case
-                .timings
-                .as_ref()
-                .map(|t| thread_rows(&t.threads))
-                .unwrap_or_default();
+        if let Some((last, _)) = g.rows.last() {
+            let (rows, spans) = thread_rows(&last.spans);
             if spans.is_empty() {
                 writeln!(
                     out,

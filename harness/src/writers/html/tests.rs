@@ -197,7 +197,7 @@ fn html_is_xhtml_with_the_expected_charts() {
     assert!(html.contains("Table 1: frame rate and CPU usage per device"));
     assert!(html.contains("Table 2: recording against threads"));
     assert!(html.contains("No ground-truth error measured in this run."));
-    assert!(html.contains("<h3><code>mask/front/256x256/msaa-1/pass-tiled</code></h3>"));
+    assert!(html.contains("<h3><code>mask/front/256x256/threads-*/msaa-1/pass-tiled</code></h3>"));
     assert!(html.contains("No base run given"));
     // 4 recording threads at the largest thread count.
     assert!(html.contains("recording threads at 4 threads"));
@@ -221,13 +221,23 @@ fn html_escapes_names_and_messages() {
 
 #[test]
 fn html_table2_figures() {
-    let html = render_html(&sample_run(), &[], &ReportOptions::default());
+    let mut run = sample_run();
+    // The cube's expected failure timed too, so that cube has two timed
+    // thread counts.
+    let timings = run.cases[6].timings.clone();
+    let xfail = run
+        .cases
+        .iter_mut()
+        .find(|c| c.name == "cube/front/64x64/threads-1/msaa-4/pass-dynamic")
+        .unwrap();
+    xfail.timings = timings;
+    let html = render_html(&run, &[], &ReportOptions::default());
     // Two groups: mask (1, 2, 4 threads, every thread with chunks) and cube
     // (1, 2 threads, no per-thread timings): only mask is charted, and the
     // page says why cube is not.
     let table = &html[html.find("id=\"table2\"").unwrap()..html.find("id=\"accuracy\"").unwrap()];
     assert_eq!(table.matches("<tr><td class=\"n\">").count(), 3, "{table}");
-    assert!(!table.contains("<h3><code>cube/front/64x64/msaa-4/pass-dynamic</code></h3>"));
+    assert!(!table.contains("<h3><code>cube/front/64x64/threads-*/msaa-4/pass-dynamic</code></h3>"));
     assert!(table.contains(
         "1 of 2 configurations are left out: at some thread count the mesh has fewer chunks than threads"
     ));
@@ -260,7 +270,7 @@ fn html_table2_charts_a_frame_recorded_by_fewer_threads_than_given() {
     t.samples.as_mut().unwrap().recording_threads = vec![3.0, 3.0, 4.0, 3.0, 2.0];
     let html = render_html(&run, &[], &ReportOptions::default());
     let table = &html[html.find("id=\"table2\"").unwrap()..html.find("id=\"accuracy\"").unwrap()];
-    assert!(table.contains("<h3><code>mask/front/256x256/msaa-1/pass-tiled</code></h3>"));
+    assert!(table.contains("<h3><code>mask/front/256x256/threads-*/msaa-1/pass-tiled</code></h3>"));
     assert!(
         table.contains("<tr><td class=\"n\">4</td><td class=\"n\">3</td>"),
         "{table}"
