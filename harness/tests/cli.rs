@@ -3,39 +3,16 @@
 //! re-blessed, manifest errors as exit status 2, and interrupted runs that
 //! keep every finished case.
 
+mod common;
+
+use common::{
+    cases, command, copy_dir, notes, results, root, signal, tmp, tmp_outside_checkout, vkgate,
+};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn vkgate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("run vkgate")
-}
-
-fn cases(dir: &Path) -> Vec<Value> {
-    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
-    let v: Value = serde_json::from_str(&text).expect("results.json parses");
-    v["cases"].as_array().cloned().unwrap_or_default()
-}
-
-fn field<'a>(c: &'a Value, k: &str) -> &'a str {
-    c[k].as_str().unwrap_or("")
-}
+use vkgate_schema::{CaseResult, Outcome, Verdict};
 
 #[test]
 fn fault_suite_classifies_every_fault_and_passes_ordinary_cases() {
@@ -56,31 +33,33 @@ fn fault_suite_classifies_every_fault_and_passes_ordinary_cases() {
     let cases = cases(&out);
     assert_eq!(cases.len(), 14);
     for c in &cases {
-        let name = field(c, "name");
-        let (outcome, verdict) = (field(c, "outcome"), field(c, "verdict"));
+        let name = &c.name;
         let want = if name.starts_with("fault/crash/") {
-            ("crash", "regression")
+            (Outcome::Crash, Verdict::Regression)
         } else if name.starts_with("fault/hang/") || name.starts_with("fault/gpu-hang/") {
-            ("timeout", "regression")
+            (Outcome::Timeout, Verdict::Regression)
         } else if name.starts_with("fault/flaky/") {
-            ("fail", "flake")
+            (Outcome::Fail, Verdict::Flake)
         } else if name.starts_with("fault/device-lost/") {
-            ("crash", "regression")
+            (Outcome::Crash, Verdict::Regression)
         } else if name.starts_with("fault/wrong-image/") {
-            ("fail", "regression")
+            (Outcome::Fail, Verdict::Regression)
         } else {
-            ("pass", "pass")
+            (Outcome::Pass, Verdict::Pass)
         };
-        assert_eq!((outcome, verdict), want, "{name}: {}", field(c, "message"));
+        assert_eq!((c.outcome, c.verdict), want, "{name}: {}", c.message);
     }
     let wrong = cases
         .iter()
-        .find(|c| field(c, "name").starts_with("fault/wrong-image/"))
+        .find(|c| c.name.starts_with("fault/wrong-image/"))
         .unwrap();
-    for img in ["actual", "reference", "diff"] {
-        let rel = wrong["images"][img]
-            .as_str()
-            .unwrap_or_else(|| panic!("no {img} image"));
+    let images = &wrong.images;
+    for (img, rel) in [
+        ("actual", &images.actual),
+        ("reference", &images.reference),
+        ("diff", &images.diff),
+    ] {
+        let rel = rel.as_deref().unwrap_or_else(|| panic!("no {img} image"));
         assert!(out.join(rel).is_file(), "{img} image missing");
     }
     for f in [
@@ -146,8 +125,8 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
     let cases = cases(&out);
     let failed: Vec<&str> = cases
         .iter()
-        .filter(|c| field(c, "outcome") == "fail")
-        .map(|c| field(c, "name"))
+        .filter(|c| c.outcome == Outcome::Fail)
+        .map(|c| c.name.as_str())
         .collect();
     // Every plain-picture case at MSAA 4 shares that file: 4 thread counts x 5 passes.
     assert_eq!(failed.len(), 20, "{failed:#?}");
@@ -202,21 +181,21 @@ fn a_changed_reference_fails_exactly_its_cases_and_blessing_restores_a_pass() {
     );
     // The header tells the two runs apart by what they read: the same
     // manifest, references that bless changed.
-    let header = |dir: &Path| -> Value {
-        let r: Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap())
-                .unwrap();
-        r["header"].clone()
-    };
-    let (before, after) = (header(&out), header(&again));
+    let (before, after) = (results(&out).header, results(&again).header);
     let manifest = std::fs::read(root().join("fixtures/default.toml")).unwrap();
     let manifest_digest = format!("blake3:{}", blake3::hash(&manifest).to_hex());
-    assert_eq!(before["suite_digest"], manifest_digest.as_str());
-    assert_eq!(after["suite_digest"], manifest_digest.as_str());
-    let refs_before = before["references_digest"].as_str().unwrap();
+    assert_eq!(
+        before.suite_digest.as_deref(),
+        Some(manifest_digest.as_str())
+    );
+    assert_eq!(
+        after.suite_digest.as_deref(),
+        Some(manifest_digest.as_str())
+    );
+    let refs_before = before.references_digest.as_deref().unwrap();
     assert!(refs_before.starts_with("blake3:"));
-    assert_ne!(refs_before, after["references_digest"].as_str().unwrap());
-    assert_eq!(before["planned_cases"], 112);
+    assert_ne!(refs_before, after.references_digest.as_deref().unwrap());
+    assert_eq!(before.planned_cases, Some(112));
 }
 
 /// The default suite compared by threshold (overrides are for suites that
@@ -280,12 +259,7 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
         "test: this family draws differently",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let header: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
-    let driver = header["header"]["device"]["driver"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let driver = results(&out).header.device.driver;
     let dir = refs.join("overrides").join(&driver);
     let reason = std::fs::read_to_string(dir.join("REASON.md")).unwrap();
     assert!(reason.contains("this family draws differently"), "{reason}");
@@ -308,7 +282,7 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let note = cases(&again)[0]["notes"].to_string();
+    let note = notes(&cases(&again)[0]);
     assert!(
         note.contains(&format!("reference override for {driver}")),
         "{note}"
@@ -317,7 +291,7 @@ fn an_override_folder_takes_precedence_for_its_device_family() {
 
 /// `vkgate accuracy CASE --repeat 1` into a fresh folder: its results'
 /// cases and the folder.
-fn accuracy_of(folder: &str, case: &str) -> (Vec<Value>, PathBuf) {
+fn accuracy_of(folder: &str, case: &str) -> (Vec<CaseResult>, PathBuf) {
     let out = tmp(folder);
     let o = vkgate(&[
         "accuracy",
@@ -332,17 +306,18 @@ fn accuracy_of(folder: &str, case: &str) -> (Vec<Value>, PathBuf) {
 }
 
 /// The mean FLIP against the ground truth of the point whose name ends
-/// with `suffix`.
-fn flip_of(cases: &[Value], suffix: &str) -> f64 {
+/// with `suffix` (a number: JSON has no infinity or NaN).
+fn flip_of(cases: &[CaseResult], suffix: &str) -> f64 {
     cases
         .iter()
-        .find(|c| field(c, "name").ends_with(suffix))
-        .and_then(|c| c["metrics"]["ground_truth_flip_mean"].as_f64())
+        .find(|c| c.name.ends_with(suffix))
+        .and_then(|c| c.metrics.get("ground_truth_flip_mean").copied())
+        .filter(|f| f.is_finite())
         .unwrap_or_else(|| panic!("no {suffix}"))
 }
 
 /// For every filter at MSAA 1: the error falls as the render scale grows.
-fn assert_monotone_in_scale(cases: &[Value]) {
+fn assert_monotone_in_scale(cases: &[CaseResult]) {
     for filter in ["nearest", "linear", "mipmapped"] {
         let e = |scale: &str| flip_of(cases, &format!("msaa-1/scale-{scale}/filter-{filter}"));
         assert!(
@@ -362,7 +337,7 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     // x 3 scales x 3 filters, and the detail levels that drop triangles.
     let knobs = cases
         .iter()
-        .filter(|c| !field(c, "name").contains("/detail-"))
+        .filter(|c| !c.name.contains("/detail-"))
         .count();
     assert!(knobs % 9 == 0 && knobs > 0, "{knobs} cases");
     // The box's 12 triangles are six UV islands of two: no simplification
@@ -370,13 +345,14 @@ fn accuracy_scores_every_knob_against_the_ground_truth() {
     // are tested below; simplifying is tested in the renderer).
     let detail: Vec<&str> = cases
         .iter()
-        .map(|c| field(c, "name"))
+        .map(|c| c.name.as_str())
         .filter(|n| n.contains("/detail-"))
         .collect();
     assert!(detail.is_empty(), "{detail:?}");
-    assert!(cases.iter().all(|c| c["metrics"]["ground_truth_flip_mean"]
-        .as_f64()
-        .is_some_and(f64::is_finite)));
+    assert!(cases.iter().all(|c| c
+        .metrics
+        .get("ground_truth_flip_mean")
+        .is_some_and(|v| v.is_finite())));
     // The ground truth is the texture integrated over each pixel (16
     // samples, each filtered over its own footprint). Supersampling
     // approaches it: for every filter the error falls with the render scale
@@ -469,8 +445,7 @@ fn manifest_errors_exit_2_naming_the_file_and_problem() {
 
 /// Starts a run, waits until `n` cases are journaled, and returns the child.
 fn start_and_wait(out: &Path, n: usize) -> std::process::Child {
-    let child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
+    let child = command()
         .args(["run", "mask/", "--out", out.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -523,40 +498,19 @@ fn a_killed_run_keeps_every_finished_case_and_report_rebuilds_it() {
 fn sigint_stops_cleanly_after_writing_what_finished() {
     let out = tmp("interrupted");
     let mut child = start_and_wait(&out, 2);
-    let pid = child.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-INT", &pid])
-        .status()
-        .unwrap()
-        .success());
+    signal(child.id(), "INT");
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130));
-    let v: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
-    assert_eq!(v["partial"], Value::Bool(true));
-    let n = v["cases"].as_array().unwrap().len();
+    let r = results(&out);
+    assert!(r.partial);
+    let n = r.cases.len();
     assert!((2..112).contains(&n), "{n} cases");
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    for entry in std::fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        let dest = to.join(entry.file_name());
-        if entry.file_type().unwrap().is_dir() {
-            std::fs::create_dir_all(&dest).unwrap();
-            copy_dir(&entry.path(), &dest);
-        } else {
-            std::fs::copy(entry.path(), dest).unwrap();
-        }
-    }
 }
 
 #[cfg(unix)]
 #[test]
 fn render_never_replaces_a_device_node_fifo_or_symlink() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("render-out");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp("render-out");
     let link = dir.join("link.png");
     std::os::unix::fs::symlink(dir.join("elsewhere.png"), &link).unwrap();
     for out in [PathBuf::from("/dev/null"), link, dir.clone()] {
@@ -580,8 +534,7 @@ fn render_never_replaces_a_device_node_fifo_or_symlink() {
 #[test]
 fn bless_verifies_what_it_blesses() {
     // Outside the checkout (the target folder is inside it).
-    let refs = std::env::temp_dir().join(format!("vkgate-bless-verify-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&refs);
+    let refs = tmp_outside_checkout("bless-verify");
     std::fs::create_dir_all(&refs).unwrap();
     let out = tmp("bless-verify-run");
     let o = vkgate(&[
@@ -681,10 +634,8 @@ fn bless_verifies_what_it_blesses() {
     ]);
     let c = &cases(&again)[0];
     assert!(
-        c["notes"]
-            .to_string()
-            .contains("is not the picture its sidecar records"),
-        "{c}"
+        notes(c).contains("is not the picture its sidecar records"),
+        "{c:?}"
     );
     // ...and a sidecar that disagrees with an unchanged picture is repaired.
     std::fs::write(&picture, &good).unwrap();
@@ -823,8 +774,7 @@ fn max_cases_caps_the_manifest_and_reaches_the_workers() {
 
 #[test]
 fn a_mesh_named_outside_the_repository_is_recorded_in_the_header() {
-    let outside = std::env::temp_dir().join(format!("vkgate-outside-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&outside);
+    let outside = tmp_outside_checkout("outside");
     copy_dir(&root().join("fixtures/box"), &outside.join("box"));
     let mesh = outside.join("box/glTF/BoxTextured.gltf");
     let suite = outside.join("outside.toml");
@@ -852,11 +802,9 @@ fn a_mesh_named_outside_the_repository_is_recorded_in_the_header() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let r: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(
-        r["header"]["meshes_outside_suite"],
-        serde_json::json!([mesh.display().to_string()])
+        results(&out).header.meshes_outside_suite,
+        [mesh.display().to_string()]
     );
     let _ = std::fs::remove_dir_all(&outside);
 }
@@ -1071,9 +1019,9 @@ fn fifo_sidecars_never_hang_a_run_or_bless() {
     );
     let cases = cases(&out);
     assert!(
-        field(&cases[0], "message").contains("not a regular file"),
+        cases[0].message.contains("not a regular file"),
         "{}",
-        field(&cases[0], "message")
+        cases[0].message
     );
     let o = vkgate(&[
         "bless",
@@ -1115,7 +1063,7 @@ fn bless_from_outside_any_repository_needs_references() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let o = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+    let o = command()
         .current_dir("/")
         .args(["bless"])
         .arg(&out)
@@ -1151,10 +1099,7 @@ fn accuracy_under_a_portability_profile_uses_no_lod_bias() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let names: Vec<String> = cases(&out)
-        .iter()
-        .map(|c| field(c, "name").to_string())
-        .collect();
+    let names: Vec<String> = cases(&out).into_iter().map(|c| c.name).collect();
     assert!(names.iter().all(|n| n.contains("/msaa-4/")), "{names:?}");
     assert_eq!(names.len(), 9);
 }
@@ -1182,7 +1127,7 @@ fn references_blessed_with_other_cpu_features_say_so_on_a_cpu_device() {
             out.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        cases(&out)[0]["notes"].to_string()
+        notes(&cases(&out)[0])
     };
     let notes = notes_with(&refs, "cpu-features");
     assert!(
@@ -1319,8 +1264,8 @@ framed = {{ yaw = 0.0, pitch = 0.0 }}
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     for msaa in [1, 2] {
         let drew = cases.iter().any(|c| {
-            field(c, "name") == format!("box/front/64x64/threads-1/msaa-{msaa}/pass-tiled")
-                && field(c, "outcome") != "skip"
+            c.name == format!("box/front/64x64/threads-1/msaa-{msaa}/pass-tiled")
+                && c.outcome != Outcome::Skip
         });
         let section =
             format!("## Speedup, interleaved: box/front/64x64/threads-*/msaa-{msaa}/pass-tiled");
@@ -1383,7 +1328,7 @@ fn a_mesh_named_bare_is_confined_as_its_full_path_is() {
             m.join(name).display().to_string(),
         ] {
             let out = dir.join("out.png");
-            let o = Command::new(env!("CARGO_BIN_EXE_vkgate"))
+            let o = command()
                 .current_dir(&m)
                 .args(["render", "--mesh", &form, "--size", "64x64", "--out"])
                 .arg(&out)
@@ -1414,7 +1359,7 @@ fn a_cache_entry_never_serves_an_asset_the_load_would_refuse() {
     copy_dir(&root().join("fixtures/box/glTF"), &m);
     let cache = dir.join("cache");
     let render = |form: &str| {
-        Command::new(env!("CARGO_BIN_EXE_vkgate"))
+        command()
             .current_dir(&m)
             .args(["render", "--mesh", form, "--size", "64x64", "--out"])
             .arg(dir.join("out.png"))

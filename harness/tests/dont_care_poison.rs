@@ -5,7 +5,8 @@
 //! undefined contents differ from the expected picture; when a driver happens
 //! to produce the right pixels the test says so.
 
-use std::path::PathBuf;
+mod common;
+
 use vkgate::gate::compare;
 use vkgate::gate::suite::{Camera as SuiteCamera, Suite};
 use vkgate_renderer::scene::Scene;
@@ -15,7 +16,7 @@ const POISON: [u8; 4] = [255, 0, 255, 255];
 
 #[test]
 fn poisoned_dont_care_without_background_is_caught() {
-    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let root = common::root();
     let suite = Suite::load(&root.join("fixtures/default.toml")).expect("default suite");
     let mut renderer =
         Renderer::new(&DeviceChoice::Default, Validation::OnWithSync).expect("device");

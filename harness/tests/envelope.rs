@@ -3,38 +3,21 @@
 //! installed, on SwiftShader (a second implementation, judged against the
 //! lavapipe envelopes); a missing, broken or stale envelope fails its case
 //! naming the file, never passes silently.
+//!
+//! The two checks that take minutes (every fault on every implementation,
+//! `vkgate calibrate`) are the opt-in group, ignored by `cargo test
+//! --workspace` so that it stays within its ten minutes: `cargo test -p
+//! vkgate --test envelope -- --ignored` runs them, as .ci/run does after
+//! the workspace's tests. The rest take seconds and run by default.
 
+mod common;
+
+use common::{cases, copy_dir, notes, on_ci, root, tmp, vkgate, Env};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use vkgate_schema::{Outcome, Verdict};
 
 const SWIFTSHADER_ICD: &str = "/usr/lib/chromium/vk_swiftshader_icd.json";
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("envelope-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn vkgate(args: &[&str], icd: Option<&str>) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_vkgate"));
-    c.current_dir(root()).args(args);
-    if let Some(icd) = icd {
-        c.env("VK_DRIVER_FILES", icd);
-    }
-    c.output().expect("run vkgate")
-}
-
-fn cases(dir: &Path) -> Vec<Value> {
-    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
-    let v: Value = serde_json::from_str(&text).unwrap();
-    v["cases"].as_array().cloned().unwrap_or_default()
-}
 
 /// One case per fixture and MSAA level the device has, tiled, one thread;
 /// `drop-secondary` needs two threads and a mesh of many draws.
@@ -64,59 +47,64 @@ const FAULTS: [(&str, &[&str]); 16] = [
     ("material-swap", &["mask/", "box/", "box-glb/"]),
 ];
 
-fn devices() -> Vec<(&'static str, Option<&'static str>)> {
-    let mut d = vec![("lavapipe", None)];
+/// The implementations here: lavapipe (the loader's choice) and
+/// SwiftShader where installed. On CI, where setup-debian.sh installs it,
+/// a missing SwiftShader fails the test instead of leaving it out.
+fn devices() -> Vec<(&'static str, Env)> {
+    let mut d = vec![("lavapipe", Env::INHERITED)];
     if Path::new(SWIFTSHADER_ICD).is_file() {
-        d.push(("swiftshader", Some(SWIFTSHADER_ICD)));
+        d.push(("swiftshader", Env::on(SWIFTSHADER_ICD)));
     } else {
+        assert!(
+            !on_ci(),
+            "SwiftShader missing on CI ({SWIFTSHADER_ICD}): setup-debian.sh installs chromium-common"
+        );
         eprintln!("envelope: SwiftShader not installed ({SWIFTSHADER_ICD}); lavapipe only");
     }
     d
 }
 
 #[test]
+#[ignore = "slow (minutes): the opt-in group; run with `cargo test -p vkgate --test envelope -- --ignored`; .ci/run runs it"]
 fn every_visible_fault_is_caught_and_a_plain_run_passes_on_every_implementation() {
-    for (device, icd) in devices() {
+    for (device, env) in devices() {
         let out = tmp(&format!("{device}-plain"));
-        let o = vkgate(&["run", FILTER, "--out", out.to_str().unwrap()], icd);
-        let ran: Vec<Value> = cases(&out)
+        let o = env.run(&["run", FILTER, "--out", out.to_str().unwrap()]);
+        let ran: Vec<_> = cases(&out)
             .into_iter()
-            .filter(|c| c["outcome"] != "skip")
+            .filter(|c| c.outcome != Outcome::Skip)
             .collect();
         assert!(ran.len() >= 16, "{device}: {} cases ran", ran.len());
         for c in &ran {
             // A defect of the device listed in its fails.csv (with the
             // evidence) is an expected failure; anything else must pass.
             assert!(
-                c["outcome"] == "pass" || c["verdict"] == "expected-fail",
-                "{device}: legal variation failed: {c}"
+                c.outcome == Outcome::Pass || c.verdict == Verdict::ExpectedFail,
+                "{device}: legal variation failed: {c:?}"
             );
         }
         assert_eq!(o.status.code(), Some(0), "{device}");
         for (fault, invisible_in) in FAULTS {
             let out = tmp(&format!("{device}-{fault}"));
-            vkgate(
-                &[
-                    "run",
-                    FILTER,
-                    "--reruns",
-                    "0",
-                    "--inject",
-                    fault,
-                    "--out",
-                    out.to_str().unwrap(),
-                ],
-                icd,
-            );
-            for c in cases(&out).iter().filter(|c| c["outcome"] != "skip") {
-                let name = c["name"].as_str().unwrap();
+            env.run(&[
+                "run",
+                FILTER,
+                "--reruns",
+                "0",
+                "--inject",
+                fault,
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            for c in cases(&out).iter().filter(|c| c.outcome != Outcome::Skip) {
+                let name = &c.name;
                 if invisible_in.iter().any(|part| name.contains(part)) {
                     continue;
                 }
                 assert_eq!(
-                    c["outcome"], "fail",
-                    "{device}: {fault} went undetected in {}",
-                    c["name"]
+                    c.outcome,
+                    Outcome::Fail,
+                    "{device}: {fault} went undetected in {name}"
                 );
             }
         }
@@ -126,29 +114,26 @@ fn every_visible_fault_is_caught_and_a_plain_run_passes_on_every_implementation(
 #[test]
 fn a_dropped_secondary_is_caught_where_it_can_change_the_picture() {
     let out = tmp("drop-secondary");
-    vkgate(
-        &[
-            "run",
-            "re:^mask/front/256x256/threads-[12]/msaa-1/pass-tiled$",
-            "--no-validation",
-            "--reruns",
-            "0",
-            "--inject",
-            "drop-secondary",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
-    );
+    vkgate(&[
+        "run",
+        "re:^mask/front/256x256/threads-[12]/msaa-1/pass-tiled$",
+        "--no-validation",
+        "--reruns",
+        "0",
+        "--inject",
+        "drop-secondary",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let c = cases(&out);
     let outcome = |t: u32| {
         c.iter()
-            .find(|c| c["key"]["threads"] == t)
-            .map(|c| c["outcome"].as_str().unwrap().to_string())
+            .find(|c| c.key.as_ref().is_some_and(|k| k.threads == t))
+            .map(|c| c.outcome)
     };
     // One thread has nothing to drop; two threads miss half the mask.
-    assert_eq!(outcome(1).as_deref(), Some("pass"));
-    assert_eq!(outcome(2).as_deref(), Some("fail"));
+    assert_eq!(outcome(1), Some(Outcome::Pass));
+    assert_eq!(outcome(2), Some(Outcome::Fail));
 }
 
 /// What is broken, how, and what the failure must say.
@@ -225,22 +210,19 @@ fn a_missing_broken_or_stale_envelope_fails_naming_the_file() {
         copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
         breakage(&refs.join(dir));
         let out = tmp(&format!("run-{what}"));
-        let o = vkgate(
-            &[
-                "run",
-                "--exact",
-                case,
-                "--references",
-                refs.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            None,
-        );
+        let o = vkgate(&[
+            "run",
+            "--exact",
+            case,
+            "--references",
+            refs.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert_eq!(o.status.code(), Some(1), "{what}");
         let c = &cases(&out)[0];
-        let message = c["message"].as_str().unwrap();
-        assert_eq!(c["outcome"], "fail", "{what}: {c}");
+        let message = &c.message;
+        assert_eq!(c.outcome, Outcome::Fail, "{what}: {c:?}");
         assert!(message.contains(said), "{what}: {message}");
         assert!(
             message.contains(&refs.join(dir).display().to_string()),
@@ -262,14 +244,6 @@ fn rewrite_bounds(d: &Path, lo: &image::RgbaImage, hi: &image::RgbaImage) {
     std::fs::write(sidecar, meta.to_string()).unwrap();
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-    }
-}
-
 /// The rule that derives MSAA levels the blessing device lacks, checked
 /// where it can be: derive MSAA 4 from MSAA 1 alone (leaving the real MSAA 4
 /// references out), then judge real MSAA 4 pictures of lavapipe and
@@ -285,19 +259,16 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
     for dir in dirs {
         copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
     }
-    let o = vkgate(
-        &[
-            "envelope",
-            "re:^(box|cornell|mask)/",
-            "--derive",
-            "4",
-            "--from",
-            "1",
-            "--references",
-            refs.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = vkgate(&[
+        "envelope",
+        "re:^(box|cornell|mask)/",
+        "--derive",
+        "4",
+        "--from",
+        "1",
+        "--references",
+        refs.to_str().unwrap(),
+    ]);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -310,7 +281,7 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
         }
     }
     let filter = "re:^(box|cornell|mask)/front/256x256/threads-1/msaa-4/";
-    for (device, icd) in devices() {
+    for (device, env) in devices() {
         // A resolve that returns one sample leaves silhouettes inside their
         // hull: only the share of blended silhouette pixels catches it on
         // the boxes, and only the share of edge pixels left at the clear
@@ -333,29 +304,35 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
             if let Some(i) = inject {
                 args.extend(["--inject", i, "--reruns", "0"]);
             }
-            vkgate(&args, icd);
+            env.run(&args);
             let c = cases(&out);
             assert_eq!(c.len(), 21, "{device}");
-            let want = if inject.is_some() { "fail" } else { "pass" };
+            let want = if inject.is_some() {
+                Outcome::Fail
+            } else {
+                Outcome::Pass
+            };
             for c in &c {
-                if c["verdict"] == "expected-fail" && inject.is_none() {
+                if c.verdict == Verdict::ExpectedFail && inject.is_none() {
                     continue; // SwiftShader's listed Cornell box defect
                 }
-                assert_eq!(c["outcome"], want, "{device} {inject:?}: {c}");
-                assert!(c["notes"].to_string().contains("derived envelope"), "{c}");
-                let clear_edges = c["metrics"]["envelope_clear_edge_fraction"].as_f64();
-                assert!(clear_edges.is_some(), "{c}");
+                assert_eq!(c.outcome, want, "{device} {inject:?}: {c:?}");
+                assert!(notes(c).contains("derived envelope"), "{c:?}");
+                // Recorded, and a number (JSON has no infinity or NaN).
+                let clear_edges = c
+                    .metrics
+                    .get("envelope_clear_edge_fraction")
+                    .copied()
+                    .filter(|f| f.is_finite());
+                assert!(clear_edges.is_some(), "{c:?}");
                 if inject.is_none() {
-                    assert!(clear_edges < Some(0.05), "{device}: {c}");
+                    assert!(clear_edges < Some(0.05), "{device}: {c:?}");
                 }
-                let mask = c["name"].as_str().unwrap().starts_with("mask/");
+                let mask = c.name.starts_with("mask/");
                 if mask && inject == Some("resolve-one-sample") {
                     assert!(
-                        c["message"]
-                            .as_str()
-                            .unwrap()
-                            .contains("show only the clear colour"),
-                        "{device}: {c}"
+                        c.message.contains("show only the clear colour"),
+                        "{device}: {c:?}"
                     );
                 }
             }
@@ -367,10 +344,11 @@ fn a_derived_level_passes_real_pictures_and_catches_a_fault() {
 /// held-out legal variations must pass the suite's envelope and every
 /// visible fault must fail it (exit 0), with a record per picture and method.
 #[test]
+#[ignore = "slow (minutes): the opt-in group; run with `cargo test -p vkgate --test envelope -- --ignored`; .ci/run runs it"]
 fn calibrate_finds_no_defect_on_any_implementation() {
-    for (device, icd) in devices() {
+    for (device, env) in devices() {
         let out = tmp(&format!("calibrate-{device}"));
-        let o = vkgate(&["calibrate", "--out", out.to_str().unwrap()], icd);
+        let o = env.run(&["calibrate", "--out", out.to_str().unwrap()]);
         assert_eq!(
             o.status.code(),
             Some(0),
@@ -401,7 +379,7 @@ fn calibrate_finds_no_defect_on_any_implementation() {
 
 #[test]
 fn bad_calibration_input_is_a_usage_error() {
-    let o = vkgate(&["calibrate", "nosuchcase"], None);
+    let o = vkgate(&["calibrate", "nosuchcase"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no case matches nosuchcase"));
 }
@@ -418,19 +396,16 @@ fn report_against_a_base_names_a_changed_envelope() {
     copy_dir(&root().join("reference-images").join(dir), &refs.join(dir));
     let run = |name: &str| {
         let out = tmp(name);
-        let o = vkgate(
-            &[
-                "run",
-                "--exact",
-                case,
-                "--no-validation",
-                "--references",
-                refs.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            None,
-        );
+        let o = vkgate(&[
+            "run",
+            "--exact",
+            case,
+            "--no-validation",
+            "--references",
+            refs.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert_eq!(
             o.status.code(),
             Some(0),
@@ -447,10 +422,7 @@ fn report_against_a_base_names_a_changed_envelope() {
     l.0[0] = l.0[0].saturating_sub(4);
     rewrite_bounds(&d, &lo, &hi);
     let new = run("changed-new");
-    let o = vkgate(
-        &["report", new.to_str().unwrap(), base.to_str().unwrap()],
-        None,
-    );
+    let o = vkgate(&["report", new.to_str().unwrap(), base.to_str().unwrap()]);
     let said = String::from_utf8_lossy(&o.stdout);
     let line = "the envelope (lower bound) of box/front/256x256 msaa-1 changed";
     assert!(said.contains(line), "{said}");

@@ -6,46 +6,13 @@
 //! equivalence groups split between shards were never compared; a closed
 //! pipe panicked).
 
+mod common;
+
+use common::{case, command, results, root, stderr, tmp, vkgate, Env};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("gate-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn vkgate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("run vkgate")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn results(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
-    serde_json::from_str(&text).expect("results.json parses")
-}
-
-fn case<'a>(r: &'a Value, name: &str) -> &'a Value {
-    r["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == name)
-        .unwrap_or_else(|| panic!("no case {name}"))
-}
+use std::process::Stdio;
+use vkgate_schema::{Outcome, Verdict};
 
 /// A one-fixture suite of the box at 64x64 (its references are blessed
 /// under `box/`), with extra manifest text appended.
@@ -145,13 +112,10 @@ reason = "impossible on purpose: the gate must fail it"
     ]);
     let r = results(&out);
     let c = case(&r, slow);
-    assert_eq!(c["outcome"], "fail", "{c}");
-    assert!(
-        c["message"].as_str().unwrap().starts_with("timing: "),
-        "{c}"
-    );
+    assert_eq!(c.outcome, Outcome::Fail, "{c:?}");
+    assert!(c.message.starts_with("timing: "), "{c:?}");
     // fails.csv lists it: the bound's failure is expected, not a regression.
-    assert_eq!(c["verdict"], "expected-fail", "{c}");
+    assert_eq!(c.verdict, Verdict::ExpectedFail, "{c:?}");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 
     // results.jsonl replays to exactly results.json.
@@ -227,14 +191,13 @@ fn upload_time_belongs_only_to_the_case_that_loaded_the_scene() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = results(&out);
-    let uploads: Vec<bool> = r["cases"]
-        .as_array()
-        .unwrap()
+    let uploads: Vec<bool> = r
+        .cases
         .iter()
-        .map(|c| c["timings"]["upload_ms"].is_number())
+        .map(|c| c.timings.as_ref().is_some_and(|t| t.upload_ms.is_some()))
         .collect();
     // One worker, one scene: only the first case uploaded it.
-    assert_eq!(uploads, [true, false, false, false], "{r}");
+    assert_eq!(uploads, [true, false, false, false], "{r:?}");
 }
 
 /// Shards of one run, one of whose pictures is replaced afterwards by a
@@ -289,10 +252,14 @@ fn merge_compares_equivalence_groups_split_between_shards() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let r = results(&merged);
     let c = case(&r, victim);
-    assert_eq!(c["outcome"], "fail");
-    assert_eq!(c["verdict"], "regression");
-    assert_eq!(c["equivalence"]["differing_pixels"], 10, "{c}");
-    assert!(merged.join(c["images"]["diff"].as_str().unwrap()).is_file());
+    assert_eq!(c.outcome, Outcome::Fail);
+    assert_eq!(c.verdict, Verdict::Regression);
+    assert_eq!(
+        c.equivalence.as_ref().map(|e| e.differing_pixels),
+        Some(10),
+        "{c:?}"
+    );
+    assert!(merged.join(c.images.diff.as_deref().unwrap()).is_file());
     assert!(merged.join("report.html").is_file());
 }
 
@@ -312,8 +279,7 @@ fn a_closed_pipe_ends_list_run_and_report_quietly() {
         ],
         vec!["report", out.to_str().unwrap(), out.to_str().unwrap()],
     ] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-            .current_dir(root())
+        let mut child = command()
             .args(&args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -365,7 +331,7 @@ fn report_and_merge_read_a_schema_1_run() {
         run.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert_eq!(results(&merged)["cases"].as_array().unwrap().len(), 12);
+    assert_eq!(results(&merged).cases.len(), 12);
 }
 
 /// The mask (196 draws) with a comparison so loose that only the
@@ -412,26 +378,25 @@ fn a_dropped_secondary_fails_equivalence_across_thread_counts_and_the_journal_re
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let r = results(&out);
-    for c in r["cases"].as_array().unwrap() {
-        let name = c["name"].as_str().unwrap();
-        if name.contains("/threads-1/") {
-            assert_eq!(c["outcome"], "pass", "{c}");
+    for c in &r.cases {
+        if c.name.contains("/threads-1/") {
+            assert_eq!(c.outcome, Outcome::Pass, "{c:?}");
             continue;
         }
         // One thread draws right; the second thread's draws are missing.
-        assert_eq!(c["outcome"], "fail", "{c}");
-        assert_eq!(c["verdict"], "regression", "{c}");
-        let msg = c["message"].as_str().unwrap();
+        assert_eq!(c.outcome, Outcome::Fail, "{c:?}");
+        assert_eq!(c.verdict, Verdict::Regression, "{c:?}");
+        let msg = &c.message;
         assert!(
             msg.starts_with("equivalence: ")
                 && msg.contains("mask/front/256x256/threads-1/msaa-1/pass-tiled"),
             "{msg}"
         );
         assert!(
-            c["equivalence"]["differing_pixels"].as_u64().unwrap() > 100,
-            "{c}"
+            c.equivalence.as_ref().unwrap().differing_pixels > 100,
+            "{c:?}"
         );
-        assert!(out.join(c["images"]["diff"].as_str().unwrap()).is_file());
+        assert!(out.join(c.images.diff.as_deref().unwrap()).is_file());
     }
     let from_json = vkgate::results::load_results(&out).unwrap();
     let (_, replayed, _) = vkgate::results::read_journal(&out.join("results.jsonl")).unwrap();
@@ -459,24 +424,12 @@ fn a_gpu_hang_is_reported_by_the_worker_within_the_timeout_a_host_hang_is_killed
         &r,
         "fault/gpu-hang/front/128x128/threads-1/msaa-1/pass-tiled",
     );
-    assert_eq!(gpu["outcome"], "timeout", "{gpu}");
+    assert_eq!(gpu.outcome, Outcome::Timeout, "{gpu:?}");
     // The worker's own frame wait gave up: --timeout reached it.
-    assert!(
-        gpu["message"]
-            .as_str()
-            .unwrap()
-            .starts_with("timed out waiting for"),
-        "{gpu}"
-    );
+    assert!(gpu.message.starts_with("timed out waiting for"), "{gpu:?}");
     let host = case(&r, "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled");
-    assert_eq!(host["outcome"], "timeout", "{host}");
-    assert!(
-        host["message"]
-            .as_str()
-            .unwrap()
-            .contains("the worker was killed"),
-        "{host}"
-    );
+    assert_eq!(host.outcome, Outcome::Timeout, "{host:?}");
+    assert!(host.message.contains("the worker was killed"), "{host:?}");
     // 1 s each plus the kill grace and worker start-ups, not the manifest's 3 s.
     assert!(
         start.elapsed() < std::time::Duration::from_secs(20),
@@ -542,8 +495,7 @@ fn a_run_folder_is_owned_two_runs_cannot_share_it_and_foreign_folders_are_left_a
     let dir = tmp("owned");
     let out = dir.join("run");
     // The first run hangs for its 3 s timeout: long enough to hold the folder.
-    let mut first = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
+    let mut first = command()
         .args([
             "run",
             "fixtures/faults.toml",
@@ -659,9 +611,8 @@ fn two_runs_started_at_once_one_wins_the_other_is_told_in_use() {
     for i in 0..12 {
         let out = dir.join(format!("run-{i}"));
         let start = || {
-            Command::new(env!("CARGO_BIN_EXE_vkgate"))
-                .current_dir(root())
-                .env("XDG_RUNTIME_DIR", "/tmp")
+            Env::QUIET_LOADER
+                .command()
                 .args([
                     "run",
                     "--exact",

@@ -11,7 +11,9 @@
 //! Without xmllint the test shows as ignored, with the reason on stderr
 //! (on CI, where setup-debian.sh installs it, it fails instead).
 
-use std::path::PathBuf;
+mod common;
+
+use common::{root, tmp_path, Env};
 use std::process::Command;
 
 const NAME: &str = "junit_xml_validates_against_surefires_schema";
@@ -19,33 +21,18 @@ const NAME: &str = "junit_xml_validates_against_surefires_schema";
 fn main() {
     let args = libtest_mimic::Arguments::from_args();
     let ready = Command::new("xmllint").arg("--version").output().is_ok();
-    let trial = match (ready, std::env::var_os("CI").is_some()) {
-        (true, _) => libtest_mimic::Trial::test(NAME, || {
-            junit_xml_validates_against_surefires_schema();
-            Ok(())
-        }),
-        (false, true) => libtest_mimic::Trial::test(NAME, || {
-            Err("xmllint missing on CI: install libxml2-utils".into())
-        }),
-        (false, false) => {
-            if !args.list {
-                eprintln!(
-                    "junit_xsd: {NAME} ignored: no xmllint here (apt-get install libxml2-utils)"
-                );
-            }
-            libtest_mimic::Trial::test(NAME, || Ok(())).with_ignored_flag(true)
-        }
-    };
+    let trial = common::trial_needing(
+        &args,
+        NAME,
+        (!ready).then(|| "no xmllint here (apt-get install libxml2-utils)".to_owned()),
+        Some("xmllint missing on CI: install libxml2-utils"),
+        junit_xml_validates_against_surefires_schema,
+    );
     libtest_mimic::run(&args, vec![trial]).exit();
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
 fn junit_xml_validates_against_surefires_schema() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("junit-xsd");
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = tmp_path("run");
     let out = dir.join("run");
     // Wrong pictures (failures, rerun once), a crash, and skips (MSAA 2).
     for (suite, filter, name) in [
@@ -56,9 +43,8 @@ fn junit_xml_validates_against_surefires_schema() {
         ),
         ("fixtures/faults.toml", "fault/crash", "faults"),
     ] {
-        let o = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-            .current_dir(root())
-            .env("XDG_RUNTIME_DIR", "/tmp")
+        let o = Env::QUIET_LOADER
+            .command()
             .args([
                 "run",
                 suite,

@@ -8,7 +8,10 @@
 //! Without the browser tools the test shows as ignored, with the reason on
 //! stderr (on CI, where .ci/run installs them, it fails instead).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{root, tmp_path, Env};
+use std::path::Path;
 use std::process::Command;
 
 const NAME: &str =
@@ -16,21 +19,13 @@ const NAME: &str =
 
 fn main() {
     let args = libtest_mimic::Arguments::from_args();
-    let trial = match (tools_ready(), std::env::var_os("CI").is_some()) {
-        (true, _) => libtest_mimic::Trial::test(NAME, || {
-            a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen();
-            Ok(())
-        }),
-        (false, true) => libtest_mimic::Trial::test(NAME, || {
-            Err("on CI the browser test must run: chromium (setup-debian.sh), node, and `npm ci` in ci/browser".into())
-        }),
-        (false, false) => {
-            if !args.list {
-                eprintln!("report_browser: {NAME} ignored: chromium, node or ci/browser/node_modules missing");
-            }
-            libtest_mimic::Trial::test(NAME, || Ok(())).with_ignored_flag(true)
-        }
-    };
+    let trial = common::trial_needing(
+        &args,
+        NAME,
+        (!tools_ready()).then(|| "chromium, node or ci/browser/node_modules missing".to_owned()),
+        Some("on CI the browser test must run: chromium (setup-debian.sh), node, and `npm ci` in ci/browser"),
+        a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen,
+    );
     libtest_mimic::run(&args, vec![trial]).exit();
 }
 
@@ -41,19 +36,6 @@ fn tools_ready() -> bool {
         .is_dir()
         && Path::new("/usr/bin/chromium").exists()
         && Command::new("node").arg("--version").output().is_ok()
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn vkgate(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// Runs the checker on a report (`main` checked the tools are here).
@@ -75,11 +57,10 @@ fn check(report: &Path) -> String {
 }
 
 fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first_screen() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report-browser");
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = tmp_path("run");
     let filter = "box/front/256x256/threads-1/";
     let failing = dir.join("failing");
-    let o = vkgate(&[
+    let o = Env::QUIET_LOADER.run(&[
         "run",
         filter,
         "--inject",
@@ -99,7 +80,7 @@ fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first
     let mut shards = vec![];
     for i in 1..=2 {
         let s = dir.join(format!("shard-{i}"));
-        let o = vkgate(&[
+        let o = Env::QUIET_LOADER.run(&[
             "run",
             filter,
             "--inject",
@@ -119,7 +100,7 @@ fn a_failing_and_a_merged_report_show_the_verdict_and_first_failure_on_the_first
         shards.push(s);
     }
     let merged = dir.join("merged");
-    let o = vkgate(&[
+    let o = Env::QUIET_LOADER.run(&[
         "merge",
         shards[0].to_str().unwrap(),
         shards[1].to_str().unwrap(),

@@ -4,27 +4,18 @@
 //! a worker never outlives its parent, even one killed with SIGKILL.
 #![cfg(target_os = "linux")]
 
-use serde_json::Value;
+mod common;
+
+use common::{command, results, signal, tmp_path};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("signals-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 /// `vkgate run` of the faults suite's hanging case, with a timeout far
 /// beyond the test's patience; returns once its worker is running.
 #[allow(clippy::zombie_processes)] // the caller waits for it
 fn start_hung_run(out: &PathBuf) -> (Child, u32) {
-    let child = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
+    let child = command()
         .args([
             "run",
             "fixtures/faults.toml",
@@ -80,15 +71,6 @@ fn alive(pid: u32) -> bool {
         .unwrap_or(false)
 }
 
-fn signal(pid: u32, sig: &str) {
-    let ok = Command::new("kill")
-        .args([&format!("-{sig}"), &pid.to_string()])
-        .status()
-        .expect("kill")
-        .success();
-    assert!(ok, "kill -{sig} {pid}");
-}
-
 fn wait_gone(pid: u32, within: Duration) -> bool {
     let deadline = Instant::now() + within;
     while Instant::now() < deadline {
@@ -103,7 +85,7 @@ fn wait_gone(pid: u32, within: Duration) -> bool {
 #[test]
 fn every_stop_signal_ends_a_hung_run_with_partial_results() {
     for (sig, code) in [("INT", 130), ("TERM", 143), ("HUP", 129)] {
-        let out = out_dir(&sig.to_lowercase());
+        let out = tmp_path(&sig.to_lowercase());
         let (mut run, worker) = start_hung_run(&out);
         let sent = Instant::now();
         signal(run.id(), sig);
@@ -128,24 +110,20 @@ fn every_stop_signal_ends_a_hung_run_with_partial_results() {
             wait_gone(worker, Duration::from_secs(2)),
             "SIG{sig}: worker left"
         );
-        let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
-        let r: Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(r["partial"], true, "SIG{sig}");
+        let r = results(&out);
+        assert!(r.partial, "SIG{sig}");
         assert_eq!(
-            r["interrupted"][0], "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled",
-            "SIG{sig}: {r}"
+            r.interrupted.first().map(String::as_str),
+            Some("fault/hang/front/128x128/threads-1/msaa-1/pass-tiled"),
+            "SIG{sig}: {r:?}"
         );
-        assert_eq!(
-            r["cases"].as_array().unwrap().len(),
-            0,
-            "not rerun, not a result"
-        );
+        assert_eq!(r.cases.len(), 0, "not rerun, not a result");
     }
 }
 
 #[test]
 fn a_worker_dies_with_its_parent_even_after_sigkill() {
-    let out = out_dir("kill");
+    let out = tmp_path("kill");
     let (mut run, worker) = start_hung_run(&out);
     assert!(alive(worker));
     signal(run.id(), "KILL");
@@ -161,10 +139,9 @@ fn a_worker_dies_with_its_parent_even_after_sigkill() {
 #[test]
 fn a_worker_whose_stdin_ends_leaves_mid_case() {
     use std::io::{BufRead, BufReader, Write};
-    let out = out_dir("eof");
+    let out = tmp_path("eof");
     std::fs::create_dir_all(&out).unwrap();
-    let mut worker = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
+    let mut worker = command()
         .args([
             "__worker",
             "--suite",
@@ -219,9 +196,8 @@ fn a_worker_whose_stdin_ends_leaves_mid_case() {
 /// interrupted), not lost, and nothing is rerun or recorded.
 #[test]
 fn a_stop_behind_a_skip_keeps_the_case_sent_ahead() {
-    let out = out_dir("behind-skip");
-    let mut run = Command::new(env!("CARGO_BIN_EXE_vkgate"))
-        .current_dir(root())
+    let out = tmp_path("behind-skip");
+    let mut run = command()
         .args([
             "run",
             "harness/tests/data/stop/behind-a-skip.toml",
@@ -243,24 +219,14 @@ fn a_stop_behind_a_skip_keeps_the_case_sent_ahead() {
     signal(run.id(), "INT");
     let status = run.wait().expect("the run ends");
     assert_eq!(status.code(), Some(130));
-    let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
-    let r: Value = serde_json::from_str(&text).unwrap();
-    let interrupted: Vec<&str> = r["interrupted"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(Value::as_str)
-        .collect();
+    let r = results(&out);
     assert!(
-        interrupted.contains(&"fault/hang/front/128x128/threads-1/msaa-1/pass-tiled"),
-        "{r}"
+        r.interrupted
+            .iter()
+            .any(|n| n == "fault/hang/front/128x128/threads-1/msaa-1/pass-tiled"),
+        "{r:?}"
     );
-    let recorded: Vec<&str> = r["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(|c| c["name"].as_str())
-        .collect();
+    let recorded: Vec<&str> = r.cases.iter().map(|c| c.name.as_str()).collect();
     assert!(
         !recorded.iter().any(|n| n.starts_with("fault/hang/")),
         "a hung case recorded: {recorded:?}"

@@ -21,6 +21,8 @@
 //! `--no-validation --repeat 5 --gate-timing`), so that a check can be seen
 //! failing (`harness/tests/data/suite-checks.toml`, run by `.ci/run`).
 
+mod common;
+
 use libtest_mimic::{Arguments, Failed, Trial};
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
@@ -77,9 +79,8 @@ fn describe(r: &CaseResult) -> String {
 
 fn main() {
     let args = Arguments::from_args();
-    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    let mut opts = RunOptions::new(&root, PathBuf::from(env!("CARGO_BIN_EXE_vkgate")));
-    opts.out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("suite-run");
+    let mut opts = RunOptions::new(&common::root(), PathBuf::from(env!("CARGO_BIN_EXE_vkgate")));
+    opts.out = common::scratch("run"); // target/tmp/suite-run
     if let Ok(suite) = std::env::var("VKGATE_SUITE") {
         opts.suite = suite.into();
     }
