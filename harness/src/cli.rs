@@ -106,6 +106,32 @@ pub enum Command {
     Worker(WorkerArgs),
 }
 
+/// The command line parsed, or the process ended: `--help` and
+/// `--version` print and exit 0; a usage error prints one line (clap's
+/// message, its possible values and tip joined) and exits 2, as every
+/// other usage error does.
+pub fn parse_or_exit(args: impl IntoIterator<Item = std::ffi::OsString>) -> Cli {
+    match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            crate::errln!("vkgate: {}", one_line(&e.render().to_string()));
+            std::process::exit(vkgate_schema::exit::USAGE)
+        }
+    }
+}
+
+/// clap's error text as one line: without its `error: ` and its pointer to
+/// `--help`, the rest joined.
+fn one_line(text: &str) -> String {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 impl Command {
     /// The commands that may exit with an environment or device failure's
     /// own status (SPEC, "Commands"); the others keep 0, 1 and 2.
@@ -182,7 +208,34 @@ pub fn main_with(cli: Cli) -> i32 {
 
 #[cfg(test)]
 mod help_tests {
-    use clap::CommandFactory;
+    use clap::{CommandFactory, Parser};
+
+    /// An enumerated flag's bad value is one line naming the flag and what
+    /// it takes.
+    #[test]
+    fn a_bad_enumerated_value_is_one_line() {
+        for (args, flag, values) in [
+            (
+                &["vkgate", "run", "--flaky-result", "bogus"][..],
+                "--flaky-result",
+                "[possible values: pass, fail]",
+            ),
+            (
+                &[
+                    "vkgate", "render", "--mesh", "m.obj", "--pass", "bogus", "--out", "x.png",
+                ][..],
+                "--pass",
+                "dont-care, two-pass",
+            ),
+        ] {
+            let e = super::Cli::try_parse_from(args).unwrap_err();
+            let line = super::one_line(&e.render().to_string());
+            assert!(!line.contains('\n'), "{line}");
+            assert!(line.starts_with("invalid value 'bogus' for '"), "{line}");
+            assert!(line.contains(flag) && line.contains(values), "{line}");
+            assert!(!line.contains("For more information"), "{line}");
+        }
+    }
 
     /// Every option and argument of every subcommand says what it is.
     #[test]

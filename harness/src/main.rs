@@ -1,7 +1,5 @@
 //! `vkgate`: thin entry point; see the library for the work.
 
-use clap::Parser;
-
 /// mimalloc, not glibc's malloc: loading a manifest of hundreds of thousands
 /// of fixtures is millions of small allocations, and glibc's consolidation
 /// of freed chunks made it grow faster than the file (25 MB: 3.6 s with
@@ -11,6 +9,6 @@ use clap::Parser;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
-    let cli = vkgate::cli::Cli::parse();
+    let cli = vkgate::cli::parse_or_exit(std::env::args_os());
     std::process::exit(vkgate::cli::main_with(cli));
 }

@@ -23,15 +23,53 @@ pub struct LoadBenchArgs {
     /// Run one phase in this process and print its report (used by the
     /// benchmark for its children).
     #[arg(long, hide = true)]
-    pub phase: Option<String>,
+    pub phase: Option<Phase>,
+}
+
+/// One phase of the benchmark (`crate::measure::load_bench::PHASES`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Tobj,
+    Load,
+    Cached,
+    FirstFrame,
+}
+
+impl Phase {
+    fn name(self) -> &'static str {
+        match self {
+            Phase::Tobj => "tobj",
+            Phase::Load => "load",
+            Phase::Cached => "cached",
+            Phase::FirstFrame => "first-frame",
+        }
+    }
 }
 
 pub(crate) fn load_bench(a: &LoadBenchArgs, inputs: &Inputs) -> CliResult {
     let device = a.device.as_deref();
     let measured = match &a.phase {
-        Some(p) => crate::measure::load_bench::run_phase(&a.mesh, p, device, inputs),
+        Some(p) => crate::measure::load_bench::run_phase(&a.mesh, p.name(), device, inputs),
         // Each phase runs in a child given its cache explicitly.
         None => crate::measure::load_bench::run(&a.mesh, a.rounds, device),
     };
     Ok(measured?)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::ValueEnum as _;
+
+    /// The command line's phases are the benchmark's, by the same names.
+    #[test]
+    fn every_phase_is_one_of_the_benchmarks() {
+        let names: Vec<&str> = super::Phase::value_variants()
+            .iter()
+            .map(|p| p.name())
+            .collect();
+        assert_eq!(names, crate::measure::load_bench::PHASES);
+        for p in super::Phase::value_variants() {
+            assert_eq!(p.to_possible_value().unwrap().get_name(), p.name());
+        }
+    }
 }

@@ -10,6 +10,31 @@ use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, PassKind, Validation};
 use vkgate_schema::exit;
 
+/// A render-pass configuration on the command line: its names are the
+/// renderer's (`PassKind::ALL`), listed in `--help` and in the one-line
+/// error for any other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassArg(pub PassKind);
+
+impl clap::ValueEnum for PassArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [PassArg; 7] = [
+            PassArg(PassKind::ALL[0]),
+            PassArg(PassKind::ALL[1]),
+            PassArg(PassKind::ALL[2]),
+            PassArg(PassKind::ALL[3]),
+            PassArg(PassKind::ALL[4]),
+            PassArg(PassKind::ALL[5]),
+            PassArg(PassKind::ALL[6]),
+        ];
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// A case name of the suite (draws it as the run would).
@@ -38,7 +63,7 @@ pub struct RenderArgs {
     /// two-pass, subpass or dynamic (default tiled; README, "Render-pass
     /// configurations"). With --mesh only.
     #[arg(long)]
-    pub pass: Option<String>,
+    pub pass: Option<PassArg>,
     /// Picture size, WIDTHxHEIGHT (default 512x512). With --mesh only.
     #[arg(long)]
     pub size: Option<String>,
@@ -175,7 +200,7 @@ pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
             let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
             cfg.threads = a.threads.unwrap_or(1);
             cfg.samples = a.msaa.unwrap_or(1);
-            cfg.pass = a.pass.as_deref().unwrap_or("tiled").parse::<PassKind>()?;
+            cfg.pass = a.pass.map_or(PassKind::Tiled, |p| p.0);
             cfg.frames = frames;
             cfg.warmup = u32::from(frames > 1);
             if ![1, 2, 4, 8].contains(&cfg.samples) {

@@ -6,6 +6,15 @@ use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 
+/// The validation a worker runs with, as `launch::worker_command` passes it.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WorkerValidation {
+    Off,
+    On,
+    /// With synchronisation validation.
+    Sync,
+}
+
 #[derive(Args, Debug)]
 pub struct WorkerArgs {
     #[arg(long)]
@@ -13,7 +22,7 @@ pub struct WorkerArgs {
     #[arg(long)]
     pub device: String,
     #[arg(long)]
-    pub validation: String,
+    pub validation: WorkerValidation,
     #[arg(long)]
     pub references: PathBuf,
     #[arg(long)]
@@ -47,10 +56,10 @@ pub(crate) fn worker(a: WorkerArgs, inputs: &Inputs) -> i32 {
         Ok(i) => i,
         Err(e) => return runner::worker::fatal(&e.to_string()),
     };
-    let validation = match a.validation.as_str() {
-        "off" => Validation::Off,
-        "on" => Validation::On,
-        _ => Validation::OnWithSync,
+    let validation = match a.validation {
+        WorkerValidation::Off => Validation::Off,
+        WorkerValidation::On => Validation::On,
+        WorkerValidation::Sync => Validation::OnWithSync,
     };
     runner::worker::worker_main(runner::worker::WorkerArgs {
         suite: a.suite,
