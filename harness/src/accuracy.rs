@@ -18,7 +18,7 @@ use crate::suite::{Case, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::BTreeSet;
 use vkgate_renderer::scene::detail::{self, Detail};
-use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
+use vkgate_renderer::{Renderer, SampleCount, TextureFilter, TextureOverride};
 
 pub const SCALES: [f32; 3] = [0.5, 1.0, 2.0];
 /// Detail levels beside full (scale 1, mipmapped): a half, a quarter, and
@@ -124,11 +124,14 @@ pub fn measure(
     let usable = |s: u32| {
         renderer.info().supports_samples(s) && target_samples.is_none_or(|t| t.contains(&s))
     };
-    let max_samples = [8, 4, 2, 1].into_iter().find(|&s| usable(s)).unwrap_or(1);
-    let msaa_levels: BTreeSet<u32> = cases
+    let max_samples = [SampleCount::X8, SampleCount::X4, SampleCount::X2]
+        .into_iter()
+        .find(|s| usable(s.get()))
+        .unwrap_or(SampleCount::X1);
+    let msaa_levels: BTreeSet<SampleCount> = cases
         .iter()
-        .map(|c| c.msaa)
-        .filter(|&m| usable(m))
+        .filter(|c| usable(c.msaa))
+        .map(|c| crate::runner::render_config::sample_count(c))
         .collect();
     for case in cases {
         let FixtureSource::Mesh(mesh) = &case.fixture.source else {

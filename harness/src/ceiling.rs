@@ -14,7 +14,7 @@ use crate::stats;
 use crate::suite::Suite;
 use std::path::PathBuf;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Scene, Vertex};
-use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer};
+use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer, SampleCount};
 
 /// The camera sees ±tan(30°) = ±0.577 of the plane vertically at distance
 /// 1; the grid reaches ±0.6, so it covers every pixel with a thin margin.
@@ -97,7 +97,7 @@ pub fn measure(
             continue;
         }
         let mut cfg = RenderConfig::new(width, height);
-        cfg.samples = msaa;
+        cfg.samples = SampleCount::try_from(msaa).map_err(|e| e.to_string())?;
         cfg.threads = 1;
         cfg.pass = PassKind::Tiled;
         cfg.camera = Camera::LookAt {

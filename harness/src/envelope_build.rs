@@ -23,12 +23,12 @@ use crate::compare::envelope::{
     LO_DIGEST, SILHOUETTE_DIGEST,
 };
 use crate::compare::{self, load_png};
-use crate::runner::render_config::{render_config, SceneCache, SceneSpec};
+use crate::runner::render_config::{render_config, sample_count, SceneCache, SceneSpec};
 use crate::stats::SplitMix64;
 use crate::suite::{Case, Suite};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use vkgate_renderer::{RenderConfig, Renderer, TextureFilter, TextureOverride};
+use vkgate_renderer::{RenderConfig, Renderer, SampleCount, TextureFilter, TextureOverride};
 
 /// One legal variation of a render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,7 +131,7 @@ pub fn build(
         }
         if renderer
             .check_supported(&RenderConfig {
-                samples: case.msaa,
+                samples: sample_count(case),
                 pass: case.pass,
                 ..RenderConfig::new(case.width, case.height)
             })
@@ -402,7 +402,7 @@ pub fn derive(
         let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let mut cfg = render_config(case, &bounds, 1, case.timeout);
         (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
-        cfg.samples = 1;
+        cfg.samples = SampleCount::X1;
         cfg.pass = vkgate_renderer::PassKind::Tiled;
         cfg.draw_ids = true;
         let coverage = renderer

@@ -85,7 +85,11 @@ pub fn run_phase(mesh: &Path, phase: &str, device: Option<&str>) -> CliResult {
             drop(scene);
             parts.push(("upload".into(), ms(t)));
             let mut cfg = vkgate_renderer::RenderConfig::new(1920, 1080);
-            cfg.samples = if r.info().supports_samples(4) { 4 } else { 1 };
+            cfg.samples = if r.info().supports_samples(4) {
+                vkgate_renderer::SampleCount::X4
+            } else {
+                vkgate_renderer::SampleCount::X1
+            };
             cfg.threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(16));
             cfg.pass = vkgate_renderer::PassKind::Tiled;
             let t = Instant::now();

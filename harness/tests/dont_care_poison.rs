@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use vkgate::compare;
 use vkgate::suite::{Camera as SuiteCamera, Suite};
 use vkgate_renderer::scene::Scene;
-use vkgate_renderer::{Camera, DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
+use vkgate_renderer::{
+    Camera, DeviceChoice, PassKind, RenderConfig, Renderer, SampleCount, Validation,
+};
 
 const POISON: [u8; 4] = [255, 0, 255, 255];
 
@@ -21,10 +23,10 @@ fn poisoned_dont_care_without_background_is_caught() {
         Renderer::new(&DeviceChoice::Default, Validation::OnWithSync).expect("device");
     let mut scene_id = None;
     let mut checked = 0;
-    for samples in [1u32, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         let name = format!("mask/front/256x256/threads-1/msaa-{samples}/pass-dont-care");
         let case = suite.case(&name).expect("case in the default suite");
-        if !renderer.info().supports_samples(samples) {
+        if !renderer.info().supports_samples(samples.get()) {
             continue;
         }
         let id = *scene_id.get_or_insert_with(|| {

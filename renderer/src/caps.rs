@@ -40,6 +40,8 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// Takes any count, not only a [`crate::SampleCount`]: a device's
+    /// counts (and a target profile's) run up to 64.
     pub fn supports_samples(&self, samples: u32) -> bool {
         self.sample_counts.contains(&samples)
     }
@@ -158,13 +160,6 @@ pub fn version_string(v: u32) -> String {
     )
 }
 
-pub(crate) fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
-    [1u32, 2, 4, 8, 16, 32, 64]
-        .into_iter()
-        .filter(|&n| flags.contains(vk::SampleCountFlags::from_raw(n)))
-        .collect()
-}
-
 pub(crate) fn device_type_name(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
     // Rank for the default choice: discrete > integrated > virtual > CPU.
     match t {
@@ -248,10 +243,6 @@ mod tests {
         assert_eq!(
             canonical_driver_name(vk::DriverId::from_raw(99), "  "),
             "driver-99"
-        );
-        assert_eq!(
-            sample_counts(vk::SampleCountFlags::TYPE_1 | vk::SampleCountFlags::TYPE_4),
-            vec![1, 4]
         );
     }
 }

@@ -331,7 +331,7 @@ impl Instance {
                 .iter()
                 .map(|b| format!("{b:02x}"))
                 .collect(),
-            sample_counts: caps::sample_counts(counts),
+            sample_counts: crate::conv::sample_counts(counts),
             lazily_allocated_memory: lazily,
             timestamp_valid_bits: graphics.map_or(0, |q| q.timestamp_valid_bits),
             timestamp_period_ns: limits.timestamp_period,

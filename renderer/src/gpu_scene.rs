@@ -170,7 +170,7 @@ impl GpuScene {
                     width: tex.width,
                     height: tex.height,
                     format: vk::Format::R8G8B8A8_SRGB,
-                    samples: 1,
+                    samples: crate::sample_count::SampleCount::X1,
                     mips: levels,
                     usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                     aspect: vk::ImageAspectFlags::COLOR,

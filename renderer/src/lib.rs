@@ -10,6 +10,7 @@ mod caps;
 pub mod chunk;
 mod commands;
 mod context;
+mod conv;
 mod error;
 mod gpu_scene;
 mod memory;
@@ -21,6 +22,7 @@ mod record_pool;
 mod render_config;
 mod render_pass;
 mod renderer;
+mod sample_count;
 pub mod scene;
 mod target;
 pub mod traffic;
@@ -38,3 +40,4 @@ pub use render_pass::SyncFault;
 pub use renderer::{
     Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId, SrgbFault,
 };
+pub use sample_count::{InvalidSampleCount, SampleCount};

@@ -185,7 +185,7 @@ pub(crate) struct ImageDesc {
     pub width: u32,
     pub height: u32,
     pub format: vk::Format,
-    pub samples: u32,
+    pub samples: crate::sample_count::SampleCount,
     pub mips: u32,
     pub usage: vk::ImageUsageFlags,
     pub aspect: vk::ImageAspectFlags,
@@ -213,7 +213,7 @@ impl Image {
             })
             .mip_levels(d.mips)
             .array_layers(1)
-            .samples(vk::SampleCountFlags::from_raw(d.samples))
+            .samples(crate::conv::sample_count_flags(d.samples))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(d.usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);

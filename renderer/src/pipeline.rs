@@ -199,7 +199,7 @@ pub(crate) fn create_pipeline(
     dev: &Device,
     layouts: &Layouts,
     kind: PipelineKind,
-    samples: u32,
+    samples: crate::sample_count::SampleCount,
     target: PipelineTarget,
 ) -> Result<vk::Pipeline> {
     let (vert, frag, layout) = match kind {
@@ -281,7 +281,7 @@ pub(crate) fn create_pipeline(
         .front_face(front)
         .line_width(1.0);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+        .rasterization_samples(crate::conv::sample_count_flags(samples));
     let tested = mesh.is_some() && state.depth != DepthTest::Off;
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(tested)

@@ -240,7 +240,7 @@ pub(crate) enum Inheritance {
     Dynamic {
         colour: vk::Format,
         depth: vk::Format,
-        samples: u32,
+        samples: crate::sample_count::SampleCount,
     },
 }
 
@@ -633,7 +633,7 @@ pub(crate) fn begin_secondary(
             rendering = vk::CommandBufferInheritanceRenderingInfo::default()
                 .color_attachment_formats(&formats)
                 .depth_attachment_format(depth)
-                .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+                .rasterization_samples(crate::conv::sample_count_flags(samples));
             inheritance = inheritance.push_next(&mut rendering);
         }
     }

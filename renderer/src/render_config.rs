@@ -5,6 +5,7 @@
 use crate::camera::Camera;
 use crate::pass::PassKind;
 use crate::pipeline::MeshState;
+use crate::sample_count::SampleCount;
 use glam::Mat4;
 use std::time::Duration;
 
@@ -15,8 +16,7 @@ pub struct RenderConfig {
     pub height: u32,
     /// Recording threads (≥ 1).
     pub threads: usize,
-    /// MSAA sample count: 1, 2, 4 or 8.
-    pub samples: u32,
+    pub samples: SampleCount,
     pub pass: PassKind,
     pub camera: Camera,
     /// Model matrices of the instances drawn (the draw-heavy fixture); empty
@@ -102,7 +102,7 @@ impl RenderConfig {
             width,
             height,
             threads: 1,
-            samples: 1,
+            samples: SampleCount::X1,
             pass: PassKind::Tiled,
             camera: Camera::FRONT,
             instances: vec![],

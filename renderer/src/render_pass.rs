@@ -5,6 +5,7 @@
 use crate::context::Device;
 use crate::error::{vk_err, Result};
 use crate::pass::PassKind;
+use crate::sample_count::SampleCount;
 use ash::vk;
 
 pub(crate) const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -15,7 +16,7 @@ pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Plan {
     pub kind: PassKind,
-    pub samples: u32,
+    pub samples: SampleCount,
     /// The deliberately wrong `dont-care` variant: the colour attachment is
     /// poisoned by an earlier pass and no background draw covers it.
     pub poisoned: bool,
@@ -45,7 +46,7 @@ impl Plan {
     /// A multisampled colour image exists only when samples > 1; otherwise the
     /// scene draws straight into the single-sample `resolved` image.
     pub fn has_msaa(&self) -> bool {
-        self.samples > 1
+        self.samples.is_multisampled()
     }
 
     pub fn has_post(&self) -> bool {
@@ -150,7 +151,7 @@ pub(crate) struct AttachmentSpec {
     /// The subpass that writes it.
     pub subpass: u32,
     pub role: Role,
-    pub samples: u32,
+    pub samples: SampleCount,
     pub format: vk::Format,
     pub load: L,
     pub store: S,
@@ -164,7 +165,7 @@ impl AttachmentSpec {
     pub fn description(&self) -> vk::AttachmentDescription {
         vk::AttachmentDescription::default()
             .format(self.format)
-            .samples(vk::SampleCountFlags::from_raw(self.samples))
+            .samples(crate::conv::sample_count_flags(self.samples))
             .load_op(self.load)
             .store_op(self.store)
             .stencil_load_op(L::DONT_CARE)
@@ -276,7 +277,7 @@ impl Plan {
         } else {
             atts.push(main(
                 Role::Colour,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
                 colour_load,
                 resolved_store,
@@ -298,7 +299,7 @@ impl Plan {
         if self.has_msaa() && !self.resolves_outside() {
             atts.push(main(
                 Role::Resolve,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
                 L::DONT_CARE,
                 resolved_store,
@@ -313,7 +314,7 @@ impl Plan {
                 pass,
                 subpass,
                 Role::Post,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
                 L::DONT_CARE,
                 S::STORE,
@@ -623,7 +624,7 @@ impl PassObjects {
 mod tests {
     use super::*;
 
-    fn plan(kind: PassKind, samples: u32, poisoned: bool) -> Plan {
+    fn plan(kind: PassKind, samples: SampleCount, poisoned: bool) -> Plan {
         Plan {
             kind,
             samples,
@@ -636,7 +637,7 @@ mod tests {
     #[test]
     fn attachment_order_per_pass() {
         for kind in PassKind::ALL {
-            for samples in [1, 2, 4, 8] {
+            for samples in SampleCount::ALL {
                 let p = plan(kind, samples, false);
                 let roles =
                     |id| -> Vec<Role> { p.attachments_of(id).iter().map(|a| a.role).collect() };
@@ -667,7 +668,7 @@ mod tests {
 
     #[test]
     fn dynamic_has_tiled_load_store_ops() {
-        for samples in [1, 4] {
+        for samples in [SampleCount::X1, SampleCount::X4] {
             assert_eq!(
                 plan(PassKind::Dynamic, samples, false).attachments(),
                 plan(PassKind::Tiled, samples, false).attachments()
@@ -678,7 +679,7 @@ mod tests {
     #[test]
     fn transient_attachments_never_store() {
         for kind in PassKind::ALL {
-            for samples in [1, 4] {
+            for samples in [SampleCount::X1, SampleCount::X4] {
                 for a in plan(kind, samples, false).attachments() {
                     if a.transient {
                         assert_eq!(a.store, S::DONT_CARE, "{kind} x{samples} {a:?}");

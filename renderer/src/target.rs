@@ -6,6 +6,7 @@ use crate::error::{vk_err, Result};
 use crate::memory::{Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
 use crate::render_pass::{PassId, PassObjects, Plan, Role, COLOUR_FORMAT};
+use crate::sample_count::SampleCount;
 use ash::vk;
 
 pub(crate) struct Target {
@@ -94,10 +95,21 @@ impl Target {
                 vk::ImageAspectFlags::DEPTH,
             ),
         )?;
-        self.resolved = Image::new(dev, &desc(1, plan.resolved_usage(), COLOUR_FORMAT, colour))?;
+        self.resolved = Image::new(
+            dev,
+            &desc(
+                SampleCount::X1,
+                plan.resolved_usage(),
+                COLOUR_FORMAT,
+                colour,
+            ),
+        )?;
         if plan.has_post() {
             let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-            self.post = Some(Image::new(dev, &desc(1, usage, COLOUR_FORMAT, colour))?);
+            self.post = Some(Image::new(
+                dev,
+                &desc(SampleCount::X1, usage, COLOUR_FORMAT, colour),
+            )?);
         }
         self.readback = Buffer::new(
             dev,

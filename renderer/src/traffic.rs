@@ -41,6 +41,7 @@
 
 use crate::pass::PassKind;
 use crate::render_pass::{AttachmentSpec, PassId, Plan, Role};
+use crate::sample_count::SampleCount;
 use ash::vk;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
@@ -107,7 +108,7 @@ pub struct Traffic {
     pub pass: PassKind,
     pub width: u32,
     pub height: u32,
-    pub samples: u32,
+    pub samples: SampleCount,
     /// One row per image and step, in frame order.
     pub attachments: Vec<AttachmentTraffic>,
     /// What the model says of this configuration beyond the bytes (e.g. that
@@ -170,13 +171,11 @@ impl Traffic {
 /// The attachment traffic of `pass` at `width`×`height` with `samples`
 /// samples, colour formats of `colour_bytes` per sample (4 for RGBA8) and a
 /// depth format of `depth_bytes` (4 for D32_SFLOAT).
-///
-/// `samples == 0` is taken as 1 (the renderer has no zero-sample images).
 pub fn attachment_traffic(
     pass: PassKind,
     width: u32,
     height: u32,
-    samples: u32,
+    samples: SampleCount,
     colour_bytes: u32,
     depth_bytes: u32,
 ) -> Traffic {
@@ -184,7 +183,7 @@ pub fn attachment_traffic(
     // load/store ops, sample counts and transient usage it creates.
     let plan = Plan {
         kind: pass,
-        samples: samples.max(1),
+        samples,
         poisoned: false,
         sync_fault: None,
         depth_format: crate::render_pass::DEPTH_FORMAT,
@@ -221,7 +220,7 @@ fn traffic_with(
         } else {
             colour_bytes
         };
-        px * u64::from(a.samples) * u64::from(per)
+        px * u64::from(a.samples.get()) * u64::from(per)
     };
     let row = |a: &AttachmentSpec, step, loaded, stored, note| AttachmentTraffic {
         name: image_name(a),
@@ -321,7 +320,7 @@ fn traffic_with(
 fn image_name(a: &AttachmentSpec) -> &'static str {
     match a.role {
         // At one sample the colour attachment is the single-sample image.
-        Role::Colour if a.samples > 1 => "msaa-colour",
+        Role::Colour if a.samples.is_multisampled() => "msaa-colour",
         Role::Colour => "colour",
         Role::Depth => "depth",
         Role::Resolve => "resolve",
@@ -348,7 +347,7 @@ fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
     // `subpass`: the image subpass 1 reads as an input attachment.
     let input = kind == PassKind::Subpass
         && a.subpass == 0
-        && (a.role == Role::Resolve || (a.role == Role::Colour && a.samples == 1));
+        && (a.role == Role::Resolve || (a.role == Role::Colour && !a.samples.is_multisampled()));
     match (a.role, a.load, a.store, a.transient) {
         (Role::Post, L::DONT_CARE, S::STORE, false) => {
             "DONT_CARE / STORE: the post-processed output"
@@ -399,7 +398,7 @@ fn ops(load: vk::AttachmentLoadOp, store: vk::AttachmentStoreOp, transient: bool
 /// `width`×`height` for each sample count, RGBA8 colour and D32_SFLOAT depth
 /// (the renderer's formats), in MiB to two decimals. The report prints it
 /// beside the measured times.
-pub fn traffic_table(width: u32, height: u32, samples: &[u32]) -> String {
+pub fn traffic_table(width: u32, height: u32, samples: &[SampleCount]) -> String {
     let mut out = String::new();
     out.push_str("| pass | samples | MiB loaded | MiB stored | MiB total |\n");
     out.push_str("|---|---:|---:|---:|---:|\n");
@@ -427,8 +426,9 @@ mod tests {
     const W: u32 = 1920;
     const H: u32 = 1080;
 
+    /// The traffic at `s` samples, a number as the figures below use it.
     fn t(pass: PassKind, s: u32) -> Traffic {
-        attachment_traffic(pass, W, H, s, 4, 4)
+        attachment_traffic(pass, W, H, SampleCount::new(s).unwrap(), 4, 4)
     }
 
     /// The traffic of a plan counts its own depth format: 2 bytes a sample
@@ -438,7 +438,7 @@ mod tests {
         for s in [1, 4] {
             let plan = |depth_format| Plan {
                 kind: PassKind::Baseline,
-                samples: s,
+                samples: SampleCount::new(s).unwrap(),
                 poisoned: false,
                 sync_fault: None,
                 depth_format,
@@ -616,12 +616,16 @@ mod tests {
         // RGBA16F colour (8 B), D24S8-ish depth (4 B), 2x MSAA, 100x100:
         // baseline stores 100*100*2*8 = 160_000 colour + 100*100*2*4 = 80_000 depth
         // + resolve 100*100*8 = 80_000; reads 160_000.
-        let b = attachment_traffic(PassKind::Baseline, 100, 100, 2, 8, 4);
+        let b = attachment_traffic(PassKind::Baseline, 100, 100, SampleCount::X2, 8, 4);
         assert_eq!((b.loaded(), b.stored()), (160_000, 320_000));
     }
 
     #[test]
     fn table_snapshot() {
-        insta::assert_snapshot!(traffic_table(1920, 1080, &[1, 4]));
+        insta::assert_snapshot!(traffic_table(
+            1920,
+            1080,
+            &[SampleCount::X1, SampleCount::X4]
+        ));
     }
 }

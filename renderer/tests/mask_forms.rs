@@ -63,7 +63,7 @@ fn obj_and_gltf_masks_render_alike() {
         ] {
             let mut cfg = RenderConfig::new(SIZE, SIZE);
             cfg.camera = camera;
-            cfg.samples = 4;
+            cfg.samples = vkgate_renderer::SampleCount::X4;
             cfg.threads = 2;
             let frame = r.render(id, &cfg).expect("render");
             assert_no_validation_errors(&r, name);

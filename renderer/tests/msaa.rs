@@ -9,7 +9,7 @@ mod common;
 use common::{
     assert_no_validation_errors, boundary_band, coverage, diff, load_scene, renderer, Diff,
 };
-use vkgate_renderer::{Camera, RenderConfig};
+use vkgate_renderer::{Camera, RenderConfig, SampleCount};
 
 const SIZE: u32 = 192;
 /// Not a colour of the Cesium logo, so that the background is unambiguous.
@@ -51,7 +51,7 @@ fn msaa_changes_only_edges_of_the_box() {
         pitch_deg: 20.0,
         fov_deg: 40.0,
     };
-    let render = |r: &mut vkgate_renderer::Renderer, samples| {
+    let render = |r: &mut vkgate_renderer::Renderer, samples: SampleCount| {
         let mut cfg = RenderConfig::new(SIZE, SIZE);
         cfg.samples = samples;
         cfg.camera = camera;
@@ -62,7 +62,10 @@ fn msaa_changes_only_edges_of_the_box() {
         assert_no_validation_errors(r, &format!("box x{samples}"));
         frame.picture().clone()
     };
-    let (pic1, pic4) = (render(&mut r, 1), render(&mut r, 4));
+    let (pic1, pic4) = (
+        render(&mut r, SampleCount::X1),
+        render(&mut r, SampleCount::X4),
+    );
     let cov = coverage(&scene, camera, SIZE, SIZE, EDGE_PX);
     // The CPU model and the GPU agree on what is box and what is background
     // away from the edges (else the regions below mean nothing).
@@ -98,7 +101,7 @@ fn msaa_changes_the_mask() {
     let mut r = renderer();
     let id = r.load(&load_scene("mask/mask.gltf")).expect("upload");
     let mut pics = vec![];
-    for samples in [1, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         let mut cfg = RenderConfig::new(128, 128);
         cfg.samples = samples;
         cfg.threads = 2;

@@ -5,7 +5,7 @@
 mod common;
 
 use common::checker_scene;
-use vkgate_renderer::{DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
+use vkgate_renderer::{DeviceChoice, PassKind, RenderConfig, Renderer, SampleCount, Validation};
 
 #[test]
 fn every_configuration_renders_without_validation_errors_and_agrees() {
@@ -18,7 +18,7 @@ fn every_configuration_renders_without_validation_errors_and_agrees() {
         "tests need the validation layers installed"
     );
     let scene = r.load(&checker_scene()).expect("upload");
-    for samples in [1, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         let mut plain = vec![];
         let mut post = vec![];
         for pass in PassKind::ALL {

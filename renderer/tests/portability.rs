@@ -9,12 +9,12 @@ mod common;
 
 use common::{assert_no_validation_errors, load_scene, renderer};
 use vkgate_renderer::{
-    Camera, DeviceChoice, DeviceOptions, PassKind, RenderConfig, Renderer, Validation,
+    Camera, DeviceChoice, DeviceOptions, PassKind, RenderConfig, Renderer, SampleCount, Validation,
 };
 
 const CORNELL: &str = "cornell/cornell_box.obj";
 
-fn picture(r: &mut Renderer, samples: u32, pass: PassKind) -> image::RgbaImage {
+fn picture(r: &mut Renderer, samples: SampleCount, pass: PassKind) -> image::RgbaImage {
     let id = r.load(&load_scene(CORNELL)).unwrap();
     let mut cfg = RenderConfig::new(128, 128);
     cfg.samples = samples;
@@ -48,9 +48,9 @@ fn the_fence_path_draws_the_timeline_paths_picture() {
         cores: None,
     });
     for (samples, pass) in [
-        (1, PassKind::Tiled),
-        (4, PassKind::TwoPass),
-        (4, PassKind::Load),
+        (SampleCount::X1, PassKind::Tiled),
+        (SampleCount::X4, PassKind::TwoPass),
+        (SampleCount::X4, PassKind::Load),
     ] {
         let a = picture(&mut timeline, samples, pass);
         let b = picture(&mut fences, samples, pass);
@@ -81,7 +81,7 @@ fn d16_depth_draws_the_scene_without_validation_errors() {
         timestamps: true,
         cores: None,
     });
-    for samples in [1, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         let a = picture(&mut d32, samples, PassKind::Tiled);
         let b = picture(&mut d16, samples, PassKind::Tiled);
         assert_no_validation_errors(&d16, &format!("D16, x{samples}"));
@@ -125,7 +125,7 @@ fn no_sampler_uses_a_lod_bias_and_no_view_a_swizzle() {
     let mut r = renderer();
     for mesh in ["mask/mask.gltf", "box/glTF/BoxTextured.gltf", CORNELL] {
         let id = r.load(&load_scene(mesh)).unwrap();
-        for samples in [1, 4] {
+        for samples in [SampleCount::X1, SampleCount::X4] {
             for pass in PassKind::ALL {
                 if pass == PassKind::Dynamic && !r.info().dynamic_rendering {
                     continue;

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{assert_no_validation_errors, diff, load_scene, renderer};
-use vkgate_renderer::{Camera, PassKind, RenderConfig, RenderError};
+use vkgate_renderer::{Camera, PassKind, RenderConfig, RenderError, SampleCount};
 
 /// Triangles per draw, so that even the 12-triangle box has several draws
 /// for the fraction to pick from.
@@ -26,7 +26,7 @@ fn slow_gpu_leaves_the_picture_bit_identical() {
         let draws = r.chunk_count(id);
         assert!(draws >= 6, "{name}: only {draws} draws");
         for pass in [PassKind::Tiled, PassKind::TwoPass, PassKind::Dynamic] {
-            for samples in [1, 4] {
+            for samples in [SampleCount::X1, SampleCount::X4] {
                 for threads in [1, 3] {
                     let what = format!("{name} {pass} x{samples} threads {threads}");
                     let mut cfg = RenderConfig::new(96, 96);

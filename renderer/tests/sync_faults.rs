@@ -6,7 +6,7 @@
 
 mod common;
 
-use vkgate_renderer::{PassKind, RenderConfig, SyncFault};
+use vkgate_renderer::{PassKind, RenderConfig, SampleCount, SyncFault};
 
 #[test]
 fn synchronisation_validation_sees_each_dependency_left_out() {
@@ -17,7 +17,7 @@ fn synchronisation_validation_sees_each_dependency_left_out() {
         (PassKind::TwoPass, SyncFault::PostReadAfterResolve),
         (PassKind::Subpass, SyncFault::InputAfterResolve),
     ];
-    for samples in [1, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         for (pass, fault) in faults {
             let mut cfg = RenderConfig::new(64, 48);
             cfg.samples = samples;

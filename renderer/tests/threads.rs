@@ -11,7 +11,7 @@ use common::{assert_no_validation_errors, diff, load_scene, renderer};
 use std::collections::{BTreeMap, BTreeSet};
 use vkgate_renderer::{
     Camera, DeviceChoice, DeviceOptions, InjectedFault, PassKind, Recorder, RenderConfig, Renderer,
-    ThreadSpan, Validation,
+    SampleCount, ThreadSpan, Validation,
 };
 
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
@@ -108,7 +108,7 @@ fn mask_renders_identically_on_any_thread_count() {
         draws >= *THREADS.iter().max().unwrap(),
         "the mask has only {draws} draws; the test needs at least one per thread"
     );
-    for samples in [4, 1] {
+    for samples in [SampleCount::X4, SampleCount::X1] {
         let mut first: Option<image::RgbaImage> = None;
         for threads in THREADS {
             let mut cfg = RenderConfig::new(192, 192);
@@ -267,7 +267,7 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
     {
         for (recorder, threads) in runs {
             let mut cfg = RenderConfig::new(160, 160);
-            cfg.samples = 4;
+            cfg.samples = SampleCount::X4;
             cfg.threads = threads;
             cfg.recorder = recorder;
             cfg.pass = PassKind::Tiled;

@@ -7,7 +7,7 @@ use crate::suite::{Resolution, Suite};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use vkgate_renderer::{DeviceChoice, PassKind, Validation};
+use vkgate_renderer::{DeviceChoice, PassKind, SampleCount, Validation};
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -170,16 +170,13 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
                 .map_err(|e| CommandError::usage(format!("--size {size_text}: {e}")))?;
             let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
             cfg.threads = a.threads.unwrap_or(1);
-            cfg.samples = a.msaa.unwrap_or(1);
             cfg.pass = a.pass.as_deref().unwrap_or("tiled").parse::<PassKind>()?;
             cfg.frames = frames;
             cfg.warmup = u32::from(frames > 1);
-            if ![1, 2, 4, 8].contains(&cfg.samples) {
-                return Err(CommandError::usage(format!(
-                    "--msaa {}: expected 1, 2, 4 or 8",
-                    cfg.samples
-                )));
-            }
+            let msaa = a.msaa.unwrap_or(1);
+            cfg.samples = SampleCount::try_from(msaa).map_err(|_| {
+                CommandError::usage(format!("--msaa {msaa}: expected 1, 2, 4 or 8"))
+            })?;
             let max = crate::suite::MAX_THREADS as usize;
             if cfg.threads == 0 || cfg.threads > max {
                 return Err(CommandError::usage(format!(

@@ -5,7 +5,7 @@
 
 use std::fmt;
 use std::str::FromStr;
-use vkgate_renderer::{Culling, DepthTest, RenderConfig, SrgbFault};
+use vkgate_renderer::{Culling, DepthTest, RenderConfig, SampleCount, SrgbFault};
 
 /// One injected fault.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -195,7 +195,7 @@ impl Injection {
                     // moves by (centre - sample 0).
                     cfg.subpixel_jitter[0] += 0.5 - at[0];
                     cfg.subpixel_jitter[1] += 0.5 - at[1];
-                    cfg.samples = 1;
+                    cfg.samples = SampleCount::X1;
                 }
             }
             Injection::DepthOff => cfg.mesh_state.depth = DepthTest::Off,
@@ -235,13 +235,12 @@ impl Injection {
 /// Sample 0 of the standard sample locations (Vulkan spec, "Multisampling",
 /// standard sample locations), in pixels from the pixel's top-left corner;
 /// None at one sample.
-fn first_sample_position(samples: u32) -> Option<[f32; 2]> {
+fn first_sample_position(samples: SampleCount) -> Option<[f32; 2]> {
     match samples {
-        2 => Some([0.75, 0.75]),
-        4 => Some([0.375, 0.125]),
-        8 => Some([0.5625, 0.3125]),
-        16 => Some([0.5625, 0.5625]),
-        _ => None,
+        SampleCount::X1 => None,
+        SampleCount::X2 => Some([0.75, 0.75]),
+        SampleCount::X4 => Some([0.375, 0.125]),
+        SampleCount::X8 => Some([0.5625, 0.3125]),
     }
 }
 

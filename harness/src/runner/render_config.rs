@@ -8,7 +8,7 @@ use crate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Grid};
 use std::path::PathBuf;
 use std::time::Duration;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
-use vkgate_renderer::{Camera, InjectedFault, RenderConfig};
+use vkgate_renderer::{Camera, InjectedFault, RenderConfig, SampleCount};
 
 /// How a case's scene is loaded and cut into draws. Cases with equal specs
 /// share one upload.
@@ -32,7 +32,7 @@ pub enum SpecDetail {
     Auto {
         width: u32,
         height: u32,
-        msaa: u32,
+        msaa: SampleCount,
         view: std::sync::Arc<crate::suite::View>,
     },
 }
@@ -51,7 +51,7 @@ impl SpecDetail {
                 view,
             } => (
                 2,
-                u64::from(*msaa),
+                u64::from(msaa.get()),
                 *width,
                 *height,
                 std::sync::Arc::as_ptr(view) as usize,
@@ -83,7 +83,7 @@ impl SceneSpec {
             Detail::Auto => SpecDetail::Auto {
                 width: case.width,
                 height: case.height,
-                msaa: case.msaa,
+                msaa: sample_count(case),
                 view: case.view.clone(),
             },
         };
@@ -181,7 +181,7 @@ pub fn render_config(
 ) -> RenderConfig {
     let mut cfg = RenderConfig::new(case.width, case.height);
     cfg.threads = case.threads as usize;
-    cfg.samples = case.msaa;
+    cfg.samples = sample_count(case);
     cfg.pass = case.pass;
     cfg.camera = camera(&case.view.camera);
     if case.fixture.source.fault() == Some(FaultKind::WrongImage) {
@@ -198,6 +198,14 @@ pub fn render_config(
     cfg.warmup = u32::from(cfg.frames > 1);
     cfg.frame_timeout = frame_timeout;
     cfg
+}
+
+/// The renderer's sample count of `case`. The suite model keeps the
+/// manifest's number (names, file names and results spell it); it admits
+/// only [`crate::suite::MSAA_LEVELS`], each a [`SampleCount`] (a test below
+/// holds the two lists together), so a case always has one.
+pub fn sample_count(case: &Case) -> SampleCount {
+    SampleCount::try_from(case.msaa).expect("the manifest admits only 1, 2, 4 and 8 samples")
 }
 
 /// The fault a case injects at the ash call boundary, once its scene is on
@@ -308,4 +316,18 @@ pub fn flat_white() -> (Vec<Material>, Vec<Texture>) {
         mips: vec![vec![255; 4]],
     };
     (vec![material], vec![texture])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every count the manifest admits is one the renderer draws with, so
+    /// that [`sample_count`] never fails on a loaded case.
+    #[test]
+    fn every_manifest_msaa_level_is_a_sample_count() {
+        for m in crate::suite::MSAA_LEVELS {
+            assert_eq!(SampleCount::try_from(m).map(SampleCount::get), Ok(m));
+        }
+    }
 }

@@ -17,6 +17,7 @@ use crate::record::{
     FRAMES_IN_FLIGHT,
 };
 use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
+use crate::sample_count::SampleCount;
 use crate::scene::Scene;
 use crate::target::Target;
 use crate::DeviceInfo;
@@ -345,7 +346,7 @@ impl Renderer {
 
     /// Checks that the device can render `cfg`, naming the missing capability.
     pub fn check_supported(&self, cfg: &RenderConfig) -> Result<()> {
-        if let Some(why) = self.dev.info.samples_unsupported(cfg.samples) {
+        if let Some(why) = self.dev.info.samples_unsupported(cfg.samples.get()) {
             return Err(RenderError::NotSupported(why));
         }
         if cfg.pass == PassKind::Dynamic && !self.dev.info.dynamic_rendering {
@@ -494,16 +495,26 @@ impl Renderer {
                         pass: set.objects.post,
                         subpass: 0,
                     };
-                    set.post =
-                        create_pipeline(&self.dev, &self.layouts, PipelineKind::PostFetch, 1, t)?;
+                    set.post = create_pipeline(
+                        &self.dev,
+                        &self.layouts,
+                        PipelineKind::PostFetch,
+                        SampleCount::X1,
+                        t,
+                    )?;
                 }
                 PassKind::Subpass => {
                     let t = PipelineTarget::RenderPass {
                         pass: set.objects.main,
                         subpass: 1,
                     };
-                    set.post =
-                        create_pipeline(&self.dev, &self.layouts, PipelineKind::PostInput, 1, t)?;
+                    set.post = create_pipeline(
+                        &self.dev,
+                        &self.layouts,
+                        PipelineKind::PostInput,
+                        SampleCount::X1,
+                        t,
+                    )?;
                 }
                 _ => {}
             }

@@ -8,6 +8,7 @@
 
 use super::{DrawGroup, Scene, Vertex};
 use crate::camera::Camera;
+use crate::sample_count::SampleCount;
 use glam::Vec4Swizzles;
 
 /// How much of a mesh is drawn.
@@ -82,12 +83,12 @@ pub fn covered_samples(
     camera: &Camera,
     width: u32,
     height: u32,
-    samples: u32,
+    samples: SampleCount,
 ) -> f64 {
     covered_fraction(scene, camera, width, height)
         * f64::from(width)
         * f64::from(height)
-        * f64::from(samples)
+        * f64::from(samples.get())
 }
 
 /// The triangle budget `detail` gives a mesh of `triangles` triangles
