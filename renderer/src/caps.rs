@@ -63,7 +63,7 @@ impl DeviceInfo {
 /// Honeykrisp" → `mesa-honeykrisp`), so that a new driver gets its own
 /// expectations folder instead of sharing "unknown" with every other.
 pub fn canonical_driver_name(id: vk::DriverId, driver_name: &str) -> String {
-    match known_driver_name(id) {
+    match crate::conv::known_driver_name(id) {
         Some(n) => n.to_string(),
         None => {
             let slug = slug(driver_name);
@@ -87,37 +87,6 @@ fn slug(name: &str) -> String {
         }
     }
     out.trim_end_matches('-').to_string()
-}
-
-fn known_driver_name(id: vk::DriverId) -> Option<&'static str> {
-    Some(match id {
-        vk::DriverId::MESA_LLVMPIPE => "lavapipe",
-        vk::DriverId::NVIDIA_PROPRIETARY => "nvidia",
-        vk::DriverId::MESA_RADV => "radv",
-        vk::DriverId::AMD_PROPRIETARY => "amd-proprietary",
-        vk::DriverId::AMD_OPEN_SOURCE => "amdvlk",
-        vk::DriverId::INTEL_OPEN_SOURCE_MESA => "anv",
-        vk::DriverId::INTEL_PROPRIETARY_WINDOWS => "intel-windows",
-        vk::DriverId::MESA_TURNIP => "turnip",
-        vk::DriverId::QUALCOMM_PROPRIETARY => "qualcomm",
-        vk::DriverId::ARM_PROPRIETARY => "mali",
-        vk::DriverId::MOLTENVK => "moltenvk",
-        vk::DriverId::MESA_PANVK => "panvk",
-        vk::DriverId::MESA_V3DV => "v3dv",
-        vk::DriverId::MESA_VENUS => "venus",
-        vk::DriverId::MESA_DOZEN => "dozen",
-        vk::DriverId::MESA_NVK => "nvk",
-        vk::DriverId::IMAGINATION_PROPRIETARY => "powervr",
-        vk::DriverId::IMAGINATION_OPEN_SOURCE_MESA => "powervr-mesa",
-        vk::DriverId::SAMSUNG_PROPRIETARY => "xclipse",
-        vk::DriverId::BROADCOM_PROPRIETARY => "broadcom",
-        vk::DriverId::GOOGLE_SWIFTSHADER => "swiftshader",
-        vk::DriverId::GGP_PROPRIETARY => "ggp",
-        vk::DriverId::VERISILICON_PROPRIETARY => "verisilicon",
-        vk::DriverId::JUICE_PROPRIETARY => "juice",
-        vk::DriverId::COREAVI_PROPRIETARY => "coreavi",
-        _ => return None,
-    })
 }
 
 /// Parses `driverVersion` as its vendor encodes it: NVIDIA packs 10.8.8.6
@@ -158,17 +127,6 @@ pub fn version_string(v: u32) -> String {
         vk::api_version_minor(v),
         vk::api_version_patch(v)
     )
-}
-
-pub(crate) fn device_type_name(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
-    // Rank for the default choice: discrete > integrated > virtual > CPU.
-    match t {
-        vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete", 4),
-        vk::PhysicalDeviceType::INTEGRATED_GPU => ("integrated", 3),
-        vk::PhysicalDeviceType::VIRTUAL_GPU => ("virtual", 2),
-        vk::PhysicalDeviceType::CPU => ("cpu", 1),
-        _ => ("other", 0),
-    }
 }
 
 pub(crate) fn cstr_field(bytes: &[std::ffi::c_char]) -> String {

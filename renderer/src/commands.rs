@@ -9,7 +9,9 @@
 //! layouts, target, pass set, query pool) rather than the renderer, so that
 //! each step can be read, and changed, on its own.
 
+use crate::attachment::{LoadOp, StoreOp};
 use crate::context::Device;
+use crate::conv;
 use crate::error::{vk_err, Result};
 use crate::memory::colour_barrier;
 use crate::pass::PassKind;
@@ -355,8 +357,8 @@ unsafe fn dynamic_pass(
         vk::RenderingAttachmentInfo::default()
             .image_view(t.image(role).view)
             .image_layout(layout)
-            .load_op(a.map_or(vk::AttachmentLoadOp::DONT_CARE, |a| a.load))
-            .store_op(a.map_or(vk::AttachmentStoreOp::DONT_CARE, |a| a.store))
+            .load_op(conv::load_op(a.map_or(LoadOp::DontCare, |a| a.load)))
+            .store_op(conv::store_op(a.map_or(StoreOp::DontCare, |a| a.store)))
             .clear_value(clear)
     };
     let mut colour = rendering(Role::Colour, attach, clears.colour);

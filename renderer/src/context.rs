@@ -304,7 +304,7 @@ impl Instance {
         let graphics = queues
             .iter()
             .find(|q| q.queue_flags.contains(vk::QueueFlags::GRAPHICS));
-        let (type_name, rank) = caps::device_type_name(props.device_type);
+        let (type_name, rank) = crate::conv::device_type(props.device_type);
         let driver_info = caps::cstr_field(&driver.driver_info);
         DeviceInfo {
             index,
@@ -369,7 +369,7 @@ pub struct Device {
     pub(crate) dynamic_rendering_khr: Option<khr::dynamic_rendering::Device>,
     /// The depth attachments' format (D32_SFLOAT, or D16_UNORM for targets
     /// without a D32 depth attachment).
-    pub(crate) depth_format: vk::Format,
+    pub(crate) depth_format: crate::attachment::DepthFormat,
     /// Whether submissions are ordered by a timeline semaphore (else by
     /// fences and binary semaphores, for targets without one).
     pub(crate) timeline: bool,
@@ -542,9 +542,9 @@ impl Device {
             memory,
             dynamic_rendering_khr,
             depth_format: if options.depth_d16 {
-                vk::Format::D16_UNORM
+                crate::attachment::DepthFormat::D16Unorm
             } else {
-                vk::Format::D32_SFLOAT
+                crate::attachment::DepthFormat::D32Sfloat
             },
             timeline: options.timeline_semaphore,
             timestamps: options.timestamps,

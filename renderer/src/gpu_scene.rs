@@ -7,7 +7,7 @@ use crate::context::Device;
 use crate::error::{vk_err, RenderError, Result};
 use crate::memory::{colour_barrier, Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
-use crate::scene::{Aabb, Filter, MipmapMode, SamplerDesc, Scene, Wrap};
+use crate::scene::{Aabb, Filter, MipmapMode, SamplerDesc, Scene};
 use ash::vk;
 use std::collections::HashMap;
 
@@ -169,7 +169,7 @@ impl GpuScene {
                 &ImageDesc {
                     width: tex.width,
                     height: tex.height,
-                    format: vk::Format::R8G8B8A8_SRGB,
+                    format: crate::conv::TEXTURE_FORMAT,
                     samples: crate::sample_count::SampleCount::X1,
                     mips: levels,
                     usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
@@ -528,28 +528,19 @@ fn create_sampler_biased(
     levels: f32,
     lod_bias: f32,
 ) -> Result<vk::Sampler> {
-    let filter = |f| match f {
-        Filter::Nearest => vk::Filter::NEAREST,
-        Filter::Linear => vk::Filter::LINEAR,
-    };
-    let wrap = |w| match w {
-        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
-        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
-        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
-    };
-    let (mode, max_lod) = match d.mipmap {
+    use crate::conv::{address_mode, filter, mipmap_mode};
+    let max_lod = match d.mipmap {
         // GL's non-mipmapped minification: level 0 only (maxLod 0.25 is the
         // spec's recommended emulation; 0 selects level 0 exactly).
-        MipmapMode::None => (vk::SamplerMipmapMode::NEAREST, 0.0),
-        MipmapMode::Nearest => (vk::SamplerMipmapMode::NEAREST, levels),
-        MipmapMode::Linear => (vk::SamplerMipmapMode::LINEAR, levels),
+        MipmapMode::None => 0.0,
+        MipmapMode::Nearest | MipmapMode::Linear => levels,
     };
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(filter(d.mag))
         .min_filter(filter(d.min))
-        .mipmap_mode(mode)
-        .address_mode_u(wrap(d.wrap_u))
-        .address_mode_v(wrap(d.wrap_v))
+        .mipmap_mode(mipmap_mode(d.mipmap))
+        .address_mode_u(address_mode(d.wrap_u))
+        .address_mode_v(address_mode(d.wrap_v))
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
         .mip_lod_bias(lod_bias)
         .max_lod(max_lod);

@@ -5,6 +5,7 @@
 //! ([`scene`]) and the pure models ([`chunk`], [`traffic`], [`camera`]) need
 //! no device.
 
+mod attachment;
 pub mod camera;
 mod caps;
 pub mod chunk;
@@ -14,6 +15,7 @@ mod conv;
 mod error;
 mod gpu_scene;
 mod memory;
+mod mesh_state;
 pub mod pass;
 mod pipeline;
 mod queue_sync;
@@ -32,8 +34,8 @@ pub use caps::{canonical_driver_name, DeviceInfo};
 pub use context::{CreatedObjects, DeviceChoice, DeviceOptions, Instance, Validation};
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
+pub use mesh_state::{Culling, DepthTest, MeshState};
 pub use pass::PassKind;
-pub use pipeline::{Culling, DepthTest, MeshState};
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;

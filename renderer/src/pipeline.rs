@@ -2,6 +2,7 @@
 
 use crate::context::Device;
 use crate::error::{vk_err, Result};
+use crate::mesh_state::{DepthTest, MeshState};
 use crate::scene::Vertex;
 use ash::vk;
 
@@ -33,54 +34,6 @@ pub(crate) mod mesh_flags {
     pub const DOUBLE_SRGB: u32 = 4;
     /// The material has no texture: a headlight.
     pub const HEADLIGHT: u32 = 8;
-}
-
-/// The fixed state of a mesh pipeline that a case or an injected fault sets.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct MeshState {
-    pub depth: DepthTest,
-    pub culling: Culling,
-}
-
-/// The mesh's depth test.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum DepthTest {
-    /// LESS with depth cleared to 1: the nearest surface wins.
-    #[default]
-    Less,
-    /// LESS_OR_EQUAL (the `slow-gpu` redraws): a redrawn fragment wins
-    /// exactly where the first draw of it did, with the same colour, so the
-    /// picture does not change but the work is done.
-    LessOrEqual,
-    /// Injected fault: no depth test, so the draw order decides.
-    Off,
-    /// Injected fault: GREATER with depth cleared to 0, so the farthest
-    /// surface wins (a reversed-Z convention applied halfway).
-    Reversed,
-}
-
-/// Which triangles the mesh pipeline culls.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Culling {
-    /// None: photogrammetric meshes do not promise a consistent winding.
-    #[default]
-    None,
-    /// Back faces, with counter-clockwise front faces (glTF's convention).
-    Back,
-    /// Injected fault: back-face culling with the front face taken as
-    /// clockwise, so the faces towards the camera are the ones culled.
-    BackWrongFrontFace,
-}
-
-impl DepthTest {
-    /// The depth the attachment is cleared to.
-    pub(crate) fn clear_depth(self) -> f32 {
-        if self == DepthTest::Reversed {
-            0.0
-        } else {
-            1.0
-        }
-    }
 }
 
 /// Layouts shared by every pipeline of a device.
@@ -246,11 +199,11 @@ pub(crate) fn create_pipeline(
     let attributes = [
         vk::VertexInputAttributeDescription::default()
             .location(0)
-            .format(vk::Format::R32G32B32_SFLOAT)
+            .format(crate::conv::POSITION_FORMAT)
             .offset(0),
         vk::VertexInputAttributeDescription::default()
             .location(1)
-            .format(vk::Format::R32G32_SFLOAT)
+            .format(crate::conv::UV_FORMAT)
             .offset(12),
     ];
     let mesh = match kind {
@@ -270,11 +223,7 @@ pub(crate) fn create_pipeline(
         .viewport_count(1)
         .scissor_count(1);
     let state = mesh.unwrap_or_default();
-    let (cull, front) = match state.culling {
-        Culling::None => (vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE),
-        Culling::Back => (vk::CullModeFlags::BACK, vk::FrontFace::COUNTER_CLOCKWISE),
-        Culling::BackWrongFrontFace => (vk::CullModeFlags::BACK, vk::FrontFace::CLOCKWISE),
-    };
+    let (cull, front) = crate::conv::cull(state.culling);
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
         .cull_mode(cull)
@@ -286,11 +235,7 @@ pub(crate) fn create_pipeline(
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(tested)
         .depth_write_enable(tested)
-        .depth_compare_op(match state.depth {
-            DepthTest::Less | DepthTest::Off => vk::CompareOp::LESS,
-            DepthTest::LessOrEqual => vk::CompareOp::LESS_OR_EQUAL,
-            DepthTest::Reversed => vk::CompareOp::GREATER,
-        });
+        .depth_compare_op(crate::conv::compare_op(state.depth));
     let blend_att = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);

@@ -443,10 +443,11 @@ fn plan_item(ctx: &DrawContext<'_>, item: usize, bound: &mut Bound) -> DrawCalls
     }
     let mut index = None;
     if bound.width != Some(chunk.width) {
-        index = Some(match chunk.width {
-            IndexWidth::U16 => (ctx.indices16, vk::IndexType::UINT16),
-            IndexWidth::U32 => (ctx.indices32, vk::IndexType::UINT32),
-        });
+        let buffer = match chunk.width {
+            IndexWidth::U16 => ctx.indices16,
+            IndexWidth::U32 => ctx.indices32,
+        };
+        index = Some((buffer, crate::conv::index_type(chunk.width)));
         bound.width = Some(chunk.width);
     }
     DrawCalls {

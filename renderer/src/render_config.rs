@@ -3,8 +3,8 @@
 //! data the renderer reads.
 
 use crate::camera::Camera;
+use crate::mesh_state::MeshState;
 use crate::pass::PassKind;
-use crate::pipeline::MeshState;
 use crate::sample_count::SampleCount;
 use glam::Mat4;
 use std::time::Duration;

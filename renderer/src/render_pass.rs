@@ -2,15 +2,13 @@
 //! one has, with which usage, and the render-pass objects that load and store
 //! them. One value per configuration, not a fork of the render loop.
 
+use crate::attachment::{DepthFormat, LoadOp, StoreOp};
 use crate::context::Device;
+use crate::conv::COLOUR_FORMAT;
 use crate::error::{vk_err, Result};
 use crate::pass::PassKind;
 use crate::sample_count::SampleCount;
 use ash::vk;
-
-pub(crate) const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
-/// The depth format where the device does not say otherwise.
-pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// The attachments a configuration needs at a sample count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -24,7 +22,7 @@ pub(crate) struct Plan {
     pub sync_fault: Option<SyncFault>,
     /// The depth attachment's format: the device's (D32_SFLOAT, or
     /// D16_UNORM on targets without a D32 depth attachment).
-    pub depth_format: vk::Format,
+    pub depth_format: DepthFormat,
 }
 
 /// One dependency the render passes leave out on purpose, so that a test can
@@ -113,9 +111,9 @@ impl Plan {
     }
 }
 
-use vk::AttachmentLoadOp as L;
-use vk::AttachmentStoreOp as S;
 use vk::ImageLayout as Lay;
+use LoadOp as L;
+use StoreOp as S;
 
 /// What an attachment holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -166,10 +164,10 @@ impl AttachmentSpec {
         vk::AttachmentDescription::default()
             .format(self.format)
             .samples(crate::conv::sample_count_flags(self.samples))
-            .load_op(self.load)
-            .store_op(self.store)
-            .stencil_load_op(L::DONT_CARE)
-            .stencil_store_op(S::DONT_CARE)
+            .load_op(crate::conv::load_op(self.load))
+            .store_op(crate::conv::store_op(self.store))
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(self.initial)
             .final_layout(self.final_layout)
     }
@@ -182,7 +180,7 @@ impl Plan {
     /// subpass), post (`subpass` only)].
     pub fn attachments(&self) -> Vec<AttachmentSpec> {
         let s = self.samples;
-        let store = |keep: bool| if keep { S::STORE } else { S::DONT_CARE };
+        let store = |keep: bool| if keep { S::Store } else { S::DontCare };
         let spec = |pass,
                     subpass,
                     role,
@@ -207,9 +205,9 @@ impl Plan {
             }
         };
         let colour_load = match self.kind {
-            PassKind::Load => L::LOAD,
-            PassKind::DontCare => L::DONT_CARE,
-            _ => L::CLEAR,
+            PassKind::Load => L::Load,
+            PassKind::DontCare => L::DontCare,
+            _ => L::Clear,
         };
         // `load` clears the colour image with vkCmdClearColorImage first.
         let colour_initial = if self.kind == PassKind::Load {
@@ -237,8 +235,8 @@ impl Plan {
                 Role::Colour,
                 s,
                 COLOUR_FORMAT,
-                L::CLEAR,
-                S::STORE,
+                L::Clear,
+                S::Store,
                 Lay::UNDEFINED,
                 Lay::COLOR_ATTACHMENT_OPTIMAL,
                 transient,
@@ -289,8 +287,8 @@ impl Plan {
         atts.push(main(
             Role::Depth,
             s,
-            self.depth_format,
-            L::CLEAR,
+            crate::conv::depth_format(self.depth_format),
+            L::Clear,
             store(!self.depth_transient()),
             Lay::UNDEFINED,
             Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
@@ -301,7 +299,7 @@ impl Plan {
                 Role::Resolve,
                 SampleCount::X1,
                 COLOUR_FORMAT,
-                L::DONT_CARE,
+                L::DontCare,
                 resolved_store,
                 Lay::UNDEFINED,
                 resolved_final,
@@ -316,8 +314,8 @@ impl Plan {
                 Role::Post,
                 SampleCount::X1,
                 COLOUR_FORMAT,
-                L::DONT_CARE,
-                S::STORE,
+                L::DontCare,
+                S::Store,
                 Lay::UNDEFINED,
                 Lay::TRANSFER_SRC_OPTIMAL,
                 false,
@@ -359,7 +357,7 @@ pub(crate) struct PassSet {
     pub objects: PassObjects,
     /// The mesh pipelines, one per fixed state used so far (made on first
     /// use: the normal one, the `slow-gpu` redraws', injected faults').
-    pub meshes: std::collections::HashMap<crate::pipeline::MeshState, vk::Pipeline>,
+    pub meshes: std::collections::HashMap<crate::mesh_state::MeshState, vk::Pipeline>,
     /// `dont-care`'s full-screen clear-colour draw.
     pub background: vk::Pipeline,
     /// The post effect (`two-pass`, `subpass`).
@@ -630,7 +628,7 @@ mod tests {
             samples,
             poisoned,
             sync_fault: None,
-            depth_format: DEPTH_FORMAT,
+            depth_format: DepthFormat::D32Sfloat,
         }
     }
 
@@ -682,8 +680,8 @@ mod tests {
             for samples in [SampleCount::X1, SampleCount::X4] {
                 for a in plan(kind, samples, false).attachments() {
                     if a.transient {
-                        assert_eq!(a.store, S::DONT_CARE, "{kind} x{samples} {a:?}");
-                        assert_ne!(a.load, L::LOAD, "{kind} x{samples} {a:?}");
+                        assert_eq!(a.store, S::DontCare, "{kind} x{samples} {a:?}");
+                        assert_ne!(a.load, L::Load, "{kind} x{samples} {a:?}");
                     }
                 }
             }

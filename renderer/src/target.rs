@@ -2,10 +2,11 @@
 //! framebuffers, and the host buffer the picture is read back into.
 
 use crate::context::Device;
+use crate::conv::COLOUR_FORMAT;
 use crate::error::{vk_err, Result};
 use crate::memory::{Buffer, Image, ImageDesc};
 use crate::pipeline::Layouts;
-use crate::render_pass::{PassId, PassObjects, Plan, Role, COLOUR_FORMAT};
+use crate::render_pass::{PassId, PassObjects, Plan, Role};
 use crate::sample_count::SampleCount;
 use ash::vk;
 
@@ -91,7 +92,7 @@ impl Target {
             &desc(
                 plan.samples,
                 plan.depth_usage(),
-                plan.depth_format,
+                crate::conv::depth_format(plan.depth_format),
                 vk::ImageAspectFlags::DEPTH,
             ),
         )?;

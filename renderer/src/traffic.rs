@@ -39,10 +39,10 @@
 //! | `two-pass` | pass 1 as tiled | | pass 2 fetches the resolved image, writes `post-colour` DONT_CARE/STORE |
 //! | `subpass` | subpass 0 as tiled, resolve DONT_CARE store, transient | | subpass 1 reads it as an input attachment, writes `post-colour` STORE |
 
+use crate::attachment::{DepthFormat, LoadOp, StoreOp};
 use crate::pass::PassKind;
 use crate::render_pass::{AttachmentSpec, PassId, Plan, Role};
 use crate::sample_count::SampleCount;
-use ash::vk;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -186,23 +186,15 @@ pub fn attachment_traffic(
         samples,
         poisoned: false,
         sync_fault: None,
-        depth_format: crate::render_pass::DEPTH_FORMAT,
+        depth_format: DepthFormat::D32Sfloat,
     };
     traffic_with(&plan, width, height, colour_bytes, depth_bytes)
-}
-
-/// Bytes per sample of a depth format the renderer uses.
-fn depth_bytes_of(format: vk::Format) -> u32 {
-    match format {
-        vk::Format::D16_UNORM => 2,
-        _ => 4, // D32_SFLOAT
-    }
 }
 
 /// The traffic of the plan the renderer drew with: its pass, samples and
 /// depth format (D16 on targets without D32), RGBA8 colour.
 pub(crate) fn of_plan(plan: &Plan, width: u32, height: u32) -> Traffic {
-    traffic_with(plan, width, height, 4, depth_bytes_of(plan.depth_format))
+    traffic_with(plan, width, height, 4, plan.depth_format.bytes())
 }
 
 fn traffic_with(
@@ -264,12 +256,8 @@ fn traffic_with(
                 "texelFetch of the stored image by the post effect",
             ));
         }
-        let loaded = if a.load == vk::AttachmentLoadOp::LOAD {
-            bytes(a)
-        } else {
-            0
-        };
-        let stored = if a.store == vk::AttachmentStoreOp::STORE {
+        let loaded = if a.load == LoadOp::Load { bytes(a) } else { 0 };
+        let stored = if a.store == StoreOp::Store {
             bytes(a)
         } else {
             0
@@ -342,31 +330,31 @@ fn step(kind: PassKind, a: &AttachmentSpec) -> &'static str {
 /// An attachment's load/store ops in words, with what they mean where the
 /// configuration says more.
 fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
-    use vk::AttachmentLoadOp as L;
-    use vk::AttachmentStoreOp as S;
+    use LoadOp as L;
+    use StoreOp as S;
     // `subpass`: the image subpass 1 reads as an input attachment.
     let input = kind == PassKind::Subpass
         && a.subpass == 0
         && (a.role == Role::Resolve || (a.role == Role::Colour && !a.samples.is_multisampled()));
     match (a.role, a.load, a.store, a.transient) {
-        (Role::Post, L::DONT_CARE, S::STORE, false) => {
+        (Role::Post, L::DontCare, S::Store, false) => {
             "DONT_CARE / STORE: the post-processed output"
         }
-        (Role::Colour, L::LOAD, S::STORE, false) => "LOAD / STORE: reads the cleared image back",
-        (Role::Colour, L::DONT_CARE, S::DONT_CARE, true) => {
+        (Role::Colour, L::Load, S::Store, false) => "LOAD / STORE: reads the cleared image back",
+        (Role::Colour, L::DontCare, S::DontCare, true) => {
             "DONT_CARE / DONT_CARE, transient (a background draw covers every pixel)"
         }
-        (Role::Colour, L::DONT_CARE, S::STORE, false) => {
+        (Role::Colour, L::DontCare, S::Store, false) => {
             "DONT_CARE / STORE (a background draw covers every pixel)"
         }
-        (Role::Resolve, L::DONT_CARE, S::STORE, false) => {
+        (Role::Resolve, L::DontCare, S::Store, false) => {
             "resolve attachment in the subpass: DONT_CARE / STORE"
         }
-        (Role::Resolve, _, S::DONT_CARE, true) if input => {
+        (Role::Resolve, _, S::DontCare, true) if input => {
             "resolve attachment of subpass 0, input attachment of subpass 1; \
              DONT_CARE store, transient: never leaves the tile"
         }
-        (Role::Colour, _, S::DONT_CARE, true) if input => {
+        (Role::Colour, _, S::DontCare, true) if input => {
             "drawn by subpass 0, input attachment of subpass 1; \
              DONT_CARE store, transient: never leaves the tile"
         }
@@ -374,23 +362,22 @@ fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
     }
 }
 
-fn ops(load: vk::AttachmentLoadOp, store: vk::AttachmentStoreOp, transient: bool) -> &'static str {
-    use vk::AttachmentLoadOp as L;
-    use vk::AttachmentStoreOp as S;
+fn ops(load: LoadOp, store: StoreOp, transient: bool) -> &'static str {
+    use LoadOp as L;
+    use StoreOp as S;
     match (load, store, transient) {
-        (L::CLEAR, S::STORE, false) => "CLEAR / STORE",
-        (L::CLEAR, S::STORE, true) => "CLEAR / STORE, transient",
-        (L::CLEAR, S::DONT_CARE, false) => "CLEAR / DONT_CARE",
-        (L::CLEAR, S::DONT_CARE, true) => "CLEAR / DONT_CARE, transient",
-        (L::LOAD, S::STORE, false) => "LOAD / STORE",
-        (L::LOAD, S::STORE, true) => "LOAD / STORE, transient",
-        (L::LOAD, S::DONT_CARE, false) => "LOAD / DONT_CARE",
-        (L::LOAD, S::DONT_CARE, true) => "LOAD / DONT_CARE, transient",
-        (L::DONT_CARE, S::STORE, false) => "DONT_CARE / STORE",
-        (L::DONT_CARE, S::STORE, true) => "DONT_CARE / STORE, transient",
-        (L::DONT_CARE, S::DONT_CARE, false) => "DONT_CARE / DONT_CARE",
-        (L::DONT_CARE, S::DONT_CARE, true) => "DONT_CARE / DONT_CARE, transient",
-        _ => "other load/store ops",
+        (L::Clear, S::Store, false) => "CLEAR / STORE",
+        (L::Clear, S::Store, true) => "CLEAR / STORE, transient",
+        (L::Clear, S::DontCare, false) => "CLEAR / DONT_CARE",
+        (L::Clear, S::DontCare, true) => "CLEAR / DONT_CARE, transient",
+        (L::Load, S::Store, false) => "LOAD / STORE",
+        (L::Load, S::Store, true) => "LOAD / STORE, transient",
+        (L::Load, S::DontCare, false) => "LOAD / DONT_CARE",
+        (L::Load, S::DontCare, true) => "LOAD / DONT_CARE, transient",
+        (L::DontCare, S::Store, false) => "DONT_CARE / STORE",
+        (L::DontCare, S::Store, true) => "DONT_CARE / STORE, transient",
+        (L::DontCare, S::DontCare, false) => "DONT_CARE / DONT_CARE",
+        (L::DontCare, S::DontCare, true) => "DONT_CARE / DONT_CARE, transient",
     }
 }
 
@@ -443,8 +430,8 @@ mod tests {
                 sync_fault: None,
                 depth_format,
             };
-            let d32 = of_plan(&plan(vk::Format::D32_SFLOAT), W, H);
-            let d16 = of_plan(&plan(vk::Format::D16_UNORM), W, H);
+            let d32 = of_plan(&plan(DepthFormat::D32Sfloat), W, H);
+            let d16 = of_plan(&plan(DepthFormat::D16Unorm), W, H);
             assert_eq!(d32, t(PassKind::Baseline, s), "D32 is the assumed table's");
             let depth = |t: &Traffic| t.rows("depth").map(|a| a.stored).sum::<u64>();
             let px = u64::from(W * H) * u64::from(s);

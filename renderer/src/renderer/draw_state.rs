@@ -29,7 +29,7 @@ pub(super) fn main_target(plan: Plan, set: &PassSet) -> PipelineTarget {
     match plan.kind {
         PassKind::Dynamic => PipelineTarget::Dynamic {
             colour: COLOUR_FORMAT,
-            depth: plan.depth_format,
+            depth: conv::depth_format(plan.depth_format),
         },
         _ => PipelineTarget::RenderPass {
             pass: set.objects.main,

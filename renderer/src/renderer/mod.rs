@@ -6,17 +6,17 @@
 use crate::chunk::{pieces, thread_ranges};
 use crate::commands::{self, QUERIES};
 use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
+use crate::conv::{self, COLOUR_FORMAT};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
+use crate::mesh_state::{DepthTest, MeshState};
 use crate::pass::PassKind;
-use crate::pipeline::{
-    create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
-};
+use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
     plan_floor, record_floor, record_parallel, DrawContext, Inheritance, Redraw, Worker,
     FRAMES_IN_FLIGHT,
 };
-use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
+use crate::render_pass::{create_render_passes, PassSet, Plan};
 use crate::sample_count::SampleCount;
 use crate::scene::Scene;
 use crate::target::Target;
@@ -575,7 +575,7 @@ impl Renderer {
         let inheritance = match cfg.pass {
             PassKind::Dynamic => Inheritance::Dynamic {
                 colour: COLOUR_FORMAT,
-                depth: target.plan.depth_format,
+                depth: conv::depth_format(target.plan.depth_format),
                 samples: cfg.samples,
             },
             _ => Inheritance::RenderPass {
