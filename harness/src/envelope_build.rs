@@ -88,8 +88,8 @@ pub fn variations() -> Vec<Variation> {
 /// `cfg` under variation `v`.
 pub fn apply(cfg: &RenderConfig, v: Variation) -> RenderConfig {
     let mut c = cfg.clone();
-    c.subpixel_jitter = v.jitter;
-    c.texel_offset = v.texel;
+    c.variation.subpixel_jitter = v.jitter;
+    c.variation.texel_offset = v.texel;
     if v.lod_milli != 0 {
         c.texture_override = Some(TextureOverride {
             filter: TextureFilter::AsFile,
@@ -404,7 +404,7 @@ pub fn derive(
         (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
         cfg.samples = SampleCount::X1;
         cfg.pass = vkgate_renderer::PassKind::Tiled;
-        cfg.draw_ids = true;
+        cfg.variation.draw_ids = true;
         let coverage = renderer
             .render(id, &cfg)
             .map_err(|e| format!("{}: coverage pass: {e}", case.name))?;

@@ -10,7 +10,7 @@ use vkgate::compare;
 use vkgate::suite::{Camera as SuiteCamera, Suite};
 use vkgate_renderer::scene::Scene;
 use vkgate_renderer::{
-    Camera, DeviceChoice, PassKind, RenderConfig, Renderer, SampleCount, Validation,
+    Camera, DeviceChoice, Fault, PassKind, RenderConfig, Renderer, SampleCount, Validation,
 };
 
 const POISON: [u8; 4] = [255, 0, 255, 255];
@@ -51,7 +51,7 @@ fn poisoned_dont_care_without_background_is_caught() {
             .expect("dont-care")
             .pictures
             .remove(0);
-        cfg.dont_care_poison = Some(POISON);
+        cfg.faults = vec![Fault::DontCarePoison(POISON)];
         let poisoned = renderer
             .render(id, &cfg)
             .expect("poisoned dont-care")

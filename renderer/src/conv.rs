@@ -62,7 +62,6 @@ pub(crate) fn compare_op(depth: DepthTest) -> vk::CompareOp {
 pub(crate) fn cull(culling: Culling) -> (vk::CullModeFlags, vk::FrontFace) {
     match culling {
         Culling::None => (vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE),
-        Culling::Back => (vk::CullModeFlags::BACK, vk::FrontFace::COUNTER_CLOCKWISE),
         Culling::BackWrongFrontFace => (vk::CullModeFlags::BACK, vk::FrontFace::CLOCKWISE),
     }
 }

@@ -34,12 +34,11 @@ pub use caps::{canonical_driver_name, DeviceInfo};
 pub use context::{CreatedObjects, DeviceChoice, DeviceOptions, Instance, Validation};
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
-pub use mesh_state::{Culling, DepthTest, MeshState};
 pub use pass::PassKind;
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;
 pub use renderer::{
-    Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId, SrgbFault,
+    Fault, Frame, FrameTimings, Recorder, RenderConfig, Renderer, SceneId, SrgbFault, Variation,
 };
 pub use sample_count::{InvalidSampleCount, SampleCount};

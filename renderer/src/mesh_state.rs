@@ -3,7 +3,8 @@
 //! turns it into Vulkan state through `conv`) so that `conv` can map it
 //! without importing what imports `conv`.
 
-/// The fixed state of a mesh pipeline that a case or an injected fault sets.
+/// The fixed state of a mesh pipeline: the default, the `slow-gpu`
+/// redraws' or one that a fault sets.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct MeshState {
     pub depth: DepthTest,
@@ -33,8 +34,6 @@ pub enum Culling {
     /// None: photogrammetric meshes do not promise a consistent winding.
     #[default]
     None,
-    /// Back faces, with counter-clockwise front faces (glTF's convention).
-    Back,
     /// Injected fault: back-face culling with the front face taken as
     /// clockwise, so the faces towards the camera are the ones culled.
     BackWrongFrontFace,

@@ -1,10 +1,10 @@
 //! What to render: one configuration of a frame (size, threads, samples,
-//! pass, camera, the faults and variations a case may inject), as plain
-//! data the renderer reads.
+//! pass, camera, the envelope's variations and the faults a case may
+//! inject), as plain data the renderer reads.
 
 use crate::camera::Camera;
-use crate::mesh_state::MeshState;
 use crate::pass::PassKind;
+use crate::render_pass::SyncFault;
 use crate::sample_count::SampleCount;
 use glam::Mat4;
 use std::time::Duration;
@@ -32,56 +32,97 @@ pub struct RenderConfig {
     /// sRGB-encoded clear colour (stored as the linear value the attachment
     /// encodes back to these bytes).
     pub clear: [u8; 4],
-    /// `dont-care` only: poison the colour attachment through an earlier
-    /// pass and leave out the background draw — a deliberately wrong variant
-    /// that the reference and equivalence checks must catch.
-    pub dont_care_poison: Option<[u8; 4]>,
     pub recorder: Recorder,
     /// Replaces the materials' texture filtering (accuracy measurements).
     pub texture_override: Option<crate::gpu_scene::TextureOverride>,
-    /// A dependency left out on purpose (synchronisation self-tests only).
-    #[doc(hidden)]
-    pub sync_fault: Option<crate::render_pass::SyncFault>,
     /// How long the host waits for one frame before giving up.
     pub frame_timeout: Duration,
-    /// The `slow-gpu` fault, for calibrating the timing gate: a fraction P
-    /// in (0, 1] of the draws (every one whose index × P crosses an integer,
-    /// spread over the mesh) is drawn a second time, after each recording
+    /// Envelope variations of the blessing device: none in a case.
+    pub variation: Variation,
+    /// Deliberate faults, applied in order: where two set the same thing
+    /// (two depth tests, two `slow-gpu` fractions) the later one wins.
+    /// Empty draws the configuration correctly.
+    pub faults: Vec<Fault>,
+}
+
+/// The envelope's variations of a configuration: legal freedoms of a
+/// driver (sub-pixel and sub-texel precision) that the blessing device
+/// sweeps to bound what a correct picture may be, and the coverage pass of
+/// derived MSAA envelopes; never a case's own setting.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Variation {
+    /// The whole picture shifted by this many pixels (sub-pixel vertex
+    /// precision, sample positions).
+    pub subpixel_jitter: [f32; 2],
+    /// Every texture coordinate moved by this many texels of the level
+    /// sampled (sub-texel precision).
+    pub texel_offset: [f32; 2],
+    /// Every draw in a flat colour of its index instead of its texture.
+    pub draw_ids: bool,
+}
+
+/// One deliberate fault of a render: a wrong picture that the checks must
+/// catch, extra GPU work the timing gate must see, or a failure at the
+/// submission that the runner's crash and timeout paths must meet. One
+/// list of them ([`RenderConfig::faults`]) is every fault a render has.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// `dont-care` only: the colour attachment poisoned with this colour
+    /// through an earlier pass and the background draw left out — a
+    /// deliberately wrong variant that the reference and equivalence
+    /// checks must catch.
+    DontCarePoison([u8; 4]),
+    /// The texture's V coordinate flipped in the fragment shader.
+    FlipV,
+    /// The draw in the middle of the draw order left out.
+    DropMiddleDraw,
+    /// The last recording thread's secondary recorded but not executed, so
+    /// its range of draws is missing. Only with more than one thread (at
+    /// one thread nothing would be drawn), so that the equivalence check
+    /// across thread counts must catch it.
+    DropLastSecondary,
+    /// The mesh's colour reaches the sRGB attachment without its encode,
+    /// or encoded twice.
+    Srgb(SrgbFault),
+    /// The first and the last material draw with each other's texture.
+    SwapMaterials,
+    /// No depth test, so the draw order decides.
+    DepthOff,
+    /// GREATER with depth cleared to 0, so the farthest surface wins (a
+    /// reversed-Z convention applied halfway).
+    DepthReversed,
+    /// Back-face culling with the front face taken as clockwise, so the
+    /// faces towards the camera are the ones culled.
+    CullWrongFace,
+    /// `slow-gpu`, for calibrating the timing gate: a fraction P in (0, 1]
+    /// of the draws (every one whose index × P crosses an integer, spread
+    /// over the mesh) is drawn a second time, after each recording
     /// thread's own draws, with a mesh pipeline whose depth test is
     /// LESS_OR_EQUAL (depth write on, colour writes on). The redrawn
     /// fragments win exactly where the first draw won, with the same depth
     /// and colour, so the picture is bit-identical (wherever no two
     /// fragments of a sample have exactly equal depth) while the GPU does
-    /// the work again. `None`: no redraws.
-    pub slow_gpu: Option<f32>,
-    /// A deliberately wrong variant: the last recording thread's secondary
-    /// is recorded but not executed, so its range of draws is missing. Only
-    /// with more than one thread (at one thread nothing would be drawn), so
-    /// that the equivalence check across thread counts must catch it.
-    pub drop_last_secondary: bool,
-    /// Envelope variations of the blessing device (legal freedoms, never a
-    /// case's own setting): the whole picture shifted by this many pixels
-    /// (sub-pixel vertex precision, sample positions)...
-    pub subpixel_jitter: [f32; 2],
-    /// ...and every texture coordinate moved by this many texels of the
-    /// level sampled (sub-texel precision).
-    pub texel_offset: [f32; 2],
-    /// Injected fault: texture V flipped in the fragment shader.
-    pub flip_v: bool,
-    /// Injected fault: the draw in the middle of the draw order is left out.
-    pub drop_middle_draw: bool,
-    /// The coverage pass of derived MSAA envelopes: every draw in a flat
-    /// colour of its index instead of its texture.
-    pub draw_ids: bool,
-    /// The mesh pipeline's depth test and culling: a fixture's culling, or
-    /// an injected fault.
-    pub mesh_state: MeshState,
-    /// Injected fault: the mesh's colour reaches the sRGB attachment
-    /// without its encode, or encoded twice.
-    pub srgb_fault: Option<SrgbFault>,
-    /// Injected fault: the first and the last material draw with each
-    /// other's texture.
-    pub swap_materials: bool,
+    /// the work again.
+    SlowGpu(f32),
+    /// The render's `vkQueueSubmit` reports `VK_ERROR_DEVICE_LOST` (at the
+    /// ash call boundary, so that the runner's crash path runs through real
+    /// result mapping).
+    DeviceLostOnSubmit,
+    /// The render waits on a timeline value that is never signalled: a
+    /// host wait, with the GPU idle.
+    WaitForever,
+    /// The render's `vkQueueSubmit` makes the GPU wait (a wait semaphore of
+    /// the submission) on a timeline value that is never signalled, so the
+    /// queue is really blocked. The host's wait on the frame then runs into
+    /// [`RenderConfig::frame_timeout`] and the render fails with
+    /// `RenderError::Timeout`; the renderer is wedged after it. Refused at
+    /// submission on targets without a timeline semaphore.
+    GpuHang,
+    /// A dependency of the render passes left out on purpose, so that a
+    /// test can prove synchronisation validation sees the hazard it guards
+    /// against.
+    #[doc(hidden)]
+    MissingDependency(SyncFault),
 }
 
 /// How an injected fault mistreats the sRGB encode of the mesh's colour.
@@ -110,21 +151,11 @@ impl RenderConfig {
             warmup: 0,
             frames: 1,
             clear: [40, 44, 52, 255],
-            dont_care_poison: None,
-            sync_fault: None,
             recorder: Recorder::default(),
             texture_override: None,
             frame_timeout: Duration::from_secs(60),
-            slow_gpu: None,
-            drop_last_secondary: false,
-            subpixel_jitter: [0.0, 0.0],
-            texel_offset: [0.0, 0.0],
-            flip_v: false,
-            drop_middle_draw: false,
-            draw_ids: false,
-            mesh_state: MeshState::default(),
-            srgb_fault: None,
-            swap_materials: false,
+            variation: Variation::default(),
+            faults: vec![],
         }
     }
 }

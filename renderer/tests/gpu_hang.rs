@@ -1,4 +1,4 @@
-//! `InjectedFault::GpuHang`: the render's submission waits on the GPU for a
+//! `Fault::GpuHang`: the render's submission waits on the GPU for a
 //! timeline value that nothing signals, so the queue really is blocked (not
 //! just the host, as with `WaitForever`). The host's frame wait times out,
 //! the renderer is wedged, and dropping it neither hangs nor destroys what
@@ -11,7 +11,7 @@ mod common;
 
 use common::{assert_no_validation_errors, checker_scene, renderer};
 use std::time::{Duration, Instant};
-use vkgate_renderer::{InjectedFault, RenderConfig, RenderError, Renderer};
+use vkgate_renderer::{Fault, RenderConfig, RenderError, Renderer};
 
 /// Drops `r` on another thread and fails (rather than hangs) if that takes
 /// longer than `limit`.
@@ -39,9 +39,10 @@ fn gpu_hang_times_out_wedges_and_drops_promptly_without_destroying_in_use_object
     assert!(!r.is_wedged());
     assert_no_validation_errors(&r, "render before the fault");
 
-    r.inject(InjectedFault::GpuHang);
+    let mut hung = cfg.clone();
+    hung.faults.push(Fault::GpuHang);
     let start = Instant::now();
-    match r.render(id, &cfg) {
+    match r.render(id, &hung) {
         Err(RenderError::Timeout(what)) => {
             assert!(what.contains("readback"), "timed out waiting for {what}")
         }

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{assert_no_validation_errors, diff, load_scene, renderer};
-use vkgate_renderer::{Camera, PassKind, RenderConfig, RenderError, SampleCount};
+use vkgate_renderer::{Camera, Fault, PassKind, RenderConfig, RenderError, SampleCount};
 
 /// Triangles per draw, so that even the 12-triangle box has several draws
 /// for the fraction to pick from.
@@ -40,7 +40,7 @@ fn slow_gpu_leaves_the_picture_bit_identical() {
                     };
                     let plain = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
                     assert_no_validation_errors(&r, &what);
-                    cfg.slow_gpu = Some(0.5);
+                    cfg.faults = vec![Fault::SlowGpu(0.5)];
                     let slow = r
                         .render(id, &cfg)
                         .unwrap_or_else(|e| panic!("{what} slow-gpu: {e}"));
@@ -68,7 +68,7 @@ fn slow_gpu_fraction_outside_0_1_is_an_input_error() {
     let id = r.load(&common::checker_scene()).expect("upload");
     for p in [0.0, -0.5, 1.5, f32::NAN] {
         let mut cfg = RenderConfig::new(16, 16);
-        cfg.slow_gpu = Some(p);
+        cfg.faults = vec![Fault::SlowGpu(p)];
         match r.render(id, &cfg) {
             Err(RenderError::Input(m)) => assert!(m.contains("slow-gpu"), "{m}"),
             other => panic!("slow-gpu {p} gave {:?}", other.map(|_| ())),
@@ -76,7 +76,7 @@ fn slow_gpu_fraction_outside_0_1_is_an_input_error() {
     }
     // P = 1 redraws everything and is accepted.
     let mut cfg = RenderConfig::new(16, 16);
-    cfg.slow_gpu = Some(1.0);
+    cfg.faults = vec![Fault::SlowGpu(1.0)];
     r.render(id, &cfg).expect("slow-gpu 1.0");
     assert_no_validation_errors(&r, "slow-gpu 1.0");
 }

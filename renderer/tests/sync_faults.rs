@@ -6,7 +6,7 @@
 
 mod common;
 
-use vkgate_renderer::{PassKind, RenderConfig, SampleCount, SyncFault};
+use vkgate_renderer::{Fault, PassKind, RenderConfig, SampleCount, SyncFault};
 
 #[test]
 fn synchronisation_validation_sees_each_dependency_left_out() {
@@ -22,7 +22,7 @@ fn synchronisation_validation_sees_each_dependency_left_out() {
             let mut cfg = RenderConfig::new(64, 48);
             cfg.samples = samples;
             cfg.pass = pass;
-            cfg.sync_fault = Some(fault);
+            cfg.faults = vec![Fault::MissingDependency(fault)];
             let _ = r.render(scene, &cfg);
             let errors = r.take_validation_errors();
             assert!(
@@ -30,7 +30,7 @@ fn synchronisation_validation_sees_each_dependency_left_out() {
                 "{pass} x{samples} without its {fault:?} dependency raised no hazard: {errors:#?}"
             );
             // And the intact configuration stays clean.
-            cfg.sync_fault = None;
+            cfg.faults.clear();
             r.render(scene, &cfg).expect("render");
             let errors = r.take_validation_errors();
             assert!(errors.is_empty(), "{pass} x{samples}: {errors:#?}");

@@ -10,7 +10,7 @@ mod common;
 use common::{assert_no_validation_errors, diff, load_scene, renderer};
 use std::collections::{BTreeMap, BTreeSet};
 use vkgate_renderer::{
-    Camera, DeviceChoice, DeviceOptions, InjectedFault, PassKind, Recorder, RenderConfig, Renderer,
+    Camera, DeviceChoice, DeviceOptions, Fault, PassKind, Recorder, RenderConfig, Renderer,
     SampleCount, ThreadSpan, Validation,
 };
 
@@ -272,7 +272,7 @@ fn pieces_claimed_by_any_thread_give_the_same_picture() {
             cfg.recorder = recorder;
             cfg.pass = PassKind::Tiled;
             cfg.instances = instances.clone();
-            cfg.mesh_state.depth = vkgate_renderer::DepthTest::Off;
+            cfg.faults = vec![Fault::DepthOff];
             cfg.frames = 3;
             let what = format!("{recorder:?}, {threads} threads");
             let frame = r.render(id, &cfg).unwrap_or_else(|e| panic!("{what}: {e}"));
@@ -464,8 +464,9 @@ fn a_frame_that_fails_before_its_wait_leaves_the_reset_to_the_next() {
         cfg.threads = threads;
         cfg.instances = vec![glam::Mat4::IDENTITY; 4];
         r.render(id, &cfg).expect("a first frame");
-        r.inject(InjectedFault::GpuHang);
-        let failed = r.render(id, &cfg);
+        let mut hung = cfg.clone();
+        hung.faults.push(Fault::GpuHang);
+        let failed = r.render(id, &hung);
         assert!(
             failed.is_err(),
             "the injected hang is refused at submission"

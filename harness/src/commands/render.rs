@@ -226,11 +226,6 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     }
     renderer.check_supported(&cfg)?;
     let id = renderer.load_chunked(&scene, per_chunk)?;
-    if let What::Case(case, _) = &what {
-        if let Some(f) = runner::render_config::injected_fault(case) {
-            renderer.inject(f);
-        }
-    }
     let mut frame = renderer.render(id, &cfg)?;
     for i in &injections {
         for p in &mut frame.pictures {

@@ -122,9 +122,6 @@ impl Executor {
             _ => {}
         }
         let (scene, bounds, fresh) = self.scene(case)?;
-        if let Some(f) = render_config::injected_fault(case) {
-            self.renderer.inject(f);
-        }
         let timeout = self.opts.timeout.unwrap_or(case.timeout);
         let mut cfg = render_config::render_config(case, &bounds, self.opts.repeat, timeout);
         for i in &self.opts.inject {

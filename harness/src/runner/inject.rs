@@ -5,7 +5,7 @@
 
 use std::fmt;
 use std::str::FromStr;
-use vkgate_renderer::{Culling, DepthTest, RenderConfig, SampleCount, SrgbFault};
+use vkgate_renderer::{Fault, RenderConfig, SampleCount, SrgbFault};
 
 /// One injected fault.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -163,9 +163,9 @@ impl Injection {
     /// Applies the fault to a case's configuration.
     pub fn apply(&self, cfg: &mut RenderConfig) {
         match *self {
-            Injection::SlowGpu { fraction } => cfg.slow_gpu = Some(fraction),
-            Injection::DropSecondary => cfg.drop_last_secondary = true,
-            Injection::ViewportShift { pixels } => cfg.subpixel_jitter[0] += pixels,
+            Injection::SlowGpu { fraction } => cfg.faults.push(Fault::SlowGpu(fraction)),
+            Injection::DropSecondary => cfg.faults.push(Fault::DropLastSecondary),
+            Injection::ViewportShift { pixels } => cfg.variation.subpixel_jitter[0] += pixels,
             Injection::LodBias { levels } => {
                 cfg.texture_override = Some(vkgate_renderer::TextureOverride {
                     filter: vkgate_renderer::TextureFilter::AsFile,
@@ -178,8 +178,8 @@ impl Injection {
                     lod_bias_milli: 0,
                 })
             }
-            Injection::VFlip => cfg.flip_v = true,
-            Injection::DropDraw => cfg.drop_middle_draw = true,
+            Injection::VFlip => cfg.faults.push(Fault::FlipV),
+            Injection::DropDraw => cfg.faults.push(Fault::DropMiddleDraw),
             Injection::ClearOff { levels } => {
                 for c in &mut cfg.clear[..3] {
                     *c = if *c >= 128 {
@@ -193,17 +193,17 @@ impl Injection {
                 if let Some(at) = first_sample_position(cfg.samples) {
                     // A pixel centre shows what sample 0 saw: the picture
                     // moves by (centre - sample 0).
-                    cfg.subpixel_jitter[0] += 0.5 - at[0];
-                    cfg.subpixel_jitter[1] += 0.5 - at[1];
+                    cfg.variation.subpixel_jitter[0] += 0.5 - at[0];
+                    cfg.variation.subpixel_jitter[1] += 0.5 - at[1];
                     cfg.samples = SampleCount::X1;
                 }
             }
-            Injection::DepthOff => cfg.mesh_state.depth = DepthTest::Off,
-            Injection::DepthReversed => cfg.mesh_state.depth = DepthTest::Reversed,
-            Injection::CullWrongFace => cfg.mesh_state.culling = Culling::BackWrongFrontFace,
-            Injection::SrgbSkip => cfg.srgb_fault = Some(SrgbFault::SkipEncode),
-            Injection::SrgbDouble => cfg.srgb_fault = Some(SrgbFault::EncodeTwice),
-            Injection::MaterialSwap => cfg.swap_materials = true,
+            Injection::DepthOff => cfg.faults.push(Fault::DepthOff),
+            Injection::DepthReversed => cfg.faults.push(Fault::DepthReversed),
+            Injection::CullWrongFace => cfg.faults.push(Fault::CullWrongFace),
+            Injection::SrgbSkip => cfg.faults.push(Fault::Srgb(SrgbFault::SkipEncode)),
+            Injection::SrgbDouble => cfg.faults.push(Fault::Srgb(SrgbFault::EncodeTwice)),
+            Injection::MaterialSwap => cfg.faults.push(Fault::SwapMaterials),
             Injection::Block | Injection::SwapRb => {}
         }
     }

@@ -1,6 +1,6 @@
 //! The one translation of a suite case into what the renderer is asked to
-//! do: which scene (file and draw split), which configuration, which
-//! injected fault. `vkgate run`'s workers, `vkgate render CASE` and `accuracy`
+//! do: which scene (file and draw split), which configuration (the
+//! injected fault of a fault fixture among its faults). `vkgate run`'s workers, `vkgate render CASE` and `accuracy`
 //! all go through here, so that rendering a case by hand
 //! draws the run's picture bit for bit.
 
@@ -8,7 +8,7 @@ use crate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, Grid};
 use std::path::PathBuf;
 use std::time::Duration;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
-use vkgate_renderer::{Camera, InjectedFault, RenderConfig, SampleCount};
+use vkgate_renderer::{Camera, Fault, RenderConfig, SampleCount};
 
 /// How a case's scene is loaded and cut into draws. Cases with equal specs
 /// share one upload.
@@ -197,6 +197,7 @@ pub fn render_config(
     cfg.frames = frames.max(1);
     cfg.warmup = u32::from(cfg.frames > 1);
     cfg.frame_timeout = frame_timeout;
+    cfg.faults.extend(injected_fault(case));
     cfg
 }
 
@@ -208,13 +209,14 @@ pub fn sample_count(case: &Case) -> SampleCount {
     SampleCount::try_from(case.msaa).expect("the manifest admits only 1, 2, 4 and 8 samples")
 }
 
-/// The fault a case injects at the ash call boundary, once its scene is on
-/// the GPU, so that the frame's own submit and wait meet it.
-pub fn injected_fault(case: &Case) -> Option<InjectedFault> {
+/// The fault a fault fixture's case injects at the ash call boundary, so
+/// that the frame's own submit and wait meet it (the scene's upload does
+/// not: the fault is the render's).
+pub fn injected_fault(case: &Case) -> Option<Fault> {
     match case.fixture.source.fault()? {
-        FaultKind::Hang => Some(InjectedFault::WaitForever),
-        FaultKind::GpuHang => Some(InjectedFault::GpuHang),
-        FaultKind::DeviceLost => Some(InjectedFault::DeviceLostOnSubmit),
+        FaultKind::Hang => Some(Fault::WaitForever),
+        FaultKind::GpuHang => Some(Fault::GpuHang),
+        FaultKind::DeviceLost => Some(Fault::DeviceLostOnSubmit),
         _ => None,
     }
 }

@@ -9,7 +9,7 @@ use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
 use crate::conv::{self, COLOUR_FORMAT};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
-use crate::mesh_state::{DepthTest, MeshState};
+use crate::mesh_state::MeshState;
 use crate::pass::PassKind;
 use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
@@ -28,38 +28,21 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-pub use crate::render_config::{Recorder, RenderConfig, SrgbFault};
+pub use crate::render_config::{Fault, Recorder, RenderConfig, SrgbFault, Variation};
 
 use output::process_cpu_time;
 pub use output::{Frame, FrameTimings};
 
 mod draw_state;
+mod faults;
 mod output;
 mod teardown;
-use draw_state::{jitter, main_target, mesh_fragment_flags, redraw_state};
+use draw_state::{jitter, main_target};
+use faults::{Faults, SubmitFault};
 
 /// A loaded scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SceneId(usize);
-
-/// Faults injected at the ash call boundary, so that the runner's crash and
-/// timeout paths run through real result mapping and real waits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum InjectedFault {
-    #[default]
-    None,
-    /// The next render's `vkQueueSubmit` reports `VK_ERROR_DEVICE_LOST`.
-    DeviceLostOnSubmit,
-    /// The next render waits on a timeline value that is never signalled:
-    /// a host wait, with the GPU idle.
-    WaitForever,
-    /// The next render's `vkQueueSubmit` makes the GPU wait (a wait
-    /// semaphore of the submission) on a timeline value that is never
-    /// signalled, so the queue is really blocked. The host's wait on the
-    /// frame then runs into `RenderConfig::frame_timeout` and the render
-    /// fails with `RenderError::Timeout`; the renderer is wedged after it.
-    GpuHang,
-}
 
 struct Slot {
     pool: vk::CommandPool,
@@ -85,8 +68,7 @@ pub struct Renderer {
     value: u64,
     queries: vk::QueryPool,
     frame_index: usize,
-    fault: InjectedFault,
-    /// The timeline semaphore that `InjectedFault::GpuHang` makes the GPU
+    /// The timeline semaphore that `Fault::GpuHang` makes the GPU
     /// wait on and that nothing signals (created on first use).
     hang: vk::Semaphore,
     pub upload_ms: f64,
@@ -147,7 +129,6 @@ impl Renderer {
             value: 0,
             queries: vk::QueryPool::null(),
             frame_index: 0,
-            fault: InjectedFault::None,
             hang: vk::Semaphore::null(),
             upload_ms: 0.0,
         };
@@ -241,10 +222,6 @@ impl Renderer {
             // SAFETY: created just above, never used.
             unsafe { self.dev.raw.destroy_sampler(sampler, None) };
         }
-    }
-
-    pub fn inject(&mut self, fault: InjectedFault) {
-        self.fault = fault;
     }
 
     /// Whether a wait on the GPU timed out or the device was lost. Work
@@ -359,7 +336,7 @@ impl Renderer {
                 "size, threads and frames must be at least 1".into(),
             ));
         }
-        if let Some(p) = cfg.slow_gpu {
+        if let Some(p) = Faults::of(&cfg.faults).slow_gpu {
             // Also refuses NaN.
             if !(p > 0.0 && p <= 1.0) {
                 return Err(RenderError::Input(format!(
@@ -374,18 +351,19 @@ impl Renderer {
     pub fn render(&mut self, id: SceneId, cfg: &RenderConfig) -> Result<Frame> {
         self.refuse_if_wedged()?;
         self.check_supported(cfg)?;
-        let poisoned = cfg.pass == PassKind::DontCare && cfg.dont_care_poison.is_some();
+        let faults = Faults::of(&cfg.faults);
+        let poisoned = cfg.pass == PassKind::DontCare && faults.poison.is_some();
         let plan = Plan {
             kind: cfg.pass,
             samples: cfg.samples,
             poisoned,
-            sync_fault: cfg.sync_fault,
+            sync_fault: faults.sync,
             depth_format: self.dev.depth_format,
         };
         self.ensure_pass(plan)?;
-        self.ensure_mesh(plan, cfg.mesh_state)?;
-        if cfg.slow_gpu.is_some() {
-            self.ensure_mesh(plan, redraw_state(cfg))?;
+        self.ensure_mesh(plan, faults.mesh)?;
+        if faults.slow_gpu.is_some() {
+            self.ensure_mesh(plan, faults.redraw_state())?;
         }
         while self.workers.len() < cfg.threads {
             let w = Worker::new(&self.dev.raw, self.dev.queue_family)?;
@@ -415,7 +393,7 @@ impl Renderer {
                 );
             }
         }
-        if let Some(p) = cfg.slow_gpu {
+        if let Some(p) = faults.slow_gpu {
             let draws = self.chunk_count(id) * cfg.instances.len().max(1);
             let redrawn = (0..draws)
                 .filter(|&i| crate::chunk::slow_gpu_redraws(i, p))
@@ -426,7 +404,7 @@ impl Renderer {
         }
         let result = (|| {
             for i in 0..cfg.warmup + cfg.frames {
-                let (picture, timings) = self.frame(id, cfg, &target)?;
+                let (picture, timings) = self.frame(id, cfg, &faults, &target)?;
                 if i >= cfg.warmup {
                     frame.pictures.push(picture);
                     frame.timings.push(timings);
@@ -552,6 +530,7 @@ impl Renderer {
         &mut self,
         id: SceneId,
         cfg: &RenderConfig,
+        faults: &Faults,
         target: &Target,
     ) -> Result<(RgbaImage, FrameTimings)> {
         let epoch = Instant::now();
@@ -588,7 +567,7 @@ impl Renderer {
         // the one mesh it repeats: four boxes of a 300x300 grid in view).
         let framed = cfg.bounds.as_ref().unwrap_or(&scene.bounds);
         let mut ctx = DrawContext {
-            pipeline: passes.meshes[&cfg.mesh_state],
+            pipeline: passes.meshes[&faults.mesh],
             layout: self.layouts.mesh,
             vertices: scene.vertices.raw,
             indices16: scene.indices16.raw,
@@ -598,22 +577,22 @@ impl Renderer {
             instances: &cfg.instances,
             view_projection: jitter(cfg)
                 * cfg.camera.view_projection(framed, cfg.width, cfg.height),
-            texel_offset: cfg.texel_offset,
-            flags: mesh_fragment_flags(cfg),
+            texel_offset: cfg.variation.texel_offset,
+            flags: faults.fragment_flags,
             untextured: &scene.untextured,
             projection: cfg.camera.projection_params(framed, cfg.width, cfg.height),
             dropped_draw: None,
-            swap_materials: cfg.swap_materials,
-            draw_ids: cfg.draw_ids,
+            swap_materials: faults.swap_materials,
+            draw_ids: cfg.variation.draw_ids,
             extent,
             inheritance,
-            redraw: cfg.slow_gpu.map(|fraction| Redraw {
-                pipeline: passes.meshes[&redraw_state(cfg)],
+            redraw: faults.slow_gpu.map(|fraction| Redraw {
+                pipeline: passes.meshes[&faults.redraw_state()],
                 fraction,
             }),
         };
         let draws = ctx.draw_count();
-        if cfg.drop_middle_draw {
+        if faults.drop_middle_draw {
             ctx.dropped_draw = Some(draws / 2);
         }
         let floor_plans = match cfg.recorder {
@@ -669,7 +648,7 @@ impl Renderer {
         }
         secondaries.extend(recorded.iter().map(|r| r.buffer));
         timings.threads = recorded.into_iter().map(|r| r.span).collect();
-        if cfg.drop_last_secondary && cfg.threads > 1 {
+        if faults.drop_last_secondary && cfg.threads > 1 {
             secondaries.pop();
         }
         let inputs = commands::Primary {
@@ -679,19 +658,19 @@ impl Renderer {
             passes,
             queries: self.queries,
             clear: cfg.clear,
-            clear_depth: cfg.mesh_state.depth.clear_depth(),
-            poison: cfg.dont_care_poison,
+            clear_depth: faults.mesh.depth.clear_depth(),
+            poison: faults.poison,
         };
         commands::primary(&inputs, primary, &secondaries)?;
         commands::readback(dev, readback_cb, target)?;
         timings.primary_ms = primary_start.elapsed().as_secs_f64() * 1e3;
 
         let submit_start = Instant::now();
-        let render_value = self.submit(primary, self.value, "render")?;
-        let done = self.submit(readback_cb, render_value, "readback")?;
+        let render_value = self.submit(primary, self.value, "render", faults.submit)?;
+        let done = self.submit(readback_cb, render_value, "readback", None)?;
         timings.submit_ms = submit_start.elapsed().as_secs_f64() * 1e3;
         let wait_start = Instant::now();
-        if std::mem::take(&mut self.fault) == InjectedFault::WaitForever {
+        if faults.submit == Some(SubmitFault::WaitForever) {
             // A real host wait on a value nobody will signal.
             self.wait_value(
                 u64::MAX,
@@ -755,19 +734,23 @@ impl Renderer {
     }
 
     /// Submits `cb` waiting for timeline value `wait`; returns the value it
-    /// signals.
-    fn submit(&mut self, cb: vk::CommandBuffer, wait: u64, what: &'static str) -> Result<u64> {
+    /// signals. `fault` strikes the render submission.
+    fn submit(
+        &mut self,
+        cb: vk::CommandBuffer,
+        wait: u64,
+        what: &'static str,
+        fault: Option<SubmitFault>,
+    ) -> Result<u64> {
         let signal = self.value + 1;
-        if self.fault == InjectedFault::DeviceLostOnSubmit {
-            self.fault = InjectedFault::None;
+        if what == "render" && fault == Some(SubmitFault::DeviceLost) {
             return Err(RenderError::vk(
                 "vkQueueSubmit",
                 vk::Result::ERROR_DEVICE_LOST,
             ));
         }
         let mut extra = vec![];
-        if what == "render" && self.fault == InjectedFault::GpuHang {
-            self.fault = InjectedFault::None;
+        if what == "render" && fault == Some(SubmitFault::GpuHang) {
             if !self.sync.is_timeline() {
                 return Err(RenderError::NotSupported(
                     "an injected GPU hang waits on a timeline semaphore, which this target lacks"
@@ -798,7 +781,7 @@ impl Renderer {
         Ok(signal)
     }
 
-    /// The never-signalled semaphore of `InjectedFault::GpuHang`.
+    /// The never-signalled semaphore of `Fault::GpuHang`.
     fn hang_semaphore(&mut self) -> Result<vk::Semaphore> {
         if self.hang == vk::Semaphore::null() {
             let mut type_info = vk::SemaphoreTypeCreateInfo::default()
@@ -879,7 +862,7 @@ impl Uploader for Renderer {
             dev.end_command_buffer(cb)
                 .map_err(vk_err("vkEndCommandBuffer"))?;
         }
-        let value = self.submit(cb, self.value, "upload")?;
+        let value = self.submit(cb, self.value, "upload", None)?;
         self.wait_value(value, Duration::from_secs(120), "the scene upload")
     }
 }
