@@ -36,9 +36,11 @@ pub use output::{Frame, FrameTimings};
 mod draw_state;
 mod faults;
 mod output;
+mod submit;
 mod teardown;
 use draw_state::{jitter, main_target};
 use faults::{Faults, SubmitFault};
+use submit::Submission;
 
 /// A loaded scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -666,8 +668,11 @@ impl Renderer {
         timings.primary_ms = primary_start.elapsed().as_secs_f64() * 1e3;
 
         let submit_start = Instant::now();
-        let render_value = self.submit(primary, self.value, "render", faults.submit)?;
-        let done = self.submit(readback_cb, render_value, "readback", None)?;
+        let render = Submission::Render {
+            fault: faults.submit,
+        };
+        let render_value = self.submit(primary, self.value, render)?;
+        let done = self.submit(readback_cb, render_value, Submission::Readback)?;
         timings.submit_ms = submit_start.elapsed().as_secs_f64() * 1e3;
         let wait_start = Instant::now();
         if faults.submit == Some(SubmitFault::WaitForever) {
@@ -731,68 +736,6 @@ impl Renderer {
         workers
             .iter_mut()
             .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ()))
-    }
-
-    /// Submits `cb` waiting for timeline value `wait`; returns the value it
-    /// signals. `fault` strikes the render submission.
-    fn submit(
-        &mut self,
-        cb: vk::CommandBuffer,
-        wait: u64,
-        what: &'static str,
-        fault: Option<SubmitFault>,
-    ) -> Result<u64> {
-        let signal = self.value + 1;
-        if what == "render" && fault == Some(SubmitFault::DeviceLost) {
-            return Err(RenderError::vk(
-                "vkQueueSubmit",
-                vk::Result::ERROR_DEVICE_LOST,
-            ));
-        }
-        let mut extra = vec![];
-        if what == "render" && fault == Some(SubmitFault::GpuHang) {
-            if !self.sync.is_timeline() {
-                return Err(RenderError::NotSupported(
-                    "an injected GPU hang waits on a timeline semaphore, which this target lacks"
-                        .into(),
-                ));
-            }
-            // The GPU waits, before any of the frame's commands, on value 1
-            // of a semaphore that nothing ever signals.
-            extra.push((self.hang_semaphore()?, 1));
-        }
-        debug_assert_eq!(wait + 1, signal, "submissions are chained in order");
-        let submitted = self.sync.submit(
-            &self.dev,
-            cb,
-            signal,
-            &extra,
-            if what == "render" {
-                "vkQueueSubmit (render)"
-            } else {
-                "vkQueueSubmit (readback)"
-            },
-        );
-        if let Err(e) = &submitted {
-            self.wedge_on(e);
-        }
-        submitted?;
-        self.value = signal;
-        Ok(signal)
-    }
-
-    /// The never-signalled semaphore of `Fault::GpuHang`.
-    fn hang_semaphore(&mut self) -> Result<vk::Semaphore> {
-        if self.hang == vk::Semaphore::null() {
-            let mut type_info = vk::SemaphoreTypeCreateInfo::default()
-                .semaphore_type(vk::SemaphoreType::TIMELINE)
-                .initial_value(0);
-            let info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
-            // SAFETY: valid create info; destroyed in Drop (leaked when wedged).
-            self.hang = unsafe { self.dev.raw.create_semaphore(&info, None) }
-                .map_err(vk_err("vkCreateSemaphore"))?;
-        }
-        Ok(self.hang)
     }
 
     fn read_timestamps(
@@ -862,7 +805,7 @@ impl Uploader for Renderer {
             dev.end_command_buffer(cb)
                 .map_err(vk_err("vkEndCommandBuffer"))?;
         }
-        let value = self.submit(cb, self.value, "upload", None)?;
+        let value = self.submit(cb, self.value, Submission::Upload)?;
         self.wait_value(value, Duration::from_secs(120), "the scene upload")
     }
 }
