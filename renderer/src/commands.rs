@@ -19,12 +19,8 @@ use crate::pipeline::Layouts;
 use crate::record::{begin_secondary, set_viewport, Inheritance};
 use crate::render_pass::{PassId, PassSet, Plan, Role};
 use crate::target::Target;
+use crate::timestamps::{Stamp, QUERIES};
 use ash::vk;
-
-/// Timestamp queries per frame: before the clear (0), before the pass (1),
-/// after the pass (2), after the resolve (3), after the post pass (4) and at
-/// the end (5).
-pub(crate) const QUERIES: u32 = 6;
 
 /// Records the `dont-care` background: a secondary that draws the clear
 /// colour over every pixel.
@@ -102,7 +98,8 @@ impl Clears {
 
 /// Records the frame's primary: the global barrier, `load`'s clear, the
 /// poison pre-pass, the pass executing `secondaries`, the separate resolve
-/// and the post pass, with a timestamp between the steps.
+/// and the post pass, with a timestamp between the steps (the stamps of
+/// `timestamps`).
 pub(crate) fn primary(
     p: &Primary<'_>,
     cb: vk::CommandBuffer,
@@ -132,10 +129,10 @@ pub(crate) fn primary(
         },
     };
     let q = p.queries;
-    let ts = |i: u32, stage| {
+    let ts = |stamp: Stamp| {
         if q != vk::QueryPool::null() {
             // SAFETY: `cb` is recording; the query was reset this frame.
-            unsafe { dev.cmd_write_timestamp(cb, stage, q, i) };
+            unsafe { dev.cmd_write_timestamp(cb, stamp.stage(), q, stamp.query()) };
         }
     };
     let colour_image = t.msaa.as_ref().unwrap_or(&t.resolved);
@@ -162,25 +159,25 @@ pub(crate) fn primary(
         if q != vk::QueryPool::null() {
             dev.cmd_reset_query_pool(cb, q, 0, QUERIES);
         }
-        ts(0, vk::PipelineStageFlags::TOP_OF_PIPE);
+        ts(Stamp::Start);
         if t.plan.kind == PassKind::Load {
             load_clear(dev, cb, colour_image.raw, clear);
         }
         if let (true, Some(poison)) = (t.plan.poisoned, p.poison) {
             poison_pre_pass(dev, cb, p.passes, t, area, poison);
         }
-        ts(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::BeforePass);
         pass(p.dev, p.layouts, cb, t, p.passes, secondaries, clears, area);
-        ts(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterPass);
         if t.plan.resolves_outside() {
             resolve(dev, cb, t);
         }
-        ts(3, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterResolve);
         if t.plan.kind == PassKind::TwoPass {
             post_pass(dev, p.layouts, cb, t, p.passes, clears, area);
         }
-        ts(4, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-        ts(5, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterPost);
+        ts(Stamp::End);
         dev.end_command_buffer(cb)
             .map_err(vk_err("vkEndCommandBuffer"))
     }

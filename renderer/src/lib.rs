@@ -27,6 +27,7 @@ mod renderer;
 mod sample_count;
 pub mod scene;
 mod target;
+mod timestamps;
 pub mod traffic;
 
 pub use camera::Camera;

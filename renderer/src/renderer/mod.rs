@@ -4,7 +4,7 @@
 //! device idle (except in teardown).
 
 use crate::chunk::{pieces, thread_ranges};
-use crate::commands::{self, QUERIES};
+use crate::commands;
 use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
 use crate::conv::{self, COLOUR_FORMAT};
 use crate::error::{vk_err, RenderError, Result};
@@ -20,6 +20,7 @@ use crate::render_pass::{create_render_passes, PassSet, Plan};
 use crate::sample_count::SampleCount;
 use crate::scene::Scene;
 use crate::target::Target;
+use crate::timestamps::{self, QUERIES};
 use crate::DeviceInfo;
 use ash::vk;
 use glam::Mat4;
@@ -697,7 +698,7 @@ impl Renderer {
         let picture = RgbaImage::from_raw(cfg.width, cfg.height, bytes)
             .ok_or_else(|| RenderError::Internal("readback size mismatch".into()))?;
         timings.readback_ms = rb_start.elapsed().as_secs_f64() * 1e3;
-        self.read_timestamps(cfg, target, &mut timings)?;
+        self.read_timestamps(target, &mut timings)?;
         timings.frame_ms = epoch.elapsed().as_secs_f64() * 1e3;
         if let (Some(a), Some(b)) = (cpu_start, process_cpu_time()) {
             // Less what the idle recording threads spun (waiting, not work;
@@ -738,12 +739,9 @@ impl Renderer {
             .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ()))
     }
 
-    fn read_timestamps(
-        &self,
-        cfg: &RenderConfig,
-        t: &Target,
-        timings: &mut FrameTimings,
-    ) -> Result<()> {
+    /// The frame's GPU time and segments, from its timestamps (see
+    /// `timestamps`), where the queue has them.
+    fn read_timestamps(&self, t: &Target, timings: &mut FrameTimings) -> Result<()> {
         if self.queries == vk::QueryPool::null() {
             return Ok(());
         }
@@ -758,26 +756,15 @@ impl Renderer {
             )
         }
         .map_err(vk_err("vkGetQueryPoolResults"))?;
-        let bits = self.dev.info.timestamp_valid_bits;
-        let mask = if bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << bits) - 1
-        };
-        let period = self.dev.info.timestamp_period_ns as f64;
-        let ms = |a: usize, b: usize| {
-            ((data[b] & mask).wrapping_sub(data[a] & mask) & mask) as f64 * period / 1e6
-        };
-        timings.gpu_ms = Some(ms(0, 5));
-        let mut seg = |name: &str, a, b, has: bool| {
-            if has {
-                timings.gpu_segments.push((name.to_string(), ms(a, b)));
-            }
-        };
-        seg("clear", 0, 1, cfg.pass == PassKind::Load);
-        seg("pass", 1, 2, true);
-        seg("resolve", 2, 3, t.plan.resolves_outside());
-        seg("post", 3, 4, cfg.pass == PassKind::TwoPass);
+        let info = &self.dev.info;
+        let (gpu_ms, segments) = timestamps::decode(
+            &data,
+            info.timestamp_valid_bits,
+            info.timestamp_period_ns,
+            &t.plan,
+        );
+        timings.gpu_ms = Some(gpu_ms);
+        timings.gpu_segments = segments;
         Ok(())
     }
 }

@@ -26,7 +26,9 @@ pub struct FrameTimings {
     pub frame_ms: f64,
     /// GPU time of the frame's work from timestamps, when the queue has them.
     pub gpu_ms: Option<f64>,
-    /// clear, pass, resolve, post (those the configuration has).
+    /// The spans of the frame's timestamps that the configuration has, in
+    /// this order: clear, pass, resolve, post (the renderer's `timestamps`
+    /// table says what each measures).
     pub gpu_segments: Vec<(String, f64)>,
     /// Process CPU time over wall time during the frame (1.0 = one core
     /// busy), less the time idle recording threads spent spinning for the
