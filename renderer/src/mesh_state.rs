@@ -6,14 +6,14 @@
 /// The fixed state of a mesh pipeline: the default, the `slow-gpu`
 /// redraws' or one that a fault sets.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct MeshState {
+pub(crate) struct MeshState {
     pub depth: DepthTest,
     pub culling: Culling,
 }
 
 /// The mesh's depth test.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum DepthTest {
+pub(crate) enum DepthTest {
     /// LESS with depth cleared to 1: the nearest surface wins.
     #[default]
     Less,
@@ -30,7 +30,7 @@ pub enum DepthTest {
 
 /// Which triangles the mesh pipeline culls.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Culling {
+pub(crate) enum Culling {
     /// None: photogrammetric meshes do not promise a consistent winding.
     #[default]
     None,
