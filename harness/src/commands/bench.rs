@@ -4,14 +4,36 @@ use super::run::run_options;
 use super::run::RunArgs;
 use super::ProfileArgs;
 use super::{CliResult, CommandError};
-use crate::runner::Runner;
-use crate::suite::Suite;
+use crate::gate::inputs::Inputs;
+use crate::gate::runner::Runner;
+use crate::gate::suite::Suite;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
 
+/// Reproduces Table 2 of the paper vkgate started from (render time per recording thread count) on the draw-heavy fixture (threads
+/// capped at the machine's cores), validation off, one case at a time.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// The bench suite (default fixtures/bench.toml).
+    pub suite: Option<PathBuf>,
+    /// Timed frames per case.
+    #[arg(long, default_value_t = 20)]
+    pub repeat: u32,
+    /// Device: index, canonical driver name (lavapipe, nvidia, …) or name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Results folder (default: results/run-<date>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub profile: ProfileArgs,
+    #[command(flatten)]
+    pub extra: BenchExtras,
+}
+
 /// What `vkgate bench` measures beside Table 2.
-#[derive(Args, Debug, Default)]
+#[derive(Args, Debug, Default, Clone)]
 pub struct BenchExtras {
     /// Also measure the floor of a draw's cost: the suite's one-thread case
     /// recorded from calls planned beforehand (the same push constants and
@@ -37,14 +59,15 @@ pub struct BenchExtras {
     pub no_interleaved: bool,
 }
 
-pub(crate) fn bench(
-    suite: Option<PathBuf>,
-    repeat: u32,
-    device: Option<String>,
-    out: Option<PathBuf>,
-    profile: ProfileArgs,
-    extra: BenchExtras,
-) -> CliResult {
+pub(crate) fn bench(a: BenchArgs, inputs: &Inputs) -> CliResult {
+    let BenchArgs {
+        suite,
+        repeat,
+        device,
+        out,
+        profile,
+        extra,
+    } = a;
     let mut a = RunArgs::default_args();
     a.select.profile = profile;
     a.select.args = vec![suite
@@ -56,7 +79,7 @@ pub(crate) fn bench(
     a.repeat = repeat.max(3);
     a.reruns = 0;
     a.no_validation = true; // timed cases run with validation off
-    let mut opts = run_options(&a)?;
+    let mut opts = run_options(&a, inputs)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let suite = Suite::load(&opts.suite)?;
     let over: Vec<String> = suite
@@ -74,14 +97,15 @@ pub(crate) fn bench(
     opts.skips = over;
     opts.exact = true;
     let runner = Runner::prepare(opts)?;
-    let mut progress = crate::progress::Progress::new(runner.selected().len());
-    let results = runner.run_all(
-        &mut |r, n, total| progress.case(r, n, total),
-        &mut crate::run_folder::report_html_in(&runner.opts.out),
-    )?;
+    let mut progress = crate::writers::progress::Progress::new(runner.selected().len());
+    let held = runner.claim_out()?;
+    let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total))?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)?;
+    drop(held);
     progress.finish();
-    let mut table = crate::bench::table(&crate::bench::table_rows(&results), cores);
-    let mut code = crate::judge::RunVerdict::of_with(&results, false, None).exit_code();
+    let mut table =
+        crate::measure::bench::table(&crate::measure::bench::table_rows(&results), cores);
+    let mut code = crate::gate::judge::RunVerdict::of_with(&results, false, None).exit_code();
     // Interleaved: the cases the run drew (a skipped case, say an MSAA level
     // the device lacks, would only fail again here).
     let drawn: std::collections::HashSet<&str> = results
@@ -90,7 +114,7 @@ pub(crate) fn bench(
         .filter(|r| r.timings.is_some())
         .map(|r| r.name.as_str())
         .collect();
-    let measurable: Vec<&crate::suite::Case> = suite
+    let measurable: Vec<&crate::gate::suite::Case> = suite
         .cases()
         .iter()
         .filter(|c| drawn.contains(c.name.as_str()))
@@ -98,7 +122,7 @@ pub(crate) fn bench(
     let interleaved = if extra.no_interleaved {
         vec![]
     } else {
-        crate::scaling::groups(&measurable)
+        crate::measure::scaling::groups(&measurable)
     };
     if !interleaved.is_empty() || extra.floor || extra.ceiling {
         let mut renderer = vkgate_renderer::Renderer::with_options(
@@ -106,22 +130,27 @@ pub(crate) fn bench(
             Validation::Off,
             runner.device_options(),
         )?;
-        let mut scenes = crate::runner::render_config::SceneCache::default();
+        let mut scenes = crate::gate::runner::render_config::SceneCache::new(inputs);
         for cases in &interleaved {
-            let group = crate::scaling::group_name(cases[0]);
+            let group = crate::measure::scaling::group_name(cases[0]);
             crate::errln!(
                 "vkgate: measuring {group} interleaved over {} thread counts",
                 cases.len()
             );
-            match crate::scaling::measure(&mut renderer, &mut scenes, cases, runner.opts.repeat) {
-                Ok(scaling) => table += &crate::scaling::table(&scaling),
+            match crate::measure::scaling::measure(
+                &mut renderer,
+                &mut scenes,
+                cases,
+                runner.opts.repeat,
+            ) {
+                Ok(scaling) => table += &crate::measure::scaling::table(&scaling),
                 Err(e) => {
                     // These cases drew in the run: failing now (another
                     // picture at some thread count, a lost device) fails
                     // the bench, with Table 2 still written.
                     crate::errln!("vkgate: {group}: interleaved speedup not measured: {e}");
                     table += &format!("\n## Speedup, interleaved: {group}\n\nNot measured: {e}\n");
-                    code = code.max(crate::exit::REGRESSION);
+                    code = code.max(vkgate_schema::exit::REGRESSION);
                 }
             }
         }
@@ -137,14 +166,17 @@ pub(crate) fn bench(
                     ))
                 })?;
             crate::errln!("vkgate: measuring the floor of a draw on {}", case.name);
-            let cost =
-                crate::draw_cost::measure(&mut renderer, &mut scenes, case, runner.opts.repeat)
-                    .map_err(CommandError::usage)?;
-            table += &crate::draw_cost::table(&cost);
+            let cost = crate::measure::draw_cost::measure(
+                &mut renderer,
+                &mut scenes,
+                case,
+                runner.opts.repeat,
+            )?;
+            table += &crate::measure::draw_cost::table(&cost);
             // The same at every thread count of that configuration: whether
             // the driver's own calls slow down as more threads issue them.
-            let all: Vec<&crate::suite::Case> = suite.cases().iter().collect();
-            let group = crate::scaling::groups(&all)
+            let all: Vec<&crate::gate::suite::Case> = suite.cases().iter().collect();
+            let group = crate::measure::scaling::groups(&all)
                 .into_iter()
                 .find(|g| g[0].name == case.name);
             if let Some(cases) = group {
@@ -152,14 +184,13 @@ pub(crate) fn bench(
                     "vkgate: measuring the floor at {} thread counts",
                     cases.len()
                 );
-                let by = crate::draw_cost::measure_threads(
+                let by = crate::measure::draw_cost::measure_threads(
                     &mut renderer,
                     &mut scenes,
                     &cases,
                     runner.opts.repeat,
-                )
-                .map_err(CommandError::usage)?;
-                table += &crate::draw_cost::threads_table(&by);
+                )?;
+                table += &crate::measure::draw_cost::threads_table(&by);
             }
         }
         if extra.ceiling {
@@ -169,14 +200,14 @@ pub(crate) fn bench(
                 extra.ceiling_triangles.iter().copied().map(Some).collect()
             };
             for triangles in counts {
-                table += &crate::ceiling::bench(
+                table += &crate::measure::ceiling::bench(
                     &mut renderer,
                     &suite,
                     &results,
                     triangles,
                     runner.opts.repeat,
-                )
-                .map_err(CommandError::usage)?;
+                    inputs,
+                )?;
             }
         }
     }

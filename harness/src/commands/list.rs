@@ -2,12 +2,13 @@
 
 use super::SelectArgs;
 use super::{check_selection, split_args, CliResult};
-use crate::exit;
-use crate::suite::{Filter, LoadOptions, Shard, Suite};
+use crate::gate::inputs::Inputs;
+use crate::gate::suite::{Filter, Shard, Suite};
+use vkgate_schema::exit;
 
-pub(crate) fn list(a: &SelectArgs) -> CliResult {
+pub(crate) fn list(a: &SelectArgs, inputs: &Inputs) -> CliResult {
     let (suite_path, filters) = split_args(&a.args);
-    let suite = Suite::load_with(&suite_path, LoadOptions { check_meshes: true })?;
+    let suite = Suite::load_with(&suite_path, inputs.suite())?;
     let filter = Filter::new(&filters, &a.skip, a.exact)?;
     let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
     let cases = suite.select(&filter, shard);
@@ -19,7 +20,7 @@ pub(crate) fn list(a: &SelectArgs) -> CliResult {
         // Under a profile, what the target itself cannot run is said on the
         // case's line (the host's limits are known only when it runs).
         let skip = target.as_ref().and_then(|t| {
-            crate::profile::intersect::target_skip(
+            crate::gate::profile::intersect::target_skip(
                 t,
                 case.msaa,
                 case.pass == vkgate_renderer::PassKind::Dynamic,

@@ -1,13 +1,14 @@
 //! `vkgate render`: one case, or any mesh file, to a PNG.
 
 use super::{parse_injections, CliResult, CommandError, MAX_REPEAT};
-use crate::exit;
-use crate::runner::{self};
-use crate::suite::{Resolution, Suite};
+use crate::gate::inputs::Inputs;
+use crate::gate::runner::{self};
+use crate::gate::suite::{Resolution, Suite};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use vkgate_renderer::{DeviceChoice, PassKind, SampleCount, Validation};
+use vkgate_schema::exit;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -84,7 +85,7 @@ pub(crate) fn with_detail(
     s.scene
 }
 
-pub(crate) fn render(a: &RenderArgs) -> CliResult {
+pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
     let validation = if a.no_validation {
         Validation::Off
     } else {
@@ -121,7 +122,10 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     }
     // What to draw: a suite case exactly as the run draws it, or any mesh.
     enum What {
-        Case(Box<crate::suite::Case>, runner::render_config::SceneSpec),
+        Case(
+            Box<crate::gate::suite::Case>,
+            runner::render_config::SceneSpec,
+        ),
         Mesh(vkgate_renderer::RenderConfig),
     }
     let (mesh_label, what) = match (&a.case, &a.mesh) {
@@ -146,12 +150,12 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             let suite_path = a
                 .suite
                 .clone()
-                .unwrap_or_else(|| PathBuf::from(crate::suite::DEFAULT_SUITE));
+                .unwrap_or_else(|| PathBuf::from(crate::gate::suite::DEFAULT_SUITE));
             let suite = Suite::load(&suite_path)?;
             let case = suite.case(name).ok_or_else(|| {
                 CommandError::usage(format!("{}: no case named {name}", suite_path.display()))
             })?;
-            if case.fixture.source.fault() == Some(crate::suite::FaultKind::Crash) {
+            if case.fixture.source.fault() == Some(crate::gate::suite::FaultKind::Crash) {
                 return Err(CommandError::usage(format!(
                     "{name}: this fault case aborts its process on purpose and draws no picture"
                 )));
@@ -177,7 +181,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             cfg.samples = SampleCount::try_from(msaa).map_err(|_| {
                 CommandError::usage(format!("--msaa {msaa}: expected 1, 2, 4 or 8"))
             })?;
-            let max = crate::suite::MAX_THREADS as usize;
+            let max = crate::gate::suite::MAX_THREADS as usize;
             if cfg.threads == 0 || cfg.threads > max {
                 return Err(CommandError::usage(format!(
                     "--threads {}: between 1 and {max} recording threads, as in manifests",
@@ -201,13 +205,13 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     let t0 = Instant::now();
     let (scene, per_chunk) = match &what {
         What::Case(_, spec) => {
-            let scene = spec.load().map_err(CommandError::usage)?;
+            let scene = spec.load(inputs)?;
             let per = spec.per_chunk(&scene);
             (scene, per)
         }
         What::Mesh(_) => {
-            let (scene, cached) = crate::mesh_cache::load(Path::new(&mesh_label))?;
-            crate::mesh_cache::say(&cached);
+            let (scene, cached) = inputs.load_scene(Path::new(&mesh_label))?;
+            crate::gate::mesh_cache::say(&cached);
             (scene, vkgate_renderer::chunk::CHUNK_TRIANGLES)
         }
     };
@@ -233,7 +237,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
         }
     }
     let errors = renderer.take_validation_errors();
-    crate::compare::save_png(&a.out, frame.picture())?;
+    crate::gate::compare::save_png(&a.out, frame.picture())?;
     let clear = image::Rgba(cfg.clear);
     if frame.picture().pixels().all(|p| *p == clear) {
         // A camera that misses the mesh, a mesh of no triangles: say so
@@ -243,7 +247,7 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
             a.out.display()
         );
     }
-    let t = crate::render_timings::median_timings(&frame.timings);
+    let t = crate::measure::render_timings::median_timings(&frame.timings);
     crate::outln!(
         "{mesh_label} ({} triangles, {} draws) on {} ({} {})",
         scene.triangle_count(),
@@ -254,7 +258,12 @@ pub(crate) fn render(a: &RenderArgs) -> CliResult {
     );
     crate::outln!(
         "{}",
-        crate::render_timings::format(load_ms, renderer.upload_ms, &t, frame.timings.len())
+        crate::measure::render_timings::format(
+            load_ms,
+            renderer.upload_ms,
+            &t,
+            frame.timings.len()
+        )
     );
     for note in &frame.notes {
         crate::outln!("note: {note}");

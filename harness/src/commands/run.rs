@@ -2,12 +2,13 @@
 
 use super::{check_selection, parse_injections, split_args, CliResult, CommandError, MAX_REPEAT};
 use super::{ProfileArgs, SelectArgs};
-use crate::exit;
-use crate::runner::{RunOptions, Runner};
-use crate::suite::Shard;
+use crate::gate::inputs::Inputs;
+use crate::gate::runner::{RunOptions, Runner};
+use crate::gate::suite::Shard;
 use clap::Args;
 use std::path::PathBuf;
 use vkgate_renderer::{DeviceChoice, Validation};
+use vkgate_schema::exit;
 
 /// What a flake (a failure a rerun did not reproduce) counts as.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,11 +112,12 @@ impl RunArgs {
     }
 }
 
-pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
+pub fn run_options(a: &RunArgs, inputs: &Inputs) -> Result<RunOptions, CommandError> {
     let (suite, filters) = split_args(&a.select.args);
-    let root = crate::suite::root_of(&suite);
+    let root = crate::gate::suite::root_of(&suite);
     let exe = std::env::current_exe()?;
     let mut o = RunOptions::new(&root, exe);
+    o.inputs = inputs.clone();
     o.suite = suite;
     o.filters = filters;
     o.skips = a.select.skip.clone();
@@ -154,7 +156,7 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
         .timeout
         .as_deref()
         .map(|t| {
-            crate::suite::parse_duration(t)
+            crate::gate::suite::parse_duration(t)
                 .map_err(|e| CommandError::usage(format!("--timeout {t}: {e}")))
         })
         .transpose()?;
@@ -170,8 +172,8 @@ pub fn run_options(a: &RunArgs) -> Result<RunOptions, CommandError> {
     Ok(o)
 }
 
-pub(crate) fn run(a: RunArgs) -> CliResult {
-    let opts = run_options(&a)?;
+pub(crate) fn run(a: RunArgs, inputs: &Inputs) -> CliResult {
+    let opts = run_options(&a, inputs)?;
     let runner = Runner::prepare(opts)?;
     check_selection(
         runner.selected().len(),
@@ -198,7 +200,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
     );
     if let Some(p) = &runner.opts.profile {
         crate::errln!("vkgate: as target {} ({})", p.name, p.file.display());
-        for path in crate::profile::intersect::paths(p) {
+        for path in crate::gate::profile::intersect::paths(p) {
             crate::errln!("vkgate:   {path}");
         }
     }
@@ -208,13 +210,13 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
             runner.device.driver
         );
     }
-    let mut progress = crate::progress::Progress::new(total);
-    let results = runner.run_all(
-        &mut |r, n, total| progress.case(r, n, total),
-        &mut crate::run_folder::report_html_in(&runner.opts.out),
-    );
+    let mut progress = crate::writers::progress::Progress::new(total);
+    let held = runner.claim_out()?;
+    let results = runner.run_all(&held, &mut |r, n, total| progress.case(r, n, total));
     done.store(true, std::sync::atomic::Ordering::SeqCst);
     let results = results?;
+    crate::writers::run_folder::write_run(&runner.opts.out, &results)?;
+    drop(held);
     progress.finish();
     let counts = results.counts();
     let harness = results.harness_percent().unwrap_or(0.0);
@@ -223,7 +225,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         crate::count(counts.total, "case"),
         results.wall_ms / 1e3,
         harness,
-        crate::results::VERDICTS
+        vkgate_schema::VERDICTS
             .iter()
             .map(|v| (v, counts.verdict(*v)))
             .filter(|(_, n)| *n > 0)
@@ -243,7 +245,7 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
             runner.opts.suite.display()
         );
     }
-    let failed = crate::progress::failed_list(&results);
+    let failed = crate::writers::progress::failed_list(&results);
     if !failed.is_empty() {
         crate::errln!("{}", failed.trim_end());
     }
@@ -254,5 +256,8 @@ pub(crate) fn run(a: RunArgs) -> CliResult {
         }
         return Ok(crate::signals::received().map_or(exit::INTERRUPTED, crate::signals::exit_code));
     }
-    Ok(crate::judge::RunVerdict::of_with(&results, runner.opts.flaky_is_failure, None).exit_code())
+    Ok(
+        crate::gate::judge::RunVerdict::of_with(&results, runner.opts.flaky_is_failure, None)
+            .exit_code(),
+    )
 }
