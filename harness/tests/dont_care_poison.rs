@@ -10,7 +10,9 @@ mod common;
 use vkgate::gate::compare;
 use vkgate::gate::suite::{Camera as SuiteCamera, Suite};
 use vkgate_renderer::scene::Scene;
-use vkgate_renderer::{Camera, DeviceChoice, PassKind, RenderConfig, Renderer, Validation};
+use vkgate_renderer::{
+    Camera, DeviceChoice, Fault, PassKind, RenderConfig, Renderer, SampleCount, Validation,
+};
 
 const POISON: [u8; 4] = [255, 0, 255, 255];
 
@@ -22,10 +24,10 @@ fn poisoned_dont_care_without_background_is_caught() {
         Renderer::new(&DeviceChoice::Default, Validation::OnWithSync).expect("device");
     let mut scene_id = None;
     let mut checked = 0;
-    for samples in [1u32, 4] {
+    for samples in [SampleCount::X1, SampleCount::X4] {
         let name = format!("mask/front/256x256/threads-1/msaa-{samples}/pass-dont-care");
         let case = suite.case(&name).expect("case in the default suite");
-        if !renderer.info().supports_samples(samples) {
+        if !renderer.info().supports_samples(samples.get()) {
             continue;
         }
         let id = *scene_id.get_or_insert_with(|| {
@@ -50,7 +52,7 @@ fn poisoned_dont_care_without_background_is_caught() {
             .expect("dont-care")
             .pictures
             .remove(0);
-        cfg.dont_care_poison = Some(POISON);
+        cfg.faults = vec![Fault::DontCarePoison(POISON)];
         let poisoned = renderer
             .render(id, &cfg)
             .expect("poisoned dont-care")

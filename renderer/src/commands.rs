@@ -9,7 +9,9 @@
 //! layouts, target, pass set, query pool) rather than the renderer, so that
 //! each step can be read, and changed, on its own.
 
+use crate::attachment::{LoadOp, StoreOp};
 use crate::context::Device;
+use crate::conv;
 use crate::error::{vk_err, Result};
 use crate::memory::colour_barrier;
 use crate::pass::PassKind;
@@ -17,12 +19,8 @@ use crate::pipeline::Layouts;
 use crate::record::{begin_secondary, set_viewport, Inheritance};
 use crate::render_pass::{PassId, PassSet, Plan, Role};
 use crate::target::Target;
+use crate::timestamps::{Stamp, QUERIES};
 use ash::vk;
-
-/// Timestamp queries per frame: before the clear (0), before the pass (1),
-/// after the pass (2), after the resolve (3), after the post pass (4) and at
-/// the end (5).
-pub(crate) const QUERIES: u32 = 6;
 
 /// Records the `dont-care` background: a secondary that draws the clear
 /// colour over every pixel.
@@ -100,7 +98,8 @@ impl Clears {
 
 /// Records the frame's primary: the global barrier, `load`'s clear, the
 /// poison pre-pass, the pass executing `secondaries`, the separate resolve
-/// and the post pass, with a timestamp between the steps.
+/// and the post pass, with a timestamp between the steps (the stamps of
+/// `timestamps`).
 pub(crate) fn primary(
     p: &Primary<'_>,
     cb: vk::CommandBuffer,
@@ -130,10 +129,10 @@ pub(crate) fn primary(
         },
     };
     let q = p.queries;
-    let ts = |i: u32, stage| {
+    let ts = |stamp: Stamp| {
         if q != vk::QueryPool::null() {
             // SAFETY: `cb` is recording; the query was reset this frame.
-            unsafe { dev.cmd_write_timestamp(cb, stage, q, i) };
+            unsafe { dev.cmd_write_timestamp(cb, stamp.stage(), q, stamp.query()) };
         }
     };
     let colour_image = t.msaa.as_ref().unwrap_or(&t.resolved);
@@ -160,25 +159,25 @@ pub(crate) fn primary(
         if q != vk::QueryPool::null() {
             dev.cmd_reset_query_pool(cb, q, 0, QUERIES);
         }
-        ts(0, vk::PipelineStageFlags::TOP_OF_PIPE);
+        ts(Stamp::Start);
         if t.plan.kind == PassKind::Load {
             load_clear(dev, cb, colour_image.raw, clear);
         }
         if let (true, Some(poison)) = (t.plan.poisoned, p.poison) {
             poison_pre_pass(dev, cb, p.passes, t, area, poison);
         }
-        ts(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::BeforePass);
         pass(p.dev, p.layouts, cb, t, p.passes, secondaries, clears, area);
-        ts(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterPass);
         if t.plan.resolves_outside() {
             resolve(dev, cb, t);
         }
-        ts(3, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterResolve);
         if t.plan.kind == PassKind::TwoPass {
             post_pass(dev, p.layouts, cb, t, p.passes, clears, area);
         }
-        ts(4, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-        ts(5, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        ts(Stamp::AfterPost);
+        ts(Stamp::End);
         dev.end_command_buffer(cb)
             .map_err(vk_err("vkEndCommandBuffer"))
     }
@@ -355,8 +354,8 @@ unsafe fn dynamic_pass(
         vk::RenderingAttachmentInfo::default()
             .image_view(t.image(role).view)
             .image_layout(layout)
-            .load_op(a.map_or(vk::AttachmentLoadOp::DONT_CARE, |a| a.load))
-            .store_op(a.map_or(vk::AttachmentStoreOp::DONT_CARE, |a| a.store))
+            .load_op(conv::load_op(a.map_or(LoadOp::DontCare, |a| a.load)))
+            .store_op(conv::store_op(a.map_or(StoreOp::DontCare, |a| a.store)))
             .clear_value(clear)
     };
     let mut colour = rendering(Role::Colour, attach, clears.colour);

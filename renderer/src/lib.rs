@@ -5,14 +5,17 @@
 //! ([`scene`]) and the pure models ([`chunk`], [`traffic`], [`camera`]) need
 //! no device.
 
+mod attachment;
 pub mod camera;
 mod caps;
 pub mod chunk;
 mod commands;
 mod context;
+mod conv;
 mod error;
 mod gpu_scene;
 mod memory;
+mod mesh_state;
 pub mod pass;
 mod pipeline;
 mod queue_sync;
@@ -21,8 +24,10 @@ mod record_pool;
 mod render_config;
 mod render_pass;
 mod renderer;
+mod sample_count;
 pub mod scene;
 mod target;
+mod timestamps;
 pub mod traffic;
 
 pub use camera::Camera;
@@ -31,10 +36,10 @@ pub use context::{CreatedObjects, DeviceChoice, DeviceOptions, Instance, Validat
 pub use error::RenderError;
 pub use gpu_scene::{TextureFilter, TextureOverride};
 pub use pass::PassKind;
-pub use pipeline::{Culling, DepthTest, MeshState};
 pub use record::ThreadSpan;
 #[doc(hidden)]
 pub use render_pass::SyncFault;
 pub use renderer::{
-    Frame, FrameTimings, InjectedFault, Recorder, RenderConfig, Renderer, SceneId, SrgbFault,
+    Fault, Frame, FrameTimings, Recorder, RenderConfig, Renderer, SceneId, SrgbFault, Variation,
 };
+pub use sample_count::{InvalidSampleCount, SampleCount};

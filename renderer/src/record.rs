@@ -240,7 +240,7 @@ pub(crate) enum Inheritance {
     Dynamic {
         colour: vk::Format,
         depth: vk::Format,
-        samples: u32,
+        samples: crate::sample_count::SampleCount,
     },
 }
 
@@ -443,10 +443,11 @@ fn plan_item(ctx: &DrawContext<'_>, item: usize, bound: &mut Bound) -> DrawCalls
     }
     let mut index = None;
     if bound.width != Some(chunk.width) {
-        index = Some(match chunk.width {
-            IndexWidth::U16 => (ctx.indices16, vk::IndexType::UINT16),
-            IndexWidth::U32 => (ctx.indices32, vk::IndexType::UINT32),
-        });
+        let buffer = match chunk.width {
+            IndexWidth::U16 => ctx.indices16,
+            IndexWidth::U32 => ctx.indices32,
+        };
+        index = Some((buffer, crate::conv::index_type(chunk.width)));
         bound.width = Some(chunk.width);
     }
     DrawCalls {
@@ -633,7 +634,7 @@ pub(crate) fn begin_secondary(
             rendering = vk::CommandBufferInheritanceRenderingInfo::default()
                 .color_attachment_formats(&formats)
                 .depth_attachment_format(depth)
-                .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+                .rasterization_samples(crate::conv::sample_count_flags(samples));
             inheritance = inheritance.push_next(&mut rendering);
         }
     }

@@ -2,20 +2,19 @@
 //! one has, with which usage, and the render-pass objects that load and store
 //! them. One value per configuration, not a fork of the render loop.
 
+use crate::attachment::{DepthFormat, LoadOp, StoreOp};
 use crate::context::Device;
+use crate::conv::COLOUR_FORMAT;
 use crate::error::{vk_err, Result};
 use crate::pass::PassKind;
+use crate::sample_count::SampleCount;
 use ash::vk;
-
-pub(crate) const COLOUR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
-/// The depth format where the device does not say otherwise.
-pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// The attachments a configuration needs at a sample count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct Plan {
     pub kind: PassKind,
-    pub samples: u32,
+    pub samples: SampleCount,
     /// The deliberately wrong `dont-care` variant: the colour attachment is
     /// poisoned by an earlier pass and no background draw covers it.
     pub poisoned: bool,
@@ -23,7 +22,7 @@ pub(crate) struct Plan {
     pub sync_fault: Option<SyncFault>,
     /// The depth attachment's format: the device's (D32_SFLOAT, or
     /// D16_UNORM on targets without a D32 depth attachment).
-    pub depth_format: vk::Format,
+    pub depth_format: DepthFormat,
 }
 
 /// One dependency the render passes leave out on purpose, so that a test can
@@ -45,7 +44,7 @@ impl Plan {
     /// A multisampled colour image exists only when samples > 1; otherwise the
     /// scene draws straight into the single-sample `resolved` image.
     pub fn has_msaa(&self) -> bool {
-        self.samples > 1
+        self.samples.is_multisampled()
     }
 
     pub fn has_post(&self) -> bool {
@@ -112,9 +111,9 @@ impl Plan {
     }
 }
 
-use vk::AttachmentLoadOp as L;
-use vk::AttachmentStoreOp as S;
 use vk::ImageLayout as Lay;
+use LoadOp as L;
+use StoreOp as S;
 
 /// What an attachment holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,7 +149,7 @@ pub(crate) struct AttachmentSpec {
     /// The subpass that writes it.
     pub subpass: u32,
     pub role: Role,
-    pub samples: u32,
+    pub samples: SampleCount,
     pub format: vk::Format,
     pub load: L,
     pub store: S,
@@ -164,11 +163,11 @@ impl AttachmentSpec {
     pub fn description(&self) -> vk::AttachmentDescription {
         vk::AttachmentDescription::default()
             .format(self.format)
-            .samples(vk::SampleCountFlags::from_raw(self.samples))
-            .load_op(self.load)
-            .store_op(self.store)
-            .stencil_load_op(L::DONT_CARE)
-            .stencil_store_op(S::DONT_CARE)
+            .samples(crate::conv::sample_count_flags(self.samples))
+            .load_op(crate::conv::load_op(self.load))
+            .store_op(crate::conv::store_op(self.store))
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(self.initial)
             .final_layout(self.final_layout)
     }
@@ -181,7 +180,7 @@ impl Plan {
     /// subpass), post (`subpass` only)].
     pub fn attachments(&self) -> Vec<AttachmentSpec> {
         let s = self.samples;
-        let store = |keep: bool| if keep { S::STORE } else { S::DONT_CARE };
+        let store = |keep: bool| if keep { S::Store } else { S::DontCare };
         let spec = |pass,
                     subpass,
                     role,
@@ -206,9 +205,9 @@ impl Plan {
             }
         };
         let colour_load = match self.kind {
-            PassKind::Load => L::LOAD,
-            PassKind::DontCare => L::DONT_CARE,
-            _ => L::CLEAR,
+            PassKind::Load => L::Load,
+            PassKind::DontCare => L::DontCare,
+            _ => L::Clear,
         };
         // `load` clears the colour image with vkCmdClearColorImage first.
         let colour_initial = if self.kind == PassKind::Load {
@@ -236,8 +235,8 @@ impl Plan {
                 Role::Colour,
                 s,
                 COLOUR_FORMAT,
-                L::CLEAR,
-                S::STORE,
+                L::Clear,
+                S::Store,
                 Lay::UNDEFINED,
                 Lay::COLOR_ATTACHMENT_OPTIMAL,
                 transient,
@@ -276,7 +275,7 @@ impl Plan {
         } else {
             atts.push(main(
                 Role::Colour,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
                 colour_load,
                 resolved_store,
@@ -288,8 +287,8 @@ impl Plan {
         atts.push(main(
             Role::Depth,
             s,
-            self.depth_format,
-            L::CLEAR,
+            crate::conv::depth_format(self.depth_format),
+            L::Clear,
             store(!self.depth_transient()),
             Lay::UNDEFINED,
             Lay::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
@@ -298,9 +297,9 @@ impl Plan {
         if self.has_msaa() && !self.resolves_outside() {
             atts.push(main(
                 Role::Resolve,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
-                L::DONT_CARE,
+                L::DontCare,
                 resolved_store,
                 Lay::UNDEFINED,
                 resolved_final,
@@ -313,10 +312,10 @@ impl Plan {
                 pass,
                 subpass,
                 Role::Post,
-                1,
+                SampleCount::X1,
                 COLOUR_FORMAT,
-                L::DONT_CARE,
-                S::STORE,
+                L::DontCare,
+                S::Store,
                 Lay::UNDEFINED,
                 Lay::TRANSFER_SRC_OPTIMAL,
                 false,
@@ -358,7 +357,7 @@ pub(crate) struct PassSet {
     pub objects: PassObjects,
     /// The mesh pipelines, one per fixed state used so far (made on first
     /// use: the normal one, the `slow-gpu` redraws', injected faults').
-    pub meshes: std::collections::HashMap<crate::pipeline::MeshState, vk::Pipeline>,
+    pub meshes: std::collections::HashMap<crate::mesh_state::MeshState, vk::Pipeline>,
     /// `dont-care`'s full-screen clear-colour draw.
     pub background: vk::Pipeline,
     /// The post effect (`two-pass`, `subpass`).
@@ -623,20 +622,20 @@ impl PassObjects {
 mod tests {
     use super::*;
 
-    fn plan(kind: PassKind, samples: u32, poisoned: bool) -> Plan {
+    fn plan(kind: PassKind, samples: SampleCount, poisoned: bool) -> Plan {
         Plan {
             kind,
             samples,
             poisoned,
             sync_fault: None,
-            depth_format: DEPTH_FORMAT,
+            depth_format: DepthFormat::D32Sfloat,
         }
     }
 
     #[test]
     fn attachment_order_per_pass() {
         for kind in PassKind::ALL {
-            for samples in [1, 2, 4, 8] {
+            for samples in SampleCount::ALL {
                 let p = plan(kind, samples, false);
                 let roles =
                     |id| -> Vec<Role> { p.attachments_of(id).iter().map(|a| a.role).collect() };
@@ -667,7 +666,7 @@ mod tests {
 
     #[test]
     fn dynamic_has_tiled_load_store_ops() {
-        for samples in [1, 4] {
+        for samples in [SampleCount::X1, SampleCount::X4] {
             assert_eq!(
                 plan(PassKind::Dynamic, samples, false).attachments(),
                 plan(PassKind::Tiled, samples, false).attachments()
@@ -678,11 +677,11 @@ mod tests {
     #[test]
     fn transient_attachments_never_store() {
         for kind in PassKind::ALL {
-            for samples in [1, 4] {
+            for samples in [SampleCount::X1, SampleCount::X4] {
                 for a in plan(kind, samples, false).attachments() {
                     if a.transient {
-                        assert_eq!(a.store, S::DONT_CARE, "{kind} x{samples} {a:?}");
-                        assert_ne!(a.load, L::LOAD, "{kind} x{samples} {a:?}");
+                        assert_eq!(a.store, S::DontCare, "{kind} x{samples} {a:?}");
+                        assert_ne!(a.load, L::Load, "{kind} x{samples} {a:?}");
                     }
                 }
             }

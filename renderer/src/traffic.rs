@@ -39,9 +39,10 @@
 //! | `two-pass` | pass 1 as tiled | | pass 2 fetches the resolved image, writes `post-colour` DONT_CARE/STORE |
 //! | `subpass` | subpass 0 as tiled, resolve DONT_CARE store, transient | | subpass 1 reads it as an input attachment, writes `post-colour` STORE |
 
+use crate::attachment::{DepthFormat, LoadOp, StoreOp};
 use crate::pass::PassKind;
 use crate::render_pass::{AttachmentSpec, PassId, Plan, Role};
-use ash::vk;
+use crate::sample_count::SampleCount;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -107,7 +108,7 @@ pub struct Traffic {
     pub pass: PassKind,
     pub width: u32,
     pub height: u32,
-    pub samples: u32,
+    pub samples: SampleCount,
     /// One row per image and step, in frame order.
     pub attachments: Vec<AttachmentTraffic>,
     /// What the model says of this configuration beyond the bytes (e.g. that
@@ -170,13 +171,11 @@ impl Traffic {
 /// The attachment traffic of `pass` at `width`×`height` with `samples`
 /// samples, colour formats of `colour_bytes` per sample (4 for RGBA8) and a
 /// depth format of `depth_bytes` (4 for D32_SFLOAT).
-///
-/// `samples == 0` is taken as 1 (the renderer has no zero-sample images).
 pub fn attachment_traffic(
     pass: PassKind,
     width: u32,
     height: u32,
-    samples: u32,
+    samples: SampleCount,
     colour_bytes: u32,
     depth_bytes: u32,
 ) -> Traffic {
@@ -184,26 +183,18 @@ pub fn attachment_traffic(
     // load/store ops, sample counts and transient usage it creates.
     let plan = Plan {
         kind: pass,
-        samples: samples.max(1),
+        samples,
         poisoned: false,
         sync_fault: None,
-        depth_format: crate::render_pass::DEPTH_FORMAT,
+        depth_format: DepthFormat::D32Sfloat,
     };
     traffic_with(&plan, width, height, colour_bytes, depth_bytes)
-}
-
-/// Bytes per sample of a depth format the renderer uses.
-fn depth_bytes_of(format: vk::Format) -> u32 {
-    match format {
-        vk::Format::D16_UNORM => 2,
-        _ => 4, // D32_SFLOAT
-    }
 }
 
 /// The traffic of the plan the renderer drew with: its pass, samples and
 /// depth format (D16 on targets without D32), RGBA8 colour.
 pub(crate) fn of_plan(plan: &Plan, width: u32, height: u32) -> Traffic {
-    traffic_with(plan, width, height, 4, depth_bytes_of(plan.depth_format))
+    traffic_with(plan, width, height, 4, plan.depth_format.bytes())
 }
 
 fn traffic_with(
@@ -221,7 +212,7 @@ fn traffic_with(
         } else {
             colour_bytes
         };
-        px * u64::from(a.samples) * u64::from(per)
+        px * u64::from(a.samples.get()) * u64::from(per)
     };
     let row = |a: &AttachmentSpec, step, loaded, stored, note| AttachmentTraffic {
         name: image_name(a),
@@ -265,12 +256,8 @@ fn traffic_with(
                 "texelFetch of the stored image by the post effect",
             ));
         }
-        let loaded = if a.load == vk::AttachmentLoadOp::LOAD {
-            bytes(a)
-        } else {
-            0
-        };
-        let stored = if a.store == vk::AttachmentStoreOp::STORE {
+        let loaded = if a.load == LoadOp::Load { bytes(a) } else { 0 };
+        let stored = if a.store == StoreOp::Store {
             bytes(a)
         } else {
             0
@@ -321,7 +308,7 @@ fn traffic_with(
 fn image_name(a: &AttachmentSpec) -> &'static str {
     match a.role {
         // At one sample the colour attachment is the single-sample image.
-        Role::Colour if a.samples > 1 => "msaa-colour",
+        Role::Colour if a.samples.is_multisampled() => "msaa-colour",
         Role::Colour => "colour",
         Role::Depth => "depth",
         Role::Resolve => "resolve",
@@ -343,31 +330,31 @@ fn step(kind: PassKind, a: &AttachmentSpec) -> &'static str {
 /// An attachment's load/store ops in words, with what they mean where the
 /// configuration says more.
 fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
-    use vk::AttachmentLoadOp as L;
-    use vk::AttachmentStoreOp as S;
+    use LoadOp as L;
+    use StoreOp as S;
     // `subpass`: the image subpass 1 reads as an input attachment.
     let input = kind == PassKind::Subpass
         && a.subpass == 0
-        && (a.role == Role::Resolve || (a.role == Role::Colour && a.samples == 1));
+        && (a.role == Role::Resolve || (a.role == Role::Colour && !a.samples.is_multisampled()));
     match (a.role, a.load, a.store, a.transient) {
-        (Role::Post, L::DONT_CARE, S::STORE, false) => {
+        (Role::Post, L::DontCare, S::Store, false) => {
             "DONT_CARE / STORE: the post-processed output"
         }
-        (Role::Colour, L::LOAD, S::STORE, false) => "LOAD / STORE: reads the cleared image back",
-        (Role::Colour, L::DONT_CARE, S::DONT_CARE, true) => {
+        (Role::Colour, L::Load, S::Store, false) => "LOAD / STORE: reads the cleared image back",
+        (Role::Colour, L::DontCare, S::DontCare, true) => {
             "DONT_CARE / DONT_CARE, transient (a background draw covers every pixel)"
         }
-        (Role::Colour, L::DONT_CARE, S::STORE, false) => {
+        (Role::Colour, L::DontCare, S::Store, false) => {
             "DONT_CARE / STORE (a background draw covers every pixel)"
         }
-        (Role::Resolve, L::DONT_CARE, S::STORE, false) => {
+        (Role::Resolve, L::DontCare, S::Store, false) => {
             "resolve attachment in the subpass: DONT_CARE / STORE"
         }
-        (Role::Resolve, _, S::DONT_CARE, true) if input => {
+        (Role::Resolve, _, S::DontCare, true) if input => {
             "resolve attachment of subpass 0, input attachment of subpass 1; \
              DONT_CARE store, transient: never leaves the tile"
         }
-        (Role::Colour, _, S::DONT_CARE, true) if input => {
+        (Role::Colour, _, S::DontCare, true) if input => {
             "drawn by subpass 0, input attachment of subpass 1; \
              DONT_CARE store, transient: never leaves the tile"
         }
@@ -375,23 +362,22 @@ fn note(kind: PassKind, a: &AttachmentSpec) -> &'static str {
     }
 }
 
-fn ops(load: vk::AttachmentLoadOp, store: vk::AttachmentStoreOp, transient: bool) -> &'static str {
-    use vk::AttachmentLoadOp as L;
-    use vk::AttachmentStoreOp as S;
+fn ops(load: LoadOp, store: StoreOp, transient: bool) -> &'static str {
+    use LoadOp as L;
+    use StoreOp as S;
     match (load, store, transient) {
-        (L::CLEAR, S::STORE, false) => "CLEAR / STORE",
-        (L::CLEAR, S::STORE, true) => "CLEAR / STORE, transient",
-        (L::CLEAR, S::DONT_CARE, false) => "CLEAR / DONT_CARE",
-        (L::CLEAR, S::DONT_CARE, true) => "CLEAR / DONT_CARE, transient",
-        (L::LOAD, S::STORE, false) => "LOAD / STORE",
-        (L::LOAD, S::STORE, true) => "LOAD / STORE, transient",
-        (L::LOAD, S::DONT_CARE, false) => "LOAD / DONT_CARE",
-        (L::LOAD, S::DONT_CARE, true) => "LOAD / DONT_CARE, transient",
-        (L::DONT_CARE, S::STORE, false) => "DONT_CARE / STORE",
-        (L::DONT_CARE, S::STORE, true) => "DONT_CARE / STORE, transient",
-        (L::DONT_CARE, S::DONT_CARE, false) => "DONT_CARE / DONT_CARE",
-        (L::DONT_CARE, S::DONT_CARE, true) => "DONT_CARE / DONT_CARE, transient",
-        _ => "other load/store ops",
+        (L::Clear, S::Store, false) => "CLEAR / STORE",
+        (L::Clear, S::Store, true) => "CLEAR / STORE, transient",
+        (L::Clear, S::DontCare, false) => "CLEAR / DONT_CARE",
+        (L::Clear, S::DontCare, true) => "CLEAR / DONT_CARE, transient",
+        (L::Load, S::Store, false) => "LOAD / STORE",
+        (L::Load, S::Store, true) => "LOAD / STORE, transient",
+        (L::Load, S::DontCare, false) => "LOAD / DONT_CARE",
+        (L::Load, S::DontCare, true) => "LOAD / DONT_CARE, transient",
+        (L::DontCare, S::Store, false) => "DONT_CARE / STORE",
+        (L::DontCare, S::Store, true) => "DONT_CARE / STORE, transient",
+        (L::DontCare, S::DontCare, false) => "DONT_CARE / DONT_CARE",
+        (L::DontCare, S::DontCare, true) => "DONT_CARE / DONT_CARE, transient",
     }
 }
 
@@ -399,7 +385,7 @@ fn ops(load: vk::AttachmentLoadOp, store: vk::AttachmentStoreOp, transient: bool
 /// `width`×`height` for each sample count, RGBA8 colour and D32_SFLOAT depth
 /// (the renderer's formats), in MiB to two decimals. The report prints it
 /// beside the measured times.
-pub fn traffic_table(width: u32, height: u32, samples: &[u32]) -> String {
+pub fn traffic_table(width: u32, height: u32, samples: &[SampleCount]) -> String {
     let mut out = String::new();
     out.push_str("| pass | samples | MiB loaded | MiB stored | MiB total |\n");
     out.push_str("|---|---:|---:|---:|---:|\n");
@@ -427,8 +413,9 @@ mod tests {
     const W: u32 = 1920;
     const H: u32 = 1080;
 
+    /// The traffic at `s` samples, a number as the figures below use it.
     fn t(pass: PassKind, s: u32) -> Traffic {
-        attachment_traffic(pass, W, H, s, 4, 4)
+        attachment_traffic(pass, W, H, SampleCount::new(s).unwrap(), 4, 4)
     }
 
     /// The traffic of a plan counts its own depth format: 2 bytes a sample
@@ -438,13 +425,13 @@ mod tests {
         for s in [1, 4] {
             let plan = |depth_format| Plan {
                 kind: PassKind::Baseline,
-                samples: s,
+                samples: SampleCount::new(s).unwrap(),
                 poisoned: false,
                 sync_fault: None,
                 depth_format,
             };
-            let d32 = of_plan(&plan(vk::Format::D32_SFLOAT), W, H);
-            let d16 = of_plan(&plan(vk::Format::D16_UNORM), W, H);
+            let d32 = of_plan(&plan(DepthFormat::D32Sfloat), W, H);
+            let d16 = of_plan(&plan(DepthFormat::D16Unorm), W, H);
             assert_eq!(d32, t(PassKind::Baseline, s), "D32 is the assumed table's");
             let depth = |t: &Traffic| t.rows("depth").map(|a| a.stored).sum::<u64>();
             let px = u64::from(W * H) * u64::from(s);
@@ -616,12 +603,16 @@ mod tests {
         // RGBA16F colour (8 B), D24S8-ish depth (4 B), 2x MSAA, 100x100:
         // baseline stores 100*100*2*8 = 160_000 colour + 100*100*2*4 = 80_000 depth
         // + resolve 100*100*8 = 80_000; reads 160_000.
-        let b = attachment_traffic(PassKind::Baseline, 100, 100, 2, 8, 4);
+        let b = attachment_traffic(PassKind::Baseline, 100, 100, SampleCount::X2, 8, 4);
         assert_eq!((b.loaded(), b.stored()), (160_000, 320_000));
     }
 
     #[test]
     fn table_snapshot() {
-        insta::assert_snapshot!(traffic_table(1920, 1080, &[1, 4]));
+        insta::assert_snapshot!(traffic_table(
+            1920,
+            1080,
+            &[SampleCount::X1, SampleCount::X4]
+        ));
     }
 }

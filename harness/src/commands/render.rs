@@ -7,7 +7,7 @@ use crate::gate::suite::{Resolution, Suite};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use vkgate_renderer::{DeviceChoice, PassKind, Validation};
+use vkgate_renderer::{DeviceChoice, PassKind, SampleCount, Validation};
 use vkgate_schema::exit;
 
 /// A render-pass configuration on the command line: its names are the
@@ -199,16 +199,13 @@ pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
                 .map_err(|e| CommandError::usage(format!("--size {size_text}: {e}")))?;
             let mut cfg = vkgate_renderer::RenderConfig::new(size.width, size.height);
             cfg.threads = a.threads.unwrap_or(1);
-            cfg.samples = a.msaa.unwrap_or(1);
             cfg.pass = a.pass.map_or(PassKind::Tiled, |p| p.0);
             cfg.frames = frames;
             cfg.warmup = u32::from(frames > 1);
-            if ![1, 2, 4, 8].contains(&cfg.samples) {
-                return Err(CommandError::usage(format!(
-                    "--msaa {}: expected 1, 2, 4 or 8",
-                    cfg.samples
-                )));
-            }
+            let msaa = a.msaa.unwrap_or(1);
+            cfg.samples = SampleCount::try_from(msaa).map_err(|_| {
+                CommandError::usage(format!("--msaa {msaa}: expected 1, 2, 4 or 8"))
+            })?;
             let max = crate::gate::suite::MAX_THREADS as usize;
             if cfg.threads == 0 || cfg.threads > max {
                 return Err(CommandError::usage(format!(
@@ -258,11 +255,6 @@ pub(crate) fn render(a: &RenderArgs, inputs: &Inputs) -> CliResult {
     }
     renderer.check_supported(&cfg)?;
     let id = renderer.load_chunked(&scene, per_chunk)?;
-    if let What::Case(case, _) = &what {
-        if let Some(f) = runner::render_config::injected_fault(case) {
-            renderer.inject(f);
-        }
-    }
     let mut frame = renderer.render(id, &cfg)?;
     for i in &injections {
         for p in &mut frame.pictures {

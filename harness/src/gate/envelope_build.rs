@@ -25,12 +25,12 @@ use crate::gate::compare::envelope::{
 use crate::gate::compare::{self, load_png};
 use crate::gate::error::GateError;
 use crate::gate::inputs::Inputs;
-use crate::gate::runner::render_config::{render_config, SceneCache, SceneSpec};
+use crate::gate::runner::render_config::{render_config, sample_count, SceneCache, SceneSpec};
 use crate::gate::suite::{Case, Suite};
 use crate::stats::SplitMix64;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use vkgate_renderer::{RenderConfig, Renderer, TextureFilter, TextureOverride};
+use vkgate_renderer::{RenderConfig, Renderer, SampleCount, TextureFilter, TextureOverride};
 
 /// One legal variation of a render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,8 +90,8 @@ pub fn variations() -> Vec<Variation> {
 /// `cfg` under variation `v`.
 pub fn apply(cfg: &RenderConfig, v: Variation) -> RenderConfig {
     let mut c = cfg.clone();
-    c.subpixel_jitter = v.jitter;
-    c.texel_offset = v.texel;
+    c.variation.subpixel_jitter = v.jitter;
+    c.variation.texel_offset = v.texel;
     if v.lod_milli != 0 {
         c.texture_override = Some(TextureOverride {
             filter: TextureFilter::AsFile,
@@ -134,7 +134,7 @@ pub fn build(
         }
         if renderer
             .check_supported(&RenderConfig {
-                samples: case.msaa,
+                samples: sample_count(case),
                 pass: case.pass,
                 ..RenderConfig::new(case.width, case.height)
             })
@@ -414,9 +414,9 @@ pub fn derive(
         let (id, bounds) = scenes.upload(renderer, &SceneSpec::of(case))?;
         let mut cfg = render_config(case, &bounds, 1, case.timeout);
         (cfg.width, cfg.height) = (case.width * 4, case.height * 4);
-        cfg.samples = 1;
+        cfg.samples = SampleCount::X1;
         cfg.pass = vkgate_renderer::PassKind::Tiled;
-        cfg.draw_ids = true;
+        cfg.variation.draw_ids = true;
         let coverage = renderer
             .render(id, &cfg)
             .map_err(GateError::drawing(&case.name, "coverage pass: "))?;

@@ -16,7 +16,7 @@ use crate::gate::suite::{Case, FixtureSource, Suite};
 use image::RgbaImage;
 use std::collections::BTreeSet;
 use vkgate_renderer::scene::detail::{self, Detail};
-use vkgate_renderer::{Renderer, TextureFilter, TextureOverride};
+use vkgate_renderer::{Renderer, SampleCount, TextureFilter, TextureOverride};
 use vkgate_schema::{CaseResult, CaseTimings, PointKey, Results, RunHeader, Samples};
 use vkgate_schema::{Outcome, Verdict};
 
@@ -125,11 +125,14 @@ pub fn measure(
     let usable = |s: u32| {
         renderer.info().supports_samples(s) && target_samples.is_none_or(|t| t.contains(&s))
     };
-    let max_samples = [8, 4, 2, 1].into_iter().find(|&s| usable(s)).unwrap_or(1);
-    let msaa_levels: BTreeSet<u32> = cases
+    let max_samples = [SampleCount::X8, SampleCount::X4, SampleCount::X2]
+        .into_iter()
+        .find(|s| usable(s.get()))
+        .unwrap_or(SampleCount::X1);
+    let msaa_levels: BTreeSet<SampleCount> = cases
         .iter()
-        .map(|c| c.msaa)
-        .filter(|&m| usable(m))
+        .filter(|c| usable(c.msaa))
+        .map(|c| crate::gate::runner::render_config::sample_count(c))
         .collect();
     for case in cases {
         let FixtureSource::Mesh(mesh) = &case.fixture.source else {
@@ -257,7 +260,7 @@ fn score(
     (group, knobs): (&str, Vec<(String, String)>),
     case: &Case,
 ) -> Result<(CaseResult, Point), String> {
-    let msaa = cfg.samples;
+    let msaa = u32::from(cfg.samples);
     let mut name = format!("{group}/msaa-{msaa}");
     for (k, v) in &knobs {
         name.push_str(&format!("/{k}-{v}"));

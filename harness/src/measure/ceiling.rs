@@ -13,7 +13,7 @@ use crate::gate::suite::Suite;
 use crate::stats;
 use std::path::PathBuf;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Scene, Vertex};
-use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer};
+use vkgate_renderer::{Camera, PassKind, RenderConfig, Renderer, SampleCount};
 use vkgate_schema::Results;
 
 /// The camera sees ±tan(30°) = ±0.577 of the plane vertically at distance
@@ -97,7 +97,7 @@ pub fn measure(
             continue;
         }
         let mut cfg = RenderConfig::new(width, height);
-        cfg.samples = msaa;
+        cfg.samples = SampleCount::try_from(msaa).map_err(|e| e.to_string())?;
         cfg.threads = 1;
         cfg.pass = PassKind::Tiled;
         cfg.camera = Camera::LookAt {

@@ -4,21 +4,23 @@
 //! device idle (except in teardown).
 
 use crate::chunk::{pieces, thread_ranges};
-use crate::commands::{self, QUERIES};
+use crate::commands;
 use crate::context::{Device, DeviceChoice, Instance, Validation, Wedged};
+use crate::conv::{self, COLOUR_FORMAT};
 use crate::error::{vk_err, RenderError, Result};
 use crate::gpu_scene::{GpuScene, Uploader};
+use crate::mesh_state::MeshState;
 use crate::pass::PassKind;
-use crate::pipeline::{
-    create_pipeline, DepthTest, Layouts, MeshState, PipelineKind, PipelineTarget,
-};
+use crate::pipeline::{create_pipeline, Layouts, PipelineKind, PipelineTarget};
 use crate::record::{
     plan_floor, record_floor, record_parallel, DrawContext, Inheritance, Redraw, Worker,
     FRAMES_IN_FLIGHT,
 };
-use crate::render_pass::{create_render_passes, PassSet, Plan, COLOUR_FORMAT};
+use crate::render_pass::{create_render_passes, PassSet, Plan};
+use crate::sample_count::SampleCount;
 use crate::scene::Scene;
 use crate::target::Target;
+use crate::timestamps::{self, QUERIES};
 use crate::DeviceInfo;
 use ash::vk;
 use glam::Mat4;
@@ -27,38 +29,23 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-pub use crate::render_config::{Recorder, RenderConfig, SrgbFault};
+pub use crate::render_config::{Fault, Recorder, RenderConfig, SrgbFault, Variation};
 
 use output::process_cpu_time;
 pub use output::{Frame, FrameTimings};
 
 mod draw_state;
+mod faults;
 mod output;
+mod submit;
 mod teardown;
-use draw_state::{jitter, main_target, mesh_fragment_flags, redraw_state};
+use draw_state::{jitter, main_target};
+use faults::{Faults, SubmitFault};
+use submit::Submission;
 
 /// A loaded scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SceneId(usize);
-
-/// Faults injected at the ash call boundary, so that the runner's crash and
-/// timeout paths run through real result mapping and real waits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum InjectedFault {
-    #[default]
-    None,
-    /// The next render's `vkQueueSubmit` reports `VK_ERROR_DEVICE_LOST`.
-    DeviceLostOnSubmit,
-    /// The next render waits on a timeline value that is never signalled:
-    /// a host wait, with the GPU idle.
-    WaitForever,
-    /// The next render's `vkQueueSubmit` makes the GPU wait (a wait
-    /// semaphore of the submission) on a timeline value that is never
-    /// signalled, so the queue is really blocked. The host's wait on the
-    /// frame then runs into `RenderConfig::frame_timeout` and the render
-    /// fails with `RenderError::Timeout`; the renderer is wedged after it.
-    GpuHang,
-}
 
 struct Slot {
     pool: vk::CommandPool,
@@ -84,8 +71,7 @@ pub struct Renderer {
     value: u64,
     queries: vk::QueryPool,
     frame_index: usize,
-    fault: InjectedFault,
-    /// The timeline semaphore that `InjectedFault::GpuHang` makes the GPU
+    /// The timeline semaphore that `Fault::GpuHang` makes the GPU
     /// wait on and that nothing signals (created on first use).
     hang: vk::Semaphore,
     pub upload_ms: f64,
@@ -146,7 +132,6 @@ impl Renderer {
             value: 0,
             queries: vk::QueryPool::null(),
             frame_index: 0,
-            fault: InjectedFault::None,
             hang: vk::Semaphore::null(),
             upload_ms: 0.0,
         };
@@ -240,10 +225,6 @@ impl Renderer {
             // SAFETY: created just above, never used.
             unsafe { self.dev.raw.destroy_sampler(sampler, None) };
         }
-    }
-
-    pub fn inject(&mut self, fault: InjectedFault) {
-        self.fault = fault;
     }
 
     /// Whether a wait on the GPU timed out or the device was lost. Work
@@ -345,7 +326,7 @@ impl Renderer {
 
     /// Checks that the device can render `cfg`, naming the missing capability.
     pub fn check_supported(&self, cfg: &RenderConfig) -> Result<()> {
-        if let Some(why) = self.dev.info.samples_unsupported(cfg.samples) {
+        if let Some(why) = self.dev.info.samples_unsupported(cfg.samples.get()) {
             return Err(RenderError::NotSupported(why));
         }
         if cfg.pass == PassKind::Dynamic && !self.dev.info.dynamic_rendering {
@@ -358,7 +339,7 @@ impl Renderer {
                 "size, threads and frames must be at least 1".into(),
             ));
         }
-        if let Some(p) = cfg.slow_gpu {
+        if let Some(p) = Faults::of(&cfg.faults).slow_gpu {
             // Also refuses NaN.
             if !(p > 0.0 && p <= 1.0) {
                 return Err(RenderError::Input(format!(
@@ -373,18 +354,19 @@ impl Renderer {
     pub fn render(&mut self, id: SceneId, cfg: &RenderConfig) -> Result<Frame> {
         self.refuse_if_wedged()?;
         self.check_supported(cfg)?;
-        let poisoned = cfg.pass == PassKind::DontCare && cfg.dont_care_poison.is_some();
+        let faults = Faults::of(&cfg.faults);
+        let poisoned = cfg.pass == PassKind::DontCare && faults.poison.is_some();
         let plan = Plan {
             kind: cfg.pass,
             samples: cfg.samples,
             poisoned,
-            sync_fault: cfg.sync_fault,
+            sync_fault: faults.sync,
             depth_format: self.dev.depth_format,
         };
         self.ensure_pass(plan)?;
-        self.ensure_mesh(plan, cfg.mesh_state)?;
-        if cfg.slow_gpu.is_some() {
-            self.ensure_mesh(plan, redraw_state(cfg))?;
+        self.ensure_mesh(plan, faults.mesh)?;
+        if faults.slow_gpu.is_some() {
+            self.ensure_mesh(plan, faults.redraw_state())?;
         }
         while self.workers.len() < cfg.threads {
             let w = Worker::new(&self.dev.raw, self.dev.queue_family)?;
@@ -414,7 +396,7 @@ impl Renderer {
                 );
             }
         }
-        if let Some(p) = cfg.slow_gpu {
+        if let Some(p) = faults.slow_gpu {
             let draws = self.chunk_count(id) * cfg.instances.len().max(1);
             let redrawn = (0..draws)
                 .filter(|&i| crate::chunk::slow_gpu_redraws(i, p))
@@ -425,7 +407,7 @@ impl Renderer {
         }
         let result = (|| {
             for i in 0..cfg.warmup + cfg.frames {
-                let (picture, timings) = self.frame(id, cfg, &target)?;
+                let (picture, timings) = self.frame(id, cfg, &faults, &target)?;
                 if i >= cfg.warmup {
                     frame.pictures.push(picture);
                     frame.timings.push(timings);
@@ -494,16 +476,26 @@ impl Renderer {
                         pass: set.objects.post,
                         subpass: 0,
                     };
-                    set.post =
-                        create_pipeline(&self.dev, &self.layouts, PipelineKind::PostFetch, 1, t)?;
+                    set.post = create_pipeline(
+                        &self.dev,
+                        &self.layouts,
+                        PipelineKind::PostFetch,
+                        SampleCount::X1,
+                        t,
+                    )?;
                 }
                 PassKind::Subpass => {
                     let t = PipelineTarget::RenderPass {
                         pass: set.objects.main,
                         subpass: 1,
                     };
-                    set.post =
-                        create_pipeline(&self.dev, &self.layouts, PipelineKind::PostInput, 1, t)?;
+                    set.post = create_pipeline(
+                        &self.dev,
+                        &self.layouts,
+                        PipelineKind::PostInput,
+                        SampleCount::X1,
+                        t,
+                    )?;
                 }
                 _ => {}
             }
@@ -541,6 +533,7 @@ impl Renderer {
         &mut self,
         id: SceneId,
         cfg: &RenderConfig,
+        faults: &Faults,
         target: &Target,
     ) -> Result<(RgbaImage, FrameTimings)> {
         let epoch = Instant::now();
@@ -564,7 +557,7 @@ impl Renderer {
         let inheritance = match cfg.pass {
             PassKind::Dynamic => Inheritance::Dynamic {
                 colour: COLOUR_FORMAT,
-                depth: target.plan.depth_format,
+                depth: conv::depth_format(target.plan.depth_format),
                 samples: cfg.samples,
             },
             _ => Inheritance::RenderPass {
@@ -577,7 +570,7 @@ impl Renderer {
         // the one mesh it repeats: four boxes of a 300x300 grid in view).
         let framed = cfg.bounds.as_ref().unwrap_or(&scene.bounds);
         let mut ctx = DrawContext {
-            pipeline: passes.meshes[&cfg.mesh_state],
+            pipeline: passes.meshes[&faults.mesh],
             layout: self.layouts.mesh,
             vertices: scene.vertices.raw,
             indices16: scene.indices16.raw,
@@ -587,22 +580,22 @@ impl Renderer {
             instances: &cfg.instances,
             view_projection: jitter(cfg)
                 * cfg.camera.view_projection(framed, cfg.width, cfg.height),
-            texel_offset: cfg.texel_offset,
-            flags: mesh_fragment_flags(cfg),
+            texel_offset: cfg.variation.texel_offset,
+            flags: faults.fragment_flags,
             untextured: &scene.untextured,
             projection: cfg.camera.projection_params(framed, cfg.width, cfg.height),
             dropped_draw: None,
-            swap_materials: cfg.swap_materials,
-            draw_ids: cfg.draw_ids,
+            swap_materials: faults.swap_materials,
+            draw_ids: cfg.variation.draw_ids,
             extent,
             inheritance,
-            redraw: cfg.slow_gpu.map(|fraction| Redraw {
-                pipeline: passes.meshes[&redraw_state(cfg)],
+            redraw: faults.slow_gpu.map(|fraction| Redraw {
+                pipeline: passes.meshes[&faults.redraw_state()],
                 fraction,
             }),
         };
         let draws = ctx.draw_count();
-        if cfg.drop_middle_draw {
+        if faults.drop_middle_draw {
             ctx.dropped_draw = Some(draws / 2);
         }
         let floor_plans = match cfg.recorder {
@@ -658,7 +651,7 @@ impl Renderer {
         }
         secondaries.extend(recorded.iter().map(|r| r.buffer));
         timings.threads = recorded.into_iter().map(|r| r.span).collect();
-        if cfg.drop_last_secondary && cfg.threads > 1 {
+        if faults.drop_last_secondary && cfg.threads > 1 {
             secondaries.pop();
         }
         let inputs = commands::Primary {
@@ -668,19 +661,22 @@ impl Renderer {
             passes,
             queries: self.queries,
             clear: cfg.clear,
-            clear_depth: cfg.mesh_state.depth.clear_depth(),
-            poison: cfg.dont_care_poison,
+            clear_depth: faults.mesh.depth.clear_depth(),
+            poison: faults.poison,
         };
         commands::primary(&inputs, primary, &secondaries)?;
         commands::readback(dev, readback_cb, target)?;
         timings.primary_ms = primary_start.elapsed().as_secs_f64() * 1e3;
 
         let submit_start = Instant::now();
-        let render_value = self.submit(primary, self.value, "render")?;
-        let done = self.submit(readback_cb, render_value, "readback")?;
+        let render = Submission::Render {
+            fault: faults.submit,
+        };
+        let render_value = self.submit(primary, self.value, render)?;
+        let done = self.submit(readback_cb, render_value, Submission::Readback)?;
         timings.submit_ms = submit_start.elapsed().as_secs_f64() * 1e3;
         let wait_start = Instant::now();
-        if std::mem::take(&mut self.fault) == InjectedFault::WaitForever {
+        if faults.submit == Some(SubmitFault::WaitForever) {
             // A real host wait on a value nobody will signal.
             self.wait_value(
                 u64::MAX,
@@ -702,7 +698,7 @@ impl Renderer {
         let picture = RgbaImage::from_raw(cfg.width, cfg.height, bytes)
             .ok_or_else(|| RenderError::Internal("readback size mismatch".into()))?;
         timings.readback_ms = rb_start.elapsed().as_secs_f64() * 1e3;
-        self.read_timestamps(cfg, target, &mut timings)?;
+        self.read_timestamps(target, &mut timings)?;
         timings.frame_ms = epoch.elapsed().as_secs_f64() * 1e3;
         if let (Some(a), Some(b)) = (cpu_start, process_cpu_time()) {
             // Less what the idle recording threads spun (waiting, not work;
@@ -743,70 +739,9 @@ impl Renderer {
             .try_for_each(|w| w.reset(&self.dev.raw, slot).map(|_| ()))
     }
 
-    /// Submits `cb` waiting for timeline value `wait`; returns the value it
-    /// signals.
-    fn submit(&mut self, cb: vk::CommandBuffer, wait: u64, what: &'static str) -> Result<u64> {
-        let signal = self.value + 1;
-        if self.fault == InjectedFault::DeviceLostOnSubmit {
-            self.fault = InjectedFault::None;
-            return Err(RenderError::vk(
-                "vkQueueSubmit",
-                vk::Result::ERROR_DEVICE_LOST,
-            ));
-        }
-        let mut extra = vec![];
-        if what == "render" && self.fault == InjectedFault::GpuHang {
-            self.fault = InjectedFault::None;
-            if !self.sync.is_timeline() {
-                return Err(RenderError::NotSupported(
-                    "an injected GPU hang waits on a timeline semaphore, which this target lacks"
-                        .into(),
-                ));
-            }
-            // The GPU waits, before any of the frame's commands, on value 1
-            // of a semaphore that nothing ever signals.
-            extra.push((self.hang_semaphore()?, 1));
-        }
-        debug_assert_eq!(wait + 1, signal, "submissions are chained in order");
-        let submitted = self.sync.submit(
-            &self.dev,
-            cb,
-            signal,
-            &extra,
-            if what == "render" {
-                "vkQueueSubmit (render)"
-            } else {
-                "vkQueueSubmit (readback)"
-            },
-        );
-        if let Err(e) = &submitted {
-            self.wedge_on(e);
-        }
-        submitted?;
-        self.value = signal;
-        Ok(signal)
-    }
-
-    /// The never-signalled semaphore of `InjectedFault::GpuHang`.
-    fn hang_semaphore(&mut self) -> Result<vk::Semaphore> {
-        if self.hang == vk::Semaphore::null() {
-            let mut type_info = vk::SemaphoreTypeCreateInfo::default()
-                .semaphore_type(vk::SemaphoreType::TIMELINE)
-                .initial_value(0);
-            let info = vk::SemaphoreCreateInfo::default().push_next(&mut type_info);
-            // SAFETY: valid create info; destroyed in Drop (leaked when wedged).
-            self.hang = unsafe { self.dev.raw.create_semaphore(&info, None) }
-                .map_err(vk_err("vkCreateSemaphore"))?;
-        }
-        Ok(self.hang)
-    }
-
-    fn read_timestamps(
-        &self,
-        cfg: &RenderConfig,
-        t: &Target,
-        timings: &mut FrameTimings,
-    ) -> Result<()> {
+    /// The frame's GPU time and segments, from its timestamps (see
+    /// `timestamps`), where the queue has them.
+    fn read_timestamps(&self, t: &Target, timings: &mut FrameTimings) -> Result<()> {
         if self.queries == vk::QueryPool::null() {
             return Ok(());
         }
@@ -821,26 +756,15 @@ impl Renderer {
             )
         }
         .map_err(vk_err("vkGetQueryPoolResults"))?;
-        let bits = self.dev.info.timestamp_valid_bits;
-        let mask = if bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << bits) - 1
-        };
-        let period = self.dev.info.timestamp_period_ns as f64;
-        let ms = |a: usize, b: usize| {
-            ((data[b] & mask).wrapping_sub(data[a] & mask) & mask) as f64 * period / 1e6
-        };
-        timings.gpu_ms = Some(ms(0, 5));
-        let mut seg = |name: &str, a, b, has: bool| {
-            if has {
-                timings.gpu_segments.push((name.to_string(), ms(a, b)));
-            }
-        };
-        seg("clear", 0, 1, cfg.pass == PassKind::Load);
-        seg("pass", 1, 2, true);
-        seg("resolve", 2, 3, t.plan.resolves_outside());
-        seg("post", 3, 4, cfg.pass == PassKind::TwoPass);
+        let info = &self.dev.info;
+        let (gpu_ms, segments) = timestamps::decode(
+            &data,
+            info.timestamp_valid_bits,
+            info.timestamp_period_ns,
+            &t.plan,
+        );
+        timings.gpu_ms = Some(gpu_ms);
+        timings.gpu_segments = segments;
         Ok(())
     }
 }
@@ -868,7 +792,7 @@ impl Uploader for Renderer {
             dev.end_command_buffer(cb)
                 .map_err(vk_err("vkEndCommandBuffer"))?;
         }
-        let value = self.submit(cb, self.value, "upload")?;
+        let value = self.submit(cb, self.value, Submission::Upload)?;
         self.wait_value(value, Duration::from_secs(120), "the scene upload")
     }
 }

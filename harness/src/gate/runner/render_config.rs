@@ -1,6 +1,6 @@
 //! The one translation of a suite case into what the renderer is asked to
-//! do: which scene (file and draw split), which configuration, which
-//! injected fault. `vkgate run`'s workers, `vkgate render CASE` and `accuracy`
+//! do: which scene (file and draw split), which configuration (the
+//! injected fault of a fault fixture among its faults). `vkgate run`'s workers, `vkgate render CASE` and `accuracy`
 //! all go through here, so that rendering a case by hand
 //! draws the run's picture bit for bit.
 
@@ -9,7 +9,7 @@ use crate::gate::suite::{Camera as SuiteCamera, Case, FaultKind, FixtureSource, 
 use std::path::PathBuf;
 use std::time::Duration;
 use vkgate_renderer::scene::{Aabb, DrawGroup, Material, SamplerDesc, Scene, Texture, Vertex};
-use vkgate_renderer::{Camera, InjectedFault, RenderConfig};
+use vkgate_renderer::{Camera, Fault, RenderConfig, SampleCount};
 
 /// How a case's scene is loaded and cut into draws. Cases with equal specs
 /// share one upload.
@@ -33,7 +33,7 @@ pub enum SpecDetail {
     Auto {
         width: u32,
         height: u32,
-        msaa: u32,
+        msaa: SampleCount,
         view: std::sync::Arc<crate::gate::suite::View>,
     },
 }
@@ -52,7 +52,7 @@ impl SpecDetail {
                 view,
             } => (
                 2,
-                u64::from(*msaa),
+                u64::from(msaa.get()),
                 *width,
                 *height,
                 std::sync::Arc::as_ptr(view) as usize,
@@ -84,7 +84,7 @@ impl SceneSpec {
             Detail::Auto => SpecDetail::Auto {
                 width: case.width,
                 height: case.height,
-                msaa: case.msaa,
+                msaa: sample_count(case),
                 view: case.view.clone(),
             },
         };
@@ -188,7 +188,7 @@ pub fn render_config(
 ) -> RenderConfig {
     let mut cfg = RenderConfig::new(case.width, case.height);
     cfg.threads = case.threads as usize;
-    cfg.samples = case.msaa;
+    cfg.samples = sample_count(case);
     cfg.pass = case.pass;
     cfg.camera = camera(&case.view.camera);
     if case.fixture.source.fault() == Some(FaultKind::WrongImage) {
@@ -204,16 +204,26 @@ pub fn render_config(
     cfg.frames = frames.max(1);
     cfg.warmup = u32::from(cfg.frames > 1);
     cfg.frame_timeout = frame_timeout;
+    cfg.faults.extend(injected_fault(case));
     cfg
 }
 
-/// The fault a case injects at the ash call boundary, once its scene is on
-/// the GPU, so that the frame's own submit and wait meet it.
-pub fn injected_fault(case: &Case) -> Option<InjectedFault> {
+/// The renderer's sample count of `case`. The suite model keeps the
+/// manifest's number (names, file names and results spell it); it admits
+/// only [`crate::gate::suite::MSAA_LEVELS`], each a [`SampleCount`] (a test below
+/// holds the two lists together), so a case always has one.
+pub fn sample_count(case: &Case) -> SampleCount {
+    SampleCount::try_from(case.msaa).expect("the manifest admits only 1, 2, 4 and 8 samples")
+}
+
+/// The fault a fault fixture's case injects at the ash call boundary, so
+/// that the frame's own submit and wait meet it (the scene's upload does
+/// not: the fault is the render's).
+pub fn injected_fault(case: &Case) -> Option<Fault> {
     match case.fixture.source.fault()? {
-        FaultKind::Hang => Some(InjectedFault::WaitForever),
-        FaultKind::GpuHang => Some(InjectedFault::GpuHang),
-        FaultKind::DeviceLost => Some(InjectedFault::DeviceLostOnSubmit),
+        FaultKind::Hang => Some(Fault::WaitForever),
+        FaultKind::GpuHang => Some(Fault::GpuHang),
+        FaultKind::DeviceLost => Some(Fault::DeviceLostOnSubmit),
         _ => None,
     }
 }
@@ -315,4 +325,18 @@ pub fn flat_white() -> (Vec<Material>, Vec<Texture>) {
         mips: vec![vec![255; 4]],
     };
     (vec![material], vec![texture])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every count the manifest admits is one the renderer draws with, so
+    /// that [`sample_count`] never fails on a loaded case.
+    #[test]
+    fn every_manifest_msaa_level_is_a_sample_count() {
+        for m in crate::gate::suite::MSAA_LEVELS {
+            assert_eq!(SampleCount::try_from(m).map(SampleCount::get), Ok(m));
+        }
+    }
 }
