@@ -5,7 +5,7 @@
 # a machine, and this file passes check-jsonschema's GitHub-workflow schema
 # in .ci/run; the actions' behaviour on GitHub is unverified here.
 #
-# Jobs: `test` (cargo test --workspace, as .ci/run); `suite`, the default
+# Jobs: `test` (cargo test --workspace and its opt-in group, as .ci/run); `suite`, the default
 # suite as a 3-shard matrix, each uploading its run folder; `merge`, which
 # merges the shards (vkgate merge, which warns of a missing shard),
 # publishes junit.xml as a check, writes the job summary and, on pull
@@ -41,6 +41,12 @@ jobs:
         env:
           CI: "1"
         run: cargo test --workspace
+      # The opt-in group of checks of minutes (README): every catalogue
+      # fault on lavapipe and SwiftShader, and calibrate clean on both.
+      - name: cargo test (opt-in group)
+        env:
+          CI: "1"
+        run: cargo test -p vkgate --test envelope -- --ignored
 
   suite:
     runs-on: ubuntu-latest
