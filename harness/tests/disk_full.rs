@@ -33,6 +33,13 @@ fn main() {
                 Ok(())
             },
         ),
+        Trial::test(
+            "a_single_shot_command_out_of_room_exits_with_the_environment_status",
+            || {
+                linux::a_single_shot_command_out_of_room_exits_with_the_environment_status();
+                Ok(())
+            },
+        ),
         needs_mount(
             "a_full_tmpfs_stops_the_run_naming_enospc_and_keeps_whole_lines",
             linux::a_full_tmpfs_stops_the_run_naming_enospc_and_keeps_whole_lines,
@@ -94,26 +101,74 @@ mod linux {
         c.args(["run", CASES, "--jobs", "1", "--no-validation", "--out"])
             .arg(out);
         if let Some(limit) = file_size_limit {
-            // SAFETY: between fork and exec only async-signal-safe calls are
-            // made (setrlimit, signal), and nothing is allocated.
-            unsafe {
-                c.pre_exec(move || {
-                    let lim = libc::rlimit {
-                        rlim_cur: limit,
-                        rlim_max: limit,
-                    };
-                    if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
-                        return Err(std::io::Error::last_os_error());
-                    }
-                    // A write past the limit then fails with EFBIG instead of
-                    // killing the process with SIGXFSZ (the ignored disposition
-                    // survives exec, into the workers too).
-                    libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-                    Ok(())
-                });
-            }
+            limit_file_size(&mut c, limit);
         }
         c.output().expect("start vkgate")
+    }
+
+    /// Makes `c` run with files limited to `limit` bytes (`RLIMIT_FSIZE`).
+    fn limit_file_size(c: &mut Command, limit: u64) {
+        // SAFETY: between fork and exec only async-signal-safe calls are
+        // made (setrlimit, signal), and nothing is allocated.
+        unsafe {
+            c.pre_exec(move || {
+                let lim = libc::rlimit {
+                    rlim_cur: limit,
+                    rlim_max: limit,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // A write past the limit then fails with EFBIG instead of
+                // killing the process with SIGXFSZ (the ignored disposition
+                // survives exec, into the workers too).
+                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+                Ok(())
+            });
+        }
+    }
+
+    /// `report` of `out` under a file-size limit its files exceed.
+    fn report_with_limit(out: &Path, limit: u64) -> Output {
+        let mut c = vkgate();
+        c.arg("report").arg(out);
+        limit_file_size(&mut c, limit);
+        c.output().expect("start vkgate")
+    }
+
+    /// The machine's failure is not a usage error: a single-shot command
+    /// that cannot write for lack of room exits 5 and says it was the
+    /// environment, while `run` under the same limit keeps SPEC's 2.
+    pub fn a_single_shot_command_out_of_room_exits_with_the_environment_status() {
+        let out = super::common::tmp_path("report-fsize");
+        let run = run_into(&out, None);
+        assert_eq!(
+            run.status.code(),
+            Some(0),
+            "{}",
+            super::common::stderr(&run)
+        );
+        let report = report_with_limit(&out, 2048);
+        let stderr = String::from_utf8_lossy(&report.stderr);
+        assert_eq!(
+            report.status.code(),
+            Some(vkgate_schema::exit::ENVIRONMENT),
+            "{stderr}"
+        );
+        assert!(
+            stderr.starts_with("vkgate: environment failure: ")
+                && stderr.contains("File too large (os error 27)")
+                && stderr.lines().count() == 1,
+            "{stderr}"
+        );
+        // With room, the same command rebuilds the folder.
+        let again = vkgate().arg("report").arg(&out).output().unwrap();
+        assert_eq!(
+            again.status.code(),
+            Some(0),
+            "{}",
+            super::common::stderr(&again)
+        );
     }
 
     /// Every line of the journal is whole (ends with a newline) and parses as
@@ -215,6 +270,20 @@ mod linux {
         );
         let lines = assert_whole_lines(&out.join("results.jsonl"));
         assert!((1..=PLANNED).contains(&lines), "{lines} lines");
+        // Still full: `report` cannot write its files, and says that the
+        // machine, not the input, failed (exit 5).
+        let full = vkgate().arg("report").arg(&out).output().unwrap();
+        let said = String::from_utf8_lossy(&full.stderr);
+        assert_eq!(
+            full.status.code(),
+            Some(vkgate_schema::exit::ENVIRONMENT),
+            "{said}"
+        );
+        assert!(
+            said.contains("vkgate: environment failure: ")
+                && said.contains("No space left on device (os error 28)"),
+            "{said}"
+        );
         // Space back: the pictures were what filled it.
         std::fs::remove_dir_all(out.join("pictures")).unwrap();
         let _ = std::fs::remove_dir_all(out.join("actual"));
