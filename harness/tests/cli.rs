@@ -6,7 +6,8 @@
 mod common;
 
 use common::{
-    cases, command, copy_dir, notes, results, root, signal, tmp, tmp_outside_checkout, vkgate,
+    cases, command, copy_dir, notes, results, root, signal, stderr, tmp, tmp_outside_checkout,
+    vkgate,
 };
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -505,6 +506,32 @@ fn sigint_stops_cleanly_after_writing_what_finished() {
     assert!(r.partial);
     let n = r.cases.len();
     assert!((2..112).contains(&n), "{n} cases");
+}
+
+/// A single-shot command that loses its device says so and exits 6, not
+/// the usage status: the input was fine, the device was not.
+#[test]
+fn render_on_a_lost_device_exits_with_the_device_status() {
+    let out = tmp("render-lost").join("lost.png");
+    let o = vkgate(&[
+        "render",
+        "--suite",
+        "fixtures/faults.toml",
+        "fault/device-lost/front/128x128/threads-1/msaa-1/pass-tiled",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let said = stderr(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(vkgate_schema::exit::DEVICE_FAILED),
+        "{said}"
+    );
+    assert!(
+        said.starts_with("vkgate: device failure: device lost during "),
+        "{said}"
+    );
+    assert!(!out.exists(), "no picture of a lost device");
 }
 
 #[cfg(unix)]
