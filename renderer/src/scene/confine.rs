@@ -32,7 +32,7 @@ impl Confinement {
         root: &Path,
         base: &Path,
         reference: &str,
-    ) -> Result<PathBuf, String> {
+    ) -> Result<PathBuf, Refused> {
         match self {
             Confinement::Anywhere => Ok(base.join(reference)),
             Confinement::MeshFolder => resolve_inside(root, base, reference),
@@ -102,18 +102,29 @@ pub(crate) fn asset_list<'a>(files: impl IntoIterator<Item = &'a Path>) -> Vec<P
     out
 }
 
+/// A reference a mesh may not follow: which, why, and the folder it must
+/// stay in. The loaders put it into their `SceneError`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{reference}` {why}: a mesh may read only files in its own folder ({}); --allow-outside-paths lifts this", folder.display())]
+pub struct Refused {
+    pub reference: String,
+    pub why: &'static str,
+    pub folder: PathBuf,
+}
+
 /// `base.join(reference)`, if it lies inside `root` (the mesh's folder).
 /// The decision is made on the canonical forms of `root` and `base`, so a
 /// bare mesh name decides as its absolute path does; the path returned
 /// keeps the caller's form (for messages and reading).
-fn resolve_inside(root: &Path, base: &Path, reference: &str) -> Result<PathBuf, String> {
+fn resolve_inside(root: &Path, base: &Path, reference: &str) -> Result<PathBuf, Refused> {
     let file = base.join(reference);
     let real_root = canonical_folder(root);
-    let refuse = |why: &str| {
-        Err(format!(
-            "`{reference}` {why}: a mesh may read only files in its own folder ({}); --allow-outside-paths lifts this",
-            real_root.display()
-        ))
+    let refuse = |why: &'static str| {
+        Err(Refused {
+            reference: reference.to_owned(),
+            why,
+            folder: real_root.clone(),
+        })
     };
     if Path::new(reference).is_absolute() {
         return refuse("is an absolute path");
@@ -141,7 +152,7 @@ mod tests {
         );
         assert!(resolve_inside(root, &root.join("sub"), "../b.png").is_ok());
         for bad in ["../../../../etc/passwd", "/etc/passwd", "sub/../../x.bin"] {
-            let e = resolve_inside(root, root, bad).unwrap_err();
+            let e = resolve_inside(root, root, bad).unwrap_err().to_string();
             assert!(
                 e.contains(bad) && e.contains("--allow-outside-paths"),
                 "{e}"
@@ -156,7 +167,9 @@ mod tests {
     fn a_bare_names_folder_decides_as_its_absolute_path() {
         let cwd = std::env::current_dir().unwrap();
         for bad in ["../secret.png", "a/../../secret.png"] {
-            let e = resolve_inside(Path::new(""), Path::new(""), bad).unwrap_err();
+            let e = resolve_inside(Path::new(""), Path::new(""), bad)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("leaves the mesh's folder"), "{e}");
             assert!(e.contains(&format!("({})", cwd.display())), "{e}");
         }
@@ -177,7 +190,9 @@ mod tests {
         std::os::unix::fs::symlink(dir.join("secret.png"), dir.join("mesh/tex.png")).unwrap();
         std::os::unix::fs::symlink(dir.join("mesh"), dir.join("link")).unwrap();
         for root in [dir.join("mesh"), dir.join("link"), dir.join("mesh/./")] {
-            let e = resolve_inside(&root, &root, "tex.png").unwrap_err();
+            let e = resolve_inside(&root, &root, "tex.png")
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("symlink"), "{e}");
         }
         let _ = std::fs::remove_dir_all(&dir);

@@ -240,7 +240,9 @@ fn read_uri(
             super::confine::canonical_folder(dir).display()
         ));
     }
-    let file = confinement.resolve(dir, dir, &percent_decode(rel)?)?;
+    let file = confinement
+        .resolve(dir, dir, &percent_decode(rel)?)
+        .map_err(|e| e.to_string())?;
     let bytes = read_regular_file(&file).map_err(|e| format!("{}: {e}", file.display()))?;
     assets.push(file);
     Ok(bytes)

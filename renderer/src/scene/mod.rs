@@ -185,12 +185,14 @@ impl Scene {
             Some("gltf") | Some("glb") => ("gltf", gltf_loader::load),
             _ => return Err(SceneError::new(path, SceneErrorKind::UnknownFormat)),
         };
-        panic_guard::contain(|| load(path, opts)).unwrap_or_else(|message| {
-            Err(SceneError::new(
-                path,
-                SceneErrorKind::Panicked { parser, message },
-            ))
-        })
+        panic_guard::contain(|| load(path, opts)).unwrap_or_else(
+            |panic_guard::Panicked(message)| {
+                Err(SceneError::new(
+                    path,
+                    SceneErrorKind::Panicked { parser, message },
+                ))
+            },
+        )
     }
 
     pub fn triangle_count(&self) -> usize {

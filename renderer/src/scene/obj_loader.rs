@@ -70,7 +70,7 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
             Err(e)
         };
         if let Err(e) = confinement.resolve(&dir, &dir, &written) {
-            return fail(e, tobj::LoadError::OpenFileFailed);
+            return fail(e.to_string(), tobj::LoadError::OpenFileFailed);
         }
         let text = match read_regular_file(&mtl_path) {
             Ok(bytes) => text_of(&bytes),
@@ -262,7 +262,7 @@ fn texture_path(
     let root = path.parent().unwrap_or(Path::new(""));
     confinement
         .resolve(root, base, &normalise(&map.file))
-        .map_err(|p| (map.file.clone(), p))
+        .map_err(|p| (map.file.clone(), p.to_string()))
 }
 
 impl Builder {

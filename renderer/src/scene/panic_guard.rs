@@ -26,19 +26,25 @@ fn install_hook() {
     });
 }
 
-/// Runs `f`, turning a panic into `Err(message)`.
-pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+/// A contained panic: its message.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) struct Panicked(pub String);
+
+/// Runs `f`, turning a panic into `Err(Panicked(message))`.
+pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, Panicked> {
     install_hook();
     CONTAINED.with(|c| c.set(c.get() + 1));
     // The closure's state is discarded on panic, so unwind safety holds.
     let result = panic::catch_unwind(AssertUnwindSafe(f));
     CONTAINED.with(|c| c.set(c.get().saturating_sub(1)));
     result.map_err(|payload| {
-        payload
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_owned())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_owned())
+        Panicked(
+            payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned()),
+        )
     })
 }
 
@@ -46,8 +52,8 @@ pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
 mod tests {
     #[test]
     fn panics_become_errors_and_the_thread_goes_on() {
-        let r: Result<(), String> = super::contain(|| panic!("boom {}", 42));
-        assert_eq!(r, Err("boom 42".to_owned()));
+        let r: Result<(), super::Panicked> = super::contain(|| panic!("boom {}", 42));
+        assert_eq!(r, Err(super::Panicked("boom 42".to_owned())));
         assert_eq!(super::contain(|| 7), Ok(7));
         assert_eq!(super::CONTAINED.with(std::cell::Cell::get), 0);
     }
