@@ -19,6 +19,25 @@ pub const MIN_BASE_RUNS: usize = 3;
 /// is not called unchanged: the gate says it cannot gate it.
 pub const NOISE_LIMIT: f64 = 0.5;
 
+/// The chance that a report comparing identical builds calls anything
+/// moved: the report, not each metric, is the unit. Each of a report's `k`
+/// gated metrics is tested at `1 - REPORT_ALPHA / k` (Bonferroni, which
+/// holds whatever the metrics' dependence: a report compares hundreds of
+/// correlated timings, and one spurious "slower" fails a CI job).
+pub const REPORT_ALPHA: f64 = 0.05;
+
+/// The smallest median a metric is gated at, in ms: below it a change is
+/// the clock's, not the work's. CPU spans (`record_ms`, `frame_ms`) under
+/// 50 µs move by the scheduler's and the timer's steps (an 8 → 24 µs record
+/// time alarmed a report); GPU time under 10 µs is a few timestamp ticks
+/// on most devices. Below it a metric is compared and shown, never gated.
+pub fn resolution_ms(metric: &str) -> f64 {
+    match metric {
+        "gpu_ms" => 0.01,
+        _ => 0.05,
+    }
+}
+
 /// How to compare.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompareOptions {
@@ -79,6 +98,9 @@ pub struct CaseDelta {
     /// a ratio means little without the time it is a ratio of.
     pub run_ms: f64,
     pub base_ms: f64,
+    /// Whether the gate judges it: its base median is at or above the
+    /// metric's [`resolution_ms`]. Below it, it is shown, never gated.
+    pub gated: bool,
 }
 
 /// A metric that could not be compared, and why.
@@ -87,6 +109,23 @@ pub struct NotComparable {
     pub name: String,
     pub metric: &'static str,
     pub reason: String,
+    /// Too few frames on a side (`--repeat 1`), as opposed to too much
+    /// noise: the first has a remedy the report names.
+    pub few_samples: bool,
+}
+
+/// The command-line hint for runs whose timings cannot be compared for
+/// want of frames.
+pub const REPEAT_HINT: &str = "timings need at least 3 frames per case in this run and in each base run: run them with `--repeat 5 --no-validation`";
+
+/// A metric ready to be compared: its samples in the run and the usable
+/// base runs.
+struct Candidate<'a> {
+    name: &'a str,
+    metric: &'static str,
+    cur: Vec<f64>,
+    usable: Vec<Vec<f64>>,
+    gated: bool,
 }
 
 /// The run against its bases.
@@ -106,6 +145,10 @@ pub struct Comparison {
     pub only_in_bases: Vec<String>,
     /// Header differences that `allow_mismatch` let through.
     pub mismatches: Vec<HeaderMismatch>,
+    /// How many metrics the gate judged (the family), and the two-sided
+    /// confidence each was tested at, `1 - REPORT_ALPHA / family`.
+    pub family: usize,
+    pub confidence: f64,
     /// The options it was made with.
     pub options: CompareOptions,
 }
@@ -133,13 +176,19 @@ impl Comparison {
         v
     }
 
-    /// The deltas that are slower beyond noise and by a ratio above
+    /// The gated deltas that are slower beyond noise and by a ratio above
     /// `margin` (e.g. 1.10).
     pub fn regressions(&self, margin: f64) -> Vec<&CaseDelta> {
         self.moved()
             .into_iter()
-            .filter(|d| d.moved == Moved::Slower && d.ratio > margin)
+            .filter(|d| d.gated && d.moved == Moved::Slower && d.ratio > margin)
             .collect()
+    }
+
+    /// Whether too few frames kept any timing from being compared: the
+    /// report then says what to run instead.
+    pub fn too_few_samples(&self) -> bool {
+        self.not_comparable.iter().any(|n| n.few_samples)
     }
 
     /// Whether any case is slower beyond noise and by a ratio above
@@ -282,7 +331,7 @@ pub fn compare_with_bases(
         })
         .collect();
 
-    let mut deltas = Vec::new();
+    let mut candidates = Vec::new();
     let mut not_comparable = Vec::new();
     let mut only_in_run = Vec::new();
     for (name, case) in &run_cases {
@@ -318,6 +367,7 @@ pub fn compare_with_bases(
                         cur.len(),
                         most_base
                     ),
+                    few_samples: true,
                 });
                 continue;
             }
@@ -333,59 +383,95 @@ pub fn compare_with_bases(
                          {MIN_BASE_RUNS} base runs with samples, have {}",
                         usable.len()
                     ),
+                    few_samples: false,
                 });
                 continue;
             }
-            match stats::compare_runs_pooled(
-                &cur,
-                &usable,
-                opts.min_effect,
-                pooled.get(metric).copied(),
-            ) {
-                Some(d)
-                    if d.moved == Moved::Unchanged
-                        && d.noise_half_width
-                            .is_some_and(|b| b.exp() - 1.0 > NOISE_LIMIT) =>
-                {
-                    // "Unchanged" would claim what the noise cannot show.
-                    let b = d.noise_half_width.unwrap_or_default();
-                    not_comparable.push(NotComparable {
-                        name: name.clone(),
-                        metric,
-                        reason: format!(
-                            "noise too large to gate: the base runs' medians spread by {:.0} % \
-                             (coefficient of variation), so a slowdown under {:.0} % cannot be told \
-                             from a rerun; ratio {:.3}",
-                            d.between_run_noise.unwrap_or_default() * 100.0,
-                            (b.exp() - 1.0) * 100.0,
-                            d.ratio
-                        ),
-                    });
-                }
-                Some(d) => deltas.push(CaseDelta {
+            let base_median = stats::median(
+                &usable
+                    .iter()
+                    .filter_map(|s| stats::median(s))
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap_or(0.0);
+            candidates.push(Candidate {
+                name,
+                metric,
+                gated: base_median >= resolution_ms(metric),
+                usable: usable.iter().map(|s| s.to_vec()).collect(),
+                cur,
+            });
+        }
+    }
+    // The family: every metric the gate judges. Each is tested at the
+    // level that keeps the report's chance of a false alarm at
+    // REPORT_ALPHA.
+    let family = candidates.iter().filter(|c| c.gated).count();
+    let confidence = 1.0 - REPORT_ALPHA / family.max(1) as f64;
+    let mut deltas = Vec::new();
+    for Candidate {
+        name,
+        metric,
+        cur,
+        usable,
+        gated,
+    } in candidates
+    {
+        let name = name.to_owned();
+        let usable: Vec<&[f64]> = usable.iter().map(Vec::as_slice).collect();
+        match stats::compare_runs_pooled(
+            &cur,
+            &usable,
+            opts.min_effect,
+            pooled.get(metric).copied(),
+            confidence,
+        ) {
+            Some(d)
+                if d.moved == Moved::Unchanged
+                    && d.noise_half_width
+                        .is_some_and(|b| b.exp() - 1.0 > NOISE_LIMIT) =>
+            {
+                // "Unchanged" would claim what the noise cannot show.
+                let b = d.noise_half_width.unwrap_or_default();
+                not_comparable.push(NotComparable {
                     name: name.clone(),
                     metric,
-                    ratio: d.ratio,
-                    lo: d.lo,
-                    hi: d.hi,
-                    moved: d.moved,
-                    n_run: cur.len(),
-                    n_base: usable.iter().map(|s| s.len()).sum(),
-                    run_ms: stats::median(&cur).unwrap_or(f64::NAN),
-                    base_ms: stats::median(
-                        &usable
-                            .iter()
-                            .filter_map(|s| stats::median(s))
-                            .collect::<Vec<_>>(),
-                    )
-                    .unwrap_or(f64::NAN),
-                }),
-                None => not_comparable.push(NotComparable {
-                    name: name.clone(),
-                    metric,
-                    reason: "the base median is zero".to_owned(),
-                }),
+                    reason: format!(
+                        "noise too large to gate: the base runs' medians spread by {:.0} % \
+                         (coefficient of variation), so a slowdown under {:.0} % cannot be told \
+                         from a rerun; ratio {:.3}",
+                        d.between_run_noise.unwrap_or_default() * 100.0,
+                        (b.exp() - 1.0) * 100.0,
+                        d.ratio
+                    ),
+                    few_samples: false,
+                });
             }
+            Some(d) => deltas.push(CaseDelta {
+                name: name.clone(),
+                metric,
+                ratio: d.ratio,
+                lo: d.lo,
+                hi: d.hi,
+                moved: d.moved,
+                n_run: cur.len(),
+                n_base: usable.iter().map(|s| s.len()).sum(),
+                run_ms: stats::median(&cur).unwrap_or(f64::NAN),
+                base_ms: stats::median(
+                    &usable
+                        .iter()
+                        .filter_map(|s| stats::median(s))
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap_or(f64::NAN),
+                gated,
+            }),
+            None => not_comparable.push(NotComparable {
+                name: name.clone(),
+                metric,
+                reason: "the base median is zero".to_owned(),
+                few_samples: false,
+            }),
         }
     }
     let mut only_in_bases: Vec<String> = base_cases
@@ -404,8 +490,26 @@ pub fn compare_with_bases(
         only_in_run,
         only_in_bases,
         mismatches,
+        family,
+        confidence,
         options: opts.clone(),
     })
+}
+
+/// How the report's metrics were tested, for a person: the family and the
+/// level each met.
+pub fn family_text(c: &Comparison) -> String {
+    format!(
+        "The report as a whole alarms on identical builds at most {:.0} % of the time: \
+         each of its {} gated metric{} was tested at {:.4} % two-sided; metrics under \
+         their resolution ({} ms GPU, {} ms CPU) are shown, never gated.",
+        REPORT_ALPHA * 100.0,
+        c.family,
+        if c.family == 1 { "" } else { "s" },
+        (1.0 - c.confidence) * 100.0,
+        resolution_ms("gpu_ms"),
+        resolution_ms("record_ms"),
+    )
 }
 
 /// A ratio as a signed percentage change: `+12.3 %`, `-4.0 %`.
@@ -456,7 +560,7 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
     writeln!(
         out,
         "{} against {} base run{}: {} case{} compared, {} metric{} moved beyond noise, \
-         {} slower than the gate allows (ratio > {}).",
+         {} slower than the gate allows (ratio > {}). {}",
         if !regressions.is_empty() {
             "**REGRESSED**"
         } else if compared.is_empty() && !c.not_comparable.is_empty() {
@@ -473,6 +577,7 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
         if moved.len() == 1 { "" } else { "s" },
         regressions.len(),
         c.options.max_slowdown,
+        family_text(c),
     )?;
     if !c.mismatches.is_empty() {
         writeln!(out)?;
@@ -512,9 +617,19 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
                 num3(d.lo),
                 num3(d.hi),
                 d.moved,
-                if gate { " (regression)" } else { "" }
+                if !d.gated {
+                    " (below the resolution: not gated)"
+                } else if gate {
+                    " (regression)"
+                } else {
+                    ""
+                }
             )?;
         }
+    }
+    if c.too_few_samples() {
+        writeln!(out)?;
+        writeln!(out, "Not compared: {REPEAT_HINT}.")?;
     }
     let mut list = |title: &str, items: Vec<String>| -> std::fmt::Result {
         if items.is_empty() {
@@ -531,13 +646,15 @@ fn write_markdown(out: &mut String, c: &Comparison) -> std::fmt::Result {
         }
         Ok(())
     };
-    list(
-        "Not comparable (too few samples)",
+    let not_comparable = |few: bool| -> Vec<String> {
         c.not_comparable
             .iter()
+            .filter(|n| n.few_samples == few)
             .map(|n| format!("{} {}: {}", md_code(&n.name), n.metric, n.reason))
-            .collect(),
-    )?;
+            .collect()
+    };
+    list("Not comparable (too few samples)", not_comparable(true))?;
+    list("Not gated (noise too large)", not_comparable(false))?;
     list(
         "Only in this run",
         c.only_in_run.iter().map(|n| md_code(n)).collect(),

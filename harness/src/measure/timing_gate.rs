@@ -6,8 +6,12 @@
 //! Interleaving puts drifting machine load on every side alike. Then each
 //! B run is compared with all A runs (A/A: every regression flagged is a
 //! false alarm) and each S run with all A runs (every slowdown missed is a
-//! miss). Rates are over all timed cases × metrics × rounds; a metric the
-//! gate declines ("noise too large to gate") counts as neither flagged nor
+//! miss). The unit that matters is the report: an A/A report alarms when
+//! the gate fails it (any gated metric slower beyond noise and the margin),
+//! and a slowed report is caught when a GPU time regressed; both are
+//! counted, with the 95 % upper bound on the false-alarm rate. Per-metric
+//! rates are over all timed cases × metrics × rounds; a metric the gate
+//! declines ("noise too large to gate") counts as neither flagged nor
 //! missed and is reported on its own.
 
 use crate::measure::timing_compare::{compare_with_bases, CompareOptions, Comparison, METRICS};
@@ -58,6 +62,12 @@ impl Tally {
 pub struct Calibration {
     pub same: BTreeMap<&'static str, Tally>,
     pub slowed: BTreeMap<&'static str, Tally>,
+    /// A/A reports, and those the gate failed.
+    pub same_reports: usize,
+    pub false_alarms: usize,
+    /// Slowed reports, and those caught on GPU time.
+    pub slowed_reports: usize,
+    pub caught_on_gpu: usize,
     pub rounds: usize,
     /// Slowed cases in which the injection redrew nothing, left out.
     pub invisible: usize,
@@ -94,15 +104,42 @@ pub fn calibrate(
             r
         })
         .collect();
-    for (runs, into) in [(b, &mut out.same), (&visible[..], &mut out.slowed)] {
-        for run in runs {
-            let c = compare_with_bases(run, a, opts).map_err(|e| e.to_string())?;
-            for metric in METRICS {
-                into.entry(metric).or_default().add(&c, metric);
-            }
+    for run in b {
+        let c = compare_with_bases(run, a, opts).map_err(|e| e.to_string())?;
+        for metric in METRICS {
+            out.same.entry(metric).or_default().add(&c, metric);
         }
+        out.same_reports += 1;
+        out.false_alarms += usize::from(c.is_regression());
+    }
+    for run in &visible {
+        let c = compare_with_bases(run, a, opts).map_err(|e| e.to_string())?;
+        for metric in METRICS {
+            out.slowed.entry(metric).or_default().add(&c, metric);
+        }
+        out.slowed_reports += 1;
+        out.caught_on_gpu += usize::from(
+            c.regressions(c.options.max_slowdown)
+                .iter()
+                .any(|d| d.metric == "gpu_ms"),
+        );
     }
     Ok(out)
+}
+
+/// The one-sided 95 % upper bound on a rate seen `x` times in `n`
+/// (Clopper–Pearson): 0 alarms in 30 reports bound the rate at 9.5 %.
+pub fn upper_bound(x: usize, n: usize) -> Option<f64> {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    if n == 0 {
+        return None;
+    }
+    if x >= n {
+        return Some(1.0);
+    }
+    Beta::new(x as f64 + 1.0, (n - x) as f64)
+        .ok()
+        .map(|b| b.inverse_cdf(0.95))
 }
 
 fn pct(x: Option<f64>) -> String {
@@ -138,6 +175,16 @@ pub fn table(c: &Calibration, injected: &str, margin: f64) -> String {
             slowed.declined,
         );
     }
+    let _ = writeln!(
+        out,
+        "\nPer report: {} of {} A/A reports alarmed (false-alarm rate at most {} at 95 %); \
+         {} of {} {injected} reports caught on GPU time.",
+        c.false_alarms,
+        c.same_reports,
+        pct(upper_bound(c.false_alarms, c.same_reports)),
+        c.caught_on_gpu,
+        c.slowed_reports,
+    );
     let _ = writeln!(
         out,
         "\n{} rounds of A (plain), B (plain), S ({injected}); each B and S run against all A runs; \
@@ -194,7 +241,26 @@ mod tests {
         assert_eq!(c.slowed["gpu_ms"].flagged, 5);
         // record_ms has no samples on either side: not judged, not declined.
         assert_eq!(c.same["record_ms"], Tally::default());
+        assert_eq!((c.same_reports, c.false_alarms), (5, 0));
+        assert_eq!((c.slowed_reports, c.caught_on_gpu), (5, 5));
         let t = table(&c, "slow-gpu=25%", 1.1);
         assert!(t.contains("| gpu_ms | 5 | 0 (0.0 %) | 0 | 1.27"), "{t}");
+        assert!(
+            t.contains("Per report: 0 of 5 A/A reports alarmed (false-alarm rate at most 45.1 % at 95 %); 5 of 5 slow-gpu=25% reports caught on GPU time."),
+            "{t}"
+        );
+    }
+
+    #[test]
+    fn the_upper_bound_is_clopper_pearsons() {
+        // 0 of n: 1 - 0.05^(1/n).
+        for n in [5, 30, 100] {
+            let exact = 1.0 - 0.05f64.powf(1.0 / n as f64);
+            assert!((upper_bound(0, n).unwrap() - exact).abs() < 1e-9, "{n}");
+        }
+        assert!((upper_bound(0, 30).unwrap() - 0.0950).abs() < 1e-3);
+        assert_eq!(upper_bound(3, 3), Some(1.0));
+        assert_eq!(upper_bound(0, 0), None);
+        assert!(upper_bound(1, 30).unwrap() > upper_bound(0, 30).unwrap());
     }
 }

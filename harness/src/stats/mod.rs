@@ -608,7 +608,7 @@ fn normal_quantile(p: f64) -> f64 {
 /// `None` when `current` is empty, no base run has samples, or the base
 /// median is zero. Base runs without samples are ignored.
 pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Option<RunDelta> {
-    compare_runs_pooled(current, bases, min_effect, None)
+    compare_runs_pooled(current, bases, min_effect, None, DEFAULT_CONFIDENCE)
 }
 
 /// [`compare_runs`], with the run-to-run noise also measured over the other
@@ -616,12 +616,14 @@ pub fn compare_runs(current: &[f64], bases: &[&[f64]], min_effect: f64) -> Optio
 /// case's own spread and the pooled one, with the pooled degrees of
 /// freedom: many cases estimate the spread far better than one case's few
 /// runs (a smaller t factor), and a case noisier than the rest still gets
-/// its own, larger spread.
+/// its own, larger spread. The interval is two-sided at `confidence`
+/// (a report of many metrics sets it from their number).
 pub fn compare_runs_pooled(
     current: &[f64],
     bases: &[&[f64]],
     min_effect: f64,
     pooled: Option<PooledNoise>,
+    confidence: f64,
 ) -> Option<RunDelta> {
     let cur = sorted(current);
     let bases: Vec<Vec<f64>> = bases
@@ -653,7 +655,7 @@ pub fn compare_runs_pooled(
             c / percentile_sorted(&meds, 50.0)
         })
         .collect();
-    let (mut lo, mut hi) = interval(dist, DEFAULT_CONFIDENCE);
+    let (mut lo, mut hi) = interval(dist, confidence);
 
     let between_run_noise = if base_medians.len() >= 2 {
         cv(&base_medians)
@@ -671,7 +673,7 @@ pub fn compare_runs_pooled(
                 Some(p) => (p.sd_log.max(cv_b.abs()), p.dof.max(m - 1.0)),
                 None => (cv_b.abs(), m - 1.0),
             };
-            let z = student_t_quantile(0.5 + DEFAULT_CONFIDENCE / 2.0, dof);
+            let z = student_t_quantile(0.5 + confidence / 2.0, dof);
             let b = z * sd * (1.0 + 1.0 / m).sqrt();
             noise_half_width = Some(b);
             let w_lo = (ratio / lo).ln().max(0.0);

@@ -113,6 +113,11 @@ pub(super) fn write_comparison(
         regressions,
         c.options.max_slowdown
     )?;
+    writeln!(
+        out,
+        "<p class=\"muted\">{}</p>",
+        esc(&crate::measure::timing_compare::family_text(c))
+    )?;
     if !moved.is_empty() {
         writeln!(
             out,
@@ -140,18 +145,42 @@ pub(super) fn write_comparison(
                 num3(d.lo),
                 num3(d.hi),
                 d.moved,
-                if gate { " (regression)" } else { "" }
+                if !d.gated {
+                    " (below the resolution: not gated)"
+                } else if gate {
+                    " (regression)"
+                } else {
+                    ""
+                }
             )?;
         }
         writeln!(out, "</table>")?;
     }
-    if !c.not_comparable.is_empty() {
+    if c.too_few_samples() {
         writeln!(
             out,
-            "<p class=\"muted\">Not comparable ({}, too few samples):</p><ul>",
-            c.not_comparable.len()
+            "<p class=\"warn\">Not compared: {}.</p>",
+            esc(crate::measure::timing_compare::REPEAT_HINT)
         )?;
-        for n in &c.not_comparable {
+    }
+    for (few, title) in [
+        (true, "Not comparable (too few samples)"),
+        (false, "Not gated (noise too large)"),
+    ] {
+        let listed: Vec<_> = c
+            .not_comparable
+            .iter()
+            .filter(|n| n.few_samples == few)
+            .collect();
+        if listed.is_empty() {
+            continue;
+        }
+        writeln!(
+            out,
+            "<p class=\"muted\">{title} ({}):</p><ul>",
+            listed.len()
+        )?;
+        for n in listed {
             writeln!(
                 out,
                 "<li><code>{}</code> {}: {}</li>",

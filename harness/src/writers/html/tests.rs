@@ -380,6 +380,83 @@ fn one_case(name: &str, gpu: Vec<f64>) -> Results {
     keyed(header(), vec![timed(name, gpu, vec![], vec![])], 1.0)
 }
 
+/// Identical builds over many metrics: the report is the unit. A run and
+/// three bases of 300 cases drawn alike: tested one by one at 95 %, some
+/// metrics move; as the report's family, none does, and it does not alarm.
+#[test]
+fn identical_builds_over_many_metrics_do_not_alarm_the_report() {
+    let name = |i: usize| format!("m/f/8x8/threads-{}/msaa-1/pass-tiled", i + 1);
+    let run_of = |seed: u64| {
+        let cases = (0..300)
+            .map(|i| {
+                timed(
+                    &name(i),
+                    noisy(10.0, 0.3, 5, seed * 1000 + i as u64),
+                    vec![],
+                    vec![],
+                )
+            })
+            .collect();
+        keyed(header(), cases, 1.0)
+    };
+    let bases = [run_of(1), run_of(2), run_of(3)];
+    let run = run_of(4);
+    let c = compare_with_bases(&run, &bases, &CompareOptions::default()).unwrap();
+    assert_eq!(c.family, 300);
+    assert!((c.confidence - (1.0 - 0.05 / 300.0)).abs() < 1e-12);
+    assert!(
+        c.moved().is_empty() && !c.is_regression(),
+        "{:?}",
+        c.moved()
+    );
+    // The same metrics one by one at 95 %, as the gate judged before.
+    let samples = |r: &Results, i: usize| metric_samples(r.case(&name(i)).unwrap(), "gpu_ms");
+    let singly = (0..300)
+        .filter(|&i| {
+            let base: Vec<Vec<f64>> = bases.iter().map(|b| samples(b, i)).collect();
+            let base: Vec<&[f64]> = base.iter().map(Vec::as_slice).collect();
+            stats::compare_runs(&samples(&run, i), &base, 0.05)
+                .is_some_and(|d| d.moved != Moved::Unchanged)
+        })
+        .count();
+    assert!(
+        singly > 0,
+        "one by one, some metric moves: the family is what holds"
+    );
+}
+
+/// A timing under its metric's resolution (an 8 → 24 µs record time) is
+/// compared and shown, never gated.
+#[test]
+fn a_metric_under_its_resolution_is_shown_never_gated() {
+    let case = |ms: f64, seed| {
+        one_case_record(
+            "m/f/8x8/threads-1/msaa-1/pass-tiled",
+            noisy(ms, 0.02, 20, seed),
+        )
+    };
+    let bases = [case(0.008, 1), case(0.008, 2), case(0.008, 3)];
+    let c = compare_with_bases(&case(0.024, 4), &bases, &CompareOptions::default()).unwrap();
+    let d = &c.deltas[0];
+    assert_eq!(
+        (d.metric, d.moved, d.gated),
+        ("record_ms", Moved::Slower, false),
+        "{d:?}"
+    );
+    assert_eq!(c.family, 0);
+    assert!(!c.is_regression());
+    assert!(comparison_markdown(&c).contains("(below the resolution: not gated)"));
+    // At 80 µs the same tripling is gated.
+    let bases = [case(0.08, 1), case(0.08, 2), case(0.08, 3)];
+    let c = compare_with_bases(&case(0.24, 4), &bases, &CompareOptions::default()).unwrap();
+    assert!(c.deltas[0].gated && c.is_regression(), "{:?}", c.deltas);
+}
+
+/// A run of one case whose record-time samples are `record`.
+fn one_case_record(name: &str, record: Vec<f64>) -> Results {
+    keyed(header(), vec![timed(name, vec![], vec![], record)], 1.0)
+}
+
 #[test]
 fn clear_slowdown_is_slower_and_regressed() {
     let bases: Vec<Results> = [1, 11, 12]
