@@ -34,5 +34,8 @@ PY
 done
 head -1 /tmp/default/summary.md > "$R/default-title-after-report.txt"
 grep -c '<failure' /tmp/default/junit.xml >> "$R/default-title-after-report.txt"
+# #29: the report-level timing gate on this GPU (A/A and slow-gpu=50%).
+step timing-gate 240 env VKGATE=$B RUN_ARGS="--device nvidia" bash docs/reports/timing-gate/aa.sh /tmp/tg
+cp /tmp/tg/counts.txt "$R/timing-gate-counts.txt" 2>/dev/null
 tar -czf "$OUT/results.tar.gz" -C /tmp results
-cat "$R/steps.txt" "$R/default-outcomes.txt" "$R/faults-outcomes.txt" "$R/default-title-after-report.txt"
+cat "$R/steps.txt" "$R/default-outcomes.txt" "$R/faults-outcomes.txt" "$R/default-title-after-report.txt" "$R/timing-gate.log"
