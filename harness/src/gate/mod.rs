@@ -1,3 +1,9 @@
+//! The gate: a suite's cases run, compared with their references and
+//! judged against the device's expectations. It uses the records layer
+//! (`crate::results`) and the leaves below it, never the measuring
+//! commands, the writers or the command line (ARCHITECTURE.md, "Crates
+//! and layers").
+
 pub mod bless;
 pub mod compare;
 pub mod envelope_audit;
