@@ -23,22 +23,24 @@
 //! "VKGMESH\0" | format u32 | key (u32 length + bytes) | payload length u64 | BLAKE3(payload) | payload
 //! ```
 //!
-//! and is trusted only when its key is the wanted one, its length is whole
+//! where the payload is the scene in postcard ([`encode`]), and is
+//! trusted only when its key is the wanted one, its length is whole
 //! and its checksum holds; otherwise the cache says why (a note) and the
 //! mesh is loaded and the entry rebuilt. Entries are written to a temporary
 //! file and renamed, so a killed writer leaves no half entry under the name.
 
-use std::io::{Read, Write};
+use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
 use vkgate_renderer::scene::{
-    Aabb, DrawGroup, Filter, LoadOptions, Material, MipmapMode, SamplerDesc, Scene, Texture,
-    Vertex, Wrap,
+    Aabb, DrawGroup, LoadOptions, Material, SamplerDesc, Scene, Texture, Vertex,
 };
 
 /// Bumped whenever the loaders or this format change what a scene holds.
-/// 2: the stored key names the assets the entry serves.
-const FORMAT: u32 = 2;
+/// 2: the stored key names the assets the entry serves. 3: the payload is
+/// postcard ([`encode`]).
+const FORMAT: u32 = 3;
 const MAGIC: &[u8; 8] = b"VKGMESH\0";
 /// The most bytes of asset lines an entry's key may hold.
 const MAX_ASSET_LINES: usize = 1 << 20;
@@ -296,10 +298,9 @@ fn collect(dir: &Path, depth: u32, out: &mut Vec<PathBuf>) {
 /// `Ok(Some)`: the scene and the whole key the entry was made for, whose
 /// stamps are `stamps` (the caller compares its content hash).
 ///
-/// The payload is decoded as it is read, checksummed along the way, and
-/// the scene is returned only once the checksum matches: no buffer of the
-/// whole entry (551 MB for the seed's mesh), whose fresh pages the kernel
-/// zeroes, took most of a cached load's time.
+/// The payload is decoded as it is read ([`decode`]), checksummed along
+/// the way, and the scene is returned only once the checksum of the whole
+/// payload matches.
 fn read_entry(entry: &Path, stamps: &str) -> Result<Option<(Scene, String)>, String> {
     let file = match std::fs::File::open(entry) {
         Ok(f) => f,
@@ -346,23 +347,40 @@ fn read_entry(entry: &Path, stamps: &str) -> Result<Option<(Scene, String)>, Str
             payload - len
         )));
     }
-    let mut r = Reader::new(src, len);
-    let decoded = decode(&mut r);
-    // A payload that does not decode is judged by its checksum first: a
-    // flipped byte is corruption, whatever it made the decoder say.
-    let sum_ok = r
-        .finish()
-        .is_ok_and(|h| h.as_bytes().as_slice() == sum.as_slice());
-    match decoded {
+    // The payload from the file itself, past the header that `src` read
+    // (and buffered beyond), hashed in the pieces its buffer reads.
+    let mut file = src.into_inner();
+    file.seek(std::io::SeekFrom::Start(header))
+        .map_err(|e| format!("{}: {e}", entry.display()))?;
+    let mut payload = std::io::BufReader::with_capacity(
+        1 << 20,
+        Hashing {
+            src: file.take(len),
+            hash: blake3::Hasher::new(),
+        },
+    );
+    let decoded = decode(&mut payload, len);
+    // The rest of the payload, into the checksum: a payload that does not
+    // decode is judged by its checksum first (a flipped byte is
+    // corruption, whatever it made the decoder say).
+    let rest = std::io::copy(&mut payload, &mut std::io::sink());
+    let sum_ok = rest.is_ok() && payload.into_inner().hash.finalize().as_bytes()[..] == sum[..];
+    match (decoded, rest) {
         _ if !sum_ok => Err(bad("its checksum does not match: corrupt")),
-        Ok(scene) => Ok(Some((scene, made_for))),
-        Err(e) => Err(bad(&e)),
+        (Ok(_), Ok(n)) if n > 0 => Err(bad(&format!("{n} bytes after the scene"))),
+        (Ok(scene), _) => Ok(Some((scene, made_for))),
+        (Err(e), _) => Err(bad(&e)),
     }
 }
 
 fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(), String> {
+    let payload = encode(scene).map_err(|e| format!("{}: {e}", entry.display()))?;
+    write_payload(dir, entry, key, &payload)
+}
+
+/// Writes the entry of `payload` under `key`: its header, then it.
+fn write_payload(dir: &Path, entry: &Path, key: &str, payload: &[u8]) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let payload = encode(scene);
     // Unique per writer, threads of one process included: two writers of
     // one entry never share a temporary file (the rename is atomic).
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
@@ -375,8 +393,8 @@ fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(),
         f.write_all(&(key.len() as u32).to_le_bytes())?;
         f.write_all(key.as_bytes())?;
         f.write_all(&(payload.len() as u64).to_le_bytes())?;
-        f.write_all(blake3::hash(&payload).as_bytes())?;
-        f.write_all(&payload)?;
+        f.write_all(blake3::hash(payload).as_bytes())?;
+        f.write_all(payload)?;
         f.into_inner()?.sync_all()?;
         std::fs::rename(&tmp, entry)
     };
@@ -386,301 +404,387 @@ fn write_entry(dir: &Path, entry: &Path, key: &str, scene: &Scene) -> Result<(),
     })
 }
 
-struct Writer(Vec<u8>);
+/// What postcard reads at once into its scratch buffer while it decodes a
+/// payload from the entry's file: a bulk array's chunk, a name. A longer
+/// length does not decode (and allocates nothing).
+const CHUNK_BYTES: usize = 1 << 20;
 
-impl Writer {
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f32(&mut self, v: f32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        self.0.extend_from_slice(b);
-    }
+/// The payload: the scene in postcard (serde; its wire format is specified
+/// and stable since 1.0) through the remote derives below, which mirror the
+/// renderer's types here rather than put the cache's format into the
+/// renderer: a field added to one of them fails to compile here until the
+/// payload says how it is kept. The bulk arrays (vertices, indices, mip
+/// levels) are kept as byte strings ([`bulk`]), not item by item.
+fn encode(s: &Scene) -> Result<Vec<u8>, String> {
+    #[derive(Serialize)]
+    struct Payload<'a>(#[serde(with = "SceneDef")] &'a Scene);
+    postcard::to_allocvec(&Payload(s)).map_err(|e| format!("it does not encode: {e}"))
 }
 
-/// The payload as it is read: what is left of it, and its checksum so far.
-struct Reader<R> {
+/// The scene of the `len`-byte payload read from `src`, checked
+/// ([`check`]); what follows the scene in `src` is not read. postcard reads `src` through a buffer
+/// of [`CHUNK_BYTES`], so that no buffer of the whole payload is made (its
+/// fresh pages, zeroed by the kernel, took most of a cached load's time):
+/// a byte length beyond that buffer does not decode, a sequence of
+/// structures allocates as its items come (serde's `Vec` reserves at most
+/// 1 MiB on its stated length), and a bulk array only as far as `len`
+/// could hold it ([`RESERVABLE`]): a corrupt length allocates nothing
+/// large.
+fn decode(src: impl Read, len: u64) -> Result<Scene, String> {
+    #[derive(Deserialize)]
+    struct Payload(#[serde(with = "SceneDef")] Scene);
+    let mut scratch = vec![0; CHUNK_BYTES];
+    RESERVABLE.set(len);
+    let decoded = postcard::from_io((src, &mut scratch[..]));
+    RESERVABLE.set(0);
+    let why = REFUSED.take();
+    let (Payload(scene), _) = decoded.map_err(|e| match why {
+        Some(why) => why.to_owned(),
+        None => format!("it does not decode: {e}"),
+    })?;
+    check(&scene)?;
+    Ok(scene)
+}
+
+thread_local! {
+    /// While [`decode`] runs on this thread, the payload bytes that its
+    /// bulk arrays may still allocate for: each is allocated whole on the
+    /// length it states only while the payload could hold that many items
+    /// (and a longer one does not decode), so a corrupt length allocates
+    /// nothing beyond the entry's size.
+    static RESERVABLE: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    /// Why [`bulk`] refused a payload: postcard keeps no message of a
+    /// custom error (it is `no_std`), so [`decode`] takes it from here.
+    static REFUSED: std::cell::Cell<Option<&'static str>> = const { std::cell::Cell::new(None) };
+}
+
+/// What every loader makes sure of and the renderer relies on: each
+/// material's texture, each group's material and each index exists.
+fn check(s: &Scene) -> Result<(), String> {
+    if s.materials.iter().any(|m| m.texture >= s.textures.len()) {
+        return Err("a material names a texture it does not hold".into());
+    }
+    for g in &s.groups {
+        if g.material >= s.materials.len() {
+            return Err("a group names a material it does not hold".into());
+        }
+        // `max` rather than `any`: it vectorises (24M indices on the seed).
+        let top = g.indices.iter().copied().max();
+        if top.is_some_and(|i| i as usize >= g.vertices.len()) {
+            return Err("an index beyond its vertices".into());
+        }
+    }
+    Ok(())
+}
+
+/// What the entry's file yields past its header: the payload, hashed as it
+/// is read.
+struct Hashing<R> {
     src: R,
-    left: u64,
     hash: blake3::Hasher,
 }
 
-impl<R: Read> Reader<R> {
-    fn new(src: R, len: u64) -> Reader<R> {
-        Reader {
-            src,
-            left: len,
-            hash: blake3::Hasher::new(),
-        }
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.src.read(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
     }
-    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
-        if buf.len() as u64 > self.left {
-            return Err("truncated".into());
-        }
-        self.src
-            .read_exact(buf)
-            .map_err(|_| "truncated".to_string())?;
-        self.hash.update(buf);
-        self.left -= buf.len() as u64;
-        Ok(())
-    }
-    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let mut b = [0; N];
-        self.fill(&mut b)?;
-        Ok(b)
-    }
-    fn u8(&mut self) -> Result<u8, String> {
-        Ok(self.array::<1>()?[0])
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.array()?))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.array()?))
-    }
-    fn f32(&mut self) -> Result<f32, String> {
-        Ok(f32::from_le_bytes(self.array()?))
-    }
-    /// A count of `size`-byte items that the rest of the payload can hold.
-    fn count(&mut self, size: u64) -> Result<usize, String> {
-        let n = self.u64()?;
-        usize::try_from(n)
-            .ok()
-            .filter(|_| n.checked_mul(size).is_some_and(|b| b <= self.left))
-            .ok_or_else(|| "a length beyond the entry".to_string())
-    }
-    fn len(&mut self) -> Result<usize, String> {
-        self.count(1)
-    }
-    fn blob(&mut self) -> Result<Vec<u8>, String> {
-        let mut b = vec![0; self.len()?];
-        self.fill(&mut b)?;
-        Ok(b)
-    }
-    fn string(&mut self) -> Result<String, String> {
-        Ok(String::from_utf8_lossy(&self.blob()?).into_owned())
-    }
-    /// `n` items of `SIZE` bytes, read a piece at a time (the pieces stay
-    /// in the cache) and converted by `item`.
-    fn items<const SIZE: usize, T>(
-        &mut self,
-        n: usize,
-        mut item: impl FnMut(&[u8; SIZE]) -> Result<T, String>,
-    ) -> Result<Vec<T>, String> {
-        let mut out = Vec::with_capacity(n);
-        let mut piece = vec![0u8; SIZE * 4096];
-        let mut left = n;
-        while left > 0 {
-            let k = left.min(4096);
-            let bytes = &mut piece[..k * SIZE];
-            self.fill(bytes)?;
-            for c in bytes.chunks_exact(SIZE) {
-                out.push(item(c.try_into().expect("SIZE bytes"))?);
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Scene")]
+struct SceneDef {
+    #[serde(with = "AabbDef")]
+    bounds: Aabb,
+    #[serde(with = "textures")]
+    textures: Vec<Texture>,
+    #[serde(with = "materials")]
+    materials: Vec<Material>,
+    #[serde(with = "groups")]
+    groups: Vec<DrawGroup>,
+    /// Not kept: the load that serves the entry sets them (the assets from
+    /// the entry's key).
+    #[serde(skip)]
+    source: PathBuf,
+    #[serde(skip)]
+    assets: Vec<PathBuf>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Aabb")]
+struct AabbDef {
+    min: [f32; 3],
+    max: [f32; 3],
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Texture")]
+struct TextureDef {
+    name: String,
+    width: u32,
+    height: u32,
+    #[serde(with = "mips")]
+    mips: Vec<Vec<u8>>,
+}
+
+/// The sampler through the renderer's own derives (its enums as variant
+/// numbers: postcard writes no names).
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Material")]
+struct MaterialDef {
+    name: String,
+    texture: usize,
+    sampler: SamplerDesc,
+    untextured: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "DrawGroup")]
+struct DrawGroupDef {
+    material: usize,
+    #[serde(with = "bulk")]
+    vertices: Vec<Vertex>,
+    #[serde(with = "bulk")]
+    indices: Vec<u32>,
+}
+
+/// `#[serde(with)]` for a `Vec` of a type with a remote derive (`with`
+/// takes the type itself only): a sequence of its `$def` form.
+macro_rules! vec_of {
+    ($module:ident, $t:ty, $def:tt) => {
+        mod $module {
+            use super::*;
+
+            pub fn serialize<S: serde::Serializer>(v: &[$t], s: S) -> Result<S::Ok, S::Error> {
+                #[derive(Serialize)]
+                struct Item<'a>(#[serde(with = $def)] &'a $t);
+                s.collect_seq(v.iter().map(Item))
             }
-            left -= k;
-        }
-        Ok(out)
-    }
-    /// The rest read (into the checksum) and the checksum of the whole.
-    fn finish(mut self) -> std::io::Result<blake3::Hash> {
-        let mut rest = (&mut self.src).take(self.left);
-        self.hash.update_reader(&mut rest)?;
-        Ok(self.hash.finalize())
-    }
-}
 
-fn filter_code(f: Filter) -> u8 {
-    match f {
-        Filter::Nearest => 0,
-        Filter::Linear => 1,
-    }
-}
-
-fn filter_of(c: u8) -> Result<Filter, String> {
-    match c {
-        0 => Ok(Filter::Nearest),
-        1 => Ok(Filter::Linear),
-        _ => Err("a bad filter code".into()),
-    }
-}
-
-fn mipmap_code(m: MipmapMode) -> u8 {
-    match m {
-        MipmapMode::None => 0,
-        MipmapMode::Nearest => 1,
-        MipmapMode::Linear => 2,
-    }
-}
-
-fn mipmap_of(c: u8) -> Result<MipmapMode, String> {
-    match c {
-        0 => Ok(MipmapMode::None),
-        1 => Ok(MipmapMode::Nearest),
-        2 => Ok(MipmapMode::Linear),
-        _ => Err("a bad mipmap code".into()),
-    }
-}
-
-fn wrap_code(w: Wrap) -> u8 {
-    match w {
-        Wrap::Repeat => 0,
-        Wrap::MirroredRepeat => 1,
-        Wrap::ClampToEdge => 2,
-    }
-}
-
-fn wrap_of(c: u8) -> Result<Wrap, String> {
-    match c {
-        0 => Ok(Wrap::Repeat),
-        1 => Ok(Wrap::MirroredRepeat),
-        2 => Ok(Wrap::ClampToEdge),
-        _ => Err("a bad wrap code".into()),
-    }
-}
-
-fn encode(s: &Scene) -> Vec<u8> {
-    let mut w = Writer(Vec::new());
-    for v in s.bounds.min.iter().chain(&s.bounds.max) {
-        w.f32(*v);
-    }
-    w.u64(s.textures.len() as u64);
-    for t in &s.textures {
-        w.bytes(t.name.as_bytes());
-        w.u32(t.width);
-        w.u32(t.height);
-        w.u64(t.mips.len() as u64);
-        for m in &t.mips {
-            w.bytes(m);
-        }
-    }
-    w.u64(s.materials.len() as u64);
-    for m in &s.materials {
-        w.bytes(m.name.as_bytes());
-        w.u64(m.texture as u64);
-        let d = &m.sampler;
-        for c in [
-            filter_code(d.mag),
-            filter_code(d.min),
-            mipmap_code(d.mipmap),
-            wrap_code(d.wrap_u),
-            wrap_code(d.wrap_v),
-        ] {
-            w.u8(c);
-        }
-        w.u8(u8::from(m.untextured));
-    }
-    w.u64(s.groups.len() as u64);
-    for g in &s.groups {
-        w.u64(g.material as u64);
-        w.u64(g.vertices.len() as u64);
-        for v in &g.vertices {
-            for x in v.pos.iter().chain(&v.uv) {
-                w.f32(*x);
+            pub fn deserialize<'de, D>(d: D) -> Result<Vec<$t>, D::Error>
+            where
+                D: serde::Deserializer<'de>,
+            {
+                #[derive(Deserialize)]
+                struct Item(#[serde(with = $def)] $t);
+                Ok(Vec::<Item>::deserialize(d)?
+                    .into_iter()
+                    .map(|i| i.0)
+                    .collect())
             }
         }
-        w.u64(g.indices.len() as u64);
-        for i in &g.indices {
-            w.u32(*i);
-        }
-    }
-    w.0
-}
-
-fn decode(r: &mut Reader<impl Read>) -> Result<Scene, String> {
-    let mut b = [0f32; 6];
-    for v in &mut b {
-        *v = r.f32()?;
-    }
-    let bounds = Aabb {
-        min: [b[0], b[1], b[2]],
-        max: [b[3], b[4], b[5]],
     };
-    let mut textures = vec![];
-    for _ in 0..r.len()? {
-        let name = r.string()?;
-        let (width, height) = (r.u32()?, r.u32()?);
-        let mut mips = vec![];
-        for _ in 0..r.len()? {
-            mips.push(r.blob()?);
-        }
-        textures.push(Texture {
-            name,
-            width,
-            height,
-            mips,
-        });
+}
+
+vec_of!(textures, Texture, "TextureDef");
+vec_of!(materials, Material, "MaterialDef");
+vec_of!(groups, DrawGroup, "DrawGroupDef");
+
+/// A texture's levels: a sequence of [`bulk`] arrays of bytes.
+mod mips {
+    use super::*;
+
+    pub fn serialize<S: serde::Serializer>(levels: &[Vec<u8>], s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Level<'a>(#[serde(with = "bulk")] &'a [u8]);
+        s.collect_seq(levels.iter().map(|l| Level(l)))
     }
-    let mut materials = vec![];
-    for _ in 0..r.len()? {
-        let name = r.string()?;
-        let texture = r.u64()? as usize;
-        let sampler = SamplerDesc {
-            mag: filter_of(r.u8()?)?,
-            min: filter_of(r.u8()?)?,
-            mipmap: mipmap_of(r.u8()?)?,
-            wrap_u: wrap_of(r.u8()?)?,
-            wrap_v: wrap_of(r.u8()?)?,
-        };
-        let untextured = r.u8()? != 0;
-        if texture >= textures.len() {
-            return Err("a material names a texture it does not hold".into());
-        }
-        materials.push(Material {
-            name,
-            texture,
-            sampler,
-            untextured,
-        });
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<u8>>, D::Error> {
+        #[derive(Deserialize)]
+        struct Level(#[serde(with = "bulk")] Vec<u8>);
+        Ok(Vec::<Level>::deserialize(d)?
+            .into_iter()
+            .map(|l| l.0)
+            .collect())
     }
-    let mut groups = vec![];
-    for _ in 0..r.len()? {
-        let material = r.u64()? as usize;
-        let n = r.count(20)?;
-        let vertices = r.items::<20, _>(n, |b| {
+}
+
+/// An item of a bulk array, kept as its little-endian bytes.
+trait Le: Sized {
+    const SIZE: usize;
+    fn put(items: &[Self], out: &mut Vec<u8>);
+    /// Appends the items of `bytes`, whose length is a multiple of `SIZE`.
+    fn get(bytes: &[u8], out: &mut Vec<Self>);
+}
+
+impl Le for u8 {
+    const SIZE: usize = 1;
+    fn put(items: &[u8], out: &mut Vec<u8>) {
+        out.extend_from_slice(items);
+    }
+    fn get(bytes: &[u8], out: &mut Vec<u8>) {
+        out.extend_from_slice(bytes);
+    }
+}
+
+impl Le for u32 {
+    const SIZE: usize = 4;
+    fn put(items: &[u32], out: &mut Vec<u8>) {
+        for i in items {
+            out.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    fn get(bytes: &[u8], out: &mut Vec<u32>) {
+        let item = |b: &[u8]| u32::from_le_bytes(b.try_into().expect("4 bytes"));
+        out.extend(bytes.chunks_exact(4).map(item));
+    }
+}
+
+/// Its position, then its texture coordinates.
+impl Le for Vertex {
+    const SIZE: usize = 20;
+    fn put(items: &[Vertex], out: &mut Vec<u8>) {
+        for v in items {
+            for x in v.pos.iter().chain(&v.uv) {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+    fn get(bytes: &[u8], out: &mut Vec<Vertex>) {
+        out.extend(bytes.chunks_exact(20).map(|b| {
             let f = |i: usize| f32::from_le_bytes(b[i * 4..i * 4 + 4].try_into().expect("4 bytes"));
-            Ok(Vertex {
+            Vertex {
                 pos: [f(0), f(1), f(2)],
                 uv: [f(3), f(4)],
-            })
-        })?;
-        let n = r.count(4)?;
-        let count = vertices.len();
-        let indices = r.items::<4, _>(n, |b| {
-            let i = u32::from_le_bytes(*b);
-            if i as usize >= count {
-                return Err("an index beyond its vertices".into());
             }
-            Ok(i)
-        })?;
-        if material >= materials.len() {
-            return Err("a group names a material it does not hold".into());
+        }));
+    }
+}
+
+/// `#[serde(with)]` for a bulk array: its length in items, then a
+/// sequence of byte strings, each of whole items and at most
+/// [`CHUNK_BYTES`] (postcard's scratch buffer holds one). postcard would
+/// read a sequence of items one call per number, 4.5x slower on the
+/// seed's 4M vertices and 24M indices; and the length, checked against
+/// what the payload can hold ([`RESERVABLE`]), lets the array be allocated
+/// once (grown chunk by chunk, the seed's cached load peaked 55% higher).
+mod bulk {
+    use super::{Le, CHUNK_BYTES, REFUSED, RESERVABLE};
+    use serde::de::{self, DeserializeSeed, SeqAccess, Visitor};
+    use serde::ser::{SerializeSeq, SerializeTuple};
+    use std::fmt;
+
+    pub fn serialize<T: Le, S: serde::Serializer>(items: &[T], s: S) -> Result<S::Ok, S::Error> {
+        let mut t = s.serialize_tuple(2)?;
+        t.serialize_element(&(items.len() as u64))?;
+        t.serialize_element(&Chunks(items))?;
+        t.end()
+    }
+
+    pub fn deserialize<'de, T: Le, D>(d: D) -> Result<Vec<T>, D::Error>
+    where
+        D: serde::Deserializer<'de>,
+    {
+        d.deserialize_tuple(2, Array(std::marker::PhantomData))
+    }
+
+    /// A custom error that says `why` (through [`REFUSED`]).
+    fn refuse<E: de::Error>(why: &'static str) -> E {
+        REFUSED.set(Some(why));
+        E::custom(why)
+    }
+
+    struct Chunks<'a, T>(&'a [T]);
+
+    impl<T: Le> serde::Serialize for Chunks<'_, T> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            struct Bytes<'a>(&'a [u8]);
+            impl serde::Serialize for Bytes<'_> {
+                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                    s.serialize_bytes(self.0)
+                }
+            }
+            let per = CHUNK_BYTES / T::SIZE;
+            let mut seq = s.serialize_seq(Some(self.0.len().div_ceil(per)))?;
+            let mut buf = Vec::with_capacity(per * T::SIZE);
+            for chunk in self.0.chunks(per) {
+                buf.clear();
+                T::put(chunk, &mut buf);
+                seq.serialize_element(&Bytes(&buf))?;
+            }
+            seq.end()
         }
-        groups.push(DrawGroup {
-            material,
-            vertices,
-            indices,
-        });
     }
-    if r.left != 0 {
-        return Err("bytes after the scene".into());
+
+    struct Array<T>(std::marker::PhantomData<T>);
+
+    impl<'de, T: Le> Visitor<'de> for Array<T> {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a bulk array")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+            let n: u64 = seq
+                .next_element()?
+                .ok_or_else(|| de::Error::invalid_length(0, &self))?;
+            let left = RESERVABLE.get();
+            let bytes = n.checked_mul(T::SIZE as u64).filter(|&b| b <= left);
+            let (Some(bytes), Ok(n)) = (bytes, usize::try_from(n)) else {
+                return Err(refuse("a length beyond the entry"));
+            };
+            RESERVABLE.set(left - bytes);
+            let mut out = Vec::with_capacity(n);
+            seq.next_element_seed(Fill(&mut out, n))?
+                .ok_or_else(|| de::Error::invalid_length(1, &self))?;
+            if out.len() != n {
+                return Err(refuse("a bulk array shorter than it says"));
+            }
+            Ok(out)
+        }
     }
-    Ok(Scene {
-        source: PathBuf::new(),
-        assets: vec![],
-        groups,
-        materials,
-        textures,
-        bounds,
-    })
+
+    /// The chunks, appended to the array (of at most `.1` items).
+    struct Fill<'a, T>(&'a mut Vec<T>, usize);
+
+    impl<'de, T: Le> DeserializeSeed<'de> for Fill<'_, T> {
+        type Value = ();
+        fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_seq(self)
+        }
+    }
+
+    impl<'de, T: Le> Visitor<'de> for Fill<'_, T> {
+        type Value = ();
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("the chunks of a bulk array")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            while seq
+                .next_element_seed(Chunk(&mut *self.0, self.1))?
+                .is_some()
+            {}
+            Ok(())
+        }
+    }
+
+    /// One chunk, decoded onto the array from postcard's buffer.
+    struct Chunk<'a, T>(&'a mut Vec<T>, usize);
+
+    impl<'de, T: Le> DeserializeSeed<'de> for Chunk<'_, T> {
+        type Value = ();
+        fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_byte_buf(self)
+        }
+    }
+
+    impl<'de, T: Le> Visitor<'de> for Chunk<'_, T> {
+        type Value = ();
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a byte string of whole items")
+        }
+        fn visit_bytes<E: de::Error>(self, bytes: &[u8]) -> Result<(), E> {
+            if !bytes.len().is_multiple_of(T::SIZE) {
+                return Err(refuse("a bulk array's chunk ends inside an item"));
+            }
+            if self.0.len() + bytes.len() / T::SIZE > self.1 {
+                return Err(refuse("a bulk array longer than it says"));
+            }
+            T::get(bytes, self.0);
+            Ok(())
+        }
+    }
 }
 
 #[cfg(test)]

@@ -16,8 +16,10 @@ fn every_fixture_round_trips_exactly() {
         "cornell/cornell_box.obj",
     ] {
         let scene = Scene::load(&fixture(rel)).unwrap();
-        let payload = encode(&scene);
-        let mut back = decode(&mut Reader::new(&payload[..], payload.len() as u64)).unwrap();
+        let payload = encode(&scene).unwrap();
+        let mut rest = &payload[..];
+        let mut back = decode(&mut rest, payload.len() as u64).unwrap();
+        assert!(rest.is_empty(), "{rel}: the payload is not read to its end");
         back.source = scene.source.clone();
         // The assets travel in the entry's key (asset_lines), not the payload.
         back.assets = scene.assets.clone();
@@ -85,6 +87,41 @@ fn truncated_corrupt_and_stale_entries_are_rebuilt_never_trusted() {
     // Not an entry at all.
     std::fs::write(&entry, b"hello").unwrap();
     assert!(read_entry(&entry, &key).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A payload whose checksum holds is still checked before it is served:
+/// an index, a group's material or a material's texture out of range, bytes
+/// after the scene, and a length beyond the payload (never allocated for).
+#[test]
+fn a_payload_whose_checksum_holds_is_still_checked() {
+    let dir = std::env::temp_dir().join(format!("vkgate-meshcheck-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mesh = fixture("cornell/cornell_box.obj");
+    let key = stamps_of(&mesh, &dir, &LoadOptions::default()).unwrap();
+    let entry = dir.join("entry.bin");
+    let scene = Scene::load(&mesh).unwrap();
+    let refused = |s: &Scene, extra: &[u8]| {
+        let mut payload = encode(s).unwrap();
+        payload.extend_from_slice(extra);
+        write_payload(&dir, &entry, &key, &payload).unwrap();
+        read_entry(&entry, &key).unwrap_err()
+    };
+    let mut bad = scene.clone();
+    bad.groups[0].indices[1] = bad.groups[0].vertices.len() as u32;
+    assert!(refused(&bad, b"").contains("an index beyond its vertices"));
+    let mut bad = scene.clone();
+    bad.groups[0].material = bad.materials.len();
+    assert!(refused(&bad, b"").contains("a group names a material it does not hold"));
+    let mut bad = scene.clone();
+    bad.materials[0].texture = bad.textures.len();
+    assert!(refused(&bad, b"").contains("a material names a texture it does not hold"));
+    let why = refused(&scene, b"x");
+    assert!(why.ends_with("1 bytes after the scene"), "{why}");
+    let payload = encode(&scene).unwrap();
+    let why = decode(&payload[..], 64).unwrap_err();
+    assert_eq!(why, "a length beyond the entry");
+    assert!(decode(&payload[..payload.len() - 1], payload.len() as u64).is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
