@@ -312,7 +312,8 @@ fn read_entry(entry: &Path, stamps: &str) -> Result<Option<(Scene, String)>, Str
         .metadata()
         .map_err(|e| format!("{}: {e}", entry.display()))?
         .len();
-    let mut src = std::io::BufReader::with_capacity(1 << 20, file);
+    // The header through a small buffer: the payload is read afresh below.
+    let mut src = std::io::BufReader::new(file);
     let mut head = |n: usize| -> Result<Vec<u8>, String> {
         let mut b = vec![0; n];
         src.read_exact(&mut b)
@@ -422,10 +423,11 @@ fn encode(s: &Scene) -> Result<Vec<u8>, String> {
 }
 
 /// The scene of the `len`-byte payload read from `src`, checked
-/// ([`check`]); what follows the scene in `src` is not read. postcard reads `src` through a buffer
-/// of [`CHUNK_BYTES`], so that no buffer of the whole payload is made (its
-/// fresh pages, zeroed by the kernel, took most of a cached load's time):
-/// a byte length beyond that buffer does not decode, a sequence of
+/// ([`check`]); what follows the scene in `src` is not read. postcard
+/// reads `src` through a buffer of [`CHUNK_BYTES`] rather than a slice of
+/// the whole payload (read whole first, the seed's arrays decoded 45%
+/// slower: fresh pages, zeroed by the kernel, then copied again). A byte
+/// length beyond that buffer does not decode, a sequence of
 /// structures allocates as its items come (serde's `Vec` reserves at most
 /// 1 MiB on its stated length), and a bulk array only as far as `len`
 /// could hold it ([`RESERVABLE`]): a corrupt length allocates nothing
