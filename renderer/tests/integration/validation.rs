@@ -10,9 +10,7 @@
 //! error is provoked through the hidden `Renderer::provoke_validation_error`
 //! (vkCreateSampler with maxLod < minLod).
 
-mod common;
-
-use common::{assert_no_validation_errors, checker_scene, renderer};
+use crate::common::{assert_no_validation_errors, checker_scene, renderer};
 use vkgate_renderer::scene::Texture;
 use vkgate_renderer::{RenderConfig, RenderError};
 

@@ -2,9 +2,7 @@
 //! (synchronisation validation included) on: zero errors, and the
 //! configurations that must agree do so bit for bit.
 
-mod common;
-
-use common::checker_scene;
+use crate::common::checker_scene;
 use vkgate_renderer::{DeviceChoice, PassKind, RenderConfig, Renderer, SampleCount, Validation};
 
 #[test]

@@ -5,9 +5,7 @@
 //! floor) or by at most N (the pool, whose late threads are not waited
 //! for), each thread on its own OS thread with its own pool.
 
-mod common;
-
-use common::{assert_no_validation_errors, diff, load_scene, renderer};
+use crate::common::{assert_no_validation_errors, diff, load_scene, renderer};
 use std::collections::{BTreeMap, BTreeSet};
 use vkgate_renderer::{
     Camera, DeviceChoice, DeviceOptions, Fault, PassKind, Recorder, RenderConfig, Renderer,

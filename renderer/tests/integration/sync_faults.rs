@@ -4,14 +4,12 @@
 //! expect a SYNC-HAZARD error. The same configurations without the fault
 //! are error-free (tests/passes.rs), so each error is the fault's.
 
-mod common;
-
 use vkgate_renderer::{Fault, PassKind, RenderConfig, SampleCount, SyncFault};
 
 #[test]
 fn synchronisation_validation_sees_each_dependency_left_out() {
-    let mut r = common::renderer();
-    let scene = r.load(&common::checker_scene()).expect("upload");
+    let mut r = crate::common::renderer();
+    let scene = r.load(&crate::common::checker_scene()).expect("upload");
     let faults = [
         (PassKind::Load, SyncFault::LoadAfterClear),
         (PassKind::TwoPass, SyncFault::PostReadAfterResolve),

@@ -3,9 +3,7 @@
 //! (the same fragments win, with equal depth and the same colour), at any
 //! sample count, pass configuration and thread count.
 
-mod common;
-
-use common::{assert_no_validation_errors, diff, load_scene, renderer};
+use crate::common::{assert_no_validation_errors, diff, load_scene, renderer};
 use vkgate_renderer::{Camera, Fault, PassKind, RenderConfig, RenderError, SampleCount};
 
 /// Triangles per draw, so that even the 12-triangle box has several draws
@@ -65,7 +63,7 @@ fn slow_gpu_leaves_the_picture_bit_identical() {
 #[test]
 fn slow_gpu_fraction_outside_0_1_is_an_input_error() {
     let mut r = renderer();
-    let id = r.load(&common::checker_scene()).expect("upload");
+    let id = r.load(&crate::common::checker_scene()).expect("upload");
     for p in [0.0, -0.5, 1.5, f32::NAN] {
         let mut cfg = RenderConfig::new(16, 16);
         cfg.faults = vec![Fault::SlowGpu(p)];

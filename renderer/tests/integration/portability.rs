@@ -5,9 +5,7 @@
 //! decides (compared here only for validation and coverage; the suite
 //! judges it by the envelope). No validation error on either path.
 
-mod common;
-
-use common::{assert_no_validation_errors, load_scene, renderer};
+use crate::common::{assert_no_validation_errors, load_scene, renderer};
 use vkgate_renderer::{
     Camera, DeviceChoice, DeviceOptions, PassKind, RenderConfig, Renderer, SampleCount, Validation,
 };

@@ -1,9 +1,7 @@
 //! Errors that are vkgate's own fault are `RenderError::Internal`, distinct
 //! from `Input` (the case's fault): the runner reports them differently.
 
-mod common;
-
-use common::{assert_no_validation_errors, checker_scene, renderer};
+use crate::common::{assert_no_validation_errors, checker_scene, renderer};
 use vkgate_renderer::{RenderConfig, RenderError};
 
 #[test]

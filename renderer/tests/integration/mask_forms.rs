@@ -11,9 +11,7 @@
 //!   inside [0,1], so only filtering within half a texel of the texture
 //!   border could differ (none of the mask's atlas touches it in practice).
 
-mod common;
-
-use common::{assert_no_validation_errors, diff, load_scene, renderer};
+use crate::common::{assert_no_validation_errors, diff, load_scene, renderer};
 use vkgate_renderer::{Camera, RenderConfig};
 
 const SIZE: u32 = 192;

@@ -4,9 +4,7 @@
 //! colour. Only pixels on the silhouette or next to a triangle edge may
 //! change.
 
-mod common;
-
-use common::{
+use crate::common::{
     assert_no_validation_errors, boundary_band, coverage, diff, load_scene, renderer, Diff,
 };
 use vkgate_renderer::{Camera, RenderConfig, SampleCount};

@@ -3,9 +3,7 @@
 //! configuration has: always "pass", "resolve" for the resolve-outside pass
 //! kinds at MSAA, "clear" for `load`, "post" for the two-pass kind.
 
-mod common;
-
-use common::{assert_no_validation_errors, checker_scene, renderer};
+use crate::common::{assert_no_validation_errors, checker_scene, renderer};
 use vkgate_renderer::{PassKind, RenderConfig};
 
 #[test]
