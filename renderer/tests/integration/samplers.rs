@@ -18,7 +18,9 @@
 //! and the texture's level 0: where the texture is one solid colour around the
 //! texel each sampler reads, the picture must show that colour.
 
-use crate::common::{assert_no_validation_errors, channel_diff, coverage, diff, load_scene, renderer};
+use crate::common::{
+    assert_no_validation_errors, channel_diff, coverage, diff, load_scene, renderer,
+};
 use vkgate_renderer::scene::{Texture, Wrap};
 use vkgate_renderer::{Camera, RenderConfig};
 
