@@ -18,15 +18,16 @@ pub struct PassArg(pub PassKind);
 
 impl clap::ValueEnum for PassArg {
     fn value_variants<'a>() -> &'a [Self] {
-        const ALL: [PassArg; 7] = [
-            PassArg(PassKind::ALL[0]),
-            PassArg(PassKind::ALL[1]),
-            PassArg(PassKind::ALL[2]),
-            PassArg(PassKind::ALL[3]),
-            PassArg(PassKind::ALL[4]),
-            PassArg(PassKind::ALL[5]),
-            PassArg(PassKind::ALL[6]),
-        ];
+        // Every configuration the renderer has, in its order.
+        const ALL: [PassArg; PassKind::ALL.len()] = {
+            let mut all = [PassArg(PassKind::ALL[0]); PassKind::ALL.len()];
+            let mut i = 0;
+            while i < all.len() {
+                all[i] = PassArg(PassKind::ALL[i]);
+                i += 1;
+            }
+            all
+        };
         &ALL
     }
 

@@ -17,19 +17,17 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-/// Why the benchmark could not measure: the mesh, a phase's child, or its
-/// report. The command maps it to a usage error (exit status 2).
-#[derive(Debug, thiserror::Error)]
-pub enum LoadBenchError {
-    #[error("{0}")]
-    Message(String),
-    #[error(transparent)]
-    Render(#[from] vkgate_renderer::RenderError),
-    #[error(transparent)]
-    Io(#[from] std::io::Error),
-}
+use crate::measure::error::MeasureError;
 
-type BenchResult = Result<i32, LoadBenchError>;
+type BenchResult = Result<i32, MeasureError>;
+
+/// A file the benchmark could not read, or a child it could not run.
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> MeasureError + '_ {
+    move |source| MeasureError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
 
 pub const PHASES: [&str; 4] = ["tobj", "load", "cached", "first-frame"];
 
@@ -71,10 +69,9 @@ pub fn run_phase(
     match phase {
         "tobj" => {
             let t = Instant::now();
-            let (models, materials) = tobj::load_obj(mesh, &vkgate_renderer::scene::TOBJ_OPTIONS)
-                .map_err(|e| {
-                LoadBenchError::Message(format!("{}: tobj: {e}", mesh.display()))
-            })?;
+            let (models, materials) =
+                tobj::load_obj(mesh, &vkgate_renderer::scene::TOBJ_OPTIONS)
+                    .map_err(|e| MeasureError::Input(format!("{}: tobj: {e}", mesh.display())))?;
             let triangles: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
             parts.push(("parse".into(), ms(t)));
             std::hint::black_box((triangles, materials.map(|m| m.len()).ok()));
@@ -83,7 +80,7 @@ pub fn run_phase(
             let t = Instant::now();
             let (scene, outcome) = inputs
                 .load_scene(mesh)
-                .map_err(|e| LoadBenchError::Message(e.to_string()))?;
+                .map_err(crate::gate::error::GateError::from)?;
             parts.push(("load".into(), ms(t)));
             if phase == "cached" && outcome != crate::gate::mesh_cache::Outcome::Hit {
                 crate::errln!("vkgate: load-bench: the cache was not warm ({outcome:?})");
@@ -93,7 +90,7 @@ pub fn run_phase(
         "first-frame" => {
             let t = Instant::now();
             let scene = vkgate_renderer::scene::Scene::load_with(mesh, &inputs.scene)
-                .map_err(|e| LoadBenchError::Message(e.to_string()))?;
+                .map_err(crate::gate::error::GateError::from)?;
             parts.push(("load".into(), ms(t)));
             let choice = device.map_or(
                 vkgate_renderer::DeviceChoice::Default,
@@ -117,7 +114,7 @@ pub fn run_phase(
             parts.push(("first frame".into(), ms(t)));
         }
         other => {
-            return Err(LoadBenchError::Message(format!(
+            return Err(MeasureError::Input(format!(
                 "--phase {other}: expected one of {}",
                 PHASES.join(", ")
             )))
@@ -134,17 +131,15 @@ pub fn run_phase(
 
 /// The whole benchmark: every phase `rounds` times, interleaved.
 pub fn run(mesh: &Path, rounds: u32, device: Option<&str>) -> BenchResult {
-    let len = std::fs::metadata(mesh)
-        .map_err(|e| LoadBenchError::Message(format!("{}: {e}", mesh.display())))?
-        .len();
+    let len = std::fs::metadata(mesh).map_err(io(mesh))?.len();
     // Into the page cache, so that the first phase does not pay the disk.
-    let mut f = std::fs::File::open(mesh)?;
+    let mut f = std::fs::File::open(mesh).map_err(io(mesh))?;
     let mut buf = vec![0u8; 8 << 20];
-    while f.read(&mut buf)? > 0 {}
+    while f.read(&mut buf).map_err(io(mesh))? > 0 {}
     drop(buf);
     let cache = std::env::temp_dir().join(format!("vkgate-load-bench-{}", std::process::id()));
-    let exe = std::env::current_exe()?;
-    let child = |phase: &str| -> Result<PhaseReport, LoadBenchError> {
+    let exe = std::env::current_exe().map_err(io(Path::new("/proc/self/exe")))?;
+    let child = |phase: &str| -> Result<PhaseReport, MeasureError> {
         let mut c = Command::new(&exe);
         c.arg("load-bench").arg(mesh).args(["--phase", phase]);
         if phase == "cached" {
@@ -155,13 +150,13 @@ pub fn run(mesh: &Path, rounds: u32, device: Option<&str>) -> BenchResult {
         if let Some(d) = device {
             c.args(["--device", d]);
         }
-        let out = c.output()?;
+        let out = c.output().map_err(io(&exe))?;
         let text = String::from_utf8_lossy(&out.stdout);
         let line = text.lines().rev().find(|l| l.starts_with('{'));
         match (out.status.success(), line) {
             (true, Some(l)) => serde_json::from_str(l)
-                .map_err(|e| LoadBenchError::Message(format!("phase {phase}: {e}: {l}"))),
-            _ => Err(LoadBenchError::Message(format!(
+                .map_err(|e| MeasureError::Input(format!("phase {phase}: {e}: {l}"))),
+            _ => Err(MeasureError::Input(format!(
                 "phase {phase} failed ({}): {}",
                 out.status,
                 String::from_utf8_lossy(&out.stderr).trim()

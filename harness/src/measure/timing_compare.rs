@@ -124,8 +124,10 @@ struct Candidate<'a> {
     name: &'a str,
     metric: &'static str,
     cur: Vec<f64>,
+    /// The base runs' samples, each with enough of them.
     usable: Vec<Vec<f64>>,
-    gated: bool,
+    /// The median of the base runs' medians, in ms.
+    base_ms: f64,
 }
 
 /// The run against its bases.
@@ -387,18 +389,21 @@ pub fn compare_with_bases(
                 });
                 continue;
             }
-            let base_median = stats::median(
+            let base_ms = stats::median(
                 &usable
                     .iter()
                     .filter_map(|s| stats::median(s))
                     .collect::<Vec<_>>(),
             )
-            .unwrap_or(0.0);
+            .unwrap_or(f64::NAN);
             candidates.push(Candidate {
                 name,
                 metric,
-                gated: base_median >= resolution_ms(metric),
-                usable: usable.iter().map(|s| s.to_vec()).collect(),
+                usable: base_samples
+                    .into_iter()
+                    .filter(|s| s.len() >= stats::MIN_SAMPLES)
+                    .collect(),
+                base_ms,
                 cur,
             });
         }
@@ -406,17 +411,19 @@ pub fn compare_with_bases(
     // The family: every metric the gate judges. Each is tested at the
     // level that keeps the report's chance of a false alarm at
     // REPORT_ALPHA.
-    let family = candidates.iter().filter(|c| c.gated).count();
+    let gated = |c: &Candidate| c.base_ms >= resolution_ms(c.metric);
+    let family = candidates.iter().filter(|c| gated(c)).count();
     let confidence = 1.0 - REPORT_ALPHA / family.max(1) as f64;
     let mut deltas = Vec::new();
-    for Candidate {
-        name,
-        metric,
-        cur,
-        usable,
-        gated,
-    } in candidates
-    {
+    for c in candidates {
+        let gated = gated(&c);
+        let Candidate {
+            name,
+            metric,
+            cur,
+            usable,
+            base_ms,
+        } = c;
         let name = name.to_owned();
         let usable: Vec<&[f64]> = usable.iter().map(Vec::as_slice).collect();
         match stats::compare_runs_pooled(
@@ -457,13 +464,7 @@ pub fn compare_with_bases(
                 n_run: cur.len(),
                 n_base: usable.iter().map(|s| s.len()).sum(),
                 run_ms: stats::median(&cur).unwrap_or(f64::NAN),
-                base_ms: stats::median(
-                    &usable
-                        .iter()
-                        .filter_map(|s| stats::median(s))
-                        .collect::<Vec<_>>(),
-                )
-                .unwrap_or(f64::NAN),
+                base_ms,
                 gated,
             }),
             None => not_comparable.push(NotComparable {

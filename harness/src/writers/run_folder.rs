@@ -65,12 +65,11 @@ pub fn write_report(
     let mut against = None;
     let mut compared = None;
     if !bases.is_empty() {
-        let found = Compared::of(run, bases, &compare)?;
-        let md = found.markdown();
+        let diffs = Compared::of(run, bases, &compare)?;
+        let md = diffs.markdown();
         crate::outln!("{md}");
-        let verdict = against_bases(&found.outcomes, &found.timings);
-        compared = Some(found);
-        let found = verdict;
+        let found = against_bases(&diffs.outcomes, &diffs.timings);
+        compared = Some(diffs);
         let options = WriteOptions {
             against: Some(found.clone()),
             ..WriteOptions::for_results(run)
